@@ -1,0 +1,239 @@
+//! `phong`: the command-line program, a thin shell over the `phong` library.
+//!
+//! Every error is one line on stderr (`phong: FILE:LINE: what is wrong`) and
+//! exit status 1; a usage error is exit status 2. Output images are written
+//! atomically, so a failed run leaves the output path as it was.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use phong::{Filter, RenderOptions, Renderer, Scene, Terms};
+
+#[derive(Parser)]
+#[command(name = "phong", version, about = "Renders 3D models lit by the Phong model, on the CPU")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (.toml) or a mesh file (.obj .gltf .glb .stl .ply) to PNG
+    Render {
+        /// Scene file, or a mesh file to view with a framed camera and default light
+        input: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+        /// Only these terms are summed: a comma list of diffuse, specular, ambient, emissive
+        #[arg(long, value_name = "LIST", default_value = "diffuse,specular,ambient,emissive")]
+        terms: String,
+    },
+    /// The chapter's figure: diffuse, specular, ambient, emissive and their sum, side by side
+    Terms {
+        /// Scene file or mesh file
+        input: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// Render the built-in demo scene (no files needed)
+    Demo {
+        #[command(flatten)]
+        out: OutArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// Time frames of a scene: prints `ms_per_frame median=X min=Y max=Z frames=N threads=T`
+    Bench {
+        /// Scene file or mesh file
+        input: PathBuf,
+        /// Timed frames, after one warm-up frame
+        #[arg(long, default_value_t = 30)]
+        frames: u32,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+}
+
+#[derive(Args)]
+struct OutArgs {
+    /// Output PNG file
+    #[arg(short, long, value_name = "OUT.png")]
+    output: PathBuf,
+}
+
+#[derive(Args)]
+struct CommonArgs {
+    /// Image width in pixels (overrides the scene's)
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (overrides the scene's)
+    #[arg(long)]
+    height: Option<u32>,
+    /// Worker threads (default: all cores)
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Texture filter
+    #[arg(long, value_enum, default_value_t = FilterArg::Bilinear)]
+    filter: FilterArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FilterArg {
+    Nearest,
+    Bilinear,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // one line: the chain of causes joined
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("phong: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render {
+            input,
+            out,
+            common,
+            terms,
+        } => {
+            let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
+            let scene = load(&input, &common)?;
+            let options = RenderOptions {
+                terms,
+                filter: common.filter(),
+            };
+            let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
+            save(&fb, &out.output)
+        }
+        Command::Terms { input, out, common } => {
+            let scene = load(&input, &common)?;
+            let filter = common.filter();
+            let panels = with_threads(common.threads, || {
+                let mut renderer = Renderer::default();
+                let mut panels = Vec::new();
+                for name in Terms::NAMES {
+                    let terms = Terms::only(name).unwrap_or(Terms::ALL);
+                    panels.push((name, renderer.render(&scene, &RenderOptions { terms, filter })));
+                }
+                panels.push(("sum", renderer.render(&scene, &RenderOptions { terms: Terms::ALL, filter })));
+                panels
+            })?;
+            let refs: Vec<(&str, &phong::Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
+            save(&phong::sheet::contact_sheet(&refs), &out.output)
+        }
+        Command::Demo { out, common } => {
+            let (w, h) = common.size(1280, 720)?;
+            let scene = phong::demo::scene(w, h);
+            let options = RenderOptions {
+                filter: common.filter(),
+                ..Default::default()
+            };
+            let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
+            save(&fb, &out.output)
+        }
+        Command::Bench { input, frames, common } => {
+            if frames == 0 {
+                bail!("--frames 0: expected at least 1 frame");
+            }
+            let scene = load(&input, &common)?;
+            let options = RenderOptions {
+                filter: common.filter(),
+                ..Default::default()
+            };
+            let threads = common.threads.unwrap_or_else(default_threads);
+            let mut times = with_threads(Some(threads), || {
+                let mut renderer = Renderer::default();
+                std::hint::black_box(renderer.render(&scene, &options)); // warm-up
+                (0..frames)
+                    .map(|_| {
+                        let t = Instant::now();
+                        std::hint::black_box(renderer.render(&scene, &options));
+                        t.elapsed().as_secs_f64() * 1e3
+                    })
+                    .collect::<Vec<f64>>()
+            })?;
+            times.sort_by(f64::total_cmp);
+            let n = times.len();
+            let median = if n % 2 == 1 { times[n / 2] } else { (times[n / 2 - 1] + times[n / 2]) / 2.0 };
+            println!(
+                "ms_per_frame median={median:.3} min={:.3} max={:.3} frames={frames} threads={threads}",
+                times[0],
+                times[n - 1]
+            );
+            Ok(())
+        }
+    }
+}
+
+impl CommonArgs {
+    fn filter(&self) -> Filter {
+        match self.filter {
+            FilterArg::Nearest => Filter::Nearest,
+            FilterArg::Bilinear => Filter::Bilinear,
+        }
+    }
+
+    /// The output size: the flags where given, else `w` × `h`.
+    fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
+        let max = phong::scene::file::MAX_SIZE;
+        let check = |flag: &str, v: u32| {
+            if (1..=max).contains(&v) {
+                Ok(v)
+            } else {
+                Err(anyhow!("--{flag} {v}: expected 1 ..= {max} pixels"))
+            }
+        };
+        Ok((check("width", self.width.unwrap_or(w))?, check("height", self.height.unwrap_or(h))?))
+    }
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// A scene file, or a mesh file framed as a viewer would show it.
+fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
+    let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_scene {
+        let mut scene = phong::load::scene(input)?;
+        let (w, h) = common.size(scene.output.width, scene.output.height)?;
+        scene.output.width = w;
+        scene.output.height = h;
+        Ok(scene)
+    } else {
+        let (w, h) = common.size(1280, 720)?;
+        Ok(phong::load::mesh_scene(input, w, h)?)
+    }
+}
+
+fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    let n = threads.unwrap_or_else(default_threads);
+    if n == 0 {
+        bail!("--threads 0: expected at least 1 thread");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .context("cannot start the worker threads")?;
+    Ok(pool.install(f))
+}
+
+fn save(fb: &phong::Framebuffer, path: &Path) -> Result<()> {
+    phong::save_png(fb, path).with_context(|| format!("{}: cannot write the image", path.display()))
+}

@@ -1,0 +1,55 @@
+//! Errors: each one a single line that names the file, the place in it and
+//! what was expected.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Why a scene, mesh or texture could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file that could not be read, or whose contents are wrong.
+    #[error("{}", one_line(path, *line, message))]
+    Input {
+        path: PathBuf,
+        /// 1-based line (and so the place) in the file, where known.
+        line: Option<usize>,
+        message: String,
+    },
+    /// A request that cannot be met whatever the files say (an absurd size).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    pub fn input(path: &Path, message: impl fmt::Display) -> Error {
+        Error::Input {
+            path: path.to_owned(),
+            line: None,
+            message: message.to_string(),
+        }
+    }
+
+    pub fn at_line(path: &Path, line: usize, message: impl fmt::Display) -> Error {
+        Error::Input {
+            path: path.to_owned(),
+            line: Some(line),
+            message: message.to_string(),
+        }
+    }
+}
+
+fn one_line(path: &Path, line: Option<usize>, message: &str) -> String {
+    // Messages from other crates can span lines; an error here is one line.
+    let message: String = message
+        .split('\n')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    match line {
+        Some(l) => format!("{}:{}: {}", path.display(), l, message),
+        None => format!("{}: {}", path.display(), message),
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,71 @@
+//! # phong
+//!
+//! The Phong lighting model of a textbook chapter on lighting, rendered on
+//! the CPU exactly as the chapter's OpenGL ES shaders compute it:
+//!
+//! ```text
+//! max(n·l, 0) s_d ⊗ m_d + max(r·v, 0)^sh s_s ⊗ m_s + s_a ⊗ m_a + m_e,   r = 2n(n·l) − l
+//! ```
+//!
+//! The crate reads like the chapter:
+//!
+//! - [`lighting`]: the model itself, as pure functions;
+//! - [`pipeline`]: the stages, one file each: [`pipeline::vertex`] (the
+//!   vertex shader), [`pipeline::clip`], [`pipeline::raster`] (setup, tiles,
+//!   interpolation), [`pipeline::fragment`] (the fragment shader) and
+//!   [`pipeline::output`] (depth test, 8-bit colour);
+//! - [`texture`]: the sampler behind `texture(s_tex0, v_texCoord)`;
+//! - [`scene`] and [`load`]: the scene file format and the mesh and image
+//!   files, kept outside the renderer's core.
+//!
+//! ```no_run
+//! let scene = phong::load::scene(std::path::Path::new("bunny.toml"))?;
+//! let image = phong::render(&scene, &phong::RenderOptions::default());
+//! phong::save_png(&image, std::path::Path::new("bunny.png"))?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod camera;
+pub mod demo;
+pub mod error;
+pub mod lighting;
+pub mod load;
+pub mod mesh;
+pub mod pipeline;
+pub mod scene;
+pub mod sheet;
+pub mod texture;
+
+pub use error::{Error, Result};
+pub use lighting::{Light, Material, Terms};
+pub use pipeline::output::Framebuffer;
+pub use pipeline::{render, RenderOptions, Renderer};
+pub use scene::Scene;
+pub use texture::{Filter, Texture};
+
+use std::path::Path;
+
+/// Writes `fb` as an 8-bit RGB PNG, atomically: into a temporary file in the
+/// same folder, renamed over `path` only once complete, so a failure never
+/// leaves a partial file or harms an existing one.
+pub fn save_png(fb: &Framebuffer, path: &Path) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        use image::ImageEncoder;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        image::codecs::png::PngEncoder::new(&mut w)
+            .write_image(&fb.rgb, fb.width, fb.height, image::ExtendedColorType::Rgb8)
+            .map_err(std::io::Error::other)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

@@ -1,0 +1,211 @@
+//! Wavefront OBJ, parsed by `tobj`.
+//!
+//! `v`, `vt`, `vn` and `f` are read (polygons fan-triangulated, negative
+//! indices relative); materials (`mtllib`, `usemtl`) are ignored, the scene
+//! gives the material. Unique (position, texcoord, normal) corners become
+//! vertices. A mesh without normals gets smooth area-weighted ones, computed
+//! per `v` line before the corners are split.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use crate::error::{Error, Result};
+use crate::mesh::{smooth_normals, Mesh};
+
+pub fn load(path: &Path) -> Result<Mesh> {
+    let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read the mesh: {e}")))?;
+    let mut reader = LineCounter::new(BufReader::new(file));
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));
+    let models = match result {
+        Ok((models, _materials)) => models,
+        Err(e) => return Err(locate(path, e, reader.line())),
+    };
+    let mut mesh = Mesh::default();
+    let any_texcoords = models.iter().any(|m| uses_texcoords(&m.mesh));
+    for model in &models {
+        append(&mut mesh, &model.mesh, any_texcoords);
+    }
+    Ok(mesh)
+}
+
+fn uses_texcoords(m: &tobj::Mesh) -> bool {
+    !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len()
+}
+
+/// Adds one tobj model's triangles to `out`, one vertex per distinct corner.
+fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
+    let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
+    let has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();
+    let has_texcoords = uses_texcoords(m);
+    let tris: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    let smooth = if has_normals { Vec::new() } else { smooth_normals(&positions, &tris) };
+    let mut corner_to_vertex: HashMap<(u32, u32, u32), u32> = HashMap::new();
+    let mut tri = [0u32; 3];
+    for (k, &p) in m.indices.iter().enumerate() {
+        let t = if has_texcoords { m.texcoord_indices[k] } else { u32::MAX };
+        let n = if has_normals { m.normal_indices[k] } else { p };
+        let next = out.positions.len() as u32;
+        let v = *corner_to_vertex.entry((p, t, n)).or_insert_with(|| {
+            out.positions.push(positions[p as usize]);
+            out.normals.push(if has_normals {
+                Vec3::from_slice(&m.normals[n as usize * 3..n as usize * 3 + 3])
+            } else {
+                smooth[p as usize]
+            });
+            if want_texcoords {
+                out.texcoords.push(if has_texcoords {
+                    Vec2::from_slice(&m.texcoords[t as usize * 2..t as usize * 2 + 2])
+                } else {
+                    Vec2::ZERO
+                });
+            }
+            next
+        });
+        tri[k % 3] = v;
+        if k % 3 == 2 {
+            out.triangles.push(tri);
+        }
+    }
+}
+
+/// Turns a tobj error into one naming the line. Parse errors stop tobj on
+/// the line it just read; index errors are found at the end of an object, so
+/// the face is looked for again here.
+fn locate(path: &Path, e: tobj::LoadError, line: usize) -> Error {
+    use tobj::LoadError as E;
+    let what = match e {
+        E::PositionParseError => "malformed `v`: expected 3 numbers",
+        E::NormalParseError => "malformed `vn`: expected 3 numbers",
+        E::TexcoordParseError => "malformed `vt`: expected 2 numbers",
+        E::FaceParseError => "malformed `f`: expected vertex indices such as `1/2/3`",
+        E::ColorParseError => "malformed vertex colour: expected 3 numbers",
+        E::InvalidPolygon => "malformed face: expected at least 3 corners",
+        E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds | E::FaceColorOutOfBounds => {
+            return match find_bad_index(path) {
+                Some((l, msg)) => Error::at_line(path, l, msg),
+                None => Error::input(path, format!("{e}")),
+            };
+        }
+        E::ReadError => return Error::at_line(path, line, "cannot read this line: expected UTF-8 text"),
+        _ => return Error::at_line(path, line, format!("{e}")),
+    };
+    Error::at_line(path, line, what)
+}
+
+/// The first face corner whose index is 0 or past the data it refers to.
+fn find_bad_index(path: &Path) -> Option<(usize, String)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
+    let lines: Vec<&str> = text.lines().collect();
+    // positive indices may point forward, so they are checked against totals
+    let mut totals = (0i64, 0i64, 0i64);
+    for l in &lines {
+        match l.split_whitespace().next() {
+            Some("v") => totals.0 += 1,
+            Some("vt") => totals.1 += 1,
+            Some("vn") => totals.2 += 1,
+            _ => {}
+        }
+    }
+    for (i, l) in lines.iter().enumerate() {
+        let mut words = l.split_whitespace();
+        match words.next() {
+            Some("v") => nv += 1,
+            Some("vt") => nt += 1,
+            Some("vn") => nn += 1,
+            Some("f") => {
+                for corner in words {
+                    for (k, s) in corner.split('/').enumerate() {
+                        let (Ok(idx), Some((now, total, name))) = (
+                            s.parse::<i64>(),
+                            [(nv, totals.0, "v"), (nt, totals.1, "vt"), (nn, totals.2, "vn")].get(k).copied(),
+                        ) else {
+                            continue;
+                        };
+                        let ok = if idx > 0 { idx <= total } else { idx < 0 && -idx <= now };
+                        if !ok {
+                            return Some((
+                                i + 1,
+                                format!("face index {idx} is out of range: expected 1 ..= {total} or −1 ..= −{now} (`{name}` lines)"),
+                            ));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// A reader that counts the lines handed out, so that a parse error can name
+/// its line.
+struct LineCounter<R> {
+    inner: R,
+    newlines: usize,
+    at_line_start: bool,
+}
+
+impl<R: BufRead> LineCounter<R> {
+    fn new(inner: R) -> Self {
+        LineCounter {
+            inner,
+            newlines: 0,
+            at_line_start: true,
+        }
+    }
+
+    /// The 1-based number of the last line read (tobj reads a whole line,
+    /// newline included, before parsing it).
+    fn line(&self) -> usize {
+        if self.at_line_start {
+            self.newlines.max(1)
+        } else {
+            self.newlines + 1
+        }
+    }
+
+    fn count(&mut self, bytes: &[u8]) {
+        self.newlines += bytes.iter().filter(|&&b| b == b'\n').count();
+        if let Some(&last) = bytes.last() {
+            self.at_line_start = last == b'\n';
+        }
+    }
+}
+
+impl<R: BufRead> Read for LineCounter<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.count(&buf[..n]);
+        Ok(n)
+    }
+}
+
+impl<R: BufRead> BufRead for LineCounter<R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+
+    fn consume(&mut self, amt: usize) {
+        if let Ok(buf) = self.inner.fill_buf() {
+            let bytes = &buf[..amt.min(buf.len())];
+            let newlines = bytes.iter().filter(|&&b| b == b'\n').count();
+            let last = bytes.last().copied();
+            self.newlines += newlines;
+            if let Some(last) = last {
+                self.at_line_start = last == b'\n';
+            }
+        }
+        self.inner.consume(amt);
+    }
+}

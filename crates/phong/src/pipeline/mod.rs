@@ -1,0 +1,158 @@
+//! The pipeline of the chapter, stage by stage, one file each:
+//!
+//! ```text
+//! scene objects ─▶ vertex ─▶ clip ─▶ raster (setup, bins, tiles) ─▶ fragment ─▶ output
+//!   meshes,        vertex     near/far    coverage, depth,          Phong       depth test,
+//!   textures       shader     guard band  perspective-correct       shader      8-bit colour
+//! ```
+//!
+//! Data flows one way. The vertex stage runs over every vertex; clipping and
+//! triangle setup over every triangle, in draw order; binning sorts the set-up
+//! triangles into screen tiles; then each tile, independently and in
+//! parallel, is rasterized (coverage and the depth test, so that each pixel
+//! keeps the nearest fragment), shaded once per covered pixel and written to
+//! the framebuffer. Because every tile sees its triangles in draw order, the
+//! image does not depend on the number of threads.
+
+pub mod clip;
+pub mod fragment;
+pub mod output;
+pub mod raster;
+pub mod vertex;
+
+use rayon::prelude::*;
+
+use crate::lighting::Terms;
+use crate::scene::Scene;
+use crate::texture::Filter;
+use clip::{ClipPlanes, Polygon};
+use fragment::FragmentUniforms;
+use output::{to_rgb8, Framebuffer};
+use raster::{Bins, TileVisibility, Triangle, NO_TRIANGLE, TILE};
+use vertex::ClipVertex;
+
+/// Choices the scene file does not make.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// Which of the Phong terms are summed (all by default).
+    pub terms: Terms,
+    /// How `s_tex0` is filtered (bilinear by default, as the format says).
+    pub filter: Filter,
+}
+
+/// The renderer, holding the buffers that one frame fills so that the next
+/// frame reuses their memory.
+#[derive(Default)]
+pub struct Renderer {
+    clip_vertices: Vec<ClipVertex>,
+    triangles: Vec<Triangle>,
+    bins: Bins,
+}
+
+/// Renders `scene` into a new framebuffer with a fresh [`Renderer`].
+pub fn render(scene: &Scene, options: &RenderOptions) -> Framebuffer {
+    Renderer::default().render(scene, options)
+}
+
+impl Renderer {
+    /// Renders one frame of `scene`.
+    pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
+        let (width, height) = (scene.output.width, scene.output.height);
+        self.geometry(scene);
+        self.bins.reset(width, height);
+        for (i, t) in self.triangles.iter().enumerate() {
+            self.bins.insert(i as u32, t);
+        }
+        self.tiles(scene, options)
+    }
+
+    /// Vertex stage, clipping and triangle setup for every object, in draw
+    /// order.
+    fn geometry(&mut self, scene: &Scene) {
+        let (width, height) = (scene.output.width, scene.output.height);
+        let view = scene.camera.view_matrix();
+        let proj = scene.camera.projection_matrix(width as f64 / height as f64);
+        // Guard band: window coordinates stay within ±MAX_COORD pixels.
+        let gx = 2.0 * raster::MAX_COORD / width as f32 - 1.0;
+        let gy = 2.0 * raster::MAX_COORD / height as f32 - 1.0;
+        let planes = ClipPlanes::new(gx, gy);
+        self.triangles.clear();
+        for (object_index, object) in scene.objects.iter().enumerate() {
+            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
+            vertex::run(&uniforms, &object.mesh, &mut self.clip_vertices);
+            let verts = &self.clip_vertices;
+            const CHUNK: usize = 2048;
+            let chunks: Vec<Vec<Triangle>> = object
+                .mesh
+                .triangles
+                .par_chunks(CHUNK)
+                .map(|chunk| {
+                    let mut out = Vec::with_capacity(chunk.len());
+                    let mut poly = Polygon::default();
+                    for tri in chunk {
+                        let corners = tri.map(|i| verts[i as usize]);
+                        if clip::clip_triangle(&corners, &planes, &mut poly) {
+                            raster::setup_polygon(poly.vertices(), object_index as u32, width, height, &mut out);
+                        }
+                    }
+                    out
+                })
+                .collect();
+            for c in chunks {
+                self.triangles.extend_from_slice(&c);
+            }
+        }
+    }
+
+    /// Rasterizes, shades and writes every tile, a row of tiles per task.
+    fn tiles(&self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
+        let (width, height) = (scene.output.width as usize, scene.output.height as usize);
+        let background = to_rgb8(scene.output.background);
+        let mut fb = Framebuffer::new(width as u32, height as u32, background);
+        let uniforms: Vec<FragmentUniforms> = scene
+            .objects
+            .iter()
+            .map(|o| FragmentUniforms {
+                material: &o.material,
+                texture: o.texture.as_deref(),
+                filter: options.filter,
+                lights: &scene.lights,
+                terms: options.terms,
+            })
+            .collect();
+        let triangles = &self.triangles;
+        let bins = &self.bins;
+        fb.rgb
+            .par_chunks_mut(width * 3 * TILE)
+            .enumerate()
+            .for_each(|(ty, band)| {
+                let mut vis = TileVisibility::new();
+                for tx in 0..bins.tiles_x {
+                    let ids = bins.tile(tx, ty);
+                    if ids.is_empty() {
+                        continue; // already the clear colour
+                    }
+                    let (ox, oy) = (tx * TILE, ty * TILE);
+                    vis.clear();
+                    raster::rasterize_tile(triangles, ids, ox as i32, oy as i32, &mut vis);
+                    let tile_w = TILE.min(width - ox);
+                    let tile_h = TILE.min(height - oy);
+                    for y in 0..tile_h {
+                        for x in 0..tile_w {
+                            let id = vis.triangle[y * TILE + x];
+                            if id == NO_TRIANGLE {
+                                continue;
+                            }
+                            let t = &triangles[id as usize];
+                            let e = t.edges_at((ox + x) as i32, (oy + y) as i32);
+                            let varyings = t.interpolate(t.barycentrics(e));
+                            let colour = fragment::shade_fragment(&uniforms[t.object as usize], &varyings);
+                            let k = (y * width + ox + x) * 3;
+                            band[k..k + 3].copy_from_slice(&to_rgb8(colour));
+                        }
+                    }
+                }
+            });
+        fb
+    }
+}

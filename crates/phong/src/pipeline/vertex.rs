@@ -1,0 +1,168 @@
+//! Vertex stage: the chapter's per-fragment-lighting vertex shader, run once
+//! per vertex.
+//!
+//! ```text
+//! gl_Position = projMat · viewMat · worldMat · (p, 1)
+//! v_normal    = normalize(transpose(inverse(mat3(worldMat))) · n)
+//! v_view      = normalize(eyePos − (worldMat · (p, 1)).xyz)
+//! v_texCoord  = texCoord
+//! ```
+//!
+//! The normal goes by the inverse transpose so that it stays perpendicular to
+//! the surface under non-uniform scaling. Both matrices depend only on the
+//! scene, so [`Uniforms`] computes them once (in f64), not per vertex.
+
+use std::ops::{Add, Mul};
+
+use glam::{DMat3, DMat4, DVec3, Mat3, Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
+
+use crate::mesh::Mesh;
+
+/// The vertex shader's outputs that the rasterizer interpolates (`out` in
+/// GLSL, `in` in the fragment shader).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Varyings {
+    /// `v_normal`: world-space normal.
+    pub normal: Vec3,
+    /// `v_view`: world-space view vector, toward the eye.
+    pub view: Vec3,
+    /// `v_texCoord`.
+    pub uv: Vec2,
+}
+
+impl Add for Varyings {
+    type Output = Varyings;
+    #[inline]
+    fn add(self, o: Varyings) -> Varyings {
+        Varyings {
+            normal: self.normal + o.normal,
+            view: self.view + o.view,
+            uv: self.uv + o.uv,
+        }
+    }
+}
+
+impl Mul<f32> for Varyings {
+    type Output = Varyings;
+    #[inline]
+    fn mul(self, k: f32) -> Varyings {
+        Varyings {
+            normal: self.normal * k,
+            view: self.view * k,
+            uv: self.uv * k,
+        }
+    }
+}
+
+/// A vertex after the vertex stage: `gl_Position` in clip space and its
+/// varyings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ClipVertex {
+    pub position: Vec4,
+    pub varyings: Varyings,
+}
+
+impl ClipVertex {
+    /// The point a fraction `t` of the way from `self` to `o`, every
+    /// component linear in clip space.
+    #[inline]
+    pub fn lerp(&self, o: &ClipVertex, t: f32) -> ClipVertex {
+        ClipVertex {
+            position: self.position.lerp(o.position, t),
+            varyings: self.varyings * (1.0 - t) + o.varyings * t,
+        }
+    }
+}
+
+/// The vertex shader's uniforms, with the products it needs made once.
+#[derive(Clone, Copy, Debug)]
+pub struct Uniforms {
+    /// `worldMat`.
+    pub world: Mat4,
+    /// transpose(inverse(mat3(worldMat))).
+    pub normal_matrix: Mat3,
+    /// projMat · viewMat · worldMat.
+    pub world_view_proj: Mat4,
+    /// EYE, `eyePos`.
+    pub eye: Vec3,
+}
+
+impl Uniforms {
+    pub fn new(world: DMat4, view: DMat4, proj: DMat4, eye: DVec3) -> Uniforms {
+        let m3 = DMat3::from_mat4(world);
+        // A singular world matrix (a zero scale) has no inverse; its
+        // normals are then undefined, and zero is the defined answer.
+        let normal_matrix = if m3.determinant().abs() > 0.0 {
+            m3.inverse().transpose()
+        } else {
+            DMat3::ZERO
+        };
+        Uniforms {
+            world: world.as_mat4(),
+            normal_matrix: normal_matrix.as_mat3(),
+            world_view_proj: (proj * view * world).as_mat4(),
+            eye: eye.as_vec3(),
+        }
+    }
+}
+
+/// The vertex shader for one vertex.
+#[inline]
+pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
+    let p = position.extend(1.0);
+    let world_pos = (u.world * p).truncate();
+    ClipVertex {
+        position: u.world_view_proj * p,
+        varyings: Varyings {
+            normal: (u.normal_matrix * normal).normalize_or_zero(),
+            view: (u.eye - world_pos).normalize_or_zero(),
+            uv,
+        },
+    }
+}
+
+/// Runs the vertex stage over every vertex of `mesh`, in parallel, into `out`.
+pub fn run(u: &Uniforms, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+    out.clear();
+    out.resize(mesh.positions.len(), ClipVertex::default());
+    const CHUNK: usize = 4096;
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+        let base = c * CHUNK;
+        for (i, v) in chunk.iter_mut().enumerate() {
+            let k = base + i;
+            let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
+            *v = shade_vertex(u, mesh.positions[k], mesh.normals[k], uv);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normals_use_the_inverse_transpose() {
+        // Squash y by 4: a 45° slope's normal must tilt toward y, not away.
+        let world = DMat4::from_scale(DVec3::new(1.0, 0.25, 1.0));
+        let u = Uniforms::new(world, DMat4::IDENTITY, DMat4::IDENTITY, DVec3::ZERO);
+        let n = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let v = shade_vertex(&u, Vec3::ZERO, n, Vec2::ZERO);
+        let want = Vec3::new(1.0, 4.0, 0.0).normalize();
+        assert!((v.varyings.normal - want).length() < 1e-6, "{:?}", v.varyings.normal);
+    }
+
+    #[test]
+    fn view_vector_points_from_the_surface_to_the_eye() {
+        let u = Uniforms::new(
+            DMat4::from_translation(DVec3::new(0.0, 0.0, -2.0)),
+            DMat4::IDENTITY,
+            DMat4::IDENTITY,
+            DVec3::new(0.0, 3.0, 2.0),
+        );
+        let v = shade_vertex(&u, Vec3::ZERO, Vec3::Z, Vec2::new(0.25, 0.5));
+        assert!((v.varyings.view - Vec3::new(0.0, 0.6, 0.8)).length() < 1e-6);
+        assert_eq!(v.varyings.uv, Vec2::new(0.25, 0.5));
+        assert_eq!(v.position, Vec4::new(0.0, 0.0, -2.0, 1.0));
+    }
+}

@@ -1,0 +1,314 @@
+//! The scene file format, version 1 (`docs/scene-format.md`): TOML read
+//! with serde, every table closed to unknown keys, every value checked
+//! before anything is loaded.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3, Vec3};
+use serde::Deserialize;
+
+use super::{Camera, Output};
+use crate::error::{Error, Result};
+use crate::lighting::{Light, Material};
+
+/// The largest width or height the format allows.
+pub const MAX_SIZE: u32 = 16384;
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct OutputTable {
+    width: Option<u32>,
+    height: Option<u32>,
+    background: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct CameraTable {
+    eye: Option<[f64; 3]>,
+    target: Option<[f64; 3]>,
+    up: Option<[f64; 3]>,
+    fov_y_deg: Option<f64>,
+    near: Option<f64>,
+    far: Option<f64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct TransformTable {
+    translate: Option<[f64; 3]>,
+    rotate_deg: Option<[f64; 3]>,
+    scale: Option<[f64; 3]>,
+    matrix: Option<[f64; 16]>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ObjectTable {
+    mesh: PathBuf,
+    diffuse_texture: Option<PathBuf>,
+    diffuse: Option<[f64; 3]>,
+    specular: Option<[f64; 3]>,
+    ambient: Option<[f64; 3]>,
+    emissive: Option<[f64; 3]>,
+    shininess: Option<f64>,
+    transform: Option<TransformTable>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct LightTable {
+    kind: Option<String>,
+    direction: [f64; 3],
+    diffuse: Option<[f64; 3]>,
+    specular: Option<[f64; 3]>,
+    ambient: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SceneTable {
+    output: Option<OutputTable>,
+    camera: Option<CameraTable>,
+    #[serde(default)]
+    object: Vec<ObjectTable>,
+    #[serde(default)]
+    light: Vec<LightTable>,
+}
+
+/// One `[[object]]` as the file gives it, its paths resolved against the
+/// scene file's folder but not yet loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectDesc {
+    pub mesh: PathBuf,
+    pub diffuse_texture: Option<PathBuf>,
+    pub material: Material,
+    /// Whether the file set `diffuse` itself (a glTF base colour yields to it).
+    pub diffuse_given: bool,
+    pub world: DMat4,
+}
+
+/// A scene file read and checked, before its meshes and textures are loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneDesc {
+    pub output: Output,
+    pub camera: Camera,
+    pub objects: Vec<ObjectDesc>,
+    pub lights: Vec<Light>,
+}
+
+/// Reads and checks the scene file at `path`.
+pub fn read(path: &Path) -> Result<SceneDesc> {
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        Error::at_line(path, line, "the scene file is not UTF-8 text")
+    })?;
+    parse(text, path)
+}
+
+/// Parses scene text; `path` names it in errors and anchors its relative
+/// paths.
+pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
+    let table: SceneTable = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        Error::Input {
+            path: path.to_owned(),
+            line,
+            message: e.message().to_string(),
+        }
+    })?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let bad = |key: &str, message: String| Error::input(path, format!("{key}: {message}"));
+
+    let o = table.output.unwrap_or_default();
+    let size = |key: &str, v: Option<u32>, default: u32| -> Result<u32> {
+        let v = v.unwrap_or(default);
+        if (1..=MAX_SIZE).contains(&v) {
+            Ok(v)
+        } else {
+            Err(bad(key, format!("{v} is out of range: expected 1 ..= {MAX_SIZE}")))
+        }
+    };
+    let output = Output {
+        width: size("[output] width", o.width, 1280)?,
+        height: size("[output] height", o.height, 720)?,
+        background: colour(&bad, "[output] background", o.background, [0.0; 3])?,
+    };
+
+    let c = table.camera.unwrap_or_default();
+    let eye = vector(&bad, "[camera] eye", c.eye.unwrap_or([0.0, 0.0, 3.0]))?;
+    let target = vector(&bad, "[camera] target", c.target.unwrap_or([0.0; 3]))?;
+    let up = vector(&bad, "[camera] up", c.up.unwrap_or([0.0, 1.0, 0.0]))?;
+    let fov_y_deg = number(&bad, "[camera] fov_y_deg", c.fov_y_deg.unwrap_or(45.0))?;
+    let near = number(&bad, "[camera] near", c.near.unwrap_or(0.1))?;
+    let far = number(&bad, "[camera] far", c.far.unwrap_or(100.0))?;
+    if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
+        return Err(bad("[camera] fov_y_deg", format!("{fov_y_deg} is out of range: expected degrees in (0, 180)")));
+    }
+    if !(near > 0.0 && near < far) {
+        return Err(bad("[camera] near", format!("near = {near}, far = {far}: expected 0 < near < far")));
+    }
+    let forward = target - eye;
+    if forward.length() == 0.0 {
+        return Err(bad("[camera] target", "equals eye: expected a point the camera looks at".into()));
+    }
+    if up.length() == 0.0 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
+        return Err(bad("[camera] up", "is zero or parallel to the view direction: expected a vector across it".into()));
+    }
+    let camera = Camera {
+        eye,
+        target,
+        up,
+        fov_y_deg,
+        near,
+        far,
+    };
+
+    if table.object.is_empty() {
+        return Err(Error::input(path, "no [[object]]: expected one or more"));
+    }
+    let mut objects = Vec::with_capacity(table.object.len());
+    for (i, ob) in table.object.into_iter().enumerate() {
+        let key = |k: &str| format!("[[object]] #{} {k}", i + 1);
+        let defaults = Material::default();
+        let material = Material {
+            diffuse: colour(&bad, &key("diffuse"), ob.diffuse, defaults.diffuse.to_array().map(f64::from))?,
+            specular: colour(&bad, &key("specular"), ob.specular, defaults.specular.to_array().map(f64::from))?,
+            ambient: colour(&bad, &key("ambient"), ob.ambient, defaults.ambient.to_array().map(f64::from))?,
+            emissive: colour(&bad, &key("emissive"), ob.emissive, [0.0; 3])?,
+            shininess: number(&bad, &key("shininess"), ob.shininess.unwrap_or(32.0))? as f32,
+        };
+        let world = match ob.transform {
+            None => DMat4::IDENTITY,
+            Some(t) => transform(&bad, &key("transform"), t)?,
+        };
+        if ob.mesh.as_os_str().is_empty() {
+            return Err(bad(&key("mesh"), "is empty: expected a mesh file's path".into()));
+        }
+        objects.push(ObjectDesc {
+            mesh: base.join(&ob.mesh),
+            diffuse_texture: ob.diffuse_texture.map(|t| base.join(t)),
+            material,
+            diffuse_given: ob.diffuse.is_some(),
+            world,
+        });
+    }
+
+    if table.light.is_empty() {
+        return Err(Error::input(path, "no [[light]]: expected one or more"));
+    }
+    let mut lights = Vec::with_capacity(table.light.len());
+    for (i, l) in table.light.into_iter().enumerate() {
+        let key = |k: &str| format!("[[light]] #{} {k}", i + 1);
+        match l.kind.as_deref().unwrap_or("directional") {
+            "directional" => {}
+            "point" | "spot" => {
+                return Err(bad(&key("kind"), format!("\"{}\" lights are not supported yet: expected \"directional\"", l.kind.unwrap_or_default())))
+            }
+            other => return Err(bad(&key("kind"), format!("unknown kind \"{other}\": expected \"directional\""))),
+        }
+        let direction = vector(&bad, &key("direction"), l.direction)?;
+        let light = Light::directional(
+            direction.as_vec3(),
+            colour(&bad, &key("diffuse"), l.diffuse, [1.0; 3])?,
+            colour(&bad, &key("specular"), l.specular, [1.0; 3])?,
+            colour(&bad, &key("ambient"), l.ambient, [0.2; 3])?,
+        )
+        .ok_or_else(|| bad(&key("direction"), "is zero: expected the direction toward the light".into()))?;
+        lights.push(light);
+    }
+    Ok(SceneDesc {
+        output,
+        camera,
+        objects,
+        lights,
+    })
+}
+
+type Bad<'a> = dyn Fn(&str, String) -> Error + 'a;
+
+fn number(bad: &Bad, key: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(bad(key, format!("{v} is not a finite number")))
+    }
+}
+
+fn vector(bad: &Bad, key: &str, v: [f64; 3]) -> Result<DVec3> {
+    for x in v {
+        number(bad, key, x)?;
+    }
+    Ok(DVec3::from_array(v))
+}
+
+fn colour(bad: &Bad, key: &str, v: Option<[f64; 3]>, default: [f64; 3]) -> Result<Vec3> {
+    Ok(vector(bad, key, v.unwrap_or(default))?.as_vec3())
+}
+
+/// `worldMat` = T · Rz · Ry · Rx · S, or `matrix` as given (column-major).
+fn transform(bad: &Bad, key: &str, t: TransformTable) -> Result<DMat4> {
+    if let Some(m) = t.matrix {
+        if t.translate.is_some() || t.rotate_deg.is_some() || t.scale.is_some() {
+            return Err(bad(key, "has `matrix` and translate/rotate_deg/scale: expected one or the other".into()));
+        }
+        for x in m {
+            number(bad, &format!("{key}.matrix"), x)?;
+        }
+        return Ok(DMat4::from_cols_array(&m));
+    }
+    let tr = vector(bad, &format!("{key}.translate"), t.translate.unwrap_or([0.0; 3]))?;
+    let r = vector(bad, &format!("{key}.rotate_deg"), t.rotate_deg.unwrap_or([0.0; 3]))?;
+    let s = vector(bad, &format!("{key}.scale"), t.scale.unwrap_or([1.0; 3]))?;
+    Ok(DMat4::from_translation(tr)
+        * DMat4::from_rotation_z(r.z.to_radians())
+        * DMat4::from_rotation_y(r.y.to_radians())
+        * DMat4::from_rotation_x(r.x.to_radians())
+        * DMat4::from_scale(s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[[object]]\nmesh = \"m.obj\"\n[[light]]\ndirection = [0, 0, 2]\n";
+
+    #[test]
+    fn defaults_are_the_formats() {
+        let s = parse(MINIMAL, Path::new("dir/s.toml")).unwrap();
+        assert_eq!(s.output.width, 1280);
+        assert_eq!(s.objects[0].mesh, Path::new("dir/m.obj"));
+        assert_eq!(s.objects[0].material, Material::default());
+        assert_eq!(s.lights[0].direction, Vec3::Z);
+        assert_eq!(s.camera.eye, DVec3::new(0.0, 0.0, 3.0));
+    }
+
+    #[test]
+    fn errors_name_the_place() {
+        let e = parse(&format!("{MINIMAL}[output]\nwidht = 3\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:6: unknown field `widht`"), "{e}");
+        let e = parse(&format!("{MINIMAL}[output]\nwidth = 0\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert_eq!(e, "s.toml: [output] width: 0 is out of range: expected 1 ..= 16384");
+        let e = parse(&format!("{MINIMAL}[camera]\nnear = 2.0\nfar = 1.0\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("expected 0 < near < far"), "{e}");
+        let e = parse("[[light]]\ndirection = [0, 0, 1]\n", Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("no [[object]]"), "{e}");
+        let e = parse(&MINIMAL.replace("[0, 0, 2]", "[0, 0, 0]"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("[[light]] #1 direction: is zero"), "{e}");
+        let e = parse(&MINIMAL.replace("[0, 0, 2]", "[0, nan, 2]"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("not a finite number"), "{e}");
+        let e = parse(&MINIMAL.replace("\"m.obj\"", "3"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml:2: invalid type"), "{e}");
+    }
+
+    #[test]
+    fn transform_order_is_t_rz_ry_rx_s() {
+        let text = format!("{MINIMAL}[object.transform]\ntranslate = [1, 0, 0]\nrotate_deg = [90, 0, 90]\nscale = [2, 2, 2]\n");
+        let text = text.replace("[[light]]\ndirection = [0, 0, 2]\n", "") + "[[light]]\ndirection = [0, 0, 2]\n";
+        let s = parse(&text, Path::new("s.toml")).unwrap();
+        // (0, 1, 0): scale → (0,2,0); Rx 90° → (0,0,2); Ry 0; Rz 90° → (0,0,2); T → (1,0,2)
+        let p = s.objects[0].world.transform_point3(DVec3::Y);
+        assert!((p - DVec3::new(1.0, 0.0, 2.0)).length() < 1e-12, "{p}");
+    }
+}

@@ -1,0 +1,130 @@
+//! The scene in memory: what the pipeline draws. [`file`] reads it from the
+//! TOML scene format; [`Scene::framing`] builds one around a bare mesh.
+
+pub mod file;
+
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3, Vec3};
+
+use crate::camera;
+use crate::lighting::{Light, Material};
+use crate::mesh::Mesh;
+use crate::texture::Texture;
+
+/// The `[output]` table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    pub width: u32,
+    pub height: u32,
+    /// The clear colour: pixels no triangle covers.
+    pub background: Vec3,
+}
+
+/// The `[camera]` table: gluLookAt and gluPerspective's arguments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// EYE, the shaders' `eyePos`.
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    pub fov_y_deg: f64,
+    pub near: f64,
+    pub far: f64,
+}
+
+impl Camera {
+    /// `viewMat`.
+    pub fn view_matrix(&self) -> DMat4 {
+        camera::look_at(self.eye, self.target, self.up)
+    }
+
+    /// `projMat` for an image `aspect` = width / height.
+    pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
+        camera::perspective(self.fov_y_deg, aspect, self.near, self.far)
+    }
+}
+
+/// One draw call: a mesh placed by `worldMat`, with its material and texture.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub mesh: Arc<Mesh>,
+    /// `worldMat`.
+    pub world: DMat4,
+    pub material: Material,
+    /// `s_tex0`, giving m_d; only used when the mesh has texture coordinates.
+    pub texture: Option<Arc<Texture>>,
+}
+
+/// Everything one frame needs.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub output: Output,
+    pub camera: Camera,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+}
+
+impl Scene {
+    /// A scene that shows `objects` whole, as a viewer opening a model would:
+    /// the camera looks at the centre of their bounding box from the front,
+    /// a little above and to the right, `up` being the model's up axis; one
+    /// white directional light comes from the viewer's upper front right.
+    pub fn framing(objects: Vec<Object>, up: DVec3, width: u32, height: u32) -> Scene {
+        let (lo, hi) = objects
+            .iter()
+            .filter_map(|o| {
+                let (lo, hi) = o.mesh.bounds()?;
+                // the eight corners of the box, in world space
+                let corners = (0..8).map(move |k| {
+                    let c = DVec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x } as f64,
+                        if k & 2 == 0 { lo.y } else { hi.y } as f64,
+                        if k & 4 == 0 { lo.z } else { hi.z } as f64,
+                    );
+                    o.world.transform_point3(c)
+                });
+                Some(corners.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(p), b.max(p))))
+            })
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), (l, h)| (a.min(l), b.max(h)));
+        let (centre, radius) = if lo.is_finite() && hi.is_finite() {
+            ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
+        } else {
+            (DVec3::ZERO, 1.0)
+        };
+        let up = up.normalize();
+        // "front" is +z for a y-up model, −y for a z-up one
+        let front = if up.z.abs() > 0.9 { DVec3::new(0.0, -up.z, 0.0) } else { DVec3::Z };
+        let right = up.cross(front).normalize_or(DVec3::X);
+        let fov_y_deg: f64 = 40.0;
+        let aspect = width as f64 / height as f64;
+        // the bounding sphere fills about 90 % of the narrower field of view
+        let half = (fov_y_deg.to_radians() / 2.0).tan().min((fov_y_deg.to_radians() / 2.0).tan() * aspect);
+        let distance = radius / (0.9 * half.atan()).sin();
+        let dir = (front + 0.35 * up + 0.45 * right).normalize();
+        let eye = centre + dir * distance;
+        let light = (0.5 * right + 0.6 * up + 0.6 * dir).normalize().as_vec3();
+        Scene {
+            output: Output {
+                width,
+                height,
+                background: Vec3::splat(0.1),
+            },
+            camera: Camera {
+                eye,
+                target: centre,
+                up,
+                fov_y_deg,
+                near: (distance - radius * 1.05).max(distance * 1e-3),
+                far: distance + radius * 1.05,
+            },
+            objects,
+            lights: vec![Light {
+                direction: light,
+                diffuse: Vec3::ONE,
+                specular: Vec3::ONE,
+                ambient: Vec3::splat(0.2),
+            }],
+        }
+    }
+}

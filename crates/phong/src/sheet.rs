@@ -1,0 +1,87 @@
+//! Contact sheets: images side by side, each labelled underneath, for the
+//! chapter's figure of the four terms and their sum.
+
+use crate::pipeline::output::Framebuffer;
+
+/// Lays `panels` out left to right, all of the first one's size, with a
+/// label strip below each.
+pub fn contact_sheet(panels: &[(&str, &Framebuffer)]) -> Framebuffer {
+    let (w, h) = panels.first().map_or((1, 1), |(_, fb)| (fb.width, fb.height));
+    let scale = (h / 120).clamp(1, 6);
+    let strip = GLYPH_H * scale + 2 * 3 * scale;
+    let mut sheet = Framebuffer::new(w * panels.len() as u32, h + strip, [24, 24, 28]);
+    for (i, (label, fb)) in panels.iter().enumerate() {
+        let ox = i as u32 * w;
+        for y in 0..h.min(fb.height) {
+            for x in 0..w.min(fb.width) {
+                sheet.set_pixel(ox + x, y, fb.pixel(x, y));
+            }
+        }
+        let text_w = label.len() as u32 * (GLYPH_W + 1) * scale;
+        let tx = ox + w.saturating_sub(text_w) / 2;
+        draw_text(&mut sheet, label, tx, h + 3 * scale, scale, [235, 235, 235]);
+    }
+    sheet
+}
+
+const GLYPH_W: u32 = 5;
+const GLYPH_H: u32 = 7;
+
+/// Draws lower-case `text` with the built-in 5×7 font, each dot `scale`
+/// pixels square, clipped to the framebuffer.
+pub fn draw_text(fb: &mut Framebuffer, text: &str, x: u32, y: u32, scale: u32, colour: [u8; 3]) {
+    for (k, ch) in text.chars().enumerate() {
+        let rows = glyph(ch);
+        let gx = x + k as u32 * (GLYPH_W + 1) * scale;
+        for (r, bits) in rows.iter().enumerate() {
+            for c in 0..GLYPH_W {
+                if bits & (1 << (GLYPH_W - 1 - c)) == 0 {
+                    continue;
+                }
+                for dy in 0..scale {
+                    for dx in 0..scale {
+                        let (px, py) = (gx + c * scale + dx, y + r as u32 * scale + dy);
+                        if px < fb.width && py < fb.height {
+                            fb.set_pixel(px, py, colour);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Rows of a 5×7 glyph, top first, bit 4 the leftmost dot.
+fn glyph(c: char) -> [u8; 7] {
+    match c.to_ascii_lowercase() {
+        'a' => [0x00, 0x00, 0x0E, 0x01, 0x0F, 0x11, 0x0F],
+        'b' => [0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1E],
+        'c' => [0x00, 0x00, 0x0E, 0x10, 0x10, 0x11, 0x0E],
+        'd' => [0x01, 0x01, 0x0D, 0x13, 0x11, 0x11, 0x0F],
+        'e' => [0x00, 0x00, 0x0E, 0x11, 0x1F, 0x10, 0x0E],
+        'f' => [0x06, 0x09, 0x08, 0x1C, 0x08, 0x08, 0x08],
+        'g' => [0x00, 0x0F, 0x11, 0x11, 0x0F, 0x01, 0x0E],
+        'h' => [0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11],
+        'i' => [0x04, 0x00, 0x0C, 0x04, 0x04, 0x04, 0x0E],
+        'j' => [0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0C],
+        'k' => [0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12],
+        'l' => [0x0C, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E],
+        'm' => [0x00, 0x00, 0x1A, 0x15, 0x15, 0x11, 0x11],
+        'n' => [0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11],
+        'o' => [0x00, 0x00, 0x0E, 0x11, 0x11, 0x11, 0x0E],
+        'p' => [0x00, 0x00, 0x1E, 0x11, 0x1E, 0x10, 0x10],
+        'q' => [0x00, 0x00, 0x0D, 0x13, 0x0F, 0x01, 0x01],
+        'r' => [0x00, 0x00, 0x16, 0x19, 0x10, 0x10, 0x10],
+        's' => [0x00, 0x00, 0x0E, 0x10, 0x0E, 0x01, 0x1E],
+        't' => [0x08, 0x08, 0x1C, 0x08, 0x08, 0x09, 0x06],
+        'u' => [0x00, 0x00, 0x11, 0x11, 0x11, 0x13, 0x0D],
+        'v' => [0x00, 0x00, 0x11, 0x11, 0x11, 0x0A, 0x04],
+        'w' => [0x00, 0x00, 0x11, 0x11, 0x15, 0x15, 0x0A],
+        'x' => [0x00, 0x00, 0x11, 0x0A, 0x04, 0x0A, 0x11],
+        'y' => [0x00, 0x00, 0x11, 0x11, 0x0F, 0x01, 0x0E],
+        'z' => [0x00, 0x00, 0x1F, 0x02, 0x04, 0x08, 0x1F],
+        '-' => [0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00],
+        '+' => [0x00, 0x04, 0x04, 0x1F, 0x04, 0x04, 0x00],
+        _ => [0x00; 7],
+    }
+}

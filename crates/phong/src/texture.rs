@@ -1,0 +1,151 @@
+//! The texture sampler behind `texture(s_tex0, v_texCoord)`.
+//!
+//! Texture coordinates (s, t) in [0, 1] cover the image once; (0, 0) is the
+//! bottom-left corner of the image, as in OpenGL, so texel rows are kept
+//! bottom row first. Wrap mode is REPEAT. Bilinear filtering follows GL on
+//! level 0: `u = s·W − 0.5`, the four texels around `u`, weighted by its
+//! fraction.
+
+use glam::{Vec2, Vec3};
+
+/// How a texel value is read between texel centres.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Filter {
+    /// GL_NEAREST: the texel the coordinate falls in.
+    Nearest,
+    /// GL_LINEAR on the base level: the scene format's default.
+    #[default]
+    Bilinear,
+}
+
+/// An RGBA8 image, bottom row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    width: u32,
+    height: u32,
+    /// Rows from the bottom of the image up, each `width` texels.
+    texels: Vec<[u8; 4]>,
+}
+
+impl Texture {
+    /// From RGBA8 rows in file order (top row first, as image files store
+    /// them). `None` if the buffer does not match the size or the size is 0.
+    pub fn from_rgba8_top_down(width: u32, height: u32, rgba: &[u8]) -> Option<Texture> {
+        let (w, h) = (width as usize, height as usize);
+        if w == 0 || h == 0 || rgba.len() != w.checked_mul(h)?.checked_mul(4)? {
+            return None;
+        }
+        let mut texels = Vec::with_capacity(w * h);
+        for row in rgba.chunks_exact(w * 4).rev() {
+            texels.extend(row.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]));
+        }
+        Some(Texture { width, height, texels })
+    }
+
+    /// A texture of one colour: handy for tests.
+    pub fn solid(rgb: [u8; 3]) -> Texture {
+        Texture {
+            width: 1,
+            height: 1,
+            texels: vec![[rgb[0], rgb[1], rgb[2], 255]],
+        }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The texel in column `x`, row `y` counted from the bottom, as unorm RGB.
+    #[inline]
+    fn texel(&self, x: usize, y: usize) -> Vec3 {
+        let [r, g, b, _] = self.texels[y * self.width as usize + x];
+        Vec3::new(r as f32, g as f32, b as f32) * (1.0 / 255.0)
+    }
+
+    /// Samples the texture at texture coordinate `uv` (s, t).
+    #[inline]
+    pub fn sample(&self, uv: Vec2, filter: Filter) -> Vec3 {
+        // REPEAT: only the fractional part matters. Taking it first keeps
+        // huge coordinates from overflowing the texel index; a NaN reads
+        // texel 0.
+        let s = wrap_unit(uv.x);
+        let t = wrap_unit(uv.y);
+        let (w, h) = (self.width as usize, self.height as usize);
+        match filter {
+            Filter::Nearest => {
+                let x = ((s * w as f32) as usize).min(w - 1);
+                let y = ((t * h as f32) as usize).min(h - 1);
+                self.texel(x, y)
+            }
+            Filter::Bilinear => {
+                let u = s * w as f32 - 0.5;
+                let v = t * h as f32 - 0.5;
+                let (u0, v0) = (u.floor(), v.floor());
+                let (a, b) = (u - u0, v - v0);
+                // u0 is in [-1, w - 1]; adding w before the modulo keeps it positive.
+                let x0 = (u0 as isize + w as isize) as usize % w;
+                let y0 = (v0 as isize + h as isize) as usize % h;
+                let x1 = (x0 + 1) % w;
+                let y1 = (y0 + 1) % h;
+                let bottom = self.texel(x0, y0).lerp(self.texel(x1, y0), a);
+                let top = self.texel(x0, y1).lerp(self.texel(x1, y1), a);
+                bottom.lerp(top, b)
+            }
+        }
+    }
+}
+
+/// The fractional part in [0, 1) that REPEAT keeps; 0 for NaN or infinity.
+#[inline]
+fn wrap_unit(x: f32) -> f32 {
+    let f = x - x.floor();
+    if f.is_finite() && f < 1.0 {
+        f
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_by_one() -> Texture {
+        // file order: one row, black then white
+        Texture::from_rgba8_top_down(2, 1, &[0, 0, 0, 255, 255, 255, 255, 255]).unwrap()
+    }
+
+    #[test]
+    fn bilinear_blends_between_texel_centres() {
+        let t = two_by_one();
+        // texel centres at s = 0.25 and 0.75
+        assert_eq!(t.sample(Vec2::new(0.25, 0.5), Filter::Bilinear), Vec3::ZERO);
+        assert_eq!(t.sample(Vec2::new(0.75, 0.5), Filter::Bilinear), Vec3::ONE);
+        let mid = t.sample(Vec2::new(0.5, 0.5), Filter::Bilinear);
+        assert!((mid.x - 0.5).abs() < 1e-6);
+        // s = 0 sits between the last texel (white, wrapped) and the first
+        let edge = t.sample(Vec2::new(0.0, 0.5), Filter::Bilinear);
+        assert!((edge.x - 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn repeat_wraps_any_coordinate() {
+        let t = two_by_one();
+        for s in [0.25f32, 1.25, -0.75, 1000.25] {
+            assert_eq!(t.sample(Vec2::new(s, 0.0), Filter::Nearest), Vec3::ZERO, "s = {s}");
+        }
+        assert_eq!(t.sample(Vec2::new(f32::NAN, f32::INFINITY), Filter::Bilinear).is_finite(), true);
+    }
+
+    #[test]
+    fn row_zero_is_the_bottom_of_the_image() {
+        // file order: top row red, bottom row blue
+        let t = Texture::from_rgba8_top_down(1, 2, &[255, 0, 0, 255, 0, 0, 255, 255]).unwrap();
+        assert_eq!(t.sample(Vec2::new(0.5, 0.1), Filter::Nearest), Vec3::new(0.0, 0.0, 1.0));
+        assert_eq!(t.sample(Vec2::new(0.5, 0.9), Filter::Nearest), Vec3::new(1.0, 0.0, 0.0));
+    }
+}
