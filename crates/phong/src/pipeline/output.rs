@@ -15,14 +15,19 @@ pub fn depth_test(z: f32, stored: f32) -> bool {
     z < stored
 }
 
-/// A float colour channel to unorm8: clamped to [0, 1], rounded to nearest.
-/// NaN becomes 0, so no NaN can reach an image.
+/// A float colour channel to unorm8: clamped to [0, 1], rounded to nearest
+/// with ties to even. NaN becomes 0, so no NaN can reach an image.
+///
+/// Computed as Mesa does it, in f32: adding 2^15 to c·255/256 leaves
+/// round(c·255) in the low 8 bits of the sum, rounded by the FPU itself.
+/// That matches the GL reference bit for bit, ties included (0.3 gives 76).
 #[inline]
 pub fn to_unorm8(c: f32) -> u8 {
     if c >= 1.0 {
         255
     } else if c > 0.0 {
-        (c * 255.0 + 0.5) as u8
+        let t = c * (255.0 / 256.0) + 32768.0;
+        (t.to_bits() & 0xff) as u8
     } else {
         0
     }
@@ -76,6 +81,10 @@ mod tests {
         assert_eq!(to_unorm8(0.5 / 255.0 - 1e-6), 0);
         assert_eq!(to_unorm8(0.5 / 255.0 + 1e-6), 1);
         assert_eq!(to_unorm8(128.0 / 255.0), 128);
+        assert_eq!(to_unorm8(0.3), 76); // 76.5: the tie goes to even
+        for k in 0..=255u32 {
+            assert_eq!(to_unorm8(k as f32 / 255.0), k as u8);
+        }
     }
 
     #[test]

@@ -175,12 +175,9 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
         a[i] = p.y - q.y;
         b[i] = q.x - p.x;
         c[i] = -(a[i] * p.x + b[i] * p.y);
-        // Fill rule: a sample exactly on an edge belongs to the triangle
-        // only if it is a top edge (horizontal, the triangle below it in
-        // this y-down frame) or a left edge (the triangle to its right).
-        // Coverage is tested as E ≥ 0; for the other edges E > 0 is wanted,
-        // which for integers is E − 1 ≥ 0.
-        if !is_top_left(a[i], b[i]) {
+        // Fill rule: coverage is tested as E ≥ 0 on edges that own the
+        // samples lying on them, E > 0 (for integers, E − 1 ≥ 0) on the others.
+        if !owns_samples_on_it(a[i], b[i]) {
             c[i] -= 1;
         }
     }
@@ -198,10 +195,18 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
     })
 }
 
-/// Whether the edge with inward normal (a, b) is a top or a left edge.
+/// The fill rule: whether a sample exactly on the edge with inward normal
+/// (a, b) is inside.
+///
+/// GL's top-left rule, applied as Mesa's llvmpipe applies it to a
+/// framebuffer object: "top" in the framebuffer's memory order, whose row 0
+/// is GL's y = 0. In the image (row 0 at the top) that is the bottom, so the
+/// owning edges are left edges (the triangle to their right, a > 0) and
+/// bottom edges (horizontal with the triangle above, b < 0). Either way,
+/// two triangles sharing an edge never both draw a pixel on it.
 #[inline]
-fn is_top_left(a: i64, b: i64) -> bool {
-    a > 0 || (a == 0 && b > 0)
+fn owns_samples_on_it(a: i64, b: i64) -> bool {
+    a > 0 || (a == 0 && b < 0)
 }
 
 /// The triangles of each screen tile, in draw order.
