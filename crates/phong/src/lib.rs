@@ -38,6 +38,7 @@ pub mod texture;
 
 pub use error::{Error, Result};
 pub use lighting::{Light, Material, Terms};
+pub use mesh::Mesh;
 pub use pipeline::output::Framebuffer;
 pub use pipeline::{render, RenderOptions, Renderer};
 pub use scene::Scene;

@@ -134,7 +134,7 @@ impl Renderer {
                     }
                     let (ox, oy) = (tx * TILE, ty * TILE);
                     vis.clear();
-                    raster::rasterize_tile(triangles, ids, ox as i32, oy as i32, &mut vis);
+                    raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
                     let tile_w = TILE.min(width - ox);
                     let tile_h = TILE.min(height - oy);
                     for y in 0..tile_h {

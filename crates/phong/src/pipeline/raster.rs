@@ -267,14 +267,12 @@ impl TileVisibility {
     }
 }
 
-/// Rasterizes the triangles `ids` into the tile whose top-left pixel is
-/// (`ox`, `oy`), keeping per pixel the fragment that passes the depth test.
-///
-/// The fragment shader writes no depth, so, as GL allows, depth is tested
-/// before shading ("early z"): each pixel is then shaded once, for the
-/// fragment that won, and the image is the one shading every fragment
-/// would give.
-pub fn rasterize_tile(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+/// Rasterizes the triangles `ids` (in that order) over the tile whose
+/// top-left pixel is (`ox`, `oy`), calling `fragment(k, id, z)` for every
+/// covered pixel: `k` its index in the tile (row-major, `TILE` wide), `id`
+/// the triangle, `z` its window depth there.
+#[inline]
+pub fn rasterize_tile<F: FnMut(usize, u32, f32)>(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, mut fragment: F) {
     let tile_x1 = ox + TILE as i32 - 1;
     let tile_y1 = oy + TILE as i32 - 1;
     for &id in ids {
@@ -294,11 +292,7 @@ pub fn rasterize_tile(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, vis
             for x in x0..=x1 {
                 if (e[0] | e[1] | e[2]) >= 0 {
                     let z = t.depth(t.barycentrics(e));
-                    let k = line + (x - ox) as usize;
-                    if super::output::depth_test(z, vis.depth[k]) {
-                        vis.depth[k] = z;
-                        vis.triangle[k] = id;
-                    }
+                    fragment(line + (x - ox) as usize, id, z);
                 }
                 e[0] += step[0];
                 e[1] += step[1];
@@ -309,4 +303,19 @@ pub fn rasterize_tile(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, vis
             }
         }
     }
+}
+
+/// The depth test of a whole tile: keeps, per pixel, the nearest fragment.
+///
+/// The fragment shader writes no depth, so, as GL allows, depth is tested
+/// before shading ("early z"): each pixel is then shaded once, for the
+/// fragment that won, and the image is the one shading every fragment
+/// would give.
+pub fn resolve_visibility(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+    rasterize_tile(triangles, ids, ox, oy, |k, id, z| {
+        if super::output::depth_test(z, vis.depth[k]) {
+            vis.depth[k] = z;
+            vis.triangle[k] = id;
+        }
+    });
 }

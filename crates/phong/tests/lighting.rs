@@ -1,0 +1,101 @@
+//! The Phong model's functions against values worked out by hand.
+
+use glam::Vec3;
+use phong::lighting::{ambient, diffuse, emissive, phong, reflect, specular, Light, Material, Terms};
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).abs().max_element() < 1e-6
+}
+
+#[test]
+fn reflection_vector_mirrors_l_about_n() {
+    // l at 45° in the x-y plane: r = 2n(n·l) − l = 2(0,1,0)(√½) − (√½,√½,0) = (−√½, √½, 0)
+    let h = 0.5f32.sqrt();
+    assert!(close(reflect(Vec3::Y, Vec3::new(h, h, 0.0)), Vec3::new(-h, h, 0.0)));
+    // head-on light reflects onto itself; grazing light stays put
+    assert!(close(reflect(Vec3::Y, Vec3::Y), Vec3::Y));
+    assert!(close(reflect(Vec3::Y, Vec3::X), -Vec3::X));
+}
+
+#[test]
+fn diffuse_is_lambert_times_the_component_wise_product() {
+    // the chapter's example: a white light on a (1, 1, 0) material looks yellow
+    assert!(close(diffuse(Vec3::Z, Vec3::Z, Vec3::ONE, Vec3::new(1.0, 1.0, 0.0)), Vec3::new(1.0, 1.0, 0.0)));
+    // n·l = cos 60° = 0.5
+    let l = Vec3::new(0.0, 3f32.sqrt() / 2.0, 0.5);
+    let d = diffuse(Vec3::Z, l, Vec3::new(1.0, 0.5, 0.25), Vec3::new(0.8, 0.8, 0.4));
+    assert!(close(d, Vec3::new(0.4, 0.2, 0.05)), "{d}");
+    // light from behind: max(n·l, 0) = 0
+    assert_eq!(diffuse(Vec3::Z, -Vec3::Z, Vec3::ONE, Vec3::ONE), Vec3::ZERO);
+}
+
+#[test]
+fn specular_falls_off_as_the_power_of_r_dot_v() {
+    let ms = Vec3::splat(0.5); // m_s grey: the highlight takes the light's colour
+    let ss = Vec3::new(1.0, 0.8, 0.6);
+    // r = v: the full highlight, s_s ⊗ m_s
+    assert!(close(specular(Vec3::Z, Vec3::Z, 32.0, ss, ms), Vec3::new(0.5, 0.4, 0.3)));
+    // r·v = 0.5, sh = 3: 0.125
+    let v = Vec3::new(0.0, 3f32.sqrt() / 2.0, 0.5);
+    assert!(close(specular(Vec3::Z, v, 3.0, Vec3::ONE, Vec3::ONE), Vec3::splat(0.125)));
+    // r·v < 0 is clamped to 0
+    assert_eq!(specular(Vec3::Z, -Vec3::Z, 8.0, Vec3::ONE, Vec3::ONE), Vec3::ZERO);
+}
+
+#[test]
+fn ambient_and_emissive() {
+    assert!(close(ambient(Vec3::new(0.2, 0.4, 1.0), Vec3::new(0.5, 0.5, 0.1)), Vec3::new(0.1, 0.2, 0.1)));
+    assert_eq!(emissive(Vec3::new(0.1, 0.2, 0.3)), Vec3::new(0.1, 0.2, 0.3));
+}
+
+fn material() -> Material {
+    Material {
+        diffuse: Vec3::new(0.6, 0.4, 0.2),
+        specular: Vec3::splat(0.5),
+        ambient: Vec3::splat(0.2),
+        emissive: Vec3::new(0.05, 0.0, 0.0),
+        shininess: 2.0,
+    }
+}
+
+#[test]
+fn the_sum_of_the_four_terms() {
+    let m = material();
+    let light = Light::directional(Vec3::new(0.0, 1.0, 1.0), Vec3::ONE, Vec3::ONE, Vec3::splat(0.5)).unwrap();
+    // n = z, l = (0, √½, √½): n·l = √½; r = (0, −√½, √½); v = z: r·v = √½, squared ½
+    let h = 0.5f32.sqrt();
+    let want = h * m.diffuse + 0.5 * Vec3::splat(0.5) + Vec3::splat(0.1) + m.emissive;
+    let got = phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light], Terms::ALL);
+    assert!(close(got, want), "{got} vs {want}");
+    // each term alone, as the chapter's figures (a)-(d)
+    let only = |name| phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light], Terms::only(name).unwrap());
+    assert!(close(only("diffuse"), h * m.diffuse));
+    assert!(close(only("specular"), Vec3::splat(0.25)));
+    assert!(close(only("ambient"), Vec3::splat(0.1)));
+    assert!(close(only("emissive"), m.emissive));
+    // two lights: diffuse, specular and ambient add up, m_e counts once
+    let two = phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light, light], Terms::ALL);
+    assert!(close(two, 2.0 * (want - m.emissive) + m.emissive));
+}
+
+#[test]
+fn a_light_from_behind_still_gives_the_chapters_specular() {
+    // l below the surface: n·l < 0, so no diffuse. r = 2n(n·l) − l still
+    // exists, and the chapter's specular term is not gated by n·l.
+    let m = material();
+    let l = Vec3::new(0.0, 0.6, -0.8);
+    let light = Light::directional(l, Vec3::ONE, Vec3::ONE, Vec3::ZERO).unwrap();
+    let r = reflect(Vec3::Z, l); // (0, −0.6, −0.8)
+    assert!(close(r, Vec3::new(0.0, -0.6, -0.8)));
+    let v = Vec3::new(0.0, -0.6, -0.8); // looking along r: a viewer below the surface
+    let got = phong(Vec3::Z, v, m.diffuse, &m, &[light], Terms::ALL);
+    assert!(close(got, Vec3::splat(0.5) + m.emissive), "{got}");
+}
+
+#[test]
+fn term_lists_parse() {
+    assert_eq!(Terms::parse_list("diffuse,specular,ambient,emissive").unwrap(), Terms::ALL);
+    let t = Terms::parse_list("specular, emissive").unwrap();
+    assert!(!t.diffuse && t.specular && !t.ambient && t.emissive);
+    assert!(Terms::parse_list("diffuse,glow").unwrap_err().contains("glow"));
+}

@@ -1,0 +1,262 @@
+//! The rasterizer: exact coverage of shared edges, clipping at the near
+//! plane and behind the eye, depth order, perspective-correct interpolation.
+//! References are computed in f64 by casting a ray through each pixel
+//! centre.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::*;
+use glam::{DVec3, Vec2, Vec3, Vec4};
+use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, TILE};
+use phong::pipeline::vertex::ClipVertex;
+use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
+
+/// How many times each pixel is covered by `tris` (window coordinates,
+/// row 0 at the top), through the renderer's own setup, bins and tiles.
+fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
+    let mut set_up = Vec::new();
+    for t in tris {
+        let poly = t.map(|p| ClipVertex {
+            position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
+            ..Default::default()
+        });
+        setup_polygon(&poly, 0, w, h, &mut set_up);
+    }
+    let mut bins = Bins::default();
+    bins.reset(w, h);
+    for (i, t) in set_up.iter().enumerate() {
+        bins.insert(i as u32, t);
+    }
+    let mut count = vec![0u32; (w * h) as usize];
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            let (ox, oy) = (tx * TILE, ty * TILE);
+            rasterize_tile(&set_up, bins.tile(tx, ty), ox as i32, oy as i32, |k, _, _| {
+                let (x, y) = (ox + k % TILE, oy + k / TILE);
+                count[y * w as usize + x] += 1;
+            });
+        }
+    }
+    count
+}
+
+/// A deterministic pseudo-random sequence in [0, 1).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+#[test]
+fn a_jittered_mesh_covers_every_pixel_exactly_once() {
+    let (w, h) = (200u32, 150u32);
+    let (x0, y0, step) = (10.3f32, 7.7f32, 12.0f32);
+    let n = 14;
+    let mut rng = Lcg(7);
+    let mut grid = vec![vec![Vec2::ZERO; n + 1]; n + 1];
+    for (j, row) in grid.iter_mut().enumerate() {
+        for (i, p) in row.iter_mut().enumerate() {
+            *p = Vec2::new(x0 + i as f32 * step, y0 + j as f32 * step * 0.9);
+            if i > 0 && i < n && j > 0 && j < n {
+                // interior vertices: jittered, every third exactly on a pixel
+                // centre so that edges run through sample points
+                let jit = Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * step * 0.6;
+                *p += jit;
+                if (i + j) % 3 == 0 {
+                    *p = p.floor() + 0.5;
+                }
+                if j % 4 == 2 {
+                    // a whole row on one line of sample points: horizontal
+                    // shared edges through pixel centres
+                    p.y = (y0 + j as f32 * step * 0.9).floor() + 0.5;
+                }
+                *p = (*p * 256.0).round() / 256.0;
+            }
+        }
+    }
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (grid[j][i], grid[j][i + 1], grid[j + 1][i + 1], grid[j + 1][i]);
+            if (i + j) % 2 == 0 {
+                tris.push([a, b, c]);
+                tris.push([a, c, d]);
+            } else {
+                tris.push([a, b, d]);
+                tris.push([b, c, d]); // clockwise and counter-clockwise mixed
+            }
+        }
+    }
+    let count = coverage(&tris, w, h);
+    let (x1, y1) = (x0 + n as f32 * step, y0 + n as f32 * step * 0.9);
+    let mut inside = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+            let c = count[(y * w + x) as usize];
+            if cx > x0 && cx < x1 && cy > y0 && cy < y1 {
+                assert_eq!(c, 1, "pixel ({x}, {y}) inside covered {c} times");
+                inside += 1;
+            } else {
+                assert_eq!(c, 0, "pixel ({x}, {y}) outside covered");
+            }
+        }
+    }
+    assert!(inside > 20000);
+}
+
+#[test]
+fn a_fan_around_a_pixel_centre_covers_each_pixel_once() {
+    let (w, h) = (128u32, 128u32);
+    let centre = Vec2::new(60.5, 61.5); // exactly a sample point
+    let k = 37;
+    let ring: Vec<Vec2> = (0..k)
+        .map(|i| {
+            let a = i as f32 / k as f32 * std::f32::consts::TAU;
+            ((centre + Vec2::new(a.cos(), a.sin()) * 45.0) * 256.0).round() / 256.0
+        })
+        .collect();
+    let tris: Vec<[Vec2; 3]> = (0..k).map(|i| [centre, ring[i], ring[(i + 1) % k]]).collect();
+    let count = coverage(&tris, w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            // signed distance to each outer edge (the ring runs counter-clockwise in y-up terms)
+            let inside = (0..k).all(|i| {
+                let (a, b) = (ring[i], ring[(i + 1) % k]);
+                let e = b - a;
+                (e.x * (p.y - a.y) - e.y * (p.x - a.x)) / e.length() > 1e-3
+            });
+            let c = count[(y * w + x) as usize];
+            if inside {
+                assert_eq!(c, 1, "pixel ({x}, {y}) covered {c} times");
+            } else {
+                assert!(c <= 1, "pixel ({x}, {y}) covered {c} times");
+            }
+        }
+    }
+    assert_eq!(count[(61 * w + 60) as usize], 1, "the shared vertex's pixel is drawn once");
+}
+
+/// A 256² texture whose red channel is the texel column and green the row
+/// from the bottom: bilinear sampling then gives red = s·256 − 0.5 exactly.
+fn gradient() -> Arc<Texture> {
+    let mut rgba = Vec::new();
+    for row in 0..256u32 {
+        for col in 0..256u32 {
+            rgba.extend_from_slice(&[col as u8, (255 - row) as u8, 0, 255]);
+        }
+    }
+    Arc::new(Texture::from_rgba8_top_down(256, 256, &rgba).unwrap())
+}
+
+/// Renders one textured triangle (normals toward the light, so the image is
+/// m_d itself) and checks every pixel against the f64 ray cast: coverage
+/// where the hit lies between the near and far planes, and the texture
+/// coordinate interpolated perspective-correctly. Returns the covered count.
+fn check_against_ray_cast(p: [DVec3; 3], uv: [Vec2; 3], cam: phong::scene::Camera, w: u32, h: u32) -> usize {
+    let mesh = Mesh {
+        positions: p.iter().map(|v| v.as_vec3()).collect(),
+        normals: vec![Vec3::Z; 3],
+        texcoords: uv.to_vec(),
+        triangles: vec![[0, 1, 2]],
+    };
+    let mut obj = object(mesh, phong::Material::default());
+    obj.texture = Some(gradient());
+    let scene = scene(w, h, cam, vec![obj], vec![white_light(Vec3::Z)]);
+    let options = RenderOptions {
+        terms: Terms::only("diffuse").unwrap(),
+        filter: Filter::Bilinear,
+    };
+    let fb = render(&scene, &options);
+    let (mut covered, mut coverage_mismatch, mut worst) = (0, 0, 0.0f64);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = pixel_ray(&cam, w, h, x, y);
+            let hit = ray_triangle(o, d, p[0], p[1], p[2]).filter(|&(t, _, _)| {
+                let depth = view_depth(&cam, o + d * t);
+                t > 0.0 && depth >= cam.near && depth <= cam.far
+            });
+            let got = fb.pixel(x, y);
+            let drawn = got != [0, 0, 0];
+            match hit {
+                Some((_, b, c)) if drawn => {
+                    covered += 1;
+                    let a = 1.0 - b - c;
+                    let s = a * uv[0].x as f64 + b * uv[1].x as f64 + c * uv[2].x as f64;
+                    let t = a * uv[0].y as f64 + b * uv[1].y as f64 + c * uv[2].y as f64;
+                    let want = [(s * 256.0 - 0.5), (t * 256.0 - 0.5)];
+                    for k in 0..2 {
+                        worst = worst.max((got[k] as f64 - want[k]).abs());
+                    }
+                }
+                None if !drawn => {}
+                _ => coverage_mismatch += 1,
+            }
+        }
+    }
+    // Pixel centres within 1/256 pixel of an edge may go either way after
+    // snapping; a handful at most.
+    assert!(coverage_mismatch <= 6, "{coverage_mismatch} pixels differ in coverage");
+    assert!(worst <= 1.5, "texture coordinate off by {worst} texels");
+    covered
+}
+
+#[test]
+fn a_triangle_crossing_the_near_plane_is_cut_there() {
+    let cam = camera(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 60.0, 0.5, 50.0);
+    // the apex sits between the eye and the near plane
+    let p = [DVec3::new(-2.0, -1.0, -3.0), DVec3::new(2.0, -1.2, -3.5), DVec3::new(0.2, 0.3, -0.2)];
+    let uv = [Vec2::new(0.1, 0.1), Vec2::new(0.9, 0.15), Vec2::new(0.5, 0.9)];
+    let n = check_against_ray_cast(p, uv, cam, 160, 120);
+    assert!(n > 3000, "{n}");
+}
+
+#[test]
+fn a_triangle_partly_behind_the_eye_renders_its_visible_part() {
+    let cam = camera(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 60.0, 0.5, 50.0);
+    // the apex is behind the camera (z > 0); a divide by w there would
+    // fold the triangle through infinity
+    let p = [DVec3::new(-2.0, -1.0, -3.0), DVec3::new(2.0, -1.2, -3.5), DVec3::new(0.3, 1.0, 2.0)];
+    let uv = [Vec2::new(0.1, 0.1), Vec2::new(0.9, 0.15), Vec2::new(0.5, 0.9)];
+    let n = check_against_ray_cast(p, uv, cam, 160, 120);
+    assert!(n > 3000, "{n}");
+}
+
+#[test]
+fn texture_coordinates_are_perspective_correct_at_a_grazing_angle() {
+    // a long floor seen almost edge-on: affine interpolation would be off by
+    // tens of texels here
+    let cam = camera(DVec3::new(0.0, 0.3, 0.0), DVec3::new(0.0, 0.0, -10.0), 50.0, 0.1, 100.0);
+    let p = [DVec3::new(-3.0, 0.0, -0.5), DVec3::new(3.0, 0.0, -0.5), DVec3::new(0.0, 0.0, -60.0)];
+    let uv = [Vec2::new(0.05, 0.05), Vec2::new(0.95, 0.05), Vec2::new(0.5, 0.95)];
+    let n = check_against_ray_cast(p, uv, cam, 200, 100);
+    assert!(n > 1500, "{n}");
+}
+
+#[test]
+fn depth_order_does_not_depend_on_draw_order() {
+    let cam = camera(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, 45.0, 0.1, 10.0);
+    // two triangles that pierce each other
+    let a = [Vec3::new(-1.0, -0.8, -0.5), Vec3::new(1.0, -0.6, 0.5), Vec3::new(0.0, 0.9, 0.0)];
+    let b = [Vec3::new(-1.0, 0.7, 0.6), Vec3::new(1.1, 0.5, -0.6), Vec3::new(0.1, -0.9, 0.05)];
+    let tri = |p: [Vec3; 3]| Mesh {
+        positions: p.to_vec(),
+        normals: vec![Vec3::Z; 3],
+        texcoords: vec![],
+        triangles: vec![[0, 1, 2]],
+    };
+    let red = object(tri(a), flat(Vec3::new(1.0, 0.0, 0.0)));
+    let blue = object(tri(b), flat(Vec3::new(0.0, 0.0, 1.0)));
+    let light = vec![white_light(Vec3::Z)];
+    let ab = render(&scene(160, 120, cam, vec![red.clone(), blue.clone()], light.clone()), &RenderOptions::default());
+    let ba = render(&scene(160, 120, cam, vec![blue, red], light), &RenderOptions::default());
+    assert_eq!(ab, ba);
+    let reds = ab.rgb.chunks(3).filter(|p| p == &[255, 0, 0]).count();
+    let blues = ab.rgb.chunks(3).filter(|p| p == &[0, 0, 255]).count();
+    assert!(reds > 500 && blues > 500, "both must show: {reds} red, {blues} blue");
+}
