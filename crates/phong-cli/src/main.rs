@@ -106,18 +106,10 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render {
-            input,
-            out,
-            common,
-            terms,
-        } => {
+        Command::Render { input, out, common, terms } => {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
-            let options = RenderOptions {
-                terms,
-                filter: common.filter(),
-            };
+            let options = RenderOptions { terms, filter: common.filter() };
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
@@ -140,10 +132,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { out, common } => {
             let (w, h) = common.size(1280, 720)?;
             let scene = phong::demo::scene(w, h);
-            let options = RenderOptions {
-                filter: common.filter(),
-                ..Default::default()
-            };
+            let options = RenderOptions { filter: common.filter(), ..Default::default() };
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
@@ -152,10 +141,7 @@ fn run(cli: Cli) -> Result<()> {
                 bail!("--frames 0: expected at least 1 frame");
             }
             let scene = load(&input, &common)?;
-            let options = RenderOptions {
-                filter: common.filter(),
-                ..Default::default()
-            };
+            let options = RenderOptions { filter: common.filter(), ..Default::default() };
             let threads = common.threads.unwrap_or_else(default_threads);
             let mut times = with_threads(Some(threads), || {
                 let mut renderer = Renderer::default();
@@ -227,10 +213,7 @@ fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -
     if n == 0 {
         bail!("--threads 0: expected at least 1 thread");
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .context("cannot start the worker threads")?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().context("cannot start the worker threads")?;
     Ok(pool.install(f))
 }
 

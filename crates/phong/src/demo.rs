@@ -67,7 +67,7 @@ pub fn checker(size: u32, n: u32, a: [u8; 3], b: [u8; 3]) -> Texture {
     let mut rgba = Vec::with_capacity((size * size * 4) as usize);
     for y in 0..size {
         for x in 0..size {
-            let c = if (x * n / size + y * n / size) % 2 == 0 { a } else { b };
+            let c = if (x * n / size + y * n / size).is_multiple_of(2) { a } else { b };
             rgba.extend_from_slice(&[c[0], c[1], c[2], 255]);
         }
     }
@@ -100,11 +100,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         texture: Some(Arc::new(checker(64, 2, [40, 90, 200], [200, 210, 230]))),
     };
     Scene {
-        output: Output {
-            width,
-            height,
-            background: Vec3::new(0.08, 0.08, 0.1),
-        },
+        output: Output { width, height, background: Vec3::new(0.08, 0.08, 0.1) },
         camera: Camera {
             eye: DVec3::new(0.0, 1.1, 5.2),
             target: DVec3::new(0.0, -0.05, 0.0),

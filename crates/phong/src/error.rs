@@ -22,30 +22,17 @@ pub enum Error {
 
 impl Error {
     pub fn input(path: &Path, message: impl fmt::Display) -> Error {
-        Error::Input {
-            path: path.to_owned(),
-            line: None,
-            message: message.to_string(),
-        }
+        Error::Input { path: path.to_owned(), line: None, message: message.to_string() }
     }
 
     pub fn at_line(path: &Path, line: usize, message: impl fmt::Display) -> Error {
-        Error::Input {
-            path: path.to_owned(),
-            line: Some(line),
-            message: message.to_string(),
-        }
+        Error::Input { path: path.to_owned(), line: Some(line), message: message.to_string() }
     }
 }
 
 fn one_line(path: &Path, line: Option<usize>, message: &str) -> String {
     // Messages from other crates can span lines; an error here is one line.
-    let message: String = message
-        .split('\n')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ");
+    let message: String = message.split('\n').map(str::trim).filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
     match line {
         Some(l) => format!("{}:{}: {}", path.display(), l, message),
         None => format!("{}: {}", path.display(), message),

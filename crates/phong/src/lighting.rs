@@ -61,12 +61,7 @@ impl Light {
     /// `normalize(lightDir)` does. `None` for a zero or non-finite direction.
     pub fn directional(direction: Vec3, diffuse: Vec3, specular: Vec3, ambient: Vec3) -> Option<Light> {
         let direction = direction.try_normalize()?;
-        Some(Light {
-            direction,
-            diffuse,
-            specular,
-            ambient,
-        })
+        Some(Light { direction, diffuse, specular, ambient })
     }
 }
 
@@ -82,18 +77,8 @@ pub struct Terms {
 
 impl Terms {
     /// All four terms: the Phong model itself, figure (e).
-    pub const ALL: Terms = Terms {
-        diffuse: true,
-        specular: true,
-        ambient: true,
-        emissive: true,
-    };
-    pub const NONE: Terms = Terms {
-        diffuse: false,
-        specular: false,
-        ambient: false,
-        emissive: false,
-    };
+    pub const ALL: Terms = Terms { diffuse: true, specular: true, ambient: true, emissive: true };
+    pub const NONE: Terms = Terms { diffuse: false, specular: false, ambient: false, emissive: false };
     /// The names, in the chapter's order.
     pub const NAMES: [&'static str; 4] = ["diffuse", "specular", "ambient", "emissive"];
 

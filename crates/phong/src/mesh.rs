@@ -59,11 +59,8 @@ impl Mesh {
 pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut sum = vec![glam::DVec3::ZERO; positions.len()];
     for &[a, b, c] in triangles {
-        let (pa, pb, pc) = (
-            positions[a as usize].as_dvec3(),
-            positions[b as usize].as_dvec3(),
-            positions[c as usize].as_dvec3(),
-        );
+        let (pa, pb, pc) =
+            (positions[a as usize].as_dvec3(), positions[b as usize].as_dvec3(), positions[c as usize].as_dvec3());
         let face = (pb - pa).cross(pc - pa);
         for i in [a, b, c] {
             sum[i as usize] += face;

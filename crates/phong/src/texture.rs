@@ -44,11 +44,7 @@ impl Texture {
 
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
-        Texture {
-            width: 1,
-            height: 1,
-            texels: vec![[rgb[0], rgb[1], rgb[2], 255]],
-        }
+        Texture { width: 1, height: 1, texels: vec![[rgb[0], rgb[1], rgb[2], 255]] }
     }
 
     pub fn width(&self) -> u32 {

@@ -47,7 +47,9 @@ fn every_pixel_matches_the_formula_in_f64() {
             let r = 2.0 * n * n.dot(l) - l;
             let md = material.diffuse.as_dvec3();
             let want = n.dot(l).max(0.0) * light.diffuse.as_dvec3() * md
-                + r.dot(v).max(0.0).powf(material.shininess as f64) * light.specular.as_dvec3() * material.specular.as_dvec3()
+                + r.dot(v).max(0.0).powf(material.shininess as f64)
+                    * light.specular.as_dvec3()
+                    * material.specular.as_dvec3()
                 + light.ambient.as_dvec3() * material.ambient.as_dvec3()
                 + material.emissive.as_dvec3();
             let got = fb.pixel(x, y);
@@ -64,6 +66,6 @@ fn every_pixel_matches_the_formula_in_f64() {
     assert!(compared > 15000, "{compared} pixels compared");
     // 0.5 of the error is the 8-bit rounding; the rest, the tessellation
     // (interpolated normals of a 200×400 sphere) and f32 arithmetic.
-    assert!(worst <= 2.0, "worst error {worst:.2}/255");
-    assert!(rms <= 0.6, "rms error {rms:.3}/255");
+    assert!(worst <= 1.0, "worst error {worst:.2}/255");
+    assert!(rms <= 0.4, "rms error {rms:.3}/255");
 }

@@ -168,10 +168,7 @@ fn check_against_ray_cast(p: [DVec3; 3], uv: [Vec2; 3], cam: phong::scene::Camer
     let mut obj = object(mesh, phong::Material::default());
     obj.texture = Some(gradient());
     let scene = scene(w, h, cam, vec![obj], vec![white_light(Vec3::Z)]);
-    let options = RenderOptions {
-        terms: Terms::only("diffuse").unwrap(),
-        filter: Filter::Bilinear,
-    };
+    let options = RenderOptions { terms: Terms::only("diffuse").unwrap(), filter: Filter::Bilinear };
     let fb = render(&scene, &options);
     let (mut covered, mut coverage_mismatch, mut worst) = (0, 0, 0.0f64);
     for y in 0..h {

@@ -50,7 +50,10 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
         }
     }
     if parts.is_empty() {
-        return Err(Error::input(path, "no triangles in the default scene: expected a mesh node with triangle primitives"));
+        return Err(Error::input(
+            path,
+            "no triangles in the default scene: expected a mesh node with triangle primitives",
+        ));
     }
     Ok(parts)
 }
@@ -121,9 +124,8 @@ fn primitive(
             match textures.get(&key) {
                 Some(t) => Some(t.clone()),
                 None => {
-                    let data = images
-                        .get(index)
-                        .ok_or_else(|| Error::input(path, format!("image {index} is missing")))?;
+                    let data =
+                        images.get(index).ok_or_else(|| Error::input(path, format!("image {index} is missing")))?;
                     let t = Arc::new(image_texture(path, data, factor)?);
                     textures.insert(key, t.clone());
                     Some(t)
@@ -132,12 +134,7 @@ fn primitive(
         }
     };
     Ok(Some(Part {
-        mesh: Mesh {
-            positions,
-            normals,
-            texcoords,
-            triangles,
-        },
+        mesh: Mesh { positions, normals, texcoords, triangles },
         base_colour: Some(BaseColour { factor, texture }),
     }))
 }
@@ -186,9 +183,8 @@ fn image_texture(path: &Path, data: &gltf::image::Data, factor: Vec3) -> Result<
         Format::R32G32B32A32FLOAT => channels(4, 4)?,
     };
     let f = [factor.x, factor.y, factor.z, 1.0];
-    let rgba: Vec<u8> = texels
-        .iter()
-        .flat_map(|c| (0..4).map(move |k| ((c[k] * f[k]).clamp(0.0, 1.0) * 255.0 + 0.5) as u8))
-        .collect();
-    Texture::from_rgba8_top_down(data.width, data.height, &rgba).ok_or_else(|| Error::input(path, "an image has no pixels"))
+    let rgba: Vec<u8> =
+        texels.iter().flat_map(|c| (0..4).map(move |k| ((c[k] * f[k]).clamp(0.0, 1.0) * 255.0 + 0.5) as u8)).collect();
+    Texture::from_rgba8_top_down(data.width, data.height, &rgba)
+        .ok_or_else(|| Error::input(path, "an image has no pixels"))
 }

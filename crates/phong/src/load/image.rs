@@ -21,9 +21,7 @@ pub fn load(path: &Path) -> Result<Texture> {
         Some(image::ImageFormat::Png) | Some(image::ImageFormat::Jpeg) => {}
         _ => return Err(Error::input(path, "not a PNG or JPEG image: expected a PNG or JPEG texture")),
     }
-    let (w, h) = reader
-        .into_dimensions()
-        .map_err(|e| Error::input(path, format!("broken image header: {e}")))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| Error::input(path, format!("broken image header: {e}")))?;
     if w > MAX_TEXTURE_SIZE || h > MAX_TEXTURE_SIZE {
         return Err(Error::input(
             path,

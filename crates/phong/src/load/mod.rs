@@ -131,12 +131,7 @@ pub fn scene(path: &Path) -> Result<Scene> {
         };
         objects_out.extend(objects(&meshes[&ob.mesh], ob.material, ob.diffuse_given, tex.as_ref(), ob.world));
     }
-    Ok(Scene {
-        output: desc.output,
-        camera: desc.camera,
-        objects: objects_out,
-        lights: desc.lights,
-    })
+    Ok(Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights })
 }
 
 /// A scene around a mesh file alone: the default material, the camera framed

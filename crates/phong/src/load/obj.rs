@@ -19,12 +19,7 @@ use crate::mesh::{smooth_normals, Mesh};
 pub fn load(path: &Path) -> Result<Mesh> {
     let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read the mesh: {e}")))?;
     let mut reader = LineCounter::new(BufReader::new(file));
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
-    };
+    let options = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));
     let models = match result {
         Ok((models, _materials)) => models,
@@ -158,11 +153,7 @@ struct LineCounter<R> {
 
 impl<R: BufRead> LineCounter<R> {
     fn new(inner: R) -> Self {
-        LineCounter {
-            inner,
-            newlines: 0,
-            at_line_start: true,
-        }
+        LineCounter { inner, newlines: 0, at_line_start: true }
     }
 
     /// The 1-based number of the last line read (tobj reads a whole line,

@@ -23,18 +23,14 @@ pub fn load(path: &Path) -> Result<Mesh> {
         .read_ply(&mut reader)
         .map_err(|e| Error::input(path, format!("malformed PLY: {e}")))?;
     let bad = |m: String| Error::input(path, m);
-    let vertices = ply
-        .payload
-        .get("vertex")
-        .ok_or_else(|| bad("no `vertex` element: expected vertices with x, y, z".into()))?;
+    let vertices =
+        ply.payload.get("vertex").ok_or_else(|| bad("no `vertex` element: expected vertices with x, y, z".into()))?;
     let scalar = |e: &DefaultElement, k: &str| e.get(k).and_then(Property::to_f32_lossy);
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     let mut texcoords = Vec::new();
     let uv_keys = [("s", "t"), ("u", "v"), ("texture_u", "texture_v")];
-    let uv_key = vertices
-        .first()
-        .and_then(|v| uv_keys.iter().find(|(u, w)| v.contains_key(*u) && v.contains_key(*w)));
+    let uv_key = vertices.first().and_then(|v| uv_keys.iter().find(|(u, w)| v.contains_key(*u) && v.contains_key(*w)));
     let has_normals = vertices.first().is_some_and(|v| ["nx", "ny", "nz"].iter().all(|k| v.contains_key(*k)));
     for (i, v) in vertices.iter().enumerate() {
         let get = |k: &str| scalar(v, k).ok_or_else(|| bad(format!("vertex {i}: no number `{k}`: expected x, y, z")));
@@ -46,10 +42,8 @@ pub fn load(path: &Path) -> Result<Mesh> {
             texcoords.push(Vec2::new(get(u)?, get(w)?));
         }
     }
-    let faces = ply
-        .payload
-        .get("face")
-        .ok_or_else(|| bad("no `face` element: expected faces with vertex_indices".into()))?;
+    let faces =
+        ply.payload.get("face").ok_or_else(|| bad("no `face` element: expected faces with vertex_indices".into()))?;
     let mut triangles = Vec::with_capacity(faces.len());
     for (i, f) in faces.iter().enumerate() {
         let list = f
@@ -78,10 +72,5 @@ pub fn load(path: &Path) -> Result<Mesh> {
     if !has_normals {
         normals = smooth_normals(&positions, &triangles);
     }
-    Ok(Mesh {
-        positions,
-        normals,
-        texcoords,
-        triangles,
-    })
+    Ok(Mesh { positions, normals, texcoords, triangles })
 }

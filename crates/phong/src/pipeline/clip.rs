@@ -51,8 +51,8 @@ impl ClipPlanes {
     fn outcode(&self, p: Vec4) -> u32 {
         let mut code = 0;
         for (i, plane) in self.planes.iter().enumerate() {
-            // `!(d >= 0)` so that NaN counts as outside
-            if !(plane.dot(p) >= 0.0) {
+            // NaN compares as neither, and counts as outside
+            if plane.dot(p).partial_cmp(&0.0).is_none_or(|o| o.is_lt()) {
                 code |= 1 << i;
             }
         }
@@ -69,10 +69,7 @@ pub struct Polygon {
 
 impl Default for Polygon {
     fn default() -> Self {
-        Polygon {
-            vertices: [ClipVertex::default(); Polygon::MAX],
-            len: 0,
-        }
+        Polygon { vertices: [ClipVertex::default(); Polygon::MAX], len: 0 }
     }
 }
 
@@ -128,11 +125,7 @@ pub fn clip_triangle(tri: &[ClipVertex; 3], planes: &ClipPlanes, out: &mut Polyg
                 // The crossing, always computed from the inside vertex so
                 // that a shared edge is cut at the same point in both
                 // triangles.
-                let v = if da >= 0.0 {
-                    a.lerp(b, da / (da - db))
-                } else {
-                    b.lerp(a, db / (db - da))
-                };
+                let v = if da >= 0.0 { a.lerp(b, da / (da - db)) } else { b.lerp(a, db / (db - da)) };
                 out.push(v);
             }
         }
@@ -149,10 +142,7 @@ mod tests {
     use super::*;
 
     fn v(x: f32, y: f32, z: f32, w: f32) -> ClipVertex {
-        ClipVertex {
-            position: Vec4::new(x, y, z, w),
-            ..Default::default()
-        }
+        ClipVertex { position: Vec4::new(x, y, z, w), ..Default::default() }
     }
 
     #[test]

@@ -122,37 +122,34 @@ impl Renderer {
             .collect();
         let triangles = &self.triangles;
         let bins = &self.bins;
-        fb.rgb
-            .par_chunks_mut(width * 3 * TILE)
-            .enumerate()
-            .for_each(|(ty, band)| {
-                let mut vis = TileVisibility::new();
-                for tx in 0..bins.tiles_x {
-                    let ids = bins.tile(tx, ty);
-                    if ids.is_empty() {
-                        continue; // already the clear colour
-                    }
-                    let (ox, oy) = (tx * TILE, ty * TILE);
-                    vis.clear();
-                    raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
-                    let tile_w = TILE.min(width - ox);
-                    let tile_h = TILE.min(height - oy);
-                    for y in 0..tile_h {
-                        for x in 0..tile_w {
-                            let id = vis.triangle[y * TILE + x];
-                            if id == NO_TRIANGLE {
-                                continue;
-                            }
-                            let t = &triangles[id as usize];
-                            let e = t.edges_at((ox + x) as i32, (oy + y) as i32);
-                            let varyings = t.interpolate(t.barycentrics(e));
-                            let colour = fragment::shade_fragment(&uniforms[t.object as usize], &varyings);
-                            let k = (y * width + ox + x) * 3;
-                            band[k..k + 3].copy_from_slice(&to_rgb8(colour));
+        fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
+            let mut vis = TileVisibility::new();
+            for tx in 0..bins.tiles_x {
+                let ids = bins.tile(tx, ty);
+                if ids.is_empty() {
+                    continue; // already the clear colour
+                }
+                let (ox, oy) = (tx * TILE, ty * TILE);
+                vis.clear();
+                raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
+                let tile_w = TILE.min(width - ox);
+                let tile_h = TILE.min(height - oy);
+                for y in 0..tile_h {
+                    for x in 0..tile_w {
+                        let id = vis.triangle[y * TILE + x];
+                        if id == NO_TRIANGLE {
+                            continue;
                         }
+                        let t = &triangles[id as usize];
+                        let e = t.edges_at((ox + x) as i32, (oy + y) as i32);
+                        let varyings = t.interpolate(t.barycentrics(e));
+                        let colour = fragment::shade_fragment(&uniforms[t.object as usize], &varyings);
+                        let k = (y * width + ox + x) * 3;
+                        band[k..k + 3].copy_from_slice(&to_rgb8(colour));
                     }
                 }
-            });
+            }
+        });
         fb
     }
 }

@@ -111,13 +111,7 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
     let xw = (xn + 1.0) * (width as f32 * 0.5);
     let yw = (1.0 - yn) * (height as f32 * 0.5);
     let snap = |c: f32| (c.clamp(-MAX_COORD, MAX_COORD) * ONE as f32).round_ties_even() as i64;
-    WindowVertex {
-        x: snap(xw),
-        y: snap(yw),
-        z: (zn * 0.5 + 0.5).clamp(0.0, 1.0),
-        inv_w,
-        varyings: v.varyings * inv_w,
-    }
+    WindowVertex { x: snap(xw), y: snap(yw), z: (zn * 0.5 + 0.5).clamp(0.0, 1.0), inv_w, varyings: v.varyings * inv_w }
 }
 
 /// Triangle setup for the polygon `poly` (a triangle, or what clipping left
@@ -254,10 +248,7 @@ pub struct TileVisibility {
 
 impl TileVisibility {
     pub fn new() -> Box<TileVisibility> {
-        Box::new(TileVisibility {
-            depth: [1.0; TILE * TILE],
-            triangle: [NO_TRIANGLE; TILE * TILE],
-        })
+        Box::new(TileVisibility { depth: [1.0; TILE * TILE], triangle: [NO_TRIANGLE; TILE * TILE] })
     }
 
     /// Clears to depth 1.0 (glClearDepth's default) and no triangle.
@@ -272,7 +263,13 @@ impl TileVisibility {
 /// covered pixel: `k` its index in the tile (row-major, `TILE` wide), `id`
 /// the triangle, `z` its window depth there.
 #[inline]
-pub fn rasterize_tile<F: FnMut(usize, u32, f32)>(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, mut fragment: F) {
+pub fn rasterize_tile<F: FnMut(usize, u32, f32)>(
+    triangles: &[Triangle],
+    ids: &[u32],
+    ox: i32,
+    oy: i32,
+    mut fragment: F,
+) {
     let tile_x1 = ox + TILE as i32 - 1;
     let tile_y1 = oy + TILE as i32 - 1;
     for &id in ids {
@@ -298,8 +295,8 @@ pub fn rasterize_tile<F: FnMut(usize, u32, f32)>(triangles: &[Triangle], ids: &[
                 e[1] += step[1];
                 e[2] += step[2];
             }
-            for i in 0..3 {
-                row[i] += t.b[i] * ONE;
+            for (r, b) in row.iter_mut().zip(t.b) {
+                *r += b * ONE;
             }
         }
     }

@@ -35,11 +35,7 @@ impl Add for Varyings {
     type Output = Varyings;
     #[inline]
     fn add(self, o: Varyings) -> Varyings {
-        Varyings {
-            normal: self.normal + o.normal,
-            view: self.view + o.view,
-            uv: self.uv + o.uv,
-        }
+        Varyings { normal: self.normal + o.normal, view: self.view + o.view, uv: self.uv + o.uv }
     }
 }
 
@@ -47,11 +43,7 @@ impl Mul<f32> for Varyings {
     type Output = Varyings;
     #[inline]
     fn mul(self, k: f32) -> Varyings {
-        Varyings {
-            normal: self.normal * k,
-            view: self.view * k,
-            uv: self.uv * k,
-        }
+        Varyings { normal: self.normal * k, view: self.view * k, uv: self.uv * k }
     }
 }
 
@@ -68,10 +60,7 @@ impl ClipVertex {
     /// component linear in clip space.
     #[inline]
     pub fn lerp(&self, o: &ClipVertex, t: f32) -> ClipVertex {
-        ClipVertex {
-            position: self.position.lerp(o.position, t),
-            varyings: self.varyings * (1.0 - t) + o.varyings * t,
-        }
+        ClipVertex { position: self.position.lerp(o.position, t), varyings: self.varyings * (1.0 - t) + o.varyings * t }
     }
 }
 
@@ -93,11 +82,7 @@ impl Uniforms {
         let m3 = DMat3::from_mat4(world);
         // A singular world matrix (a zero scale) has no inverse; its
         // normals are then undefined, and zero is the defined answer.
-        let normal_matrix = if m3.determinant().abs() > 0.0 {
-            m3.inverse().transpose()
-        } else {
-            DMat3::ZERO
-        };
+        let normal_matrix = if m3.determinant().abs() > 0.0 { m3.inverse().transpose() } else { DMat3::ZERO };
         Uniforms {
             world: world.as_mat4(),
             normal_matrix: normal_matrix.as_mat3(),

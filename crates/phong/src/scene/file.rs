@@ -112,11 +112,7 @@ pub fn read(path: &Path) -> Result<SceneDesc> {
 pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
     let table: SceneTable = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        Error::Input {
-            path: path.to_owned(),
-            line,
-            message: e.message().to_string(),
-        }
+        Error::Input { path: path.to_owned(), line, message: e.message().to_string() }
     })?;
     let base = path.parent().unwrap_or(Path::new(""));
     let bad = |key: &str, message: String| Error::input(path, format!("{key}: {message}"));
@@ -154,16 +150,12 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
         return Err(bad("[camera] target", "equals eye: expected a point the camera looks at".into()));
     }
     if up.length() == 0.0 || forward.normalize().cross(up.normalize()).length() < 1e-9 {
-        return Err(bad("[camera] up", "is zero or parallel to the view direction: expected a vector across it".into()));
+        return Err(bad(
+            "[camera] up",
+            "is zero or parallel to the view direction: expected a vector across it".into(),
+        ));
     }
-    let camera = Camera {
-        eye,
-        target,
-        up,
-        fov_y_deg,
-        near,
-        far,
-    };
+    let camera = Camera { eye, target, up, fov_y_deg, near, far };
 
     if table.object.is_empty() {
         return Err(Error::input(path, "no [[object]]: expected one or more"));
@@ -204,7 +196,13 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
         match l.kind.as_deref().unwrap_or("directional") {
             "directional" => {}
             "point" | "spot" => {
-                return Err(bad(&key("kind"), format!("\"{}\" lights are not supported yet: expected \"directional\"", l.kind.unwrap_or_default())))
+                return Err(bad(
+                    &key("kind"),
+                    format!(
+                        "\"{}\" lights are not supported yet: expected \"directional\"",
+                        l.kind.unwrap_or_default()
+                    ),
+                ))
             }
             other => return Err(bad(&key("kind"), format!("unknown kind \"{other}\": expected \"directional\""))),
         }
@@ -218,12 +216,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
         .ok_or_else(|| bad(&key("direction"), "is zero: expected the direction toward the light".into()))?;
         lights.push(light);
     }
-    Ok(SceneDesc {
-        output,
-        camera,
-        objects,
-        lights,
-    })
+    Ok(SceneDesc { output, camera, objects, lights })
 }
 
 type Bad<'a> = dyn Fn(&str, String) -> Error + 'a;
@@ -290,7 +283,8 @@ mod tests {
         assert!(e.starts_with("s.toml:6: unknown field `widht`"), "{e}");
         let e = parse(&format!("{MINIMAL}[output]\nwidth = 0\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert_eq!(e, "s.toml: [output] width: 0 is out of range: expected 1 ..= 16384");
-        let e = parse(&format!("{MINIMAL}[camera]\nnear = 2.0\nfar = 1.0\n"), Path::new("s.toml")).unwrap_err().to_string();
+        let e =
+            parse(&format!("{MINIMAL}[camera]\nnear = 2.0\nfar = 1.0\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("expected 0 < near < far"), "{e}");
         let e = parse("[[light]]\ndirection = [0, 0, 1]\n", Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("no [[object]]"), "{e}");
@@ -304,7 +298,9 @@ mod tests {
 
     #[test]
     fn transform_order_is_t_rz_ry_rx_s() {
-        let text = format!("{MINIMAL}[object.transform]\ntranslate = [1, 0, 0]\nrotate_deg = [90, 0, 90]\nscale = [2, 2, 2]\n");
+        let text = format!(
+            "{MINIMAL}[object.transform]\ntranslate = [1, 0, 0]\nrotate_deg = [90, 0, 90]\nscale = [2, 2, 2]\n"
+        );
         let text = text.replace("[[light]]\ndirection = [0, 0, 2]\n", "") + "[[light]]\ndirection = [0, 0, 2]\n";
         let s = parse(&text, Path::new("s.toml")).unwrap();
         // (0, 1, 0): scale → (0,2,0); Rx 90° → (0,0,2); Ry 0; Rz 90° → (0,0,2); T → (1,0,2)

@@ -105,11 +105,7 @@ impl Scene {
         let eye = centre + dir * distance;
         let light = (0.5 * right + 0.6 * up + 0.6 * dir).normalize().as_vec3();
         Scene {
-            output: Output {
-                width,
-                height,
-                background: Vec3::splat(0.1),
-            },
+            output: Output { width, height, background: Vec3::splat(0.1) },
             camera: Camera {
                 eye,
                 target: centre,

@@ -9,47 +9,20 @@ use phong::scene::{Camera, Object, Output};
 use phong::{Light, Material, Mesh, Scene};
 
 pub fn camera(eye: DVec3, target: DVec3, fov_y_deg: f64, near: f64, far: f64) -> Camera {
-    Camera {
-        eye,
-        target,
-        up: DVec3::Y,
-        fov_y_deg,
-        near,
-        far,
-    }
+    Camera { eye, target, up: DVec3::Y, fov_y_deg, near, far }
 }
 
 pub fn scene(width: u32, height: u32, camera: Camera, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
-    Scene {
-        output: Output {
-            width,
-            height,
-            background: Vec3::ZERO,
-        },
-        camera,
-        objects,
-        lights,
-    }
+    Scene { output: Output { width, height, background: Vec3::ZERO }, camera, objects, lights }
 }
 
 pub fn object(mesh: Mesh, material: Material) -> Object {
-    Object {
-        mesh: Arc::new(mesh),
-        world: DMat4::IDENTITY,
-        material,
-        texture: None,
-    }
+    Object { mesh: Arc::new(mesh), world: DMat4::IDENTITY, material, texture: None }
 }
 
 /// A material that shows only m_e: flat colour, for coverage tests.
 pub fn flat(colour: Vec3) -> Material {
-    Material {
-        diffuse: Vec3::ZERO,
-        specular: Vec3::ZERO,
-        ambient: Vec3::ZERO,
-        emissive: colour,
-        shininess: 1.0,
-    }
+    Material { diffuse: Vec3::ZERO, specular: Vec3::ZERO, ambient: Vec3::ZERO, emissive: colour, shininess: 1.0 }
 }
 
 pub fn white_light(direction: Vec3) -> Light {

@@ -1,0 +1,202 @@
+//! The `phong` program end to end: each command, and the documented error
+//! for each kind of bad input, with no output file after a failure.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn phong(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phong")).args(args).output().expect("runs")
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    let be = |o: usize| u32::from_be_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
+    (be(16), be(20))
+}
+
+const TETRA: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+
+/// A scene file with one tetrahedron; `extra` is appended.
+fn scene_dir(name: &str, extra: &str) -> PathBuf {
+    let d = dir(name);
+    std::fs::write(d.join("t.obj"), TETRA).unwrap();
+    let scene = format!(
+        "[output]\nwidth = 64\nheight = 48\n[camera]\neye = [2, 1.5, 2.5]\ntarget = [0.3, 0.3, 0.3]\n\
+         [[object]]\nmesh = \"t.obj\"\n[[light]]\ndirection = [1, 1, 1]\n{extra}"
+    );
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    d
+}
+
+#[test]
+fn demo_renders_without_any_file() {
+    let d = dir("demo");
+    let out = d.join("demo.png");
+    let r = phong(&["demo", "-o", s(&out), "--width", "160", "--height", "90"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(png_size(&out), (160, 90));
+}
+
+#[test]
+fn render_a_scene_and_override_its_size() {
+    let d = scene_dir("render", "");
+    let out = d.join("o.png");
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&out), "--threads", "1"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(png_size(&out), (64, 48));
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&out), "--width", "30", "--height", "20"]);
+    assert!(r.status.success());
+    assert_eq!(png_size(&out), (30, 20));
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&out), "--terms", "specular,emissive"]);
+    assert!(r.status.success());
+}
+
+#[test]
+fn the_output_does_not_depend_on_the_thread_count() {
+    let d = scene_dir("threads", "");
+    let (a, b) = (d.join("a.png"), d.join("b.png"));
+    for (out, t) in [(&a, "1"), (&b, "2")] {
+        let r = phong(&["render", s(&d.join("s.toml")), "-o", s(out), "--threads", t]);
+        assert!(r.status.success());
+    }
+    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+}
+
+#[test]
+fn render_a_mesh_alone() {
+    let d = dir("mesh");
+    std::fs::write(d.join("t.obj"), TETRA).unwrap();
+    let out = d.join("m.png");
+    let r = phong(&["render", s(&d.join("t.obj")), "-o", s(&out), "--width", "80", "--height", "60"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(png_size(&out), (80, 60));
+}
+
+#[test]
+fn terms_makes_a_five_panel_sheet() {
+    let d = scene_dir("terms", "");
+    let out = d.join("sheet.png");
+    let r = phong(&["terms", s(&d.join("s.toml")), "-o", s(&out)]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (w, h) = png_size(&out);
+    assert_eq!(w, 5 * 64);
+    assert!(h > 48, "a label strip below the panels");
+}
+
+#[test]
+fn bench_prints_one_line_like_the_oracle() {
+    let d = scene_dir("bench", "");
+    let r = phong(&["bench", s(&d.join("s.toml")), "--frames", "3", "--threads", "2"]);
+    assert!(r.status.success());
+    let line = String::from_utf8(r.stdout).unwrap();
+    assert_eq!(line.lines().count(), 1);
+    assert!(line.starts_with("ms_per_frame median="), "{line}");
+    assert!(line.trim_end().ends_with("frames=3 threads=2"), "{line}");
+}
+
+/// Runs `render` on a bad input: exit status 1, one line on stderr naming
+/// `names` and saying `says`, and no output file.
+fn refused(d: &Path, input: &Path, names: &str, says: &str) {
+    let out = d.join("never.png");
+    let r = phong(&["render", s(input), "-o", s(&out)]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(names) && err.contains(says), "want `{names}` and `{says}` in: {err}");
+    assert!(!out.exists(), "no output after a failure");
+    let leftovers: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn bad_scene_files_are_refused() {
+    let cases = [
+        (
+            "unknown_key",
+            "[[light]]\ndirection = [0, 1, 0]\ncolour = [1, 1, 1]\n",
+            "s.toml:13:",
+            "unknown field `colour`",
+        ),
+        ("wrong_type", "[[light]]\ndirection = \"up\"\n", "s.toml:12:", "invalid type"),
+        ("out_of_range", "[[light]]\ndirection = [0, 0, 0]\n", "[[light]] #2 direction", "is zero"),
+        ("bad_kind", "[[light]]\nkind = \"area\"\ndirection = [0, 1, 0]\n", "[[light]] #2 kind", "unknown kind"),
+        (
+            "missing_texture",
+            "[[object]]\nmesh = \"t.obj\"\ndiffuse_texture = \"nope.png\"\n",
+            "nope.png",
+            "cannot read the texture",
+        ),
+        ("missing_mesh", "[[object]]\nmesh = \"nope.obj\"\n", "nope.obj", "cannot read the mesh"),
+    ];
+    for (name, extra, names, says) in cases {
+        let d = scene_dir(name, extra);
+        refused(&d, &d.join("s.toml"), names, says);
+    }
+    // size out of range, via the file and via the flag
+    let d = scene_dir("size", "");
+    let text = std::fs::read_to_string(d.join("s.toml")).unwrap().replace("width = 64", "width = 20000");
+    std::fs::write(d.join("s.toml"), text).unwrap();
+    refused(&d, &d.join("s.toml"), "[output] width", "expected 1 ..= 16384");
+    let d = scene_dir("flag", "");
+    let out = d.join("never.png");
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&out), "--width", "0"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--width 0"));
+    assert!(!out.exists());
+    // not a scene at all
+    let d = dir("missing_scene");
+    refused(&d, &d.join("nothing.toml"), "nothing.toml", "cannot read the scene file");
+}
+
+#[test]
+fn bad_meshes_are_refused() {
+    let cases = [
+        ("malformed.obj", "v 0 0 0\nv 1 zero 0\n", "malformed.obj:2:", "malformed `v`"),
+        ("index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "index.obj:4:", "out of range"),
+        ("empty.obj", "# nothing\n", "empty.obj", "no triangles"),
+        ("broken.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 5\n", "broken.ply", "malformed PLY"),
+        ("mesh.fbx", "Kaydara", "mesh.fbx", "unknown mesh format"),
+    ];
+    for (name, text, names, says) in cases {
+        let d = dir(name);
+        std::fs::write(d.join(name), text).unwrap();
+        refused(&d, &d.join(name), names, says);
+    }
+}
+
+#[test]
+fn a_failed_render_leaves_an_existing_output_untouched() {
+    let d = scene_dir("untouched", "[[light]]\ndirection = [0, 0, 0]\n");
+    let out = d.join("keep.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&out)]);
+    assert_eq!(r.status.code(), Some(1));
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+}
+
+#[test]
+fn usage_errors_exit_with_status_2() {
+    let r = phong(&["render"]);
+    assert_eq!(r.status.code(), Some(2));
+    let d = scene_dir("terms_flag", "");
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&d.join("x.png")), "--terms", "glow"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("unknown term `glow`"));
+}

@@ -1,0 +1,246 @@
+//! The loaders: one mesh saved as OBJ, STL, PLY and glTF renders the same
+//! image; glTF node transforms apply; malformed files are refused with an
+//! error naming them, never a panic.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::*;
+use glam::{DVec3, Vec3};
+use phong::{load, render, RenderOptions};
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("loaders").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A bumpy height field: distinct positions, no normals, no texture
+/// coordinates, so every format gets the same smooth normals.
+fn bumps() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = 12;
+    let mut p = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (i as f32 / n as f32 * 2.0 - 1.0, j as f32 / n as f32 * 2.0 - 1.0);
+            p.push(Vec3::new(x, y, 0.3 * (3.0 * x).sin() * (2.0 * y).cos()));
+        }
+    }
+    let mut t = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = (j * (n + 1) + i) as u32;
+            let (b, c, d) = (a + 1, a + n as u32 + 2, a + n as u32 + 1);
+            t.push([a, b, c]);
+            t.push([a, c, d]);
+        }
+    }
+    (p, t)
+}
+
+fn write_obj(path: &Path, p: &[Vec3], t: &[[u32; 3]]) {
+    let mut s = String::from("# bumps\no bumps\n");
+    for v in p {
+        s += &format!("v {:?} {:?} {:?}\n", v.x, v.y, v.z);
+    }
+    for f in t {
+        s += &format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_binary_stl(path: &Path, p: &[Vec3], t: &[[u32; 3]]) {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&(t.len() as u32).to_le_bytes());
+    for f in t {
+        // facet normals deliberately wrong: they must be ignored
+        for x in [0.0f32, 0.0, -1.0] {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        for &i in f {
+            for x in p[i as usize].to_array() {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0, 0]);
+    }
+    std::fs::write(path, b).unwrap();
+}
+
+fn write_ply(path: &Path, p: &[Vec3], t: &[[u32; 3]]) {
+    let mut s = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        p.len(),
+        t.len()
+    );
+    for v in p {
+        s += &format!("{:?} {:?} {:?}\n", v.x, v.y, v.z);
+    }
+    for f in t {
+        s += &format!("3 {} {} {}\n", f[0], f[1], f[2]);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// A .gltf with its .bin: one mesh under `nodes` (a JSON list; node 0 is
+/// the root, the mesh node is the last).
+fn write_gltf(path: &Path, p: &[Vec3], t: &[[u32; 3]], nodes: &str) {
+    let mut bin = Vec::new();
+    for v in p {
+        for x in v.to_array() {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    let index_offset = bin.len();
+    for f in t {
+        for i in f {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    let bin_name = path.with_extension("bin");
+    std::fs::write(&bin_name, &bin).unwrap();
+    let (lo, hi) = p.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":{nodes},
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+"buffers":[{{"uri":"{}","byteLength":{}}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{index_offset}}},{{"buffer":0,"byteOffset":{index_offset},"byteLength":{}}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":{},"type":"VEC3","min":[{:?},{:?},{:?}],"max":[{:?},{:?},{:?}]}},
+{{"bufferView":1,"componentType":5125,"count":{},"type":"SCALAR"}}]}}"#,
+        bin_name.file_name().unwrap().to_str().unwrap(),
+        bin.len(),
+        bin.len() - index_offset,
+        p.len(),
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+        t.len() * 3
+    );
+    std::fs::write(path, json).unwrap();
+}
+
+fn render_file(path: &Path) -> phong::Framebuffer {
+    let file = load::mesh(path).unwrap_or_else(|e| panic!("{e}"));
+    let objects = file.parts.into_iter().map(|p| object(p.mesh, phong::Material::default())).collect();
+    let cam = camera(DVec3::new(0.5, -1.5, 3.0), DVec3::ZERO, 45.0, 0.5, 10.0);
+    render(&scene(160, 120, cam, objects, vec![white_light(Vec3::new(0.3, 0.5, 1.0))]), &RenderOptions::default())
+}
+
+#[test]
+fn the_same_mesh_in_every_format_renders_the_same_image() {
+    let d = dir("formats");
+    let (p, t) = bumps();
+    write_obj(&d.join("m.obj"), &p, &t);
+    write_binary_stl(&d.join("m.stl"), &p, &t);
+    write_ply(&d.join("m.ply"), &p, &t);
+    write_gltf(&d.join("m.gltf"), &p, &t, r#"[{"mesh":0}]"#);
+    let reference = render_file(&d.join("m.obj"));
+    let lit = reference.rgb.chunks(3).filter(|c| c != &[0, 0, 0]).count();
+    assert!(lit > 5000, "the mesh must be in view: {lit} pixels");
+    for f in ["m.stl", "m.ply", "m.gltf"] {
+        assert!(render_file(&d.join(f)) == reference, "{f} renders differently from m.obj");
+    }
+}
+
+#[test]
+fn gltf_node_transforms_are_applied_down_the_hierarchy() {
+    let d = dir("nodes");
+    let (p, t) = bumps();
+    // root scales by 2, its child translates by (1, 2, 3): p' = 2 (p + t)
+    write_gltf(&d.join("n.gltf"), &p, &t, r#"[{"scale":[2,2,2],"children":[1]},{"translation":[1,2,3],"mesh":0}]"#);
+    let file = load::mesh(&d.join("n.gltf")).unwrap();
+    let (lo, hi) = file.parts[0].mesh.bounds().unwrap();
+    let (plo, phi) = p.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let t = Vec3::new(1.0, 2.0, 3.0);
+    assert!((lo - 2.0 * (plo + t)).length() < 1e-5, "{lo} vs {}", 2.0 * (plo + t));
+    assert!((hi - 2.0 * (phi + t)).length() < 1e-5);
+}
+
+#[test]
+fn obj_corners_keep_their_own_normals_and_texture_coordinates() {
+    let d = dir("corners");
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvn 0 0 1\nvn 0 0 -1\nf 1/1/1 2/2/1 3/3/1\nf -3/-3/-1 -1/-1/-1 -2/-2/-1\n";
+    std::fs::write(d.join("c.obj"), obj).unwrap();
+    let m = load::mesh(&d.join("c.obj")).unwrap().parts.remove(0).mesh;
+    assert_eq!(m.triangles.len(), 2);
+    // vertices 2 and 3 are shared by both faces but with different normals:
+    // 3 + 3 distinct corners
+    assert_eq!(m.positions.len(), 6);
+    assert_eq!(m.texcoords.len(), 6);
+    assert_eq!(m.normals[m.triangles[1][0] as usize], Vec3::new(0.0, 0.0, -1.0));
+}
+
+/// Each malformed file gives an error that names the file, and no panic.
+#[test]
+fn malformed_files_are_refused_with_a_located_error() {
+    let d = dir("malformed");
+    let mut stl_truncated = vec![0u8; 80];
+    stl_truncated.extend_from_slice(&10u32.to_le_bytes());
+    stl_truncated.extend_from_slice(&[0u8; 60]);
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("short_v.obj", b"v 1 2\nf 1 1 1\n".to_vec(), "short_v.obj:1: malformed `v`"),
+        ("bad_f.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 x\n".to_vec(), "bad_f.obj:5: malformed `f`"),
+        (
+            "index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n".to_vec(),
+            "index.obj:5: face index 4 is out of range",
+        ),
+        ("zero.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n".to_vec(), "zero.obj:4: face index 0"),
+        ("empty.obj", b"v 0 0 0\n".to_vec(), "empty.obj: the mesh has no triangles"),
+        ("trunc.stl", stl_truncated, "trunc.stl: malformed STL"),
+        ("garbage.stl", b"solid x\nfacet nonsense\n".to_vec(), "garbage.stl: malformed STL"),
+        (
+            "noy.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n1\n".to_vec(),
+            "noy.ply: vertex 0: no number `y`",
+        ),
+        (
+            "index.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n".to_vec(),
+            "index.ply: face 0: vertex index 7 is out of range",
+        ),
+        ("header.ply", b"ply\nformat ascii 9\nend_header\n".to_vec(), "header.ply: malformed PLY"),
+        ("json.gltf", b"{ not json".to_vec(), "json.gltf: malformed glTF"),
+        ("bytes.glb", b"glTF\x02\x00\x00\x00garbage".to_vec(), "bytes.glb: malformed glTF"),
+        (
+            "nomesh.gltf",
+            br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{}]}"#.to_vec(),
+            "nomesh.gltf: no triangles",
+        ),
+        ("mesh.xyz", b"1 2 3".to_vec(), "mesh.xyz: unknown mesh format"),
+    ];
+    for (name, bytes, want) in cases {
+        let path = d.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let err = load::mesh(&path).expect_err(name).to_string();
+        assert!(err.contains(want), "{name}: got `{err}`, want `{want}`");
+        assert!(!err.contains('\n'), "{name}: one line, got `{err}`");
+    }
+    let missing = load::mesh(&d.join("missing.obj")).unwrap_err().to_string();
+    assert!(missing.contains("missing.obj: cannot read the mesh"), "{missing}");
+}
+
+#[test]
+fn textures_load_bottom_row_first_and_bad_ones_are_refused() {
+    let d = dir("textures");
+    // 1×2 PNG: top row red, bottom row blue
+    let img = image::RgbImage::from_raw(1, 2, vec![255, 0, 0, 0, 0, 255]).unwrap();
+    img.save(d.join("t.png")).unwrap();
+    let t = load::texture(&d.join("t.png")).unwrap();
+    let s = t.sample(glam::Vec2::new(0.5, 0.25), phong::Filter::Nearest);
+    assert_eq!(s, Vec3::new(0.0, 0.0, 1.0));
+    std::fs::write(d.join("bad.png"), b"\x89PNG\r\n\x1a\nnot really").unwrap();
+    let e = load::texture(&d.join("bad.png")).unwrap_err().to_string();
+    assert!(e.contains("bad.png"), "{e}");
+    std::fs::write(d.join("text.png"), b"hello").unwrap();
+    let e = load::texture(&d.join("text.png")).unwrap_err().to_string();
+    assert!(e.contains("text.png: broken image header"), "{e}");
+    std::fs::write(d.join("notes.txt"), b"hello").unwrap();
+    let e = load::texture(&d.join("notes.txt")).unwrap_err().to_string();
+    assert!(e.contains("notes.txt: not a PNG or JPEG"), "{e}");
+}
