@@ -30,6 +30,7 @@ pub mod demo;
 pub mod error;
 pub mod lighting;
 pub mod load;
+pub mod math;
 pub mod mesh;
 pub mod pipeline;
 pub mod scene;

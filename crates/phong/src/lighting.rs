@@ -137,11 +137,13 @@ pub fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
 
 /// Specular term: max(r·v, 0)^sh s_s ⊗ m_s.
 ///
+/// `pow` is GLSL's, exp2(sh · log2 x) ([`crate::math::pow`]).
+///
 /// As in the chapter, it is not gated by n·l: a light behind the surface can
 /// still give a highlight where r happens to point at the viewer.
 #[inline]
 pub fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    r.dot(v).max(0.0).powf(sh) * s_s * m_s
+    crate::math::pow(r.dot(v).max(0.0), sh) * s_s * m_s
 }
 
 /// Ambient term s_a ⊗ m_a: indirect light, the same from every direction.

@@ -80,7 +80,7 @@ impl Texture {
             Filter::Bilinear => {
                 let u = s * w as f32 - 0.5;
                 let v = t * h as f32 - 0.5;
-                let (u0, v0) = (u.floor(), v.floor());
+                let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
                 let (a, b) = (u - u0, v - v0);
                 // u0 is in [-1, w - 1]; adding w before the modulo keeps it positive.
                 let x0 = (u0 as isize + w as isize) as usize % w;
@@ -98,8 +98,12 @@ impl Texture {
 /// The fractional part in [0, 1) that REPEAT keeps; 0 for NaN or infinity.
 #[inline]
 fn wrap_unit(x: f32) -> f32 {
-    let f = x - x.floor();
-    if f.is_finite() && f < 1.0 {
+    // Beyond 2²² every f32 is an integer: its fraction is 0.
+    if x.is_nan() || x.abs() >= 4_194_304.0 {
+        return 0.0;
+    }
+    let f = x - crate::math::floor(x);
+    if f < 1.0 {
         f
     } else {
         0.0

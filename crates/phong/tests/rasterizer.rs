@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
-use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, TILE};
+use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 
@@ -17,6 +17,7 @@ use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 /// row 0 at the top), through the renderer's own setup, bins and tiles.
 fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
     let mut set_up = Vec::new();
+    assert!(tris.len() < Triangles::CHUNK_CAPACITY);
     for t in tris {
         let poly = t.map(|p| ClipVertex {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
@@ -24,16 +25,17 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
         });
         setup_polygon(&poly, 0, w, h, &mut set_up);
     }
+    let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
     bins.reset(w, h);
-    for (i, t) in set_up.iter().enumerate() {
-        bins.insert(i as u32, t);
+    for (id, t) in set_up.iter() {
+        bins.insert(id, t);
     }
     let mut count = vec![0u32; (w * h) as usize];
     for ty in 0..bins.tiles_y {
         for tx in 0..bins.tiles_x {
             let (ox, oy) = (tx * TILE, ty * TILE);
-            rasterize_tile(&set_up, bins.tile(tx, ty), ox as i32, oy as i32, |k, _, _| {
+            rasterize_tile(&set_up, bins.tile(tx, ty), ox as i32, oy as i32, |k, _, _, _| {
                 let (x, y) = (ox + k % TILE, oy + k / TILE);
                 count[y * w as usize + x] += 1;
             });

@@ -28,7 +28,7 @@ use crate::texture::Filter;
 use clip::{ClipPlanes, Polygon};
 use fragment::FragmentUniforms;
 use output::{to_rgb8, Framebuffer};
-use raster::{Bins, TileVisibility, Triangle, NO_TRIANGLE, TILE};
+use raster::{Bins, TileVisibility, Triangles, NO_TRIANGLE, TILE};
 use vertex::ClipVertex;
 
 /// Choices the scene file does not make.
@@ -44,8 +44,9 @@ pub struct RenderOptions {
 /// frame reuses their memory.
 #[derive(Default)]
 pub struct Renderer {
-    clip_vertices: Vec<ClipVertex>,
-    triangles: Vec<Triangle>,
+    /// The vertex stage's output, per object.
+    clip_vertices: Vec<Vec<ClipVertex>>,
+    triangles: Triangles,
     bins: Bins,
 }
 
@@ -54,14 +55,19 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Framebuffer {
     Renderer::default().render(scene, options)
 }
 
+/// Input triangles per setup task: small enough to spread over threads, and
+/// small enough that their clipped output (at most 7 triangles each) fits a
+/// chunk of [`Triangles`].
+const SETUP_CHUNK: usize = 8192;
+
 impl Renderer {
     /// Renders one frame of `scene`.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
         let (width, height) = (scene.output.width, scene.output.height);
         self.geometry(scene);
         self.bins.reset(width, height);
-        for (i, t) in self.triangles.iter().enumerate() {
-            self.bins.insert(i as u32, t);
+        for (id, t) in self.triangles.iter() {
+            self.bins.insert(id, t);
         }
         self.tiles(scene, options)
     }
@@ -72,36 +78,37 @@ impl Renderer {
         let (width, height) = (scene.output.width, scene.output.height);
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(width as f64 / height as f64);
+        self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
+        for (object, out) in scene.objects.iter().zip(&mut self.clip_vertices) {
+            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
+            vertex::run(&uniforms, &object.mesh, out);
+        }
         // Guard band: window coordinates stay within ±MAX_COORD pixels.
         let gx = 2.0 * raster::MAX_COORD / width as f32 - 1.0;
         let gy = 2.0 * raster::MAX_COORD / height as f32 - 1.0;
         let planes = ClipPlanes::new(gx, gy);
-        self.triangles.clear();
-        for (object_index, object) in scene.objects.iter().enumerate() {
-            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
-            vertex::run(&uniforms, &object.mesh, &mut self.clip_vertices);
-            let verts = &self.clip_vertices;
-            const CHUNK: usize = 2048;
-            let chunks: Vec<Vec<Triangle>> = object
-                .mesh
-                .triangles
-                .par_chunks(CHUNK)
-                .map(|chunk| {
-                    let mut out = Vec::with_capacity(chunk.len());
-                    let mut poly = Polygon::default();
-                    for tri in chunk {
-                        let corners = tri.map(|i| verts[i as usize]);
-                        if clip::clip_triangle(&corners, &planes, &mut poly) {
-                            raster::setup_polygon(poly.vertices(), object_index as u32, width, height, &mut out);
-                        }
-                    }
-                    out
-                })
-                .collect();
-            for c in chunks {
-                self.triangles.extend_from_slice(&c);
+        // (object, first triangle) of every setup task, in draw order
+        let tasks: Vec<(usize, usize)> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(|(o, ob)| (0..ob.mesh.triangles.len()).step_by(SETUP_CHUNK).map(move |start| (o, start)))
+            .collect();
+        self.triangles.chunks.resize_with(tasks.len(), Vec::new);
+        let clip_vertices = &self.clip_vertices;
+        self.triangles.chunks.par_iter_mut().zip(tasks).for_each(|(out, (o, start))| {
+            out.clear();
+            let mesh = &scene.objects[o].mesh;
+            let verts = &clip_vertices[o];
+            let mut poly = Polygon::default();
+            let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
+            for tri in &mesh.triangles[start..end] {
+                let corners = tri.map(|i| verts[i as usize]);
+                if clip::clip_triangle(&corners, &planes, &mut poly) {
+                    raster::setup_polygon(poly.vertices(), o as u32, width, height, out);
+                }
             }
-        }
+        });
     }
 
     /// Rasterizes, shades and writes every tile, a row of tiles per task.
@@ -135,17 +142,17 @@ impl Renderer {
                 let tile_w = TILE.min(width - ox);
                 let tile_h = TILE.min(height - oy);
                 for y in 0..tile_h {
-                    for x in 0..tile_w {
-                        let id = vis.triangle[y * TILE + x];
+                    let row = &mut band[(y * width + ox) * 3..(y * width + ox + tile_w) * 3];
+                    for (x, pixel) in row.chunks_exact_mut(3).enumerate() {
+                        let k = y * TILE + x;
+                        let id = vis.triangle[k];
                         if id == NO_TRIANGLE {
                             continue;
                         }
-                        let t = &triangles[id as usize];
-                        let e = t.edges_at((ox + x) as i32, (oy + y) as i32);
-                        let varyings = t.interpolate(t.barycentrics(e));
+                        let t = triangles.get(id);
+                        let varyings = t.interpolate(vis.lambda[k]);
                         let colour = fragment::shade_fragment(&uniforms[t.object as usize], &varyings);
-                        let k = (y * width + ox + x) * 3;
-                        band[k..k + 3].copy_from_slice(&to_rgb8(colour));
+                        pixel.copy_from_slice(&to_rgb8(colour));
                     }
                 }
             }

@@ -11,20 +11,25 @@
 //! ```
 //!
 //! positive inside. A pixel (x, y) is covered when all three are positive at
-//! its centre (x + 0.5, y + 0.5), or zero on an edge the fill rule includes,
-//! so a pixel on an edge shared by two triangles is drawn by exactly one.
+//! its centre (x + 0.5, y + 0.5), or zero on an edge the fill rule gives the
+//! triangle, so a pixel on an edge shared by two triangles is drawn once.
 //!
 //! **Interpolation.** `λ_i = E_i / (E_0 + E_1 + E_2)` are the screen-space
 //! barycentric coordinates. Depth is interpolated linearly in screen space,
-//! as GL does; every varying is interpolated perspective-correctly:
+//! as GL does; every varying perspective-correctly:
 //!
 //! ```text
 //! a = Σ λ_i a_i / w_i  ÷  Σ λ_i / w_i
 //! ```
 //!
-//! **Tiles.** Triangles are binned to the 64×64 tiles their bounding boxes
-//! touch, in draw order, so tiles can be rasterized independently (in
-//! parallel) and each tile's depth and colour stay in cache.
+//! Both are kept as vertex 0's value plus λ_1 and λ_2 times the differences
+//! to vertices 1 and 2, so a pixel costs two multiply-adds per value.
+//!
+//! **Tiles.** Set-up triangles are binned to the 64×64 tiles their bounding
+//! boxes touch, in draw order, so that tiles can be rasterized
+//! independently (in parallel) with their depth and colour in cache. Within
+//! a tile, a large triangle is walked in 8×8 blocks: blocks wholly outside an
+//! edge are skipped, blocks wholly inside all three need no edge test.
 
 use super::vertex::{ClipVertex, Varyings};
 
@@ -36,13 +41,18 @@ const HALF: i64 = ONE / 2;
 
 /// Edge of a screen tile, in pixels.
 pub const TILE: usize = 64;
+/// Edge of a block within a tile, in pixels.
+const BLOCK: i32 = 8;
 
 /// Largest |window coordinate| the fixed-point format takes, in pixels; the
 /// clipper's guard band keeps every vertex within it.
 pub const MAX_COORD: f32 = 32768.0;
 
-/// A triangle ready to rasterize: edge functions, bounding box and the
-/// per-vertex values to interpolate.
+/// The values interpolated perspective-correctly, each divided by w:
+/// 1/w itself, then `v_normal`, `v_view` and `v_texCoord`.
+const ATTRS: usize = 9;
+
+/// A triangle ready to rasterize.
 #[derive(Clone, Copy, Debug)]
 pub struct Triangle {
     /// Pixels `x0..=x1`, `y0..=y1`, already clamped to the viewport.
@@ -54,12 +64,11 @@ pub struct Triangle {
     pub c: [i64; 3],
     /// 1 / (E_0 + E_1 + E_2), the same at every point.
     pub inv_area: f32,
-    /// Window depth at each vertex.
+    /// Window depth at vertex 0, and its differences to vertices 1 and 2.
     pub z: [f32; 3],
-    /// 1 / w at each vertex.
-    pub inv_w: [f32; 3],
-    /// Each vertex's varyings divided by its w.
-    pub varyings: [Varyings; 3],
+    /// 1/w and the varyings over w at vertex 0, and their differences to
+    /// vertices 1 and 2.
+    pub attrs: [[f32; ATTRS]; 3],
     /// Which draw call (object) it came from.
     pub object: u32,
 }
@@ -72,24 +81,29 @@ impl Triangle {
         [0, 1, 2].map(|i| self.a[i] * sx + self.b[i] * sy + self.c[i])
     }
 
-    /// Screen-space barycentric coordinates from edge function values.
+    /// λ_1 and λ_2 from the edge functions (λ_0 = 1 − λ_1 − λ_2).
     #[inline]
-    pub fn barycentrics(&self, e: [i64; 3]) -> [f32; 3] {
-        e.map(|e| e as f32 * self.inv_area)
+    pub fn barycentrics(&self, e: [i64; 3]) -> [f32; 2] {
+        [e[1] as f32 * self.inv_area, e[2] as f32 * self.inv_area]
     }
 
-    /// Window depth at barycentrics `l`: linear in screen space.
+    /// Window depth at (λ_1, λ_2): linear in screen space.
     #[inline]
-    pub fn depth(&self, l: [f32; 3]) -> f32 {
-        l[0] * self.z[0] + l[1] * self.z[1] + l[2] * self.z[2]
+    pub fn depth(&self, l: [f32; 2]) -> f32 {
+        self.z[0] + l[0] * self.z[1] + l[1] * self.z[2]
     }
 
-    /// The perspective-correct varyings at barycentrics `l`.
+    /// The perspective-correct varyings at (λ_1, λ_2).
     #[inline]
-    pub fn interpolate(&self, l: [f32; 3]) -> Varyings {
-        let one_over_w = l[0] * self.inv_w[0] + l[1] * self.inv_w[1] + l[2] * self.inv_w[2];
-        let sum = self.varyings[0] * l[0] + self.varyings[1] * l[1] + self.varyings[2] * l[2];
-        sum * (1.0 / one_over_w)
+    pub fn interpolate(&self, l: [f32; 2]) -> Varyings {
+        let [base, d1, d2] = &self.attrs;
+        let a: [f32; ATTRS] = std::array::from_fn(|k| base[k] + l[0] * d1[k] + l[1] * d2[k]);
+        let w = 1.0 / a[0];
+        Varyings {
+            normal: glam::Vec3::new(a[1], a[2], a[3]) * w,
+            view: glam::Vec3::new(a[4], a[5], a[6]) * w,
+            uv: glam::Vec2::new(a[7], a[8]) * w,
+        }
     }
 }
 
@@ -99,8 +113,7 @@ struct WindowVertex {
     x: i64,
     y: i64,
     z: f32,
-    inv_w: f32,
-    varyings: Varyings,
+    attrs: [f32; ATTRS],
 }
 
 /// The viewport transform of one clip-space vertex.
@@ -110,13 +123,25 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
     let (xn, yn, zn) = (v.position.x * inv_w, v.position.y * inv_w, v.position.z * inv_w);
     let xw = (xn + 1.0) * (width as f32 * 0.5);
     let yw = (1.0 - yn) * (height as f32 * 0.5);
-    let snap = |c: f32| (c.clamp(-MAX_COORD, MAX_COORD) * ONE as f32).round_ties_even() as i64;
-    WindowVertex { x: snap(xw), y: snap(yw), z: (zn * 0.5 + 0.5).clamp(0.0, 1.0), inv_w, varyings: v.varyings * inv_w }
+    // Round to nearest, ties to even, as llvmpipe does; in f64 by adding
+    // and subtracting 1.5·2⁵² (no rounding instruction on baseline x86-64).
+    let snap = |c: f32| {
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        ((c.clamp(-MAX_COORD, MAX_COORD) as f64 * ONE as f64 + MAGIC) - MAGIC) as i64
+    };
+    let f = &v.varyings;
+    WindowVertex {
+        x: snap(xw),
+        y: snap(yw),
+        z: (zn * 0.5 + 0.5).clamp(0.0, 1.0),
+        attrs: [1.0, f.normal.x, f.normal.y, f.normal.z, f.view.x, f.view.y, f.view.z, f.uv.x, f.uv.y]
+            .map(|a| a * inv_w),
+    }
 }
 
 /// Triangle setup for the polygon `poly` (a triangle, or what clipping left
 /// of one) of draw call `object`: fans it into triangles and appends those
-/// that cover a pixel centre's worth of area to `out`.
+/// that have area and a pixel centre in their bounding box to `out`.
 pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, out: &mut Vec<Triangle>) {
     if poly.len() < 3 {
         return;
@@ -133,58 +158,50 @@ pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, 
 }
 
 fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32) -> Option<Triangle> {
-    // Twice the signed area; winding does not matter (nothing is culled),
-    // so make it positive by swapping two vertices.
+    // Pixel x is a candidate when lo ≤ 256·x + 128 ≤ hi.
+    let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
+    let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
+    let x0 = first_px(v[0].x.min(v[1].x).min(v[2].x)).max(0);
+    let x1 = last_px(v[0].x.max(v[1].x).max(v[2].x)).min(width as i64 - 1);
+    let y0 = first_px(v[0].y.min(v[1].y).min(v[2].y)).max(0);
+    let y1 = last_px(v[0].y.max(v[1].y).max(v[2].y)).min(height as i64 - 1);
+    if x0 > x1 || y0 > y1 {
+        return None; // no pixel centre inside the bounding box
+    }
+    // Twice the signed area. Winding does not matter (nothing is culled):
+    // make it positive by swapping two vertices.
     let area2 = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
     if area2 == 0 {
         return None;
     }
-    // In a y-down frame, a positive area2 means the vertices run clockwise
-    // on screen; that is the orientation the edge functions below assume.
     if area2 < 0 {
         v.swap(1, 2);
-    }
-    // Bounding box in pixels whose centres may be covered.
-    let min_x = v.iter().map(|p| p.x).min()?;
-    let max_x = v.iter().map(|p| p.x).max()?;
-    let min_y = v.iter().map(|p| p.y).min()?;
-    let max_y = v.iter().map(|p| p.y).max()?;
-    // pixel x is a candidate when min ≤ x·256 + 128 ≤ max
-    let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
-    let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
-    let x0 = first_px(min_x).max(0);
-    let x1 = last_px(max_x).min(width as i64 - 1);
-    let y0 = first_px(min_y).max(0);
-    let y1 = last_px(max_y).min(height as i64 - 1);
-    if x0 > x1 || y0 > y1 {
-        return None;
     }
     let mut a = [0i64; 3];
     let mut b = [0i64; 3];
     let mut c = [0i64; 3];
     for i in 0..3 {
-        // edge from P to Q, opposite vertex i
+        // edge from P to Q, opposite vertex i: E = (Q − P) × (S − P)
         let (p, q) = (&v[(i + 1) % 3], &v[(i + 2) % 3]);
-        // E(X, Y) = (Q − P) × (S − P), positive toward vertex i
         a[i] = p.y - q.y;
         b[i] = q.x - p.x;
         c[i] = -(a[i] * p.x + b[i] * p.y);
         // Fill rule: coverage is tested as E ≥ 0 on edges that own the
-        // samples lying on them, E > 0 (for integers, E − 1 ≥ 0) on the others.
+        // samples lying on them, E > 0 (for integers, E − 1 ≥ 0) on the
+        // others.
         if !owns_samples_on_it(a[i], b[i]) {
             c[i] -= 1;
         }
     }
-    let total = area2.abs() as f64;
+    let diff = |k: usize| -> [f32; ATTRS] { std::array::from_fn(|j| v[k].attrs[j] - v[0].attrs[j]) };
     Some(Triangle {
         bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
         a,
         b,
         c,
-        inv_area: (1.0 / total) as f32,
-        z: [v[0].z, v[1].z, v[2].z],
-        inv_w: [v[0].inv_w, v[1].inv_w, v[2].inv_w],
-        varyings: [v[0].varyings, v[1].varyings, v[2].varyings],
+        inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
+        z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
+        attrs: [v[0].attrs, diff(1), diff(2)],
         object,
     })
 }
@@ -201,6 +218,39 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
 #[inline]
 fn owns_samples_on_it(a: i64, b: i64) -> bool {
     a > 0 || (a == 0 && b < 0)
+}
+
+/// Set-up triangles, in draw order, in chunks that were set up in parallel;
+/// a triangle's id is its chunk (high 16 bits) and its place in the chunk.
+#[derive(Clone, Debug, Default)]
+pub struct Triangles {
+    pub chunks: Vec<Vec<Triangle>>,
+}
+
+impl Triangles {
+    /// Most triangles one chunk may hold.
+    pub const CHUNK_CAPACITY: usize = 1 << 16;
+
+    #[inline]
+    pub fn get(&self, id: u32) -> &Triangle {
+        &self.chunks[(id >> 16) as usize][(id & 0xffff) as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.chunks.iter().map(Vec::len).sum()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every triangle with its id, in draw order.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &Triangle)> {
+        self.chunks
+            .iter()
+            .enumerate()
+            .flat_map(|(c, ts)| ts.iter().enumerate().map(move |(i, t)| (((c << 16) | i) as u32, t)))
+    }
 }
 
 /// The triangles of each screen tile, in draw order.
@@ -221,12 +271,13 @@ impl Bins {
         self.bins.iter_mut().for_each(Vec::clear);
     }
 
-    /// Adds triangle `index` to every tile its bounding box touches.
-    pub fn insert(&mut self, index: u32, t: &Triangle) {
+    /// Adds triangle `id` to every tile its bounding box touches.
+    #[inline]
+    pub fn insert(&mut self, id: u32, t: &Triangle) {
         let [x0, y0, x1, y1] = t.bbox.map(|c| c as usize / TILE);
         for ty in y0..=y1 {
             for tx in x0..=x1 {
-                self.bins[ty * self.tiles_x + tx].push(index);
+                self.bins[ty * self.tiles_x + tx].push(id);
             }
         }
     }
@@ -236,19 +287,114 @@ impl Bins {
     }
 }
 
+/// Rasterizes the triangles `ids` (in that order) over the tile whose
+/// top-left pixel is (`ox`, `oy`), calling `fragment(k, id, z, λ)` for every
+/// covered pixel: `k` its index in the tile (row-major, `TILE` wide), `id`
+/// the triangle, `z` its window depth and λ = (λ_1, λ_2) its barycentrics.
+#[inline]
+pub fn rasterize_tile<F: FnMut(usize, u32, f32, [f32; 2])>(
+    triangles: &Triangles,
+    ids: &[u32],
+    ox: i32,
+    oy: i32,
+    mut fragment: F,
+) {
+    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+    for &id in ids {
+        let t = triangles.get(id);
+        let x0 = t.bbox[0].max(tile[0]);
+        let x1 = t.bbox[2].min(tile[2]);
+        let y0 = t.bbox[1].max(tile[1]);
+        let y1 = t.bbox[3].min(tile[3]);
+        if x0 > x1 || y0 > y1 {
+            continue;
+        }
+        if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
+            // small: one block, tested per pixel
+            span(t, id, [x0, y0, x1, y1], ox, oy, true, &mut fragment);
+            continue;
+        }
+        // Large: 8×8 blocks aligned to the tile.
+        let bx0 = ox + (x0 - ox) / BLOCK * BLOCK;
+        let by0 = oy + (y0 - oy) / BLOCK * BLOCK;
+        let mut by = by0;
+        while by <= y1 {
+            let mut bx = bx0;
+            while bx <= x1 {
+                let r = [bx.max(x0), by.max(y0), (bx + BLOCK - 1).min(x1), (by + BLOCK - 1).min(y1)];
+                // Edge values at the block's sample corners: the largest and
+                // smallest of each edge function over the block.
+                let e = t.edges_at(r[0], r[1]);
+                let (dx, dy) = ((r[2] - r[0]) as i64 * ONE, (r[3] - r[1]) as i64 * ONE);
+                let mut outside = false;
+                let mut inside = true;
+                for ((e, a), b) in e.iter().zip(t.a).zip(t.b) {
+                    let (sx, sy) = (a * dx, b * dy);
+                    let hi = e + sx.max(0) + sy.max(0);
+                    let lo = e + sx.min(0) + sy.min(0);
+                    outside |= hi < 0;
+                    inside &= lo >= 0;
+                }
+                if !outside {
+                    span(t, id, r, ox, oy, !inside, &mut fragment);
+                }
+                bx += BLOCK;
+            }
+            by += BLOCK;
+        }
+    }
+}
+
+/// The pixels of rectangle `r` (inclusive) covered by `t`; with
+/// `test = false` the caller knows they all are.
+#[inline(always)]
+fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
+    t: &Triangle,
+    id: u32,
+    r: [i32; 4],
+    ox: i32,
+    oy: i32,
+    test: bool,
+    fragment: &mut F,
+) {
+    let step = t.a.map(|a| a * ONE);
+    let mut row = t.edges_at(r[0], r[1]);
+    for y in r[1]..=r[3] {
+        let mut e = row;
+        let line = (y - oy) as usize * TILE;
+        for x in r[0]..=r[2] {
+            if !test || (e[0] | e[1] | e[2]) >= 0 {
+                let l = t.barycentrics(e);
+                fragment(line + (x - ox) as usize, id, t.depth(l), l);
+            }
+            e[0] += step[0];
+            e[1] += step[1];
+            e[2] += step[2];
+        }
+        for (r, b) in row.iter_mut().zip(t.b) {
+            *r += b * ONE;
+        }
+    }
+}
+
 /// No triangle covers this pixel.
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
-/// The visibility of one tile: for each pixel, the nearest triangle so far
-/// and its depth.
+/// The visibility of one tile: for each pixel, the nearest fragment so far:
+/// its depth, triangle and barycentrics.
 pub struct TileVisibility {
     pub depth: [f32; TILE * TILE],
     pub triangle: [u32; TILE * TILE],
+    pub lambda: [[f32; 2]; TILE * TILE],
 }
 
 impl TileVisibility {
     pub fn new() -> Box<TileVisibility> {
-        Box::new(TileVisibility { depth: [1.0; TILE * TILE], triangle: [NO_TRIANGLE; TILE * TILE] })
+        Box::new(TileVisibility {
+            depth: [1.0; TILE * TILE],
+            triangle: [NO_TRIANGLE; TILE * TILE],
+            lambda: [[0.0; 2]; TILE * TILE],
+        })
     }
 
     /// Clears to depth 1.0 (glClearDepth's default) and no triangle.
@@ -258,61 +404,18 @@ impl TileVisibility {
     }
 }
 
-/// Rasterizes the triangles `ids` (in that order) over the tile whose
-/// top-left pixel is (`ox`, `oy`), calling `fragment(k, id, z)` for every
-/// covered pixel: `k` its index in the tile (row-major, `TILE` wide), `id`
-/// the triangle, `z` its window depth there.
-#[inline]
-pub fn rasterize_tile<F: FnMut(usize, u32, f32)>(
-    triangles: &[Triangle],
-    ids: &[u32],
-    ox: i32,
-    oy: i32,
-    mut fragment: F,
-) {
-    let tile_x1 = ox + TILE as i32 - 1;
-    let tile_y1 = oy + TILE as i32 - 1;
-    for &id in ids {
-        let t = &triangles[id as usize];
-        let x0 = t.bbox[0].max(ox);
-        let x1 = t.bbox[2].min(tile_x1);
-        let y0 = t.bbox[1].max(oy);
-        let y1 = t.bbox[3].min(tile_y1);
-        if x0 > x1 || y0 > y1 {
-            continue;
-        }
-        let step = t.a.map(|a| a * ONE);
-        let mut row = t.edges_at(x0, y0);
-        for y in y0..=y1 {
-            let mut e = row;
-            let line = (y - oy) as usize * TILE;
-            for x in x0..=x1 {
-                if (e[0] | e[1] | e[2]) >= 0 {
-                    let z = t.depth(t.barycentrics(e));
-                    fragment(line + (x - ox) as usize, id, z);
-                }
-                e[0] += step[0];
-                e[1] += step[1];
-                e[2] += step[2];
-            }
-            for (r, b) in row.iter_mut().zip(t.b) {
-                *r += b * ONE;
-            }
-        }
-    }
-}
-
 /// The depth test of a whole tile: keeps, per pixel, the nearest fragment.
 ///
 /// The fragment shader writes no depth, so, as GL allows, depth is tested
 /// before shading ("early z"): each pixel is then shaded once, for the
 /// fragment that won, and the image is the one shading every fragment
 /// would give.
-pub fn resolve_visibility(triangles: &[Triangle], ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
-    rasterize_tile(triangles, ids, ox, oy, |k, id, z| {
+pub fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+    rasterize_tile(triangles, ids, ox, oy, |k, id, z, l| {
         if super::output::depth_test(z, vis.depth[k]) {
             vis.depth[k] = z;
             vis.triangle[k] = id;
+            vis.lambda[k] = l;
         }
     });
 }
