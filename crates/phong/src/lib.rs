@@ -28,6 +28,7 @@
 pub mod camera;
 pub mod demo;
 pub mod error;
+pub mod lanes;
 pub mod lighting;
 pub mod load;
 pub mod math;

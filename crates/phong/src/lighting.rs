@@ -12,6 +12,8 @@
 
 use glam::Vec3;
 
+use crate::lanes::{self, F8, V8};
+
 /// The material of a surface: the `m_*` of the chapter, the `mat*` uniforms of
 /// its fragment shader.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,6 +180,36 @@ pub fn phong(n: Vec3, v: Vec3, m_d: Vec3, material: &Material, lights: &[Light],
     }
     if terms.emissive {
         colour += emissive(material.emissive);
+    }
+    colour
+}
+
+/// [`phong`] for eight fragments at once (the fragment stage's SIMD path):
+/// the same operations in the same order, lane by lane, so each lane's
+/// result is bit for bit the scalar one.
+#[inline(always)]
+pub fn phong_lanes(n: V8, v: V8, m_d: V8, material: &Material, lights: &[Light], terms: Terms) -> V8 {
+    let mut colour = V8::splat(Vec3::ZERO);
+    let zero = F8::splat(0.0);
+    for light in lights {
+        let l = V8::splat(light.direction);
+        let n_dot_l = n.dot(l);
+        if terms.diffuse {
+            // max(n·l, 0) s_d ⊗ m_d
+            colour = colour.add(V8::splat(light.diffuse).scale(n_dot_l.max(zero)).mul(m_d));
+        }
+        if terms.specular {
+            // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
+            let r = n.scale(F8::splat(2.0)).scale(n_dot_l).sub(l);
+            let highlight = lanes::pow(r.dot(v).max(zero), F8::splat(material.shininess));
+            colour = colour.add(V8::splat(light.specular).scale(highlight).mul(V8::splat(material.specular)));
+        }
+        if terms.ambient {
+            colour = colour.add(V8::splat(ambient(light.ambient, material.ambient)));
+        }
+    }
+    if terms.emissive {
+        colour = colour.add(V8::splat(emissive(material.emissive)));
     }
     colour
 }

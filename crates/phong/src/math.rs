@@ -34,12 +34,11 @@ pub fn log2(x: f32) -> f32 {
     let bits = x.to_bits();
     // x = m · 2^e with m in [√½, √2): the series below converges fastest
     // around 1
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    if m > std::f32::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
-    }
+    // (written without branches, so that eight lanes run it as SIMD)
+    let m1 = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let big = m1 > std::f32::consts::SQRT_2;
+    let m = if big { m1 * 0.5 } else { m1 };
+    let e = ((bits >> 23) & 0xff) as i32 - 127 + big as i32;
     // log2(m) = 2/ln 2 · atanh(t), t = (m − 1)/(m + 1), |t| ≤ 0.1716
     let t = (m - 1.0) / (m + 1.0);
     let t2 = t * t;
@@ -51,17 +50,18 @@ pub fn log2(x: f32) -> f32 {
 /// normal or zero-ish, never NaN for finite y).
 #[inline(always)]
 pub fn exp2(y: f32) -> f32 {
+    // 2^y = 2^i · 2^f with i = round(y), f in [−0.5, 0.5]; 2^f = e^(f ln 2)
+    // by its Taylor series to degree 6, which is within 2·10⁻⁷ there.
+    const C1: f32 = std::f32::consts::LN_2;
+    const C2: f32 = C1 * C1 / 2.0;
+    const C3: f32 = C2 * C1 / 3.0;
+    const C4: f32 = C3 * C1 / 4.0;
+    const C5: f32 = C4 * C1 / 5.0;
+    const C6: f32 = C5 * C1 / 6.0;
     let y = y.clamp(-126.0, 127.0);
     let i = round(y);
-    let f = y - i; // [−0.5, 0.5]
-                   // 2^f = e^(f ln 2), Taylor to degree 6: error below 2·10⁻⁷
-    const L: f32 = std::f32::consts::LN_2;
-    let p = 1.0
-        + f * (L + f
-            * (L * L / 2.0
-                + f * (L * L * L / 6.0
-                    + f * (L * L * L * L / 24.0
-                        + f * (L * L * L * L * L / 120.0 + f * (L * L * L * L * L * L / 720.0))))));
+    let f = y - i;
+    let p = 1.0 + f * (C1 + f * (C2 + f * (C3 + f * (C4 + f * (C5 + f * C6)))));
     p * f32::from_bits(((i as i32 + 127) as u32) << 23)
 }
 
@@ -69,14 +69,18 @@ pub fn exp2(y: f32) -> f32 {
 /// y = 0, +∞ for y < 0, as C's `powf` gives.
 #[inline(always)]
 pub fn pow(x: f32, y: f32) -> f32 {
-    if x > 0.0 {
-        exp2(y * log2(x))
-    } else if y > 0.0 {
+    let p = exp2(y * log2(x));
+    let at_zero = if y > 0.0 {
         0.0
     } else if y == 0.0 {
         1.0
     } else {
         f32::INFINITY
+    };
+    if x > 0.0 {
+        p
+    } else {
+        at_zero
     }
 }
 

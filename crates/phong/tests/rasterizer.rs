@@ -9,14 +9,14 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
-use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Triangles, TILE};
+use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Chunk, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 
 /// How many times each pixel is covered by `tris` (window coordinates,
 /// row 0 at the top), through the renderer's own setup, bins and tiles.
 fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
-    let mut set_up = Vec::new();
+    let mut set_up = Chunk::default();
     assert!(tris.len() < Triangles::CHUNK_CAPACITY);
     for t in tris {
         let poly = t.map(|p| ClipVertex {

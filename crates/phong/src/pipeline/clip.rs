@@ -46,9 +46,13 @@ impl ClipPlanes {
         }
     }
 
-    /// One bit per plane the point is outside of.
+    /// One bit per plane the point is outside of (all set for a point with
+    /// a NaN or infinite coordinate).
     #[inline]
-    fn outcode(&self, p: Vec4) -> u32 {
+    pub fn outcode(&self, p: Vec4) -> u32 {
+        if !p.is_finite() {
+            return 0x3f;
+        }
         let mut code = 0;
         for (i, plane) in self.planes.iter().enumerate() {
             // NaN compares as neither, and counts as outside
@@ -91,14 +95,14 @@ impl Polygon {
     }
 }
 
-/// Clips a triangle; the polygon that remains (possibly empty) goes into
-/// `out`. Returns false when nothing remains.
-pub fn clip_triangle(tri: &[ClipVertex; 3], planes: &ClipPlanes, out: &mut Polygon) -> bool {
+/// Clips a triangle whose vertices have outcodes `codes`; the polygon that
+/// remains (possibly empty) goes into `out`. Returns false when nothing
+/// remains.
+pub fn clip_triangle(tri: &[ClipVertex; 3], codes: [u32; 3], planes: &ClipPlanes, out: &mut Polygon) -> bool {
     out.len = 0;
     if tri.iter().any(|v| !v.position.is_finite()) {
         return false;
     }
-    let codes = tri.map(|v| planes.outcode(v.position));
     if codes[0] & codes[1] & codes[2] != 0 {
         return false; // all three outside the same plane
     }
@@ -150,12 +154,12 @@ mod tests {
         let planes = ClipPlanes::new(2.0, 2.0);
         let mut p = Polygon::default();
         let inside = [v(0.0, 0.0, 0.0, 1.0), v(0.5, 0.0, 0.0, 1.0), v(0.0, 0.5, 0.0, 1.0)];
-        assert!(clip_triangle(&inside, &planes, &mut p));
+        assert!(clip_triangle(&inside, inside.map(|v| planes.outcode(v.position)), &planes, &mut p));
         assert_eq!(p.vertices(), &inside);
         let behind = [v(0.0, 0.0, 2.0, -1.0), v(0.5, 0.0, 2.0, -1.0), v(0.0, 0.5, 2.0, -1.0)];
-        assert!(!clip_triangle(&behind, &planes, &mut p));
+        assert!(!clip_triangle(&behind, behind.map(|v| planes.outcode(v.position)), &planes, &mut p));
         let nan = [v(f32::NAN, 0.0, 0.0, 1.0), v(0.5, 0.0, 0.0, 1.0), v(0.0, 0.5, 0.0, 1.0)];
-        assert!(!clip_triangle(&nan, &planes, &mut p));
+        assert!(!clip_triangle(&nan, nan.map(|v| planes.outcode(v.position)), &planes, &mut p));
     }
 
     #[test]
@@ -164,7 +168,7 @@ mod tests {
         let mut p = Polygon::default();
         // one vertex behind the near plane: the result is a quad
         let t = [v(0.0, 0.0, 0.0, 1.0), v(0.5, 0.0, 0.0, 1.0), v(0.0, 0.0, -3.0, 1.0)];
-        assert!(clip_triangle(&t, &planes, &mut p));
+        assert!(clip_triangle(&t, t.map(|v| planes.outcode(v.position)), &planes, &mut p));
         assert_eq!(p.vertices().len(), 4);
         for c in p.vertices() {
             assert!(c.position.z >= -c.position.w - 1e-6);

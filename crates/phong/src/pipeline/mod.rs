@@ -28,7 +28,7 @@ use crate::texture::Filter;
 use clip::{ClipPlanes, Polygon};
 use fragment::FragmentUniforms;
 use output::{to_rgb8, Framebuffer};
-use raster::{Bins, TileVisibility, Triangles, NO_TRIANGLE, TILE};
+use raster::{Bins, ProjectedVertex, TileVisibility, Triangles, TILE};
 use vertex::ClipVertex;
 
 /// Choices the scene file does not make.
@@ -46,6 +46,8 @@ pub struct RenderOptions {
 pub struct Renderer {
     /// The vertex stage's output, per object.
     clip_vertices: Vec<Vec<ClipVertex>>,
+    /// The same after the perspective divide, per object.
+    projected: Vec<Vec<ProjectedVertex>>,
     triangles: Triangles,
     bins: Bins,
 }
@@ -64,12 +66,20 @@ impl Renderer {
     /// Renders one frame of `scene`.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
         let (width, height) = (scene.output.width, scene.output.height);
+        let t0 = std::time::Instant::now();
         self.geometry(scene);
+        let t1 = std::time::Instant::now();
         self.bins.reset(width, height);
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        self.tiles(scene, options)
+        let t2 = std::time::Instant::now();
+        let fb = self.tiles(scene, options);
+        let t3 = std::time::Instant::now();
+        if std::env::var("PHONG_T").is_ok() {
+            eprintln!("geom {:?} bin {:?} tiles {:?} tris {}", t1 - t0, t2 - t1, t3 - t2, self.triangles.len());
+        }
+        fb
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
@@ -78,15 +88,17 @@ impl Renderer {
         let (width, height) = (scene.output.width, scene.output.height);
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(width as f64 / height as f64);
-        self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
-        for (object, out) in scene.objects.iter().zip(&mut self.clip_vertices) {
-            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
-            vertex::run(&uniforms, &object.mesh, out);
-        }
         // Guard band: window coordinates stay within ±MAX_COORD pixels.
         let gx = 2.0 * raster::MAX_COORD / width as f32 - 1.0;
         let gy = 2.0 * raster::MAX_COORD / height as f32 - 1.0;
         let planes = ClipPlanes::new(gx, gy);
+        self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
+        self.projected.resize_with(scene.objects.len(), Vec::new);
+        for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
+            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
+            vertex::run(&uniforms, &object.mesh, out);
+            raster::project_vertices(out, &planes, width, height, projected);
+        }
         // (object, first triangle) of every setup task, in draw order
         let tasks: Vec<(usize, usize)> = scene
             .objects
@@ -94,18 +106,26 @@ impl Renderer {
             .enumerate()
             .flat_map(|(o, ob)| (0..ob.mesh.triangles.len()).step_by(SETUP_CHUNK).map(move |start| (o, start)))
             .collect();
-        self.triangles.chunks.resize_with(tasks.len(), Vec::new);
+        self.triangles.chunks.resize_with(tasks.len(), Default::default);
         let clip_vertices = &self.clip_vertices;
+        let projected = &self.projected;
         self.triangles.chunks.par_iter_mut().zip(tasks).for_each(|(out, (o, start))| {
             out.clear();
             let mesh = &scene.objects[o].mesh;
-            let verts = &clip_vertices[o];
+            let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
             for tri in &mesh.triangles[start..end] {
-                let corners = tri.map(|i| verts[i as usize]);
-                if clip::clip_triangle(&corners, &planes, &mut poly) {
-                    raster::setup_polygon(poly.vertices(), o as u32, width, height, out);
+                let p = tri.map(|i| &projected[i as usize]);
+                let codes = p.map(|v| v.outcode);
+                if codes[0] | codes[1] | codes[2] == 0 {
+                    // inside every plane: the common case, no clipping
+                    raster::setup_projected(p, o as u32, width, height, out);
+                } else if codes[0] & codes[1] & codes[2] == 0 {
+                    let corners = tri.map(|i| verts[i as usize]);
+                    if clip::clip_triangle(&corners, codes, &planes, &mut poly) {
+                        raster::setup_polygon(poly.vertices(), o as u32, width, height, out);
+                    }
                 }
             }
         });
@@ -129,6 +149,7 @@ impl Renderer {
             .collect();
         let triangles = &self.triangles;
         let bins = &self.bins;
+        let skip: u32 = std::env::var("PHONG_SKIP").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
             let mut vis = TileVisibility::new();
             for tx in 0..bins.tiles_x {
@@ -138,23 +159,13 @@ impl Renderer {
                 }
                 let (ox, oy) = (tx * TILE, ty * TILE);
                 vis.clear();
-                raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
-                let tile_w = TILE.min(width - ox);
-                let tile_h = TILE.min(height - oy);
-                for y in 0..tile_h {
-                    let row = &mut band[(y * width + ox) * 3..(y * width + ox + tile_w) * 3];
-                    for (x, pixel) in row.chunks_exact_mut(3).enumerate() {
-                        let k = y * TILE + x;
-                        let id = vis.triangle[k];
-                        if id == NO_TRIANGLE {
-                            continue;
-                        }
-                        let t = triangles.get(id);
-                        let varyings = t.interpolate(vis.lambda[k]);
-                        let colour = fragment::shade_fragment(&uniforms[t.object as usize], &varyings);
-                        pixel.copy_from_slice(&to_rgb8(colour));
-                    }
+                if skip == 3 {
+                    continue;
                 }
+                raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
+                let target =
+                    fragment::TileTarget { ox, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
+                fragment::shade_tile(&uniforms, triangles, &vis, target, band);
             }
         });
         fb

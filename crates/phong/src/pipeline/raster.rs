@@ -31,6 +31,7 @@
 //! a tile, a large triangle is walked in 8×8 blocks: blocks wholly outside an
 //! edge are skipped, blocks wholly inside all three need no edge test.
 
+use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
 
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
@@ -52,33 +53,39 @@ pub const MAX_COORD: f32 = 32768.0;
 /// 1/w itself, then `v_normal`, `v_view` and `v_texCoord`.
 const ATTRS: usize = 9;
 
-/// A triangle ready to rasterize.
+/// What coverage and depth need of a set-up triangle: read for every pixel
+/// of its bounding box, so kept small (80 bytes) and apart from the rest.
 #[derive(Clone, Copy, Debug)]
-pub struct Triangle {
+pub struct Coverage {
     /// Pixels `x0..=x1`, `y0..=y1`, already clamped to the viewport.
     pub bbox: [i32; 4],
     /// Edge function coefficients at fixed-point sample positions; `c` holds
-    /// the fill-rule bias.
-    pub a: [i64; 3],
-    pub b: [i64; 3],
+    /// the fill-rule bias. |a|, |b| < 2²⁵ (the guard band sees to it).
+    pub a: [i32; 3],
+    pub b: [i32; 3],
     pub c: [i64; 3],
     /// 1 / (E_0 + E_1 + E_2), the same at every point.
     pub inv_area: f32,
     /// Window depth at vertex 0, and its differences to vertices 1 and 2.
     pub z: [f32; 3],
+}
+
+/// What shading needs: read once per pixel the triangle wins.
+#[derive(Clone, Copy, Debug)]
+pub struct Interpolants {
     /// 1/w and the varyings over w at vertex 0, and their differences to
     /// vertices 1 and 2.
     pub attrs: [[f32; ATTRS]; 3],
-    /// Which draw call (object) it came from.
+    /// Which draw call (object) the triangle came from.
     pub object: u32,
 }
 
-impl Triangle {
+impl Coverage {
     /// The edge functions at the centre of pixel (x, y).
     #[inline]
     pub fn edges_at(&self, x: i32, y: i32) -> [i64; 3] {
         let (sx, sy) = (x as i64 * ONE + HALF, y as i64 * ONE + HALF);
-        [0, 1, 2].map(|i| self.a[i] * sx + self.b[i] * sy + self.c[i])
+        [0, 1, 2].map(|i| self.a[i] as i64 * sx + self.b[i] as i64 * sy + self.c[i])
     }
 
     /// λ_1 and λ_2 from the edge functions (λ_0 = 1 − λ_1 − λ_2).
@@ -92,12 +99,13 @@ impl Triangle {
     pub fn depth(&self, l: [f32; 2]) -> f32 {
         self.z[0] + l[0] * self.z[1] + l[1] * self.z[2]
     }
+}
 
+impl Interpolants {
     /// The perspective-correct varyings at (λ_1, λ_2).
     #[inline]
     pub fn interpolate(&self, l: [f32; 2]) -> Varyings {
-        let [base, d1, d2] = &self.attrs;
-        let a: [f32; ATTRS] = std::array::from_fn(|k| base[k] + l[0] * d1[k] + l[1] * d2[k]);
+        let a = self.at(l);
         let w = 1.0 / a[0];
         Varyings {
             normal: glam::Vec3::new(a[1], a[2], a[3]) * w,
@@ -105,15 +113,67 @@ impl Triangle {
             uv: glam::Vec2::new(a[7], a[8]) * w,
         }
     }
+
+    /// 1/w and the varyings over w at (λ_1, λ_2), linear in screen space.
+    #[inline]
+    pub fn at(&self, l: [f32; 2]) -> [f32; ATTRS] {
+        let [base, d1, d2] = &self.attrs;
+        std::array::from_fn(|k| base[k] + l[0] * d1[k] + l[1] * d2[k])
+    }
+}
+
+/// One triangle's setup: its coverage and its interpolants.
+#[derive(Clone, Copy, Debug)]
+pub struct Triangle {
+    pub coverage: Coverage,
+    pub interpolants: Interpolants,
 }
 
 /// A vertex in window coordinates, after the perspective divide.
-#[derive(Clone, Copy, Debug)]
-struct WindowVertex {
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WindowVertex {
     x: i64,
     y: i64,
     z: f32,
     attrs: [f32; ATTRS],
+}
+
+/// A vertex after the vertex stage, ready for setup: which clip planes it is
+/// outside of and, when it is inside all, its window coordinates, so that
+/// the perspective divide happens once per vertex, not once per triangle.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ProjectedVertex {
+    pub outcode: u32,
+    pub window: WindowVertex,
+}
+
+/// The per-vertex part of setup, for every vertex, in parallel.
+pub fn project_vertices(
+    verts: &[ClipVertex],
+    planes: &ClipPlanes,
+    width: u32,
+    height: u32,
+    out: &mut Vec<ProjectedVertex>,
+) {
+    use rayon::prelude::*;
+    out.clear();
+    out.resize(verts.len(), ProjectedVertex::default());
+    out.par_chunks_mut(4096).zip(verts.par_chunks(4096)).for_each(|(out, verts)| {
+        for (o, v) in out.iter_mut().zip(verts) {
+            o.outcode = planes.outcode(v.position);
+            if o.outcode == 0 {
+                o.window = to_window(v, width, height);
+            }
+        }
+    });
+}
+
+/// Setup of a triangle whose three vertices are inside every clip plane.
+#[inline]
+pub fn setup_projected(v: [&ProjectedVertex; 3], object: u32, width: u32, height: u32, out: &mut Chunk) {
+    if let Some(t) = setup_triangle([v[0].window, v[1].window, v[2].window], object, width, height) {
+        out.push(t);
+    }
 }
 
 /// The viewport transform of one clip-space vertex.
@@ -142,7 +202,7 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
 /// Triangle setup for the polygon `poly` (a triangle, or what clipping left
 /// of one) of draw call `object`: fans it into triangles and appends those
 /// that have area and a pixel centre in their bounding box to `out`.
-pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, out: &mut Vec<Triangle>) {
+pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, out: &mut Chunk) {
     if poly.len() < 3 {
         return;
     }
@@ -195,14 +255,15 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
     }
     let diff = |k: usize| -> [f32; ATTRS] { std::array::from_fn(|j| v[k].attrs[j] - v[0].attrs[j]) };
     Some(Triangle {
-        bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
-        a,
-        b,
-        c,
-        inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
-        z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
-        attrs: [v[0].attrs, diff(1), diff(2)],
-        object,
+        coverage: Coverage {
+            bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
+            a: a.map(|a| a as i32),
+            b: b.map(|b| b as i32),
+            c,
+            inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
+            z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
+        },
+        interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], object },
     })
 }
 
@@ -220,11 +281,39 @@ fn owns_samples_on_it(a: i64, b: i64) -> bool {
     a > 0 || (a == 0 && b < 0)
 }
 
+/// The triangles one setup task produced, coverage and interpolants in
+/// separate arrays (the rasterizer reads only the first).
+#[derive(Clone, Debug, Default)]
+pub struct Chunk {
+    pub coverage: Vec<Coverage>,
+    pub interpolants: Vec<Interpolants>,
+}
+
+impl Chunk {
+    pub fn push(&mut self, t: Triangle) {
+        self.coverage.push(t.coverage);
+        self.interpolants.push(t.interpolants);
+    }
+
+    pub fn clear(&mut self) {
+        self.coverage.clear();
+        self.interpolants.clear();
+    }
+
+    pub fn len(&self) -> usize {
+        self.coverage.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.coverage.is_empty()
+    }
+}
+
 /// Set-up triangles, in draw order, in chunks that were set up in parallel;
 /// a triangle's id is its chunk (high 16 bits) and its place in the chunk.
 #[derive(Clone, Debug, Default)]
 pub struct Triangles {
-    pub chunks: Vec<Vec<Triangle>>,
+    pub chunks: Vec<Chunk>,
 }
 
 impl Triangles {
@@ -232,24 +321,29 @@ impl Triangles {
     pub const CHUNK_CAPACITY: usize = 1 << 16;
 
     #[inline]
-    pub fn get(&self, id: u32) -> &Triangle {
-        &self.chunks[(id >> 16) as usize][(id & 0xffff) as usize]
+    pub fn coverage(&self, id: u32) -> &Coverage {
+        &self.chunks[(id >> 16) as usize].coverage[(id & 0xffff) as usize]
+    }
+
+    #[inline]
+    pub fn interpolants(&self, id: u32) -> &Interpolants {
+        &self.chunks[(id >> 16) as usize].interpolants[(id & 0xffff) as usize]
     }
 
     pub fn len(&self) -> usize {
-        self.chunks.iter().map(Vec::len).sum()
+        self.chunks.iter().map(Chunk::len).sum()
     }
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// Every triangle with its id, in draw order.
-    pub fn iter(&self) -> impl Iterator<Item = (u32, &Triangle)> {
+    /// Every triangle's id and coverage, in draw order.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &Coverage)> {
         self.chunks
             .iter()
             .enumerate()
-            .flat_map(|(c, ts)| ts.iter().enumerate().map(move |(i, t)| (((c << 16) | i) as u32, t)))
+            .flat_map(|(c, ch)| ch.coverage.iter().enumerate().map(move |(i, t)| (((c << 16) | i) as u32, t)))
     }
 }
 
@@ -273,7 +367,7 @@ impl Bins {
 
     /// Adds triangle `id` to every tile its bounding box touches.
     #[inline]
-    pub fn insert(&mut self, id: u32, t: &Triangle) {
+    pub fn insert(&mut self, id: u32, t: &Coverage) {
         let [x0, y0, x1, y1] = t.bbox.map(|c| c as usize / TILE);
         for ty in y0..=y1 {
             for tx in x0..=x1 {
@@ -301,7 +395,7 @@ pub fn rasterize_tile<F: FnMut(usize, u32, f32, [f32; 2])>(
 ) {
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
     for &id in ids {
-        let t = triangles.get(id);
+        let t = triangles.coverage(id);
         let x0 = t.bbox[0].max(tile[0]);
         let x1 = t.bbox[2].min(tile[2]);
         let y0 = t.bbox[1].max(tile[1]);
@@ -329,7 +423,7 @@ pub fn rasterize_tile<F: FnMut(usize, u32, f32, [f32; 2])>(
                 let mut outside = false;
                 let mut inside = true;
                 for ((e, a), b) in e.iter().zip(t.a).zip(t.b) {
-                    let (sx, sy) = (a * dx, b * dy);
+                    let (sx, sy) = (a as i64 * dx, b as i64 * dy);
                     let hi = e + sx.max(0) + sy.max(0);
                     let lo = e + sx.min(0) + sy.min(0);
                     outside |= hi < 0;
@@ -349,7 +443,7 @@ pub fn rasterize_tile<F: FnMut(usize, u32, f32, [f32; 2])>(
 /// `test = false` the caller knows they all are.
 #[inline(always)]
 fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
-    t: &Triangle,
+    t: &Coverage,
     id: u32,
     r: [i32; 4],
     ox: i32,
@@ -357,7 +451,7 @@ fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
     test: bool,
     fragment: &mut F,
 ) {
-    let step = t.a.map(|a| a * ONE);
+    let step = t.a.map(|a| a as i64 * ONE);
     let mut row = t.edges_at(r[0], r[1]);
     for y in r[1]..=r[3] {
         let mut e = row;
@@ -372,7 +466,7 @@ fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
             e[2] += step[2];
         }
         for (r, b) in row.iter_mut().zip(t.b) {
-            *r += b * ONE;
+            *r += b as i64 * ONE;
         }
     }
 }
