@@ -6,7 +6,9 @@
 //! exactly what the scalar code does, operation for operation, so both paths
 //! give the same bits.
 
-use std::ops::{Add, Mul, Sub};
+#![allow(clippy::needless_range_loop)] // lane loops are the point here
+
+use std::ops::{Add, Div, Mul, Sub};
 
 /// Lanes per batch.
 pub const LANES: usize = 8;
@@ -33,6 +35,7 @@ macro_rules! lanewise {
 lanewise!(Add, add, +);
 lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
 
 impl F8 {
     #[inline(always)]
@@ -56,11 +59,6 @@ impl F8 {
             r[i] = f(self.0[i], o.0[i]);
         }
         F8(r)
-    }
-
-    #[inline(always)]
-    pub fn div(self, o: F8) -> F8 {
-        self.zip(o, |a, b| a / b)
     }
 
     #[inline(always)]
@@ -118,28 +116,12 @@ impl V8 {
         V8 { x: self.x * k, y: self.y * k, z: self.z * k }
     }
 
-    /// Component-wise product (⊗).
-    #[inline(always)]
-    pub fn mul(self, o: V8) -> V8 {
-        V8 { x: self.x * o.x, y: self.y * o.y, z: self.z * o.z }
-    }
-
-    #[inline(always)]
-    pub fn add(self, o: V8) -> V8 {
-        V8 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
-    }
-
-    #[inline(always)]
-    pub fn sub(self, o: V8) -> V8 {
-        V8 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
-    }
-
     /// Unit length, or zero where the length is zero (or not finite), as
     /// `Vec3::normalize_or_zero` does lane by lane.
     #[inline(always)]
     pub fn normalize_or_zero(self) -> V8 {
         let len = self.dot(self).sqrt();
-        let rcp = F8::splat(1.0).div(len);
+        let rcp = F8::splat(1.0) / len;
         let mut ok = [false; LANES];
         for i in 0..LANES {
             ok[i] = rcp.0[i].is_finite() && rcp.0[i] > 0.0;
@@ -152,6 +134,26 @@ impl V8 {
         }
     }
 }
+
+macro_rules! componentwise {
+    ($trait:ident, $f:ident, $op:tt) => {
+        impl $trait for V8 {
+            type Output = V8;
+            #[inline(always)]
+            fn $f(self, o: V8) -> V8 {
+                V8 {
+                    x: self.x $op o.x,
+                    y: self.y $op o.y,
+                    z: self.z $op o.z,
+                }
+            }
+        }
+    };
+}
+componentwise!(Add, add, +);
+componentwise!(Sub, sub, -);
+// the component-wise product ⊗
+componentwise!(Mul, mul, *);
 
 /// [`crate::math::pow`] in eight lanes, the same operations in the same
 /// order.

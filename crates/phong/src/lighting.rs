@@ -196,20 +196,20 @@ pub fn phong_lanes(n: V8, v: V8, m_d: V8, material: &Material, lights: &[Light],
         let n_dot_l = n.dot(l);
         if terms.diffuse {
             // max(n·l, 0) s_d ⊗ m_d
-            colour = colour.add(V8::splat(light.diffuse).scale(n_dot_l.max(zero)).mul(m_d));
+            colour = colour + V8::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
         }
         if terms.specular {
             // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-            let r = n.scale(F8::splat(2.0)).scale(n_dot_l).sub(l);
+            let r = n.scale(F8::splat(2.0)).scale(n_dot_l) - l;
             let highlight = lanes::pow(r.dot(v).max(zero), F8::splat(material.shininess));
-            colour = colour.add(V8::splat(light.specular).scale(highlight).mul(V8::splat(material.specular)));
+            colour = colour + V8::splat(light.specular).scale(highlight) * V8::splat(material.specular);
         }
         if terms.ambient {
-            colour = colour.add(V8::splat(ambient(light.ambient, material.ambient)));
+            colour = colour + V8::splat(ambient(light.ambient, material.ambient));
         }
     }
     if terms.emissive {
-        colour = colour.add(V8::splat(emissive(material.emissive)));
+        colour = colour + V8::splat(emissive(material.emissive));
     }
     colour
 }

@@ -148,7 +148,7 @@ fn shade_batch(u: &FragmentUniforms, batch: &mut Batch, band: &mut [u8]) {
         }
     }
     let a = &batch.attrs;
-    let w = F8::splat(1.0).div(a[0]);
+    let w = F8::splat(1.0) / a[0];
     let normal = V8 { x: a[1], y: a[2], z: a[3] }.scale(w);
     let view = V8 { x: a[4], y: a[5], z: a[6] }.scale(w);
     let m_d = match u.texture {
