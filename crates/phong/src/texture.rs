@@ -138,7 +138,7 @@ mod tests {
         for s in [0.25f32, 1.25, -0.75, 1000.25] {
             assert_eq!(t.sample(Vec2::new(s, 0.0), Filter::Nearest), Vec3::ZERO, "s = {s}");
         }
-        assert_eq!(t.sample(Vec2::new(f32::NAN, f32::INFINITY), Filter::Bilinear).is_finite(), true);
+        assert!(t.sample(Vec2::new(f32::NAN, f32::INFINITY), Filter::Bilinear).is_finite());
     }
 
     #[test]
