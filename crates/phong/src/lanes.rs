@@ -82,6 +82,16 @@ impl F8 {
         F8(r)
     }
 
+    /// On where self < o (false for NaN).
+    #[inline(always)]
+    pub fn lt(self, o: F8) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = if self.0[i] < o.0[i] { u32::MAX } else { 0 };
+        }
+        M8(r)
+    }
+
     #[inline(always)]
     pub fn gt(self, o: F8) -> [bool; LANES] {
         let mut r = [false; LANES];
@@ -89,6 +99,114 @@ impl F8 {
             r[i] = self.0[i] > o.0[i];
         }
         r
+    }
+}
+
+/// A lane mask: all bits set in a lane that is on, none in one that is off.
+/// (32-bit lanes like the data, so that selects stay SIMD.)
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct M8(pub [u32; LANES]);
+
+impl M8 {
+    pub const ALL: M8 = M8([u32::MAX; LANES]);
+
+    #[inline(always)]
+    pub fn and(self, o: M8) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i] & o.0[i];
+        }
+        M8(r)
+    }
+
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        let mut acc = 0;
+        for i in 0..LANES {
+            acc |= self.0[i];
+        }
+        acc != 0
+    }
+
+    #[inline(always)]
+    pub fn on(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+
+    /// `t` where on, else `f`, bit by bit.
+    #[inline(always)]
+    pub fn select_u32(self, t: [u32; LANES], f: [u32; LANES]) -> [u32; LANES] {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = (self.0[i] & t[i]) | (!self.0[i] & f[i]);
+        }
+        r
+    }
+
+    #[inline(always)]
+    pub fn select(self, t: F8, f: F8) -> F8 {
+        F8(self.select_u32(t.0.map(f32::to_bits), f.0.map(f32::to_bits)).map(f32::from_bits))
+    }
+}
+
+/// Eight 32-bit integer lanes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct I8(pub [i32; LANES]);
+
+impl I8 {
+    #[inline(always)]
+    pub fn splat(x: i32) -> I8 {
+        I8([x; LANES])
+    }
+
+    /// 0, k, 2k, … 7k.
+    #[inline(always)]
+    pub fn ramp(k: i32) -> I8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = k * i as i32;
+        }
+        I8(r)
+    }
+
+    #[inline(always)]
+    pub fn add(self, o: I8) -> I8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i].wrapping_add(o.0[i]);
+        }
+        I8(r)
+    }
+
+    #[inline(always)]
+    pub fn or(self, o: I8) -> I8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i] | o.0[i];
+        }
+        I8(r)
+    }
+
+    /// On where the lane is ≥ 0.
+    #[inline(always)]
+    pub fn non_negative(self) -> M8 {
+        let mut r = [0; LANES];
+        for i in 0..LANES {
+            // the sign bit, spread over the lane and inverted
+            r[i] = !((self.0[i] >> 31) as u32);
+        }
+        M8(r)
+    }
+
+    #[inline(always)]
+    pub fn to_f32(self) -> F8 {
+        let mut r = [0.0; LANES];
+        for i in 0..LANES {
+            r[i] = self.0[i] as f32;
+        }
+        F8(r)
     }
 }
 

@@ -99,3 +99,38 @@ fn term_lists_parse() {
     assert!(!t.diffuse && t.specular && !t.ambient && t.emissive);
     assert!(Terms::parse_list("diffuse,glow").unwrap_err().contains("glow"));
 }
+
+#[test]
+fn eight_lanes_give_the_scalar_bits() {
+    use phong::lanes::V8;
+    use phong::lighting::phong_lanes;
+    let m = material();
+    let lights = [
+        Light::directional(Vec3::new(0.3, 1.0, 0.8), Vec3::new(1.0, 0.9, 0.8), Vec3::ONE, Vec3::splat(0.2)).unwrap(),
+        Light::directional(Vec3::new(-1.0, 0.2, 0.1), Vec3::splat(0.5), Vec3::splat(0.7), Vec3::ZERO).unwrap(),
+    ];
+    let mut seed = 12345u32;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+        (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+    };
+    for _ in 0..2000 {
+        let mut n8 = V8::default();
+        let mut v8 = V8::default();
+        let mut ns = [Vec3::ZERO; 8];
+        let mut vs = [Vec3::ZERO; 8];
+        for i in 0..8 {
+            // raw (unnormalised) interpolated vectors, one of them zero
+            ns[i] = if i == 3 { Vec3::ZERO } else { Vec3::new(rnd(), rnd(), rnd()) };
+            vs[i] = Vec3::new(rnd(), rnd(), rnd() + 1.5);
+            (n8.x.0[i], n8.y.0[i], n8.z.0[i]) = (ns[i].x, ns[i].y, ns[i].z);
+            (v8.x.0[i], v8.y.0[i], v8.z.0[i]) = (vs[i].x, vs[i].y, vs[i].z);
+        }
+        let got = phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
+        for i in 0..8 {
+            let want = phong(ns[i].normalize_or_zero(), vs[i].normalize_or_zero(), m.diffuse, &m, &lights, Terms::ALL);
+            let lane = Vec3::new(got.x.0[i], got.y.0[i], got.z.0[i]);
+            assert_eq!(lane.to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "lane {i}: {lane} vs {want}");
+        }
+    }
+}

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
-use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Chunk, Triangles, TILE};
+use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 
@@ -31,17 +31,26 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
     for (id, t) in set_up.iter() {
         bins.insert(id, t);
     }
-    let mut count = vec![0u32; (w * h) as usize];
-    for ty in 0..bins.tiles_y {
-        for tx in 0..bins.tiles_x {
-            let (ox, oy) = (tx * TILE, ty * TILE);
-            rasterize_tile(&set_up, bins.tile(tx, ty), ox as i32, oy as i32, |k, _, _, _| {
-                let (x, y) = (ox + k % TILE, oy + k / TILE);
-                count[y * w as usize + x] += 1;
-            });
+    struct Count {
+        count: Vec<u32>,
+        ox: usize,
+        oy: usize,
+        w: usize,
+    }
+    impl FragmentSink for Count {
+        fn fragment(&mut self, k: usize, _: u32, _: f32, _: [f32; 2]) {
+            let (x, y) = (self.ox + k % TILE, self.oy + k / TILE);
+            self.count[y * self.w + x] += 1;
         }
     }
-    count
+    let mut sink = Count { count: vec![0u32; (w * h) as usize], ox: 0, oy: 0, w: w as usize };
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            (sink.ox, sink.oy) = (tx * TILE, ty * TILE);
+            rasterize_tile(&set_up, bins.tile(tx, ty), sink.ox as i32, sink.oy as i32, &mut sink);
+        }
+    }
+    sink.count
 }
 
 /// A deterministic pseudo-random sequence in [0, 1).

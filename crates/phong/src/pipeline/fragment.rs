@@ -121,7 +121,7 @@ fn shade_tile_lanes(
                 shade_batch(&uniforms[batch.object as usize], &mut batch, band);
             }
             batch.object = t.object;
-            let a = t.at(vis.lambda[k]);
+            let a = t.at([vis.lambda1[k], vis.lambda2[k]]);
             for (lane, value) in batch.attrs.iter_mut().zip(a) {
                 lane.0[batch.len] = value;
             }

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // lane loops
 //! Rasterizer: triangle setup, binning into screen tiles, and the coverage
 //! and depth of every pixel.
 //!
@@ -33,6 +34,7 @@
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
+use crate::lanes::{F8, I8, LANES, M8};
 
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
@@ -44,6 +46,11 @@ const HALF: i64 = ONE / 2;
 pub const TILE: usize = 64;
 /// Edge of a block within a tile, in pixels.
 const BLOCK: i32 = 8;
+
+/// Largest vertex extent, in fixed point, of a triangle rasterized with
+/// 32-bit edge functions: |a|, |b| ≤ 2¹⁴ and, inside the bounding box,
+/// |E| ≤ (|a| + |b|) · 2¹⁴ < 2³⁰.
+const SMALL_EXTENT: i64 = 64 * ONE;
 
 /// Largest |window coordinate| the fixed-point format takes, in pixels; the
 /// clipper's guard band keeps every vertex within it.
@@ -68,6 +75,10 @@ pub struct Coverage {
     pub inv_area: f32,
     /// Window depth at vertex 0, and its differences to vertices 1 and 2.
     pub z: [f32; 3],
+    /// The vertices lie within a 64×64-pixel box: every edge function
+    /// inside the bounding box then fits 32 bits, and eight pixels are tested
+    /// at once.
+    pub small: bool,
 }
 
 /// What shading needs: read once per pixel the triangle wins.
@@ -228,6 +239,8 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
     if x0 > x1 || y0 > y1 {
         return None; // no pixel centre inside the bounding box
     }
+    let extent = |c: fn(&WindowVertex) -> i64| v.iter().map(c).max().unwrap_or(0) - v.iter().map(c).min().unwrap_or(0);
+    let small = extent(|p| p.x) <= SMALL_EXTENT && extent(|p| p.y) <= SMALL_EXTENT;
     // Twice the signed area. Winding does not matter (nothing is culled):
     // make it positive by swapping two vertices.
     let area2 = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
@@ -262,6 +275,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
             c,
             inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
             z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
+            small,
         },
         interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], object },
     })
@@ -381,85 +395,141 @@ impl Bins {
     }
 }
 
-/// Rasterizes the triangles `ids` (in that order) over the tile whose
-/// top-left pixel is (`ox`, `oy`), calling `fragment(k, id, z, λ)` for every
-/// covered pixel: `k` its index in the tile (row-major, `TILE` wide), `id`
-/// the triangle, `z` its window depth and λ = (λ_1, λ_2) its barycentrics.
-#[inline]
-pub fn rasterize_tile<F: FnMut(usize, u32, f32, [f32; 2])>(
-    triangles: &Triangles,
-    ids: &[u32],
-    ox: i32,
-    oy: i32,
-    mut fragment: F,
-) {
-    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
-    for &id in ids {
-        let t = triangles.coverage(id);
-        let x0 = t.bbox[0].max(tile[0]);
-        let x1 = t.bbox[2].min(tile[2]);
-        let y0 = t.bbox[1].max(tile[1]);
-        let y1 = t.bbox[3].min(tile[3]);
-        if x0 > x1 || y0 > y1 {
-            continue;
-        }
-        if x1 - x0 < BLOCK && y1 - y0 < BLOCK {
-            // small: one block, tested per pixel
-            span(t, id, [x0, y0, x1, y1], ox, oy, true, &mut fragment);
-            continue;
-        }
-        // Large: 8×8 blocks aligned to the tile.
-        let bx0 = ox + (x0 - ox) / BLOCK * BLOCK;
-        let by0 = oy + (y0 - oy) / BLOCK * BLOCK;
-        let mut by = by0;
-        while by <= y1 {
-            let mut bx = bx0;
-            while bx <= x1 {
-                let r = [bx.max(x0), by.max(y0), (bx + BLOCK - 1).min(x1), (by + BLOCK - 1).min(y1)];
-                // Edge values at the block's sample corners: the largest and
-                // smallest of each edge function over the block.
-                let e = t.edges_at(r[0], r[1]);
-                let (dx, dy) = ((r[2] - r[0]) as i64 * ONE, (r[3] - r[1]) as i64 * ONE);
-                let mut outside = false;
-                let mut inside = true;
-                for ((e, a), b) in e.iter().zip(t.a).zip(t.b) {
-                    let (sx, sy) = (a as i64 * dx, b as i64 * dy);
-                    let hi = e + sx.max(0) + sy.max(0);
-                    let lo = e + sx.min(0) + sy.min(0);
-                    outside |= hi < 0;
-                    inside &= lo >= 0;
-                }
-                if !outside {
-                    span(t, id, r, ox, oy, !inside, &mut fragment);
-                }
-                bx += BLOCK;
+/// Where the rasterizer delivers covered pixels.
+pub trait FragmentSink {
+    /// One covered pixel: `k` its index in the tile (row-major, `TILE`
+    /// wide), `id` the triangle, `z` its window depth, `l` = (λ_1, λ_2).
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]);
+
+    /// Eight horizontally adjacent pixels from `k`, those in `mask` covered.
+    #[inline(always)]
+    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
+        for i in 0..LANES {
+            if mask.on(i) {
+                self.fragment(k + i, id, z.0[i], [l1.0[i], l2.0[i]]);
             }
-            by += BLOCK;
         }
     }
 }
 
-/// The pixels of rectangle `r` (inclusive) covered by `t`; with
-/// `test = false` the caller knows they all are.
+/// Rasterizes the triangles `ids` (in that order) over the tile whose
+/// top-left pixel is (`ox`, `oy`), handing every covered pixel to `sink`.
 #[inline(always)]
-fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
-    t: &Coverage,
-    id: u32,
-    r: [i32; 4],
-    ox: i32,
-    oy: i32,
-    test: bool,
-    fragment: &mut F,
-) {
+pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, sink: &mut S) {
+    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+    for &id in ids {
+        let t = triangles.coverage(id);
+        let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
+        if r[0] > r[2] || r[1] > r[3] {
+            continue;
+        }
+        if t.small {
+            small_triangle(t, id, r, ox, oy, sink);
+        } else {
+            large_triangle(t, id, r, ox, oy, sink);
+        }
+    }
+}
+
+/// A small triangle, eight pixels of a row at a time in 32-bit lanes, over
+/// the column groups of the tile that its box `r` touches.
+#[inline(always)]
+fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+    let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
+    // edge values at the first group's first pixel, and their steps
+    let e = t.edges_at(gx0, r[1]);
+    let sx = t.a.map(|a| a * ONE as i32);
+    let sy = t.b.map(|b| b * ONE as i32);
+    let mut row: [I8; 3] = std::array::from_fn(|k| I8::splat(e[k] as i32).add(I8::ramp(sx[k])));
+    let group_step: [I8; 3] = std::array::from_fn(|k| I8::splat(sx[k] * LANES as i32));
+    let row_step: [I8; 3] = std::array::from_fn(|k| I8::splat(sy[k]));
+    let inv_area = F8::splat(t.inv_area);
+    let z = t.z.map(F8::splat);
+    let groups = (r[2] - gx0) as usize / LANES + 1;
+    for y in r[1]..=r[3] {
+        let mut g = row;
+        let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
+        for gi in 0..groups {
+            let mask = g[0].or(g[1]).or(g[2]).non_negative();
+            if mask.any() {
+                let (l1, l2) = (g[1].to_f32() * inv_area, g[2].to_f32() * inv_area);
+                let depth = z[0] + l1 * z[1] + l2 * z[2];
+                sink.fragments(k0 + gi * LANES, mask, id, depth, l1, l2);
+            }
+            for k in 0..3 {
+                g[k] = g[k].add(group_step[k]);
+            }
+        }
+        for k in 0..3 {
+            row[k] = row[k].add(row_step[k]);
+        }
+    }
+}
+
+/// A large triangle, in 8×8 blocks aligned to the tile: blocks wholly
+/// outside an edge are skipped, blocks wholly inside take no edge test, and
+/// the blocks an edge crosses are tested pixel by pixel in 64 bits.
+#[inline(always)]
+pub(crate) fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+    let bx0 = ox + (r[0] - ox) / BLOCK * BLOCK;
+    let by0 = oy + (r[1] - oy) / BLOCK * BLOCK;
+    let mut by = by0;
+    while by <= r[3] {
+        let mut bx = bx0;
+        while bx <= r[2] {
+            let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
+            // the largest and smallest of each edge function over the block
+            let e = t.edges_at(b[0], b[1]);
+            let (dx, dy) = ((b[2] - b[0]) as i64 * ONE, (b[3] - b[1]) as i64 * ONE);
+            let mut outside = false;
+            let mut inside = true;
+            for ((e, a), bb) in e.iter().zip(t.a).zip(t.b) {
+                let (sx, sy) = (a as i64 * dx, bb as i64 * dy);
+                outside |= e + sx.max(0) + sy.max(0) < 0;
+                inside &= e + sx.min(0) + sy.min(0) >= 0;
+            }
+            if inside && b[2] - b[0] == BLOCK - 1 {
+                full_block(t, id, b, ox, oy, sink);
+            } else if !outside {
+                span(t, id, b, ox, oy, sink);
+            }
+            bx += BLOCK;
+        }
+        by += BLOCK;
+    }
+}
+
+/// A whole 8-pixel-wide block inside the triangle: λ and depth in lanes,
+/// no edge tests.
+#[inline(always)]
+fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+    let step = [t.a[1] as i64 * ONE, t.a[2] as i64 * ONE];
+    for y in b[1]..=b[3] {
+        let e = t.edges_at(b[0], y);
+        let mut l1 = F8::default();
+        let mut l2 = F8::default();
+        for i in 0..LANES {
+            l1.0[i] = (e[1] + step[0] * i as i64) as f32 * t.inv_area;
+            l2.0[i] = (e[2] + step[1] * i as i64) as f32 * t.inv_area;
+        }
+        let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
+        let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
+        sink.fragments(k, M8::ALL, id, z, l1, l2);
+    }
+}
+
+/// The pixels of rectangle `r` (inclusive) that `t` covers, one at a time.
+#[inline(always)]
+fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let step = t.a.map(|a| a as i64 * ONE);
     let mut row = t.edges_at(r[0], r[1]);
     for y in r[1]..=r[3] {
         let mut e = row;
         let line = (y - oy) as usize * TILE;
         for x in r[0]..=r[2] {
-            if !test || (e[0] | e[1] | e[2]) >= 0 {
+            if (e[0] | e[1] | e[2]) >= 0 {
                 let l = t.barycentrics(e);
-                fragment(line + (x - ox) as usize, id, t.depth(l), l);
+                sink.fragment(line + (x - ox) as usize, id, t.depth(l), l);
             }
             e[0] += step[0];
             e[1] += step[1];
@@ -475,11 +545,16 @@ fn span<F: FnMut(usize, u32, f32, [f32; 2])>(
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
 /// The visibility of one tile: for each pixel, the nearest fragment so far:
-/// its depth, triangle and barycentrics.
+/// its depth, triangle and barycentrics (λ_1, λ_2).
+///
+/// Each array is 16 KiB, so with the struct 32-byte aligned every group of
+/// eight pixels starting at a multiple of 8 is an aligned 32-byte vector.
+#[repr(C, align(32))]
 pub struct TileVisibility {
     pub depth: [f32; TILE * TILE],
     pub triangle: [u32; TILE * TILE],
-    pub lambda: [[f32; 2]; TILE * TILE],
+    pub lambda1: [f32; TILE * TILE],
+    pub lambda2: [f32; TILE * TILE],
 }
 
 impl TileVisibility {
@@ -487,7 +562,8 @@ impl TileVisibility {
         Box::new(TileVisibility {
             depth: [1.0; TILE * TILE],
             triangle: [NO_TRIANGLE; TILE * TILE],
-            lambda: [[0.0; 2]; TILE * TILE],
+            lambda1: [0.0; TILE * TILE],
+            lambda2: [0.0; TILE * TILE],
         })
     }
 
@@ -498,18 +574,174 @@ impl TileVisibility {
     }
 }
 
-/// The depth test of a whole tile: keeps, per pixel, the nearest fragment.
+/// The depth test, as the sink of the rasterizer: keeps, per pixel, the
+/// nearest fragment.
 ///
 /// The fragment shader writes no depth, so, as GL allows, depth is tested
 /// before shading ("early z"): each pixel is then shaded once, for the
 /// fragment that won, and the image is the one shading every fragment
 /// would give.
-pub fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
-    rasterize_tile(triangles, ids, ox, oy, |k, id, z, l| {
-        if super::output::depth_test(z, vis.depth[k]) {
-            vis.depth[k] = z;
-            vis.triangle[k] = id;
-            vis.lambda[k] = l;
+impl FragmentSink for TileVisibility {
+    #[inline(always)]
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+        if super::output::depth_test(z, self.depth[k]) {
+            self.depth[k] = z;
+            self.triangle[k] = id;
+            self.lambda1[k] = l[0];
+            self.lambda2[k] = l[1];
         }
-    });
+    }
+
+    #[inline(always)]
+    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
+        let lanes = k..k + LANES;
+        let stored = F8(self.depth[lanes.clone()].try_into().expect("8 lanes"));
+        let pass = mask.and(z.lt(stored)); // GL_LESS
+        self.depth[lanes.clone()].copy_from_slice(&pass.select(z, stored).0);
+        let tri: [u32; LANES] = self.triangle[lanes.clone()].try_into().expect("8 lanes");
+        self.triangle[lanes.clone()].copy_from_slice(&pass.select_u32([id; LANES], tri));
+        let old1 = F8(self.lambda1[lanes.clone()].try_into().expect("8 lanes"));
+        self.lambda1[lanes.clone()].copy_from_slice(&pass.select(l1, old1).0);
+        let old2 = F8(self.lambda2[lanes.clone()].try_into().expect("8 lanes"));
+        self.lambda2[lanes].copy_from_slice(&pass.select(l2, old2).0);
+    }
+}
+
+/// Rasterizes and depth-tests a whole tile, with AVX2 where the CPU has it.
+pub fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { avx2::resolve_visibility(triangles, ids, ox, oy, vis) };
+        return;
+    }
+    rasterize_tile(triangles, ids, ox, oy, vis);
+}
+
+/// The same rasterizer and depth test written with AVX2 intrinsics: the
+/// compiler's own vectorization of the lane loops above is poor here (it
+/// chooses masked stores, which are slow on many CPUs). Same operations in
+/// the same order, so the same bits; `tests/rasterizer.rs` compares the two.
+#[cfg(target_arch = "x86_64")]
+pub mod avx2 {
+    use std::arch::x86_64::*;
+
+    use super::*;
+
+    /// Stores the lanes of a depth-tested group that pass.
+    struct Sink<'a>(&'a mut TileVisibility);
+
+    impl FragmentSink for Sink<'_> {
+        #[inline(always)]
+        fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+            self.0.fragment(k, id, z, l);
+        }
+
+        #[inline(always)]
+        fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
+            // SAFETY: only built inside `resolve_visibility`, which runs with AVX2.
+            unsafe {
+                let cover = _mm256_loadu_ps(mask.0.as_ptr() as *const f32);
+                store8(
+                    self.0,
+                    k,
+                    cover,
+                    _mm256_set1_epi32(id as i32),
+                    _mm256_loadu_ps(z.0.as_ptr()),
+                    _mm256_loadu_ps(l1.0.as_ptr()),
+                    _mm256_loadu_ps(l2.0.as_ptr()),
+                );
+            }
+        }
+    }
+
+    /// GL_LESS on eight pixels from `k` (a multiple of 8), and the write of
+    /// those that pass.
+    ///
+    /// The stores are whole vectors, written as volatile so that the
+    /// compiler keeps them so: it would otherwise turn load-blend-store into
+    /// a masked store, several times slower on AMD processors.
+    #[inline(always)]
+    unsafe fn store8(vis: &mut TileVisibility, k: usize, cover: __m256, id: __m256i, z: __m256, l1: __m256, l2: __m256) {
+        assert!(k % LANES == 0 && k + LANES <= TILE * TILE);
+        let depth = vis.depth.as_mut_ptr().add(k) as *mut __m256;
+        let stored = _mm256_load_ps(depth as *const f32);
+        let pass = _mm256_and_ps(cover, _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored));
+        if _mm256_movemask_ps(pass) == 0 {
+            return;
+        }
+        std::ptr::write_volatile(depth, _mm256_blendv_ps(stored, z, pass));
+        let tri = vis.triangle.as_mut_ptr().add(k) as *mut __m256;
+        let old = _mm256_load_ps(tri as *const f32);
+        std::ptr::write_volatile(tri, _mm256_blendv_ps(old, _mm256_castsi256_ps(id), pass));
+        let lam1 = vis.lambda1.as_mut_ptr().add(k) as *mut __m256;
+        let old = _mm256_load_ps(lam1 as *const f32);
+        std::ptr::write_volatile(lam1, _mm256_blendv_ps(old, l1, pass));
+        let lam2 = vis.lambda2.as_mut_ptr().add(k) as *mut __m256;
+        let old = _mm256_load_ps(lam2 as *const f32);
+        std::ptr::write_volatile(lam2, _mm256_blendv_ps(old, l2, pass));
+    }
+
+    /// [`super::resolve_visibility`] on a CPU with AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+        let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+        for (n, &id) in ids.iter().enumerate() {
+            if let Some(&ahead) = ids.get(n + 4) {
+                // the coverage data of a triangle is rarely in cache yet
+                _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
+            }
+            let t = triangles.coverage(id);
+            let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
+            if r[0] > r[2] || r[1] > r[3] {
+                continue;
+            }
+            if !t.small {
+                large_triangle(t, id, r, ox, oy, &mut Sink(vis));
+                continue;
+            }
+            let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
+            let e = t.edges_at(gx0, r[1]);
+            let ramp = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let lanes = |k: usize| {
+                let sx = t.a[k] * ONE as i32;
+                _mm256_add_epi32(_mm256_set1_epi32(e[k] as i32), _mm256_mullo_epi32(ramp, _mm256_set1_epi32(sx)))
+            };
+            let (mut row0, mut row1, mut row2) = (lanes(0), lanes(1), lanes(2));
+            let gs = t.a.map(|a| _mm256_set1_epi32(a * ONE as i32 * LANES as i32));
+            let rs = t.b.map(|b| _mm256_set1_epi32(b * ONE as i32));
+            let inv_area = _mm256_set1_ps(t.inv_area);
+            let z = t.z.map(|z| _mm256_set1_ps(z));
+            let idv = _mm256_set1_epi32(id as i32);
+            let zero = _mm256_setzero_si256();
+            let groups = (r[2] - gx0) as usize / LANES + 1;
+            for y in r[1]..=r[3] {
+                let (mut g0, mut g1, mut g2) = (row0, row1, row2);
+                let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
+                for gi in 0..groups {
+                    let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
+                    if _mm256_movemask_epi8(negative) != -1 {
+                        let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, _mm256_cmpeq_epi32(zero, zero)));
+                        let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
+                        let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
+                        // z0 + λ1·dz1 + λ2·dz2, in the scalar order
+                        let depth = _mm256_add_ps(
+                            _mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])),
+                            _mm256_mul_ps(l2, z[2]),
+                        );
+                        store8(vis, k0 + gi * LANES, cover, idv, depth, l1, l2);
+                    }
+                    g0 = _mm256_add_epi32(g0, gs[0]);
+                    g1 = _mm256_add_epi32(g1, gs[1]);
+                    g2 = _mm256_add_epi32(g2, gs[2]);
+                }
+                row0 = _mm256_add_epi32(row0, rs[0]);
+                row1 = _mm256_add_epi32(row1, rs[1]);
+                row2 = _mm256_add_epi32(row2, rs[2]);
+            }
+        }
+    }
 }
