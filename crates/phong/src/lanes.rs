@@ -72,6 +72,12 @@ impl F8 {
         self.zip(o, |a, b| if a > b { a } else { b })
     }
 
+    /// min(self, o), with o chosen when self is NaN.
+    #[inline(always)]
+    pub fn min(self, o: F8) -> F8 {
+        self.zip(o, |a, b| if a < b { a } else { b })
+    }
+
     /// `t` where `mask` is set, else `f`.
     #[inline(always)]
     pub fn select(mask: [bool; LANES], t: F8, f: F8) -> F8 {
@@ -99,6 +105,52 @@ impl F8 {
             r[i] = self.0[i] > o.0[i];
         }
         r
+    }
+}
+
+/// [`crate::pipeline::output::to_unorm8`] of three colour channels, packed
+/// per lane as `r | g << 8 | b << 16`.
+///
+/// Written with SSE2 intrinsics, which every x86-64 CPU has (in two halves
+/// of four lanes): left to itself the compiler turns this into scalar code.
+/// Same operations as the scalar version, so the same bytes.
+#[inline(always)]
+pub fn pack_rgb8(r: F8, g: F8, b: F8) -> [u32; LANES] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        let mut out = [0u32; LANES];
+        for half in 0..2 {
+            // SAFETY: SSE2 is part of x86-64; the pointers cover four lanes.
+            unsafe {
+                let unorm = |c: &F8| {
+                    let v = _mm_loadu_ps(c.0.as_ptr().add(4 * half));
+                    // max(c, 0) with NaN → 0, then min(c, 1): operand order as
+                    // in the scalar code (maxps returns the second operand
+                    // when either is NaN)
+                    let v = _mm_max_ps(v, _mm_setzero_ps());
+                    let v = _mm_min_ps(v, _mm_set1_ps(1.0));
+                    let t = _mm_add_ps(_mm_mul_ps(v, _mm_set1_ps(255.0 / 256.0)), _mm_set1_ps(32768.0));
+                    _mm_and_si128(_mm_castps_si128(t), _mm_set1_epi32(0xff))
+                };
+                let px = _mm_or_si128(
+                    _mm_or_si128(unorm(&r), _mm_slli_epi32::<8>(unorm(&g))),
+                    _mm_slli_epi32::<16>(unorm(&b)),
+                );
+                _mm_storeu_si128(out.as_mut_ptr().add(4 * half) as *mut __m128i, px);
+            }
+        }
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut out = [0u32; LANES];
+        for i in 0..LANES {
+            out[i] = crate::pipeline::output::to_unorm8(r.0[i]) as u32
+                | (crate::pipeline::output::to_unorm8(g.0[i]) as u32) << 8
+                | (crate::pipeline::output::to_unorm8(b.0[i]) as u32) << 16;
+        }
+        out
     }
 }
 
@@ -240,15 +292,20 @@ impl V8 {
     pub fn normalize_or_zero(self) -> V8 {
         let len = self.dot(self).sqrt();
         let rcp = F8::splat(1.0) / len;
-        let mut ok = [false; LANES];
+        // finite and positive, as glam checks: as an integer, the bits of a
+        // positive finite float lie in (0, 0x7f80_0000); NaN, ±∞, 0 and
+        // negatives do not. (Integer compares: the compiler would turn
+        // float class tests into scalar code.)
+        let mut ok = M8::default();
         for i in 0..LANES {
-            ok[i] = rcp.0[i].is_finite() && rcp.0[i] > 0.0;
+            let b = rcp.0[i].to_bits() as i32;
+            ok.0[i] = ((b > 0) & (b < 0x7f80_0000)) as u32 * u32::MAX;
         }
         let zero = F8::splat(0.0);
         V8 {
-            x: F8::select(ok, self.x * rcp, zero),
-            y: F8::select(ok, self.y * rcp, zero),
-            z: F8::select(ok, self.z * rcp, zero),
+            x: ok.select(self.x * rcp, zero),
+            y: ok.select(self.y * rcp, zero),
+            z: ok.select(self.z * rcp, zero),
         }
     }
 }

@@ -58,11 +58,17 @@ pub fn exp2(y: f32) -> f32 {
     const C4: f32 = C3 * C1 / 4.0;
     const C5: f32 = C4 * C1 / 5.0;
     const C6: f32 = C5 * C1 / 6.0;
+    const MAGIC: f32 = 12_582_912.0; // 1.5·2²³, as in `round`
     let y = y.clamp(-126.0, 127.0);
-    let i = round(y);
+    // y + MAGIC holds round(y) in its low mantissa bits: both the integer
+    // for the exponent field and, less MAGIC, the float, without a
+    // float-to-int conversion (which would not stay SIMD)
+    let t = y + MAGIC;
+    let i = t - MAGIC;
     let f = y - i;
     let p = 1.0 + f * (C1 + f * (C2 + f * (C3 + f * (C4 + f * (C5 + f * C6)))));
-    p * f32::from_bits(((i as i32 + 127) as u32) << 23)
+    let exponent = t.to_bits().wrapping_sub(MAGIC.to_bits()).wrapping_add(127);
+    p * f32::from_bits(exponent << 23)
 }
 
 /// x^y for x ≥ 0, as `exp2(y · log2 x)`. At x = 0: 0 for y > 0, 1 for

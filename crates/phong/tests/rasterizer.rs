@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
-use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Triangles, TILE};
+use phong::pipeline::raster::{rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Interpolants, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 
@@ -38,7 +38,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
         w: usize,
     }
     impl FragmentSink for Count {
-        fn fragment(&mut self, k: usize, _: u32, _: f32, _: [f32; 2]) {
+        fn fragment(&mut self, k: usize, _: &Interpolants, _: f32, _: [f32; 2]) {
             let (x, y) = (self.ox + k % TILE, self.oy + k / TILE);
             self.count[y * self.w + x] += 1;
         }

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // lane loops
 //! Fragment stage: the chapter's per-fragment lighting shader, run once per
 //! covered pixel.
 //!
@@ -12,8 +13,7 @@
 
 use glam::Vec3;
 
-use super::output::to_unorm8;
-use super::raster::{TileVisibility, Triangles, NO_TRIANGLE, TILE};
+use super::raster::{TileFragments, NO_OBJECT, TILE};
 use super::vertex::Varyings;
 use crate::lanes::{F8, LANES, V8};
 use crate::lighting::{self, Light, Material, Terms};
@@ -57,119 +57,78 @@ pub struct TileTarget {
     pub tile_h: usize,
 }
 
-/// The fragment stage of one tile: every pixel the visibility pass kept is
-/// interpolated, shaded eight at a time and written as 8-bit RGB to `band`
-/// (the framebuffer rows of this row of tiles).
+/// The fragment stage of one tile: every pixel that kept a fragment is
+/// shaded, eight at a time, and written as 8-bit RGB to `band` (the
+/// framebuffer rows of this row of tiles).
 ///
 /// The lanes run as AVX2 where the CPU has it, checked once per call.
-pub fn shade_tile(
-    uniforms: &[FragmentUniforms],
-    triangles: &Triangles,
-    vis: &TileVisibility,
-    target: TileTarget,
-    band: &mut [u8],
-) {
+pub fn shade_tile(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { shade_tile_avx2(uniforms, triangles, vis, target, band) };
+        unsafe { shade_tile_avx2(uniforms, fragments, target, band) };
         return;
     }
-    shade_tile_lanes(uniforms, triangles, vis, target, band);
+    shade_tile_lanes(uniforms, fragments, target, band);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn shade_tile_avx2(
-    uniforms: &[FragmentUniforms],
-    triangles: &Triangles,
-    vis: &TileVisibility,
-    target: TileTarget,
-    band: &mut [u8],
-) {
-    shade_tile_lanes(uniforms, triangles, vis, target, band);
-}
-
-/// Up to eight fragments of one draw call, gathered for shading.
-struct Batch {
-    /// 1/w and the varyings over w, one `F8` per value.
-    attrs: [F8; 9],
-    /// Byte offset of each lane's pixel in the band.
-    dest: [usize; LANES],
-    len: usize,
-    object: u32,
+unsafe fn shade_tile_avx2(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
+    shade_tile_lanes(uniforms, fragments, target, band);
 }
 
 #[inline(always)]
-fn shade_tile_lanes(
-    uniforms: &[FragmentUniforms],
-    triangles: &Triangles,
-    vis: &TileVisibility,
-    target: TileTarget,
-    band: &mut [u8],
-) {
-    let mut batch = Batch { attrs: [F8::splat(0.0); 9], dest: [0; LANES], len: 0, object: 0 };
+fn shade_tile_lanes(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
     for y in 0..target.tile_h {
-        for x in 0..target.tile_w {
-            let k = y * TILE + x;
-            let id = vis.triangle[k];
-            if id == NO_TRIANGLE {
-                continue;
-            }
-            let t = triangles.interpolants(id);
-            if batch.len > 0 && t.object != batch.object {
-                shade_batch(&uniforms[batch.object as usize], &mut batch, band);
-            }
-            batch.object = t.object;
-            let a = t.at([vis.lambda1[k], vis.lambda2[k]]);
-            for (lane, value) in batch.attrs.iter_mut().zip(a) {
-                lane.0[batch.len] = value;
-            }
-            batch.dest[batch.len] = (y * target.width + target.ox + x) * 3;
-            batch.len += 1;
-            if batch.len == LANES {
-                shade_batch(&uniforms[batch.object as usize], &mut batch, band);
+        for x0 in (0..target.tile_w).step_by(LANES) {
+            let k = y * TILE + x0;
+            let objects: [u32; LANES] = fragments.object[k..k + LANES].try_into().expect("8 lanes");
+            let lanes = LANES.min(target.tile_w - x0); // fewer past the image's edge
+            let mut left: u32 = (0..lanes).filter(|&i| objects[i] != NO_OBJECT).map(|i| 1 << i).sum();
+            // usually one draw call covers all eight; otherwise each in turn
+            while left != 0 {
+                let object = objects[left.trailing_zeros() as usize];
+                let mut mine = 0u32;
+                for (i, &o) in objects.iter().enumerate() {
+                    mine |= ((o == object) as u32) << i;
+                }
+                mine &= left;
+                left &= !mine;
+                let at = |j: usize| F8(fragments.varyings[j][k..k + LANES].try_into().expect("8 lanes"));
+                let colour = shade_lanes(&uniforms[object as usize], [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)], mine);
+                // the output merge: 8-bit RGB, packed per pixel
+                let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
+                let first = (y * target.width + target.ox + x0) * 3;
+                for (i, px) in rgb.iter().enumerate().take(lanes) {
+                    if mine & (1 << i) != 0 {
+                        band[first + 3 * i..first + 3 * i + 3].copy_from_slice(&px.to_le_bytes()[..3]);
+                    }
+                }
             }
         }
-    }
-    if batch.len > 0 {
-        shade_batch(&uniforms[batch.object as usize], &mut batch, band);
     }
 }
 
-/// The fragment shader on a batch, then the output merge's colour write.
+/// The fragment shader on eight fragments (`v`: the components of
+/// `v_normal`, `v_view` and `v_texCoord`); `lanes` marks the real ones (the
+/// texture is sampled only for those).
 #[inline(always)]
-fn shade_batch(u: &FragmentUniforms, batch: &mut Batch, band: &mut [u8]) {
-    let n = batch.len;
-    // unused lanes repeat lane 0, so every lane computes something finite
-    for a in batch.attrs.iter_mut() {
-        for i in n..LANES {
-            a.0[i] = a.0[0];
-        }
-    }
-    let a = &batch.attrs;
-    let w = F8::splat(1.0) / a[0];
-    let normal = V8 { x: a[1], y: a[2], z: a[3] }.scale(w);
-    let view = V8 { x: a[4], y: a[5], z: a[6] }.scale(w);
+fn shade_lanes(u: &FragmentUniforms, v: [F8; 8], lanes: u32) -> V8 {
+    let normal = V8 { x: v[0], y: v[1], z: v[2] };
+    let view = V8 { x: v[3], y: v[4], z: v[5] };
     let m_d = match u.texture {
         None => V8::splat(u.material.diffuse),
         Some(t) => {
-            let (s, tc) = (a[7] * w, a[8] * w);
             let mut m = V8::default();
             for i in 0..LANES {
-                let c = t.sample(glam::Vec2::new(s.0[i], tc.0[i]), u.filter);
-                (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
+                if lanes & (1 << i) != 0 {
+                    let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
+                    (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
+                }
             }
             m
         }
     };
-    let colour =
-        lighting::phong_lanes(normal.normalize_or_zero(), view.normalize_or_zero(), m_d, u.material, u.lights, u.terms);
-    for i in 0..n {
-        let d = batch.dest[i];
-        band[d] = to_unorm8(colour.x.0[i]);
-        band[d + 1] = to_unorm8(colour.y.0[i]);
-        band[d + 2] = to_unorm8(colour.z.0[i]);
-    }
-    batch.len = 0;
+    lighting::phong_lanes(normal.normalize_or_zero(), view.normalize_or_zero(), m_d, u.material, u.lights, u.terms)
 }

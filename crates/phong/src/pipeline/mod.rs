@@ -28,7 +28,7 @@ use crate::texture::Filter;
 use clip::{ClipPlanes, Polygon};
 use fragment::FragmentUniforms;
 use output::{to_rgb8, Framebuffer};
-use raster::{Bins, ProjectedVertex, TileVisibility, Triangles, TILE};
+use raster::{Bins, ProjectedVertex, TileFragments, Triangles, TILE};
 use vertex::ClipVertex;
 
 /// Choices the scene file does not make.
@@ -66,20 +66,12 @@ impl Renderer {
     /// Renders one frame of `scene`.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
         let (width, height) = (scene.output.width, scene.output.height);
-        let t0 = std::time::Instant::now();
         self.geometry(scene);
-        let t1 = std::time::Instant::now();
         self.bins.reset(width, height);
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        let t2 = std::time::Instant::now();
-        let fb = self.tiles(scene, options);
-        let t3 = std::time::Instant::now();
-        if std::env::var("PHONG_T").is_ok() {
-            eprintln!("geom {:?} bin {:?} tiles {:?} tris {}", t1 - t0, t2 - t1, t3 - t2, self.triangles.len());
-        }
-        fb
+        self.tiles(scene, options)
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
@@ -149,23 +141,19 @@ impl Renderer {
             .collect();
         let triangles = &self.triangles;
         let bins = &self.bins;
-        let skip: u32 = std::env::var("PHONG_SKIP").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
-            let mut vis = TileVisibility::new();
+            let mut fragments = TileFragments::new();
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty);
                 if ids.is_empty() {
                     continue; // already the clear colour
                 }
                 let (ox, oy) = (tx * TILE, ty * TILE);
-                vis.clear();
-                if skip == 3 {
-                    continue;
-                }
-                raster::resolve_visibility(triangles, ids, ox as i32, oy as i32, &mut vis);
+                fragments.clear();
+                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =
                     fragment::TileTarget { ox, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
-                fragment::shade_tile(&uniforms, triangles, &vis, target, band);
+                fragment::shade_tile(&uniforms, &fragments, target, band);
             }
         });
         fb

@@ -21,16 +21,15 @@ pub fn depth_test(z: f32, stored: f32) -> bool {
 /// Computed as Mesa does it, in f32: adding 2^15 to c·255/256 leaves
 /// round(c·255) in the low 8 bits of the sum, rounded by the FPU itself.
 /// That matches the GL reference bit for bit, ties included (0.3 gives 76).
-#[inline]
+///
+/// Written without branches (the clamp sends NaN to 0, and 1.0 lands on
+/// 32768 + 255/256 exactly), so that eight lanes run it as SIMD.
+#[inline(always)]
 pub fn to_unorm8(c: f32) -> u8 {
-    if c >= 1.0 {
-        255
-    } else if c > 0.0 {
-        let t = c * (255.0 / 256.0) + 32768.0;
-        (t.to_bits() & 0xff) as u8
-    } else {
-        0
-    }
+    // max written so that NaN gives 0, as `F8::max` does
+    let c = if c > 0.0 { c } else { 0.0 };
+    let c = if c < 1.0 { c } else { 1.0 };
+    ((c * (255.0 / 256.0) + 32768.0).to_bits() & 0xff) as u8
 }
 
 #[inline]

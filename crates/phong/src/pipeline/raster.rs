@@ -398,15 +398,16 @@ impl Bins {
 /// Where the rasterizer delivers covered pixels.
 pub trait FragmentSink {
     /// One covered pixel: `k` its index in the tile (row-major, `TILE`
-    /// wide), `id` the triangle, `z` its window depth, `l` = (λ_1, λ_2).
-    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]);
+    /// wide), `tri` the triangle's interpolants, `z` its window depth,
+    /// `l` = (λ_1, λ_2).
+    fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]);
 
     /// Eight horizontally adjacent pixels from `k`, those in `mask` covered.
     #[inline(always)]
-    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
+    fn fragments(&mut self, k: usize, mask: M8, tri: &Interpolants, z: F8, l1: F8, l2: F8) {
         for i in 0..LANES {
             if mask.on(i) {
-                self.fragment(k + i, id, z.0[i], [l1.0[i], l2.0[i]]);
+                self.fragment(k + i, tri, z.0[i], [l1.0[i], l2.0[i]]);
             }
         }
     }
@@ -423,10 +424,11 @@ pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i
         if r[0] > r[2] || r[1] > r[3] {
             continue;
         }
+        let tri = triangles.interpolants(id);
         if t.small {
-            small_triangle(t, id, r, ox, oy, sink);
+            small_triangle(t, tri, r, ox, oy, sink);
         } else {
-            large_triangle(t, id, r, ox, oy, sink);
+            large_triangle(t, tri, r, ox, oy, sink);
         }
     }
 }
@@ -434,7 +436,7 @@ pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i
 /// A small triangle, eight pixels of a row at a time in 32-bit lanes, over
 /// the column groups of the tile that its box `r` touches.
 #[inline(always)]
-fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
     // edge values at the first group's first pixel, and their steps
     let e = t.edges_at(gx0, r[1]);
@@ -454,7 +456,7 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
             if mask.any() {
                 let (l1, l2) = (g[1].to_f32() * inv_area, g[2].to_f32() * inv_area);
                 let depth = z[0] + l1 * z[1] + l2 * z[2];
-                sink.fragments(k0 + gi * LANES, mask, id, depth, l1, l2);
+                sink.fragments(k0 + gi * LANES, mask, tri, depth, l1, l2);
             }
             for k in 0..3 {
                 g[k] = g[k].add(group_step[k]);
@@ -470,7 +472,7 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
 /// outside an edge are skipped, blocks wholly inside take no edge test, and
 /// the blocks an edge crosses are tested pixel by pixel in 64 bits.
 #[inline(always)]
-pub(crate) fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let bx0 = ox + (r[0] - ox) / BLOCK * BLOCK;
     let by0 = oy + (r[1] - oy) / BLOCK * BLOCK;
     let mut by = by0;
@@ -489,9 +491,9 @@ pub(crate) fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4]
                 inside &= e + sx.min(0) + sy.min(0) >= 0;
             }
             if inside && b[2] - b[0] == BLOCK - 1 {
-                full_block(t, id, b, ox, oy, sink);
+                full_block(t, tri, b, ox, oy, sink);
             } else if !outside {
-                span(t, id, b, ox, oy, sink);
+                span(t, tri, b, ox, oy, sink);
             }
             bx += BLOCK;
         }
@@ -502,7 +504,7 @@ pub(crate) fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4]
 /// A whole 8-pixel-wide block inside the triangle: λ and depth in lanes,
 /// no edge tests.
 #[inline(always)]
-fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let step = [t.a[1] as i64 * ONE, t.a[2] as i64 * ONE];
     for y in b[1]..=b[3] {
         let e = t.edges_at(b[0], y);
@@ -514,13 +516,13 @@ fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: 
         }
         let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
         let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
-        sink.fragments(k, M8::ALL, id, z, l1, l2);
+        sink.fragments(k, M8::ALL, tri, z, l1, l2);
     }
 }
 
 /// The pixels of rectangle `r` (inclusive) that `t` covers, one at a time.
 #[inline(always)]
-fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn span<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let step = t.a.map(|a| a as i64 * ONE);
     let mut row = t.edges_at(r[0], r[1]);
     for y in r[1]..=r[3] {
@@ -529,7 +531,7 @@ fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, s
         for x in r[0]..=r[2] {
             if (e[0] | e[1] | e[2]) >= 0 {
                 let l = t.barycentrics(e);
-                sink.fragment(line + (x - ox) as usize, id, t.depth(l), l);
+                sink.fragment(line + (x - ox) as usize, tri, t.depth(l), l);
             }
             e[0] += step[0];
             e[1] += step[1];
@@ -541,36 +543,39 @@ fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, s
     }
 }
 
-/// No triangle covers this pixel.
-pub const NO_TRIANGLE: u32 = u32::MAX;
+/// No object covers this pixel.
+pub const NO_OBJECT: u32 = u32::MAX;
 
-/// The visibility of one tile: for each pixel, the nearest fragment so far:
-/// its depth, triangle and barycentrics (λ_1, λ_2).
+/// The fragments of one tile that pass the depth test: for each pixel the
+/// nearest so far, with its depth, its draw call, and its varyings
+/// interpolated perspective-correctly (`v_normal`, `v_view`, `v_texCoord`,
+/// one array per component, so the fragment stage reads eight at a time).
 ///
 /// Each array is 16 KiB, so with the struct 32-byte aligned every group of
 /// eight pixels starting at a multiple of 8 is an aligned 32-byte vector.
 #[repr(C, align(32))]
-pub struct TileVisibility {
+pub struct TileFragments {
     pub depth: [f32; TILE * TILE],
-    pub triangle: [u32; TILE * TILE],
-    pub lambda1: [f32; TILE * TILE],
-    pub lambda2: [f32; TILE * TILE],
+    pub object: [u32; TILE * TILE],
+    pub varyings: [[f32; TILE * TILE]; VARYINGS],
 }
 
-impl TileVisibility {
-    pub fn new() -> Box<TileVisibility> {
-        Box::new(TileVisibility {
+/// Components of the varyings: normal 3, view 3, texture coordinates 2.
+pub const VARYINGS: usize = 8;
+
+impl TileFragments {
+    pub fn new() -> Box<TileFragments> {
+        Box::new(TileFragments {
             depth: [1.0; TILE * TILE],
-            triangle: [NO_TRIANGLE; TILE * TILE],
-            lambda1: [0.0; TILE * TILE],
-            lambda2: [0.0; TILE * TILE],
+            object: [NO_OBJECT; TILE * TILE],
+            varyings: [[0.0; TILE * TILE]; VARYINGS],
         })
     }
 
-    /// Clears to depth 1.0 (glClearDepth's default) and no triangle.
+    /// Clears to depth 1.0 (glClearDepth's default) and no fragment.
     pub fn clear(&mut self) {
         self.depth.fill(1.0);
-        self.triangle.fill(NO_TRIANGLE);
+        self.object.fill(NO_OBJECT);
     }
 }
 
@@ -580,42 +585,32 @@ impl TileVisibility {
 /// The fragment shader writes no depth, so, as GL allows, depth is tested
 /// before shading ("early z"): each pixel is then shaded once, for the
 /// fragment that won, and the image is the one shading every fragment
-/// would give.
-impl FragmentSink for TileVisibility {
+/// would give. Interpolation happens here, for fragments that pass, while
+/// the triangle's data is at hand.
+impl FragmentSink for TileFragments {
     #[inline(always)]
-    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+    fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]) {
         if super::output::depth_test(z, self.depth[k]) {
             self.depth[k] = z;
-            self.triangle[k] = id;
-            self.lambda1[k] = l[0];
-            self.lambda2[k] = l[1];
+            self.object[k] = tri.object;
+            let v = tri.interpolate(l);
+            let values = [v.normal.x, v.normal.y, v.normal.z, v.view.x, v.view.y, v.view.z, v.uv.x, v.uv.y];
+            for (array, value) in self.varyings.iter_mut().zip(values) {
+                array[k] = value;
+            }
         }
-    }
-
-    #[inline(always)]
-    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
-        let lanes = k..k + LANES;
-        let stored = F8(self.depth[lanes.clone()].try_into().expect("8 lanes"));
-        let pass = mask.and(z.lt(stored)); // GL_LESS
-        self.depth[lanes.clone()].copy_from_slice(&pass.select(z, stored).0);
-        let tri: [u32; LANES] = self.triangle[lanes.clone()].try_into().expect("8 lanes");
-        self.triangle[lanes.clone()].copy_from_slice(&pass.select_u32([id; LANES], tri));
-        let old1 = F8(self.lambda1[lanes.clone()].try_into().expect("8 lanes"));
-        self.lambda1[lanes.clone()].copy_from_slice(&pass.select(l1, old1).0);
-        let old2 = F8(self.lambda2[lanes.clone()].try_into().expect("8 lanes"));
-        self.lambda2[lanes].copy_from_slice(&pass.select(l2, old2).0);
     }
 }
 
 /// Rasterizes and depth-tests a whole tile, with AVX2 where the CPU has it.
-pub fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+pub fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { avx2::resolve_visibility(triangles, ids, ox, oy, vis) };
+        unsafe { avx2::resolve_tile(triangles, ids, ox, oy, out) };
         return;
     }
-    rasterize_tile(triangles, ids, ox, oy, vis);
+    rasterize_tile(triangles, ids, ox, oy, out);
 }
 
 /// The same rasterizer and depth test written with AVX2 intrinsics: the
@@ -628,25 +623,25 @@ pub mod avx2 {
 
     use super::*;
 
-    /// Stores the lanes of a depth-tested group that pass.
-    struct Sink<'a>(&'a mut TileVisibility);
+    /// The depth test of eight pixels at a time.
+    struct Sink<'a>(&'a mut TileFragments);
 
     impl FragmentSink for Sink<'_> {
         #[inline(always)]
-        fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
-            self.0.fragment(k, id, z, l);
+        fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]) {
+            self.0.fragment(k, tri, z, l);
         }
 
         #[inline(always)]
-        fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
-            // SAFETY: only built inside `resolve_visibility`, which runs with AVX2.
+        fn fragments(&mut self, k: usize, mask: M8, tri: &Interpolants, z: F8, l1: F8, l2: F8) {
+            // SAFETY: only built inside `resolve_tile`, which runs with AVX2.
             unsafe {
                 let cover = _mm256_loadu_ps(mask.0.as_ptr() as *const f32);
                 store8(
                     self.0,
                     k,
                     cover,
-                    _mm256_set1_epi32(id as i32),
+                    tri,
                     _mm256_loadu_ps(z.0.as_ptr()),
                     _mm256_loadu_ps(l1.0.as_ptr()),
                     _mm256_loadu_ps(l2.0.as_ptr()),
@@ -655,52 +650,65 @@ pub mod avx2 {
         }
     }
 
-    /// GL_LESS on eight pixels from `k` (a multiple of 8), and the write of
-    /// those that pass.
-    ///
-    /// The stores are whole vectors, written as volatile so that the
-    /// compiler keeps them so: it would otherwise turn load-blend-store into
-    /// a masked store, several times slower on AMD processors.
+    /// A whole-vector store that the compiler keeps as one: it would
+    /// otherwise turn load-blend-store into a masked store, several times
+    /// slower on AMD processors.
     #[inline(always)]
-    unsafe fn store8(vis: &mut TileVisibility, k: usize, cover: __m256, id: __m256i, z: __m256, l1: __m256, l2: __m256) {
+    unsafe fn blend_store(p: *mut f32, value: __m256, pass: __m256) {
+        let old = _mm256_load_ps(p);
+        std::ptr::write_volatile(p as *mut __m256, _mm256_blendv_ps(old, value, pass));
+    }
+
+    /// GL_LESS on eight pixels from `k` (a multiple of 8), and, for those
+    /// that pass, their depth, object and interpolated varyings.
+    #[inline(always)]
+    unsafe fn store8(out: &mut TileFragments, k: usize, cover: __m256, tri: &Interpolants, z: __m256, l1: __m256, l2: __m256) {
         assert!(k % LANES == 0 && k + LANES <= TILE * TILE);
-        let depth = vis.depth.as_mut_ptr().add(k) as *mut __m256;
-        let stored = _mm256_load_ps(depth as *const f32);
+        let depth = out.depth.as_mut_ptr().add(k);
+        let stored = _mm256_load_ps(depth);
         let pass = _mm256_and_ps(cover, _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored));
         if _mm256_movemask_ps(pass) == 0 {
             return;
         }
-        std::ptr::write_volatile(depth, _mm256_blendv_ps(stored, z, pass));
-        let tri = vis.triangle.as_mut_ptr().add(k) as *mut __m256;
-        let old = _mm256_load_ps(tri as *const f32);
-        std::ptr::write_volatile(tri, _mm256_blendv_ps(old, _mm256_castsi256_ps(id), pass));
-        let lam1 = vis.lambda1.as_mut_ptr().add(k) as *mut __m256;
-        let old = _mm256_load_ps(lam1 as *const f32);
-        std::ptr::write_volatile(lam1, _mm256_blendv_ps(old, l1, pass));
-        let lam2 = vis.lambda2.as_mut_ptr().add(k) as *mut __m256;
-        let old = _mm256_load_ps(lam2 as *const f32);
-        std::ptr::write_volatile(lam2, _mm256_blendv_ps(old, l2, pass));
+        std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
+        let object = _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32));
+        blend_store(out.object.as_mut_ptr().add(k) as *mut f32, object, pass);
+        // a = base + λ1·d1 + λ2·d2, then each varying times w = 1/a₀, as
+        // `Interpolants::interpolate` does
+        let [base, d1, d2] = &tri.attrs;
+        let at = |j: usize| {
+            let a = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+            _mm256_add_ps(a, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])))
+        };
+        let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
+        for j in 0..VARYINGS {
+            blend_store(out.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(at(j + 1), w), pass);
+        }
     }
 
-    /// [`super::resolve_visibility`] on a CPU with AVX2.
+    /// [`super::resolve_tile`] on a CPU with AVX2.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn resolve_visibility(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, vis: &mut TileVisibility) {
+    pub unsafe fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + 4) {
-                // the coverage data of a triangle is rarely in cache yet
+                // a triangle's data is rarely in cache yet
                 _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
+                let p = triangles.interpolants(ahead) as *const Interpolants as *const i8;
+                _mm_prefetch::<_MM_HINT_T0>(p);
+                _mm_prefetch::<_MM_HINT_T0>(p.add(64));
             }
             let t = triangles.coverage(id);
             let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
             if r[0] > r[2] || r[1] > r[3] {
                 continue;
             }
+            let tri = triangles.interpolants(id);
             if !t.small {
-                large_triangle(t, id, r, ox, oy, &mut Sink(vis));
+                large_triangle(t, tri, r, ox, oy, &mut Sink(out));
                 continue;
             }
             let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
@@ -715,7 +723,6 @@ pub mod avx2 {
             let rs = t.b.map(|b| _mm256_set1_epi32(b * ONE as i32));
             let inv_area = _mm256_set1_ps(t.inv_area);
             let z = t.z.map(|z| _mm256_set1_ps(z));
-            let idv = _mm256_set1_epi32(id as i32);
             let zero = _mm256_setzero_si256();
             let groups = (r[2] - gx0) as usize / LANES + 1;
             for y in r[1]..=r[3] {
@@ -728,11 +735,8 @@ pub mod avx2 {
                         let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
                         let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
                         // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-                        let depth = _mm256_add_ps(
-                            _mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])),
-                            _mm256_mul_ps(l2, z[2]),
-                        );
-                        store8(vis, k0 + gi * LANES, cover, idv, depth, l1, l2);
+                        let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                        store8(out, k0 + gi * LANES, cover, tri, depth, l1, l2);
                     }
                     g0 = _mm256_add_epi32(g0, gs[0]);
                     g1 = _mm256_add_epi32(g1, gs[1]);
