@@ -55,15 +55,15 @@ impl Texture {
         self.height
     }
 
-    /// The texel in column `x`, row `y` counted from the bottom, as unorm RGB.
-    #[inline]
-    fn texel(&self, x: usize, y: usize) -> Vec3 {
-        let [r, g, b, _] = self.texels[y * self.width as usize + x];
-        Vec3::new(r as f32, g as f32, b as f32) * (1.0 / 255.0)
+    /// The texel in column `x`, row `y` counted from the bottom, as RGBA in
+    /// 0 ..= 255.
+    #[inline(always)]
+    fn texel(&self, x: usize, y: usize) -> Rgba {
+        Rgba::from_bytes(self.texels[y * self.width as usize + x])
     }
 
     /// Samples the texture at texture coordinate `uv` (s, t).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, uv: Vec2, filter: Filter) -> Vec3 {
         // REPEAT: only the fractional part matters. Taking it first keeps
         // huge coordinates from overflowing the texel index; a NaN reads
@@ -75,23 +75,73 @@ impl Texture {
             Filter::Nearest => {
                 let x = ((s * w as f32) as usize).min(w - 1);
                 let y = ((t * h as f32) as usize).min(h - 1);
-                self.texel(x, y)
+                self.texel(x, y).to_unorm_rgb()
             }
             Filter::Bilinear => {
                 let u = s * w as f32 - 0.5;
                 let v = t * h as f32 - 0.5;
                 let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
                 let (a, b) = (u - u0, v - v0);
-                // u0 is in [-1, w - 1]; adding w before the modulo keeps it positive.
-                let x0 = (u0 as isize + w as isize) as usize % w;
-                let y0 = (v0 as isize + h as isize) as usize % h;
-                let x1 = (x0 + 1) % w;
-                let y1 = (y0 + 1) % h;
+                // u0 is in [−1, w − 1] (s is in [0, 1)): wrapping needs no
+                // division, only the two ends
+                let x0 = if u0 < 0.0 { w - 1 } else { u0 as usize };
+                let y0 = if v0 < 0.0 { h - 1 } else { v0 as usize };
+                let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
+                let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
                 let bottom = self.texel(x0, y0).lerp(self.texel(x1, y0), a);
                 let top = self.texel(x0, y1).lerp(self.texel(x1, y1), a);
-                bottom.lerp(top, b)
+                bottom.lerp(top, b).to_unorm_rgb()
             }
         }
+    }
+}
+
+/// Four channels in 0 ..= 255 as floats: one SSE2 register on x86-64 (part
+/// of every x86-64 CPU), so a texel converts and blends in a few
+/// instructions; plain floats elsewhere, with the same operations.
+#[derive(Clone, Copy)]
+struct Rgba(#[cfg(target_arch = "x86_64")] std::arch::x86_64::__m128, #[cfg(not(target_arch = "x86_64"))] [f32; 4]);
+
+impl Rgba {
+    #[inline(always)]
+    fn from_bytes(b: [u8; 4]) -> Rgba {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe {
+            use std::arch::x86_64::*;
+            let z = _mm_setzero_si128();
+            let v = _mm_cvtsi32_si128(i32::from_le_bytes(b));
+            Rgba(_mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, z), z)))
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Rgba(b.map(f32::from))
+    }
+
+    /// self + (o − self)·t
+    #[inline(always)]
+    fn lerp(self, o: Rgba, t: f32) -> Rgba {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe {
+            use std::arch::x86_64::*;
+            Rgba(_mm_add_ps(self.0, _mm_mul_ps(_mm_sub_ps(o.0, self.0), _mm_set1_ps(t))))
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Rgba(std::array::from_fn(|i| self.0[i] + (o.0[i] - self.0[i]) * t))
+    }
+
+    /// RGB scaled to [0, 1], as unorm8 values read in GL.
+    #[inline(always)]
+    fn to_unorm_rgb(self) -> Vec3 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86-64.
+        let c: [f32; 4] = unsafe {
+            use std::arch::x86_64::*;
+            std::mem::transmute(_mm_mul_ps(self.0, _mm_set1_ps(1.0 / 255.0)))
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let c = self.0.map(|x| x * (1.0 / 255.0));
+        Vec3::new(c[0], c[1], c[2])
     }
 }
 
