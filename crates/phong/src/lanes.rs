@@ -223,8 +223,9 @@ impl I8 {
         I8(r)
     }
 
+    /// Lane-wise sum, wrapping (edge values never come near i32's range).
     #[inline(always)]
-    pub fn add(self, o: I8) -> I8 {
+    pub fn plus(self, o: I8) -> I8 {
         let mut r = [0; LANES];
         for i in 0..LANES {
             r[i] = self.0[i].wrapping_add(o.0[i]);
@@ -233,7 +234,7 @@ impl I8 {
     }
 
     #[inline(always)]
-    pub fn or(self, o: I8) -> I8 {
+    pub fn bits_or(self, o: I8) -> I8 {
         let mut r = [0; LANES];
         for i in 0..LANES {
             r[i] = self.0[i] | o.0[i];
@@ -302,11 +303,7 @@ impl V8 {
             ok.0[i] = ((b > 0) & (b < 0x7f80_0000)) as u32 * u32::MAX;
         }
         let zero = F8::splat(0.0);
-        V8 {
-            x: ok.select(self.x * rcp, zero),
-            y: ok.select(self.y * rcp, zero),
-            z: ok.select(self.z * rcp, zero),
-        }
+        V8 { x: ok.select(self.x * rcp, zero), y: ok.select(self.y * rcp, zero), z: ok.select(self.z * rcp, zero) }
     }
 }
 

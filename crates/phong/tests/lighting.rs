@@ -126,11 +126,16 @@ fn eight_lanes_give_the_scalar_bits() {
             (n8.x.0[i], n8.y.0[i], n8.z.0[i]) = (ns[i].x, ns[i].y, ns[i].z);
             (v8.x.0[i], v8.y.0[i], v8.z.0[i]) = (vs[i].x, vs[i].y, vs[i].z);
         }
-        let got = phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
+        let got =
+            phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
         for i in 0..8 {
             let want = phong(ns[i].normalize_or_zero(), vs[i].normalize_or_zero(), m.diffuse, &m, &lights, Terms::ALL);
             let lane = Vec3::new(got.x.0[i], got.y.0[i], got.z.0[i]);
-            assert_eq!(lane.to_array().map(f32::to_bits), want.to_array().map(f32::to_bits), "lane {i}: {lane} vs {want}");
+            assert_eq!(
+                lane.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "lane {i}: {lane} vs {want}"
+            );
         }
     }
 }

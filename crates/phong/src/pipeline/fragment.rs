@@ -74,7 +74,12 @@ pub fn shade_tile(uniforms: &[FragmentUniforms], fragments: &TileFragments, targ
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn shade_tile_avx2(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
+unsafe fn shade_tile_avx2(
+    uniforms: &[FragmentUniforms],
+    fragments: &TileFragments,
+    target: TileTarget,
+    band: &mut [u8],
+) {
     shade_tile_lanes(uniforms, fragments, target, band);
 }
 
@@ -96,7 +101,11 @@ fn shade_tile_lanes(uniforms: &[FragmentUniforms], fragments: &TileFragments, ta
                 mine &= left;
                 left &= !mine;
                 let at = |j: usize| F8(fragments.varyings[j][k..k + LANES].try_into().expect("8 lanes"));
-                let colour = shade_lanes(&uniforms[object as usize], [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)], mine);
+                let colour = shade_lanes(
+                    &uniforms[object as usize],
+                    [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)],
+                    mine,
+                );
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;

@@ -442,7 +442,7 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
     let e = t.edges_at(gx0, r[1]);
     let sx = t.a.map(|a| a * ONE as i32);
     let sy = t.b.map(|b| b * ONE as i32);
-    let mut row: [I8; 3] = std::array::from_fn(|k| I8::splat(e[k] as i32).add(I8::ramp(sx[k])));
+    let mut row: [I8; 3] = std::array::from_fn(|k| I8::splat(e[k] as i32).plus(I8::ramp(sx[k])));
     let group_step: [I8; 3] = std::array::from_fn(|k| I8::splat(sx[k] * LANES as i32));
     let row_step: [I8; 3] = std::array::from_fn(|k| I8::splat(sy[k]));
     let inv_area = F8::splat(t.inv_area);
@@ -452,18 +452,18 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
         let mut g = row;
         let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
         for gi in 0..groups {
-            let mask = g[0].or(g[1]).or(g[2]).non_negative();
+            let mask = g[0].bits_or(g[1]).bits_or(g[2]).non_negative();
             if mask.any() {
                 let (l1, l2) = (g[1].to_f32() * inv_area, g[2].to_f32() * inv_area);
                 let depth = z[0] + l1 * z[1] + l2 * z[2];
                 sink.fragments(k0 + gi * LANES, mask, tri, depth, l1, l2);
             }
             for k in 0..3 {
-                g[k] = g[k].add(group_step[k]);
+                g[k] = g[k].plus(group_step[k]);
             }
         }
         for k in 0..3 {
-            row[k] = row[k].add(row_step[k]);
+            row[k] = row[k].plus(row_step[k]);
         }
     }
 }
@@ -662,8 +662,16 @@ pub mod avx2 {
     /// GL_LESS on eight pixels from `k` (a multiple of 8), and, for those
     /// that pass, their depth, object and interpolated varyings.
     #[inline(always)]
-    unsafe fn store8(out: &mut TileFragments, k: usize, cover: __m256, tri: &Interpolants, z: __m256, l1: __m256, l2: __m256) {
-        assert!(k % LANES == 0 && k + LANES <= TILE * TILE);
+    unsafe fn store8(
+        out: &mut TileFragments,
+        k: usize,
+        cover: __m256,
+        tri: &Interpolants,
+        z: __m256,
+        l1: __m256,
+        l2: __m256,
+    ) {
+        assert!(k.is_multiple_of(LANES) && k + LANES <= TILE * TILE);
         let depth = out.depth.as_mut_ptr().add(k);
         let stored = _mm256_load_ps(depth);
         let pass = _mm256_and_ps(cover, _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored));
@@ -686,6 +694,10 @@ pub mod avx2 {
         }
     }
 
+    /// How many triangles ahead the rasterizer asks for a triangle's data:
+    /// far enough for memory to answer before it is needed.
+    const PREFETCH_AHEAD: usize = 32;
+
     /// [`super::resolve_tile`] on a CPU with AVX2.
     ///
     /// # Safety
@@ -694,7 +706,7 @@ pub mod avx2 {
     pub unsafe fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
-            if let Some(&ahead) = ids.get(n + 4) {
+            if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet
                 _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
                 let p = triangles.interpolants(ahead) as *const Interpolants as *const i8;
@@ -730,12 +742,16 @@ pub mod avx2 {
                 let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
                 for gi in 0..groups {
                     let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
-                    if _mm256_movemask_epi8(negative) != -1 {
+                    // (no test for an empty group here: the depth test's own
+                    // branch covers it, and one unpredictable branch is cheaper
+                    // than two)
+                    {
                         let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, _mm256_cmpeq_epi32(zero, zero)));
                         let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
                         let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
                         // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-                        let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                        let depth =
+                            _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
                         store8(out, k0 + gi * LANES, cover, tri, depth, l1, l2);
                     }
                     g0 = _mm256_add_epi32(g0, gs[0]);
