@@ -145,11 +145,12 @@ fn run(cli: Cli) -> Result<()> {
             let threads = common.threads.unwrap_or_else(default_threads);
             let mut times = with_threads(Some(threads), || {
                 let mut renderer = Renderer::default();
-                std::hint::black_box(renderer.render(&scene, &options)); // warm-up
+                let mut fb = renderer.render(&scene, &options); // warm-up
                 (0..frames)
                     .map(|_| {
                         let t = Instant::now();
-                        std::hint::black_box(renderer.render(&scene, &options));
+                        renderer.render_into(&scene, &options, &mut fb);
+                        std::hint::black_box(&fb);
                         t.elapsed().as_secs_f64() * 1e3
                     })
                     .collect::<Vec<f64>>()

@@ -270,3 +270,68 @@ fn depth_order_does_not_depend_on_draw_order() {
     let blues = ab.rgb.chunks(3).filter(|p| p == &[0, 0, 255]).count();
     assert!(reds > 500 && blues > 500, "both must show: {reds} red, {blues} blue");
 }
+
+#[test]
+fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
+    use phong::pipeline::raster::{resolve_tile, TileFragments};
+    let (w, h) = (200u32, 130u32);
+    let mut rng = Lcg(99);
+    let mut chunk = Chunk::default();
+    for i in 0..400 {
+        // small triangles and a few large ones, overlapping at random depths
+        let size = if i % 40 == 0 { 150.0 } else { 12.0 };
+        let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
+        let poly: Vec<ClipVertex> = (0..3)
+            .map(|_| {
+                let p = c + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * size;
+                let wc = 1.0 + rng.next() * 3.0; // perspective: w varies
+                ClipVertex {
+                    position: Vec4::new(
+                        (2.0 * p.x / w as f32 - 1.0) * wc,
+                        (1.0 - 2.0 * p.y / h as f32) * wc,
+                        (rng.next() * 1.6 - 0.8) * wc,
+                        wc,
+                    ),
+                    varyings: phong::pipeline::vertex::Varyings {
+                        normal: Vec3::new(rng.next(), rng.next(), rng.next()),
+                        view: Vec3::new(rng.next(), rng.next(), rng.next()),
+                        uv: Vec2::new(rng.next(), rng.next()),
+                    },
+                }
+            })
+            .collect();
+        setup_polygon(&poly, i % 3, w, h, &mut chunk);
+    }
+    let triangles = Triangles { chunks: vec![chunk] };
+    let mut bins = Bins::default();
+    bins.reset(w, h);
+    for (id, t) in triangles.iter() {
+        bins.insert(id, t);
+    }
+    let (mut fast, mut portable) = (TileFragments::new(), TileFragments::new());
+    let mut covered = 0;
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
+            fast.clear();
+            portable.clear();
+            resolve_tile(&triangles, bins.tile(tx, ty), ox, oy, &mut fast);
+            rasterize_tile(&triangles, bins.tile(tx, ty), ox, oy, portable.as_mut());
+            assert_eq!(fast.depth.map(f32::to_bits), portable.depth.map(f32::to_bits), "depth, tile {tx},{ty}");
+            for k in 0..TILE * TILE {
+                if portable.depth[k] < 1.0 {
+                    covered += 1;
+                    assert_eq!(fast.object[k], portable.object[k]);
+                    for j in 0..8 {
+                        assert_eq!(
+                            fast.varyings[j][k].to_bits(),
+                            portable.varyings[j][k].to_bits(),
+                            "varying {j} at {k}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(covered > 5000, "{covered}");
+}

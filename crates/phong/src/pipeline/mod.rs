@@ -20,6 +20,8 @@ pub mod output;
 pub mod raster;
 pub mod vertex;
 
+use std::sync::Mutex;
+
 use rayon::prelude::*;
 
 use crate::lighting::Terms;
@@ -50,6 +52,10 @@ pub struct Renderer {
     projected: Vec<Vec<ProjectedVertex>>,
     triangles: Triangles,
     bins: Bins,
+    /// Per-tile buffers, one per task in flight, kept from frame to frame:
+    /// fresh memory costs a page fault per 4 KiB, which at 1080p is
+    /// milliseconds.
+    tile_buffers: Mutex<Vec<Box<TileFragments>>>,
 }
 
 /// Renders `scene` into a new framebuffer with a fresh [`Renderer`].
@@ -63,15 +69,25 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Framebuffer {
 const SETUP_CHUNK: usize = 8192;
 
 impl Renderer {
-    /// Renders one frame of `scene`.
+    /// Renders one frame of `scene` into a new framebuffer.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
+        let mut fb = Framebuffer::new(0, 0, [0; 3]);
+        self.render_into(scene, options, &mut fb);
+        fb
+    }
+
+    /// Renders one frame of `scene` into `fb`, reusing its memory (resized
+    /// to the scene's output size): what an application that draws frame
+    /// after frame, or `phong bench`, does.
+    pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
         self.geometry(scene);
         self.bins.reset(width, height);
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        self.tiles(scene, options)
+        fb.clear(width, height, to_rgb8(scene.output.background));
+        self.tiles(scene, options, fb);
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
@@ -124,10 +140,8 @@ impl Renderer {
     }
 
     /// Rasterizes, shades and writes every tile, a row of tiles per task.
-    fn tiles(&self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
+    fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
-        let background = to_rgb8(scene.output.background);
-        let mut fb = Framebuffer::new(width as u32, height as u32, background);
         let uniforms: Vec<FragmentUniforms> = scene
             .objects
             .iter()
@@ -142,7 +156,7 @@ impl Renderer {
         let triangles = &self.triangles;
         let bins = &self.bins;
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
-            let mut fragments = TileFragments::new();
+            let mut fragments = self.take_tile_buffer();
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty);
                 if ids.is_empty() {
@@ -155,7 +169,18 @@ impl Renderer {
                     fragment::TileTarget { ox, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
                 fragment::shade_tile(&uniforms, &fragments, target, band);
             }
+            self.give_back_tile_buffer(fragments);
         });
-        fb
+    }
+
+    fn take_tile_buffer(&self) -> Box<TileFragments> {
+        let spare = self.tile_buffers.lock().ok().and_then(|mut pool| pool.pop());
+        spare.unwrap_or_else(TileFragments::new)
+    }
+
+    fn give_back_tile_buffer(&self, buffer: Box<TileFragments>) {
+        if let Ok(mut pool) = self.tile_buffers.lock() {
+            pool.push(buffer);
+        }
     }
 }

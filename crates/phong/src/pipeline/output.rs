@@ -54,6 +54,21 @@ impl Framebuffer {
         Framebuffer { width, height, rgb }
     }
 
+    /// Resizes to `width` × `height` and fills with `clear`, reusing the
+    /// memory already held.
+    pub fn clear(&mut self, width: u32, height: u32, clear: [u8; 3]) {
+        let n = width as usize * height as usize * 3;
+        self.rgb.resize(n, 0);
+        if clear[0] == clear[1] && clear[1] == clear[2] {
+            self.rgb.fill(clear[0]);
+        } else {
+            for px in self.rgb.chunks_exact_mut(3) {
+                px.copy_from_slice(&clear);
+            }
+        }
+        (self.width, self.height) = (width, height);
+    }
+
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let i = (y as usize * self.width as usize + x as usize) * 3;
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
