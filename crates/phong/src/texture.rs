@@ -145,6 +145,100 @@ impl Rgba {
     }
 }
 
+/// Bilinear sampling of eight texture coordinates at once with AVX2: the
+/// four texels of each lane are gathered, and the address arithmetic and
+/// the blends run in 8-wide vectors. Same operations as
+/// [`Texture::sample`], so the same bits (tested below).
+#[cfg(target_arch = "x86_64")]
+pub mod avx2 {
+    use std::arch::x86_64::*;
+
+    use super::Texture;
+    use crate::lanes::{F8, V8};
+
+    /// [`super::wrap_unit`] in lanes.
+    #[inline(always)]
+    unsafe fn wrap_unit(x: __m256) -> __m256 {
+        let magic = _mm256_set1_ps(12_582_912.0);
+        let r = _mm256_sub_ps(_mm256_add_ps(x, magic), magic); // round
+        let floor = _mm256_sub_ps(r, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(r, x), _mm256_set1_ps(1.0)));
+        let f = _mm256_sub_ps(x, floor);
+        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), x);
+        // in range (NaN fails) and below 1
+        let ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4_194_304.0)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(f, _mm256_set1_ps(1.0)),
+        );
+        _mm256_and_ps(f, ok)
+    }
+
+    /// math::floor for values in [−1, 2²²), as in the scalar sampler.
+    #[inline(always)]
+    unsafe fn floor(x: __m256) -> __m256 {
+        let magic = _mm256_set1_ps(12_582_912.0);
+        let r = _mm256_sub_ps(_mm256_add_ps(x, magic), magic);
+        _mm256_sub_ps(r, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(r, x), _mm256_set1_ps(1.0)))
+    }
+
+    /// The wrapped first and second texel index along one axis.
+    #[inline(always)]
+    unsafe fn indices(c0: __m256, n: i32) -> (__m256i, __m256i) {
+        let last = _mm256_set1_epi32(n - 1);
+        let neg = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LT_OQ>(c0, _mm256_setzero_ps()));
+        let i0 = _mm256_blendv_epi8(_mm256_cvttps_epi32(c0), last, neg);
+        let next = _mm256_add_epi32(i0, _mm256_set1_epi32(1));
+        let wrap = _mm256_cmpeq_epi32(next, _mm256_set1_epi32(n));
+        (i0, _mm256_andnot_si256(wrap, next))
+    }
+
+    /// Red, green and blue of gathered texels, as floats in 0 ..= 255.
+    #[inline(always)]
+    unsafe fn channels(t: __m256i) -> [__m256; 3] {
+        let byte = _mm256_set1_epi32(0xff);
+        [
+            _mm256_cvtepi32_ps(_mm256_and_si256(t, byte)),
+            _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<8>(t), byte)),
+            _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32::<16>(t), byte)),
+        ]
+    }
+
+    #[inline(always)]
+    unsafe fn lerp(a: __m256, b: __m256, t: __m256) -> __m256 {
+        _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), t))
+    }
+
+    /// Eight bilinear samples at (s, t).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn sample_bilinear(tex: &Texture, s: F8, t: F8) -> V8 {
+        let (w, h) = (tex.width as i32, tex.height as i32);
+        let s = wrap_unit(_mm256_loadu_ps(s.0.as_ptr()));
+        let t = wrap_unit(_mm256_loadu_ps(t.0.as_ptr()));
+        let u = _mm256_sub_ps(_mm256_mul_ps(s, _mm256_set1_ps(w as f32)), _mm256_set1_ps(0.5));
+        let v = _mm256_sub_ps(_mm256_mul_ps(t, _mm256_set1_ps(h as f32)), _mm256_set1_ps(0.5));
+        let (u0, v0) = (floor(u), floor(v));
+        let (a, b) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
+        let (x0, x1) = indices(u0, w);
+        let (y0, y1) = indices(v0, h);
+        let wv = _mm256_set1_epi32(w);
+        let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
+        let base = tex.texels.as_ptr() as *const i32;
+        let gather = |row: __m256i, x: __m256i| channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)));
+        let (t00, t10, t01, t11) = (gather(r0, x0), gather(r0, x1), gather(r1, x0), gather(r1, x1));
+        let scale = _mm256_set1_ps(1.0 / 255.0);
+        let mut out = [[0.0f32; 8]; 3];
+        for c in 0..3 {
+            let bottom = lerp(t00[c], t10[c], a);
+            let top = lerp(t01[c], t11[c], a);
+            _mm256_storeu_ps(out[c].as_mut_ptr(), _mm256_mul_ps(lerp(bottom, top, b), scale));
+        }
+        V8 { x: F8(out[0]), y: F8(out[1]), z: F8(out[2]) }
+    }
+}
+
 /// The fractional part in [0, 1) that REPEAT keeps; 0 for NaN or infinity.
 #[inline]
 fn wrap_unit(x: f32) -> f32 {
@@ -189,6 +283,43 @@ mod tests {
             assert_eq!(t.sample(Vec2::new(s, 0.0), Filter::Nearest), Vec3::ZERO, "s = {s}");
         }
         assert!(t.sample(Vec2::new(f32::NAN, f32::INFINITY), Filter::Bilinear).is_finite());
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lane_bilinear_gives_the_scalar_bits() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return; // nothing to compare on this CPU
+        }
+        let (w, h) = (37u32, 23u32);
+        let rgba: Vec<u8> = (0..w * h * 4).map(|i| (i * 7919 % 251) as u8).collect();
+        let t = Texture::from_rgba8_top_down(w, h, &rgba).unwrap();
+        let mut seed = 1u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1 << 24) as f32 * 6.0 - 3.0
+        };
+        let specials = [f32::NAN, f32::INFINITY, -1e30, 1e30, -0.0, 1.0, -1.0, 0.99999994];
+        for round in 0..500 {
+            let mut s = crate::lanes::F8::default();
+            let mut tt = crate::lanes::F8::default();
+            for i in 0..8 {
+                s.0[i] = if round == 0 { specials[i] } else { next() };
+                tt.0[i] = if round == 1 { specials[7 - i] } else { next() };
+            }
+            let got = unsafe { avx2::sample_bilinear(&t, s, tt) };
+            for i in 0..8 {
+                let want = t.sample(Vec2::new(s.0[i], tt.0[i]), Filter::Bilinear);
+                let lane = Vec3::new(got.x.0[i], got.y.0[i], got.z.0[i]);
+                assert_eq!(
+                    lane.to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits),
+                    "({}, {})",
+                    s.0[i],
+                    tt.0[i]
+                );
+            }
+        }
     }
 
     #[test]

@@ -69,7 +69,7 @@ pub fn shade_tile(uniforms: &[FragmentUniforms], fragments: &TileFragments, targ
         unsafe { shade_tile_avx2(uniforms, fragments, target, band) };
         return;
     }
-    shade_tile_lanes(uniforms, fragments, target, band);
+    shade_tile_lanes::<false>(uniforms, fragments, target, band);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -80,11 +80,18 @@ unsafe fn shade_tile_avx2(
     target: TileTarget,
     band: &mut [u8],
 ) {
-    shade_tile_lanes(uniforms, fragments, target, band);
+    shade_tile_lanes::<true>(uniforms, fragments, target, band);
 }
 
+/// `AVX2`: instantiated with `true` only from [`shade_tile_avx2`], on a CPU
+/// that has it.
 #[inline(always)]
-fn shade_tile_lanes(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
+fn shade_tile_lanes<const AVX2: bool>(
+    uniforms: &[FragmentUniforms],
+    fragments: &TileFragments,
+    target: TileTarget,
+    band: &mut [u8],
+) {
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(LANES) {
             let k = y * TILE + x0;
@@ -101,7 +108,7 @@ fn shade_tile_lanes(uniforms: &[FragmentUniforms], fragments: &TileFragments, ta
                 mine &= left;
                 left &= !mine;
                 let at = |j: usize| F8(fragments.varyings[j][k..k + LANES].try_into().expect("8 lanes"));
-                let colour = shade_lanes(
+                let colour = shade_lanes::<AVX2>(
                     &uniforms[object as usize],
                     [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)],
                     mine,
@@ -123,11 +130,16 @@ fn shade_tile_lanes(uniforms: &[FragmentUniforms], fragments: &TileFragments, ta
 /// `v_normal`, `v_view` and `v_texCoord`); `lanes` marks the real ones (the
 /// texture is sampled only for those).
 #[inline(always)]
-fn shade_lanes(u: &FragmentUniforms, v: [F8; 8], lanes: u32) -> V8 {
+fn shade_lanes<const AVX2: bool>(u: &FragmentUniforms, v: [F8; 8], lanes: u32) -> V8 {
     let normal = V8 { x: v[0], y: v[1], z: v[2] };
     let view = V8 { x: v[3], y: v[4], z: v[5] };
     let m_d = match u.texture {
         None => V8::splat(u.material.diffuse),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
+        Some(t) if AVX2 && u.filter == Filter::Bilinear => unsafe {
+            crate::texture::avx2::sample_bilinear(t, v[6], v[7])
+        },
         Some(t) => {
             let mut m = V8::default();
             for i in 0..LANES {
