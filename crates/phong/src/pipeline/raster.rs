@@ -505,15 +505,15 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
 /// no edge tests.
 #[inline(always)]
 fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
-    let step = [t.a[1] as i64 * ONE, t.a[2] as i64 * ONE];
+    // λ along the row: exact at its first pixel, then a float ramp (the
+    // edge values of a large triangle overflow 32-bit lanes)
+    let ramp = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+    let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
+    let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
     for y in b[1]..=b[3] {
         let e = t.edges_at(b[0], y);
-        let mut l1 = F8::default();
-        let mut l2 = F8::default();
-        for i in 0..LANES {
-            l1.0[i] = (e[1] + step[0] * i as i64) as f32 * t.inv_area;
-            l2.0[i] = (e[2] + step[1] * i as i64) as f32 * t.inv_area;
-        }
+        let l1 = F8::splat(e[1] as f32 * t.inv_area) + ramp * step1;
+        let l2 = F8::splat(e[2] as f32 * t.inv_area) + ramp * step2;
         let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
         let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
         sink.fragments(k, M8::ALL, tri, z, l1, l2);
