@@ -493,7 +493,11 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
             if inside && b[2] - b[0] == BLOCK - 1 {
                 full_block(t, tri, b, ox, oy, sink);
             } else if !outside {
-                span(t, tri, b, ox, oy, sink);
+                if b[2] - b[0] == BLOCK - 1 && t.a.iter().chain(&t.b).map(|c| c.unsigned_abs()).sum::<u32>() < 1 << 19 {
+                    partial_block(t, tri, b, ox, oy, sink);
+                } else {
+                    span(t, tri, b, ox, oy, sink);
+                }
             }
             bx += BLOCK;
         }
@@ -517,6 +521,42 @@ fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox
         let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
         let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
         sink.fragments(k, M8::ALL, tri, z, l1, l2);
+    }
+}
+
+/// An 8-pixel-wide block that an edge crosses: eight pixels of a row at a
+/// time. Only the edges that cross the block are tested, and those are
+/// small there (below (|a| + |b|)·8·256 < 2³¹ for |a| + |b| < 2¹⁹, which the
+/// caller checks), so they fit 32-bit lanes like a small triangle's.
+#[inline(always)]
+fn partial_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+    let e = t.edges_at(b[0], b[1]);
+    let (dy, dx) = ((b[3] - b[1]) as i64 * ONE, (LANES as i64 - 1) * ONE);
+    // edges positive over the whole block are left out of the test
+    let mut row = [I8::splat(0); 3];
+    let mut row_step = [I8::splat(0); 3];
+    for k in 0..3 {
+        let (sx, sy) = (t.a[k] as i64 * dx, t.b[k] as i64 * dy);
+        if e[k] + sx.min(0) + sy.min(0) < 0 {
+            row[k] = I8::splat(e[k] as i32).plus(I8::ramp(t.a[k] * ONE as i32));
+            row_step[k] = I8::splat(t.b[k] * ONE as i32);
+        }
+    }
+    let ramp = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+    let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
+    let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
+    for y in b[1]..=b[3] {
+        let mask = row[0].bits_or(row[1]).bits_or(row[2]).non_negative();
+        if mask.any() {
+            let ey = t.edges_at(b[0], y);
+            let l1 = F8::splat(ey[1] as f32 * t.inv_area) + ramp * step1;
+            let l2 = F8::splat(ey[2] as f32 * t.inv_area) + ramp * step2;
+            let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
+            sink.fragments((y - oy) as usize * TILE + (b[0] - ox) as usize, mask, tri, z, l1, l2);
+        }
+        for k in 0..3 {
+            row[k] = row[k].plus(row_step[k]);
+        }
     }
 }
 
