@@ -287,23 +287,24 @@ impl V8 {
         V8 { x: self.x * k, y: self.y * k, z: self.z * k }
     }
 
-    /// Unit length, or zero where the length is zero (or not finite), as
-    /// `Vec3::normalize_or_zero` does lane by lane.
+    /// [`crate::math::normalize`] lane by lane: unit length by a fast
+    /// reciprocal square root, or zero where |v|² is zero, infinite or NaN.
     #[inline(always)]
     pub fn normalize_or_zero(self) -> V8 {
-        let len = self.dot(self).sqrt();
-        let rcp = F8::splat(1.0) / len;
-        // finite and positive, as glam checks: as an integer, the bits of a
-        // positive finite float lie in (0, 0x7f80_0000); NaN, ±∞, 0 and
-        // negatives do not. (Integer compares: the compiler would turn
-        // float class tests into scalar code.)
+        let d = self.x * self.x + self.y * self.y + self.z * self.z;
+        let mut r = F8::default();
         let mut ok = M8::default();
         for i in 0..LANES {
-            let b = rcp.0[i].to_bits() as i32;
-            ok.0[i] = ((b > 0) & (b < 0x7f80_0000)) as u32 * u32::MAX;
+            let x = d.0[i];
+            let half = 0.5 * x;
+            let y = f32::from_bits(0x5f37_5a86u32.wrapping_sub(x.to_bits() >> 1));
+            let y = y * (1.5 - half * y * y);
+            r.0[i] = y * (1.5 - half * y * y);
+            let bits = x.to_bits() as i32;
+            ok.0[i] = ((bits > 0) & (bits < 0x7f80_0000)) as u32 * u32::MAX;
         }
         let zero = F8::splat(0.0);
-        V8 { x: ok.select(self.x * rcp, zero), y: ok.select(self.y * rcp, zero), z: ok.select(self.z * rcp, zero) }
+        V8 { x: ok.select(self.x * r, zero), y: ok.select(self.y * r, zero), z: ok.select(self.z * r, zero) }
     }
 }
 

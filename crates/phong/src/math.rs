@@ -27,6 +27,32 @@ pub fn floor(x: f32) -> f32 {
     }
 }
 
+/// 1/√x for finite x > 0, without a square root or a division: the
+/// classic bit-level first guess, then two Newton steps, within 5·10⁻⁶ of
+/// the true value (the 8-bit colour needs 2·10⁻³). Square roots and
+/// divisions are the slowest vector instructions; this is six multiplies.
+/// The same operations in scalar and SIMD code, so the same bits.
+#[inline(always)]
+pub fn rsqrt(x: f32) -> f32 {
+    let half = 0.5 * x;
+    let y = f32::from_bits(0x5f37_5a86u32.wrapping_sub(x.to_bits() >> 1));
+    let y = y * (1.5 - half * y * y);
+    y * (1.5 - half * y * y)
+}
+
+/// `v` scaled to unit length with [`rsqrt`], or zero where |v|² is zero,
+/// infinite or NaN (where GLSL's `normalize` is undefined).
+#[inline(always)]
+pub fn normalize(v: glam::Vec3) -> glam::Vec3 {
+    let d = v.x * v.x + v.y * v.y + v.z * v.z;
+    let bits = d.to_bits() as i32;
+    if bits > 0 && bits < 0x7f80_0000 {
+        v * rsqrt(d)
+    } else {
+        glam::Vec3::ZERO
+    }
+}
+
 /// log2(x) for finite x > 0 (other inputs give a finite but meaningless
 /// value; callers handle x ≤ 0 themselves).
 #[inline(always)]
@@ -110,6 +136,20 @@ mod tests {
             }
         }
         assert!(worst < 2e-5, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn rsqrt_is_within_five_parts_per_million() {
+        let mut worst = 0.0f64;
+        for k in 0..20000 {
+            let x = 1e-6f32 * 1.0013f32.powi(k);
+            let want = 1.0 / (x as f64).sqrt();
+            worst = worst.max(((rsqrt(x) as f64) - want).abs() / want);
+        }
+        assert!(worst < 5e-6, "{worst}");
+        assert_eq!(normalize(glam::Vec3::ZERO), glam::Vec3::ZERO);
+        assert_eq!(normalize(glam::Vec3::new(f32::NAN, 0.0, 1.0)), glam::Vec3::ZERO);
+        assert!((normalize(glam::Vec3::new(3.0, 0.0, 4.0)) - glam::Vec3::new(0.6, 0.0, 0.8)).length() < 1e-5);
     }
 
     #[test]

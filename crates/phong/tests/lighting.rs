@@ -129,7 +129,8 @@ fn eight_lanes_give_the_scalar_bits() {
         let got =
             phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
         for i in 0..8 {
-            let want = phong(ns[i].normalize_or_zero(), vs[i].normalize_or_zero(), m.diffuse, &m, &lights, Terms::ALL);
+            let want =
+                phong(phong::math::normalize(ns[i]), phong::math::normalize(vs[i]), m.diffuse, &m, &lights, Terms::ALL);
             let lane = Vec3::new(got.x.0[i], got.y.0[i], got.z.0[i]);
             assert_eq!(
                 lane.to_array().map(f32::to_bits),

@@ -9,11 +9,12 @@
 //! ```
 //!
 //! The interpolated normal and view vector are shorter than 1 between
-//! vertices, hence the normalisations; `l` was normalised once with the scene.
+//! vertices, hence the normalisations (by a fast reciprocal square root,
+//! [`crate::math::rsqrt`]); `l` was normalised once with the scene.
 
 use glam::Vec3;
 
-use super::raster::{TileFragments, NO_OBJECT, TILE};
+use super::raster::{TileFragments, TILE};
 use super::vertex::Varyings;
 use crate::lanes::{F8, LANES, V8};
 use crate::lighting::{self, Light, Material, Terms};
@@ -36,8 +37,8 @@ pub struct FragmentUniforms<'a> {
 pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings) -> Vec3 {
     // A zero vector has no direction; GLSL's normalize would give NaN, and
     // zero is the defined answer here (no diffuse, no specular).
-    let n = f.normal.normalize_or_zero();
-    let v = f.view.normalize_or_zero();
+    let n = crate::math::normalize(f.normal);
+    let v = crate::math::normalize(f.view);
     let m_d = match u.texture {
         Some(t) => t.sample(f.uv, u.filter),
         None => u.material.diffuse,
@@ -97,7 +98,14 @@ fn shade_tile_lanes<const AVX2: bool>(
             let k = y * TILE + x0;
             let objects: [u32; LANES] = fragments.object[k..k + LANES].try_into().expect("8 lanes");
             let lanes = LANES.min(target.tile_w - x0); // fewer past the image's edge
-            let mut left: u32 = (0..lanes).filter(|&i| objects[i] != NO_OBJECT).map(|i| 1 << i).sum();
+            let mut left = 0u32;
+            for (i, &z) in fragments.depth[k..k + LANES].iter().enumerate() {
+                left |= ((z < 1.0) as u32) << i;
+            }
+            left &= (1u32 << lanes) - 1;
+            if left == 0 {
+                continue;
+            }
             // usually one draw call covers all eight; otherwise each in turn
             while left != 0 {
                 let object = objects[left.trailing_zeros() as usize];
@@ -116,9 +124,18 @@ fn shade_tile_lanes<const AVX2: bool>(
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;
-                for (i, px) in rgb.iter().enumerate().take(lanes) {
-                    if mine & (1 << i) != 0 {
-                        band[first + 3 * i..first + 3 * i + 3].copy_from_slice(&px.to_le_bytes()[..3]);
+                if mine == 0xff {
+                    // all eight: one 24-byte write
+                    let mut bytes = [0u8; 3 * LANES];
+                    for (chunk, px) in bytes.chunks_exact_mut(3).zip(rgb) {
+                        chunk.copy_from_slice(&px.to_le_bytes()[..3]);
+                    }
+                    band[first..first + 3 * LANES].copy_from_slice(&bytes);
+                } else {
+                    for (i, px) in rgb.iter().enumerate().take(lanes) {
+                        if mine & (1 << i) != 0 {
+                            band[first + 3 * i..first + 3 * i + 3].copy_from_slice(&px.to_le_bytes()[..3]);
+                        }
                     }
                 }
             }

@@ -583,11 +583,10 @@ fn span<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32,
     }
 }
 
-/// No object covers this pixel.
-pub const NO_OBJECT: u32 = u32::MAX;
-
 /// The fragments of one tile that pass the depth test: for each pixel the
-/// nearest so far, with its depth, its draw call, and its varyings
+/// nearest so far, with its depth (below 1.0 exactly where a fragment was
+/// kept, as GL_LESS against the cleared 1.0 implies), its draw call, and
+/// its varyings
 /// interpolated perspective-correctly (`v_normal`, `v_view`, `v_texCoord`,
 /// one array per component, so the fragment stage reads eight at a time).
 ///
@@ -607,15 +606,15 @@ impl TileFragments {
     pub fn new() -> Box<TileFragments> {
         Box::new(TileFragments {
             depth: [1.0; TILE * TILE],
-            object: [NO_OBJECT; TILE * TILE],
+            object: [0; TILE * TILE],
             varyings: [[0.0; TILE * TILE]; VARYINGS],
         })
     }
 
-    /// Clears to depth 1.0 (glClearDepth's default) and no fragment.
+    /// Clears to depth 1.0 (glClearDepth's default), which is "no
+    /// fragment": the other arrays are only read where the depth is below.
     pub fn clear(&mut self) {
         self.depth.fill(1.0);
-        self.object.fill(NO_OBJECT);
     }
 }
 
