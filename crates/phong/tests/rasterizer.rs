@@ -40,7 +40,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
         w: usize,
     }
     impl FragmentSink for Count {
-        fn fragment(&mut self, k: usize, _: &Interpolants, _: f32, _: [f32; 2]) {
+        fn fragment(&mut self, k: usize, _: u32, _: f32, _: [f32; 2]) {
             let (x, y) = (self.ox + k % TILE, self.oy + k / TILE);
             self.count[y * self.w + x] += 1;
         }
@@ -317,6 +317,7 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
             portable.clear();
             resolve_tile(&triangles, bins.tile(tx, ty), ox, oy, &mut fast);
             rasterize_tile(&triangles, bins.tile(tx, ty), ox, oy, portable.as_mut());
+            interpolate_tile(&triangles, &mut portable);
             assert_eq!(fast.depth.map(f32::to_bits), portable.depth.map(f32::to_bits), "depth, tile {tx},{ty}");
             for k in 0..TILE * TILE {
                 if portable.depth[k] < 1.0 {

@@ -398,16 +398,15 @@ impl Bins {
 /// Where the rasterizer delivers covered pixels.
 pub trait FragmentSink {
     /// One covered pixel: `k` its index in the tile (row-major, `TILE`
-    /// wide), `tri` the triangle's interpolants, `z` its window depth,
-    /// `l` = (λ_1, λ_2).
-    fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]);
+    /// wide), `id` the triangle, `z` its window depth, `l` = (λ_1, λ_2).
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]);
 
     /// Eight horizontally adjacent pixels from `k`, those in `mask` covered.
     #[inline(always)]
-    fn fragments(&mut self, k: usize, mask: M8, tri: &Interpolants, z: F8, l1: F8, l2: F8) {
+    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
         for i in 0..LANES {
             if mask.on(i) {
-                self.fragment(k + i, tri, z.0[i], [l1.0[i], l2.0[i]]);
+                self.fragment(k + i, id, z.0[i], [l1.0[i], l2.0[i]]);
             }
         }
     }
@@ -424,11 +423,10 @@ pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i
         if r[0] > r[2] || r[1] > r[3] {
             continue;
         }
-        let tri = triangles.interpolants(id);
         if t.small {
-            small_triangle(t, tri, r, ox, oy, sink);
+            small_triangle(t, id, r, ox, oy, sink);
         } else {
-            large_triangle(t, tri, r, ox, oy, sink);
+            large_triangle(t, id, r, ox, oy, sink);
         }
     }
 }
@@ -436,7 +434,7 @@ pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i
 /// A small triangle, eight pixels of a row at a time in 32-bit lanes, over
 /// the column groups of the tile that its box `r` touches.
 #[inline(always)]
-fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
     // edge values at the first group's first pixel, and their steps
     let e = t.edges_at(gx0, r[1]);
@@ -456,7 +454,7 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
             if mask.any() {
                 let (l1, l2) = (g[1].to_f32() * inv_area, g[2].to_f32() * inv_area);
                 let depth = z[0] + l1 * z[1] + l2 * z[2];
-                sink.fragments(k0 + gi * LANES, mask, tri, depth, l1, l2);
+                sink.fragments(k0 + gi * LANES, mask, id, depth, l1, l2);
             }
             for k in 0..3 {
                 g[k] = g[k].plus(group_step[k]);
@@ -472,7 +470,7 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
 /// outside an edge are skipped, blocks wholly inside take no edge test, and
 /// the blocks an edge crosses are tested pixel by pixel in 64 bits.
 #[inline(always)]
-fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let bx0 = ox + (r[0] - ox) / BLOCK * BLOCK;
     let by0 = oy + (r[1] - oy) / BLOCK * BLOCK;
     let mut by = by0;
@@ -491,12 +489,12 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
                 inside &= e + sx.min(0) + sy.min(0) >= 0;
             }
             if inside && b[2] - b[0] == BLOCK - 1 {
-                full_block(t, tri, b, ox, oy, sink);
+                full_block(t, id, b, ox, oy, sink);
             } else if !outside {
                 if b[2] - b[0] == BLOCK - 1 && t.a.iter().chain(&t.b).map(|c| c.unsigned_abs()).sum::<u32>() < 1 << 19 {
-                    partial_block(t, tri, b, ox, oy, sink);
+                    partial_block(t, id, b, ox, oy, sink);
                 } else {
-                    span(t, tri, b, ox, oy, sink);
+                    span(t, id, b, ox, oy, sink);
                 }
             }
             bx += BLOCK;
@@ -508,7 +506,7 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4]
 /// A whole 8-pixel-wide block inside the triangle: λ and depth in lanes,
 /// no edge tests.
 #[inline(always)]
-fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     // λ along the row: exact at its first pixel, then a float ramp (the
     // edge values of a large triangle overflow 32-bit lanes)
     let ramp = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
@@ -520,7 +518,7 @@ fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox
         let l2 = F8::splat(e[2] as f32 * t.inv_area) + ramp * step2;
         let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
         let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
-        sink.fragments(k, M8::ALL, tri, z, l1, l2);
+        sink.fragments(k, M8::ALL, id, z, l1, l2);
     }
 }
 
@@ -529,7 +527,7 @@ fn full_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox
 /// small there (below (|a| + |b|)·8·256 < 2³¹ for |a| + |b| < 2¹⁹, which the
 /// caller checks), so they fit 32-bit lanes like a small triangle's.
 #[inline(always)]
-fn partial_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn partial_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let e = t.edges_at(b[0], b[1]);
     let (dy, dx) = ((b[3] - b[1]) as i64 * ONE, (LANES as i64 - 1) * ONE);
     // edges positive over the whole block are left out of the test
@@ -552,7 +550,7 @@ fn partial_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4],
             let l1 = F8::splat(ey[1] as f32 * t.inv_area) + ramp * step1;
             let l2 = F8::splat(ey[2] as f32 * t.inv_area) + ramp * step2;
             let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
-            sink.fragments((y - oy) as usize * TILE + (b[0] - ox) as usize, mask, tri, z, l1, l2);
+            sink.fragments((y - oy) as usize * TILE + (b[0] - ox) as usize, mask, id, z, l1, l2);
         }
         for k in 0..3 {
             row[k] = row[k].plus(row_step[k]);
@@ -562,7 +560,7 @@ fn partial_block<S: FragmentSink>(t: &Coverage, tri: &Interpolants, b: [i32; 4],
 
 /// The pixels of rectangle `r` (inclusive) that `t` covers, one at a time.
 #[inline(always)]
-fn span<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let step = t.a.map(|a| a as i64 * ONE);
     let mut row = t.edges_at(r[0], r[1]);
     for y in r[1]..=r[3] {
@@ -571,7 +569,7 @@ fn span<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32,
         for x in r[0]..=r[2] {
             if (e[0] | e[1] | e[2]) >= 0 {
                 let l = t.barycentrics(e);
-                sink.fragment(line + (x - ox) as usize, tri, t.depth(l), l);
+                sink.fragment(line + (x - ox) as usize, id, t.depth(l), l);
             }
             e[0] += step[0];
             e[1] += step[1];
@@ -584,17 +582,21 @@ fn span<S: FragmentSink>(t: &Coverage, tri: &Interpolants, r: [i32; 4], ox: i32,
 }
 
 /// The fragments of one tile that pass the depth test: for each pixel the
-/// nearest so far, with its depth (below 1.0 exactly where a fragment was
-/// kept, as GL_LESS against the cleared 1.0 implies), its draw call, and
-/// its varyings
-/// interpolated perspective-correctly (`v_normal`, `v_view`, `v_texCoord`,
-/// one array per component, so the fragment stage reads eight at a time).
+/// nearest, with its depth (below 1.0 exactly where a fragment was kept, as
+/// GL_LESS against the cleared 1.0 implies), its triangle and barycentrics
+/// (λ_1, λ_2), and, once [`interpolate_tile`] has run, its draw call and
+/// its varyings interpolated perspective-correctly (`v_normal`, `v_view`,
+/// `v_texCoord`), one array per component so that the fragment stage reads
+/// eight pixels at a time.
 ///
 /// Each array is 16 KiB, so with the struct 32-byte aligned every group of
 /// eight pixels starting at a multiple of 8 is an aligned 32-byte vector.
 #[repr(C, align(32))]
 pub struct TileFragments {
     pub depth: [f32; TILE * TILE],
+    pub triangle: [u32; TILE * TILE],
+    pub lambda1: [f32; TILE * TILE],
+    pub lambda2: [f32; TILE * TILE],
     pub object: [u32; TILE * TILE],
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
 }
@@ -606,6 +608,9 @@ impl TileFragments {
     pub fn new() -> Box<TileFragments> {
         Box::new(TileFragments {
             depth: [1.0; TILE * TILE],
+            triangle: [0; TILE * TILE],
+            lambda1: [0.0; TILE * TILE],
+            lambda2: [0.0; TILE * TILE],
             object: [0; TILE * TILE],
             varyings: [[0.0; TILE * TILE]; VARYINGS],
         })
@@ -619,29 +624,42 @@ impl TileFragments {
 }
 
 /// The depth test, as the sink of the rasterizer: keeps, per pixel, the
-/// nearest fragment.
+/// nearest fragment (GL_LESS: of equally near ones, the first drawn).
 ///
 /// The fragment shader writes no depth, so, as GL allows, depth is tested
-/// before shading ("early z"): each pixel is then shaded once, for the
-/// fragment that won, and the image is the one shading every fragment
-/// would give. Interpolation happens here, for fragments that pass, while
-/// the triangle's data is at hand.
+/// before shading ("early z"), and each pixel is interpolated and shaded
+/// once, for the fragment that won: the image is the one shading every
+/// fragment would give.
 impl FragmentSink for TileFragments {
     #[inline(always)]
-    fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]) {
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
         if super::output::depth_test(z, self.depth[k]) {
             self.depth[k] = z;
-            self.object[k] = tri.object;
-            let v = tri.interpolate(l);
+            self.triangle[k] = id;
+            self.lambda1[k] = l[0];
+            self.lambda2[k] = l[1];
+        }
+    }
+}
+
+/// Interpolation of the winning fragments' varyings, pixel by pixel
+/// (the portable version of `avx2::interpolate_tile`).
+pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
+    for k in 0..TILE * TILE {
+        if f.depth[k] < 1.0 {
+            let tri = triangles.interpolants(f.triangle[k]);
+            f.object[k] = tri.object;
+            let v = tri.interpolate([f.lambda1[k], f.lambda2[k]]);
             let values = [v.normal.x, v.normal.y, v.normal.z, v.view.x, v.view.y, v.view.z, v.uv.x, v.uv.y];
-            for (array, value) in self.varyings.iter_mut().zip(values) {
+            for (array, value) in f.varyings.iter_mut().zip(values) {
                 array[k] = value;
             }
         }
     }
 }
 
-/// Rasterizes and depth-tests a whole tile, with AVX2 where the CPU has it.
+/// Rasterizes a whole tile: coverage and the depth test, then the varyings
+/// of the fragments that won; with AVX2 where the CPU has it.
 pub fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -650,12 +668,14 @@ pub fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &
         return;
     }
     rasterize_tile(triangles, ids, ox, oy, out);
+    interpolate_tile(triangles, out);
 }
 
-/// The same rasterizer and depth test written with AVX2 intrinsics: the
-/// compiler's own vectorization of the lane loops above is poor here (it
-/// chooses masked stores, which are slow on many CPUs). Same operations in
-/// the same order, so the same bits; `tests/rasterizer.rs` compares the two.
+/// The same rasterizer, depth test and interpolation written with AVX2
+/// intrinsics: the compiler's own vectorization of the lane loops above is
+/// poor here (it chooses masked stores, which are slow on many CPUs). Same
+/// operations in the same order, so the same bits; `tests/rasterizer.rs`
+/// compares the two.
 #[cfg(target_arch = "x86_64")]
 pub mod avx2 {
     use std::arch::x86_64::*;
@@ -667,12 +687,12 @@ pub mod avx2 {
 
     impl FragmentSink for Sink<'_> {
         #[inline(always)]
-        fn fragment(&mut self, k: usize, tri: &Interpolants, z: f32, l: [f32; 2]) {
-            self.0.fragment(k, tri, z, l);
+        fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+            self.0.fragment(k, id, z, l);
         }
 
         #[inline(always)]
-        fn fragments(&mut self, k: usize, mask: M8, tri: &Interpolants, z: F8, l1: F8, l2: F8) {
+        fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
             // SAFETY: only built inside `resolve_tile`, which runs with AVX2.
             unsafe {
                 let cover = _mm256_loadu_ps(mask.0.as_ptr() as *const f32);
@@ -680,7 +700,7 @@ pub mod avx2 {
                     self.0,
                     k,
                     cover,
-                    tri,
+                    _mm256_set1_epi32(id as i32),
                     _mm256_loadu_ps(z.0.as_ptr()),
                     _mm256_loadu_ps(l1.0.as_ptr()),
                     _mm256_loadu_ps(l2.0.as_ptr()),
@@ -693,23 +713,15 @@ pub mod avx2 {
     /// otherwise turn load-blend-store into a masked store, several times
     /// slower on AMD processors.
     #[inline(always)]
-    unsafe fn blend_store(p: *mut f32, value: __m256, pass: __m256) {
+    unsafe fn blend_store(p: *mut f32, value: __m256, keep: __m256) {
         let old = _mm256_load_ps(p);
-        std::ptr::write_volatile(p as *mut __m256, _mm256_blendv_ps(old, value, pass));
+        std::ptr::write_volatile(p as *mut __m256, _mm256_blendv_ps(old, value, keep));
     }
 
-    /// GL_LESS on eight pixels from `k` (a multiple of 8), and, for those
-    /// that pass, their depth, object and interpolated varyings.
+    /// GL_LESS on eight pixels from `k` (a multiple of 8), and the write of
+    /// those that pass.
     #[inline(always)]
-    unsafe fn store8(
-        out: &mut TileFragments,
-        k: usize,
-        cover: __m256,
-        tri: &Interpolants,
-        z: __m256,
-        l1: __m256,
-        l2: __m256,
-    ) {
+    unsafe fn store8(out: &mut TileFragments, k: usize, cover: __m256, id: __m256i, z: __m256, l1: __m256, l2: __m256) {
         assert!(k.is_multiple_of(LANES) && k + LANES <= TILE * TILE);
         let depth = out.depth.as_mut_ptr().add(k);
         let stored = _mm256_load_ps(depth);
@@ -718,24 +730,52 @@ pub mod avx2 {
             return;
         }
         std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
-        let object = _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32));
-        blend_store(out.object.as_mut_ptr().add(k) as *mut f32, object, pass);
-        // a = base + λ1·d1 + λ2·d2, then each varying times w = 1/a₀, as
-        // `Interpolants::interpolate` does
-        let [base, d1, d2] = &tri.attrs;
-        let at = |j: usize| {
-            let a = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-            _mm256_add_ps(a, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])))
-        };
-        let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
-        for j in 0..VARYINGS {
-            blend_store(out.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(at(j + 1), w), pass);
+        blend_store(out.triangle.as_mut_ptr().add(k) as *mut f32, _mm256_castsi256_ps(id), pass);
+        blend_store(out.lambda1.as_mut_ptr().add(k), l1, pass);
+        blend_store(out.lambda2.as_mut_ptr().add(k), l2, pass);
+    }
+
+    /// [`super::interpolate_tile`], eight pixels at a time: for each group,
+    /// once per distinct triangle among its fragments (mostly one or two),
+    /// a = base + λ1·d1 + λ2·d2 in all lanes, kept where it applies, then
+    /// each varying times w = 1/a₀, as `Interpolants::interpolate` does.
+    #[inline(always)]
+    unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
+        for k in (0..TILE * TILE).step_by(LANES) {
+            let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
+            let mut left = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
+            if left == 0 {
+                continue;
+            }
+            let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+            let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
+            let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+            let mut a = [_mm256_set1_ps(1.0); 9];
+            let mut object = _mm256_setzero_ps();
+            while left != 0 {
+                let id = f.triangle[k + left.trailing_zeros() as usize];
+                let mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32)));
+                left &= !_mm256_movemask_ps(mine);
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                for j in 0..9 {
+                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+                    let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                    a[j] = _mm256_blendv_ps(a[j], v, mine);
+                }
+                object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32)), mine);
+            }
+            let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
+            _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
+            for j in 0..VARYINGS {
+                _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
+            }
         }
     }
 
     /// How many triangles ahead the rasterizer asks for a triangle's data:
     /// far enough for memory to answer before it is needed.
-    const PREFETCH_AHEAD: usize = 32;
+    const PREFETCH_AHEAD: usize = 8;
 
     /// [`super::resolve_tile`] on a CPU with AVX2.
     ///
@@ -748,18 +788,14 @@ pub mod avx2 {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet
                 _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
-                let p = triangles.interpolants(ahead) as *const Interpolants as *const i8;
-                _mm_prefetch::<_MM_HINT_T0>(p);
-                _mm_prefetch::<_MM_HINT_T0>(p.add(64));
             }
             let t = triangles.coverage(id);
             let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
             if r[0] > r[2] || r[1] > r[3] {
                 continue;
             }
-            let tri = triangles.interpolants(id);
             if !t.small {
-                large_triangle(t, tri, r, ox, oy, &mut Sink(out));
+                large_triangle(t, id, r, ox, oy, &mut Sink(out));
                 continue;
             }
             let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
@@ -774,25 +810,21 @@ pub mod avx2 {
             let rs = t.b.map(|b| _mm256_set1_epi32(b * ONE as i32));
             let inv_area = _mm256_set1_ps(t.inv_area);
             let z = t.z.map(|z| _mm256_set1_ps(z));
+            let idv = _mm256_set1_epi32(id as i32);
             let zero = _mm256_setzero_si256();
+            let all = _mm256_cmpeq_epi32(zero, zero);
             let groups = (r[2] - gx0) as usize / LANES + 1;
             for y in r[1]..=r[3] {
                 let (mut g0, mut g1, mut g2) = (row0, row1, row2);
                 let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
                 for gi in 0..groups {
                     let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
-                    // (no test for an empty group here: the depth test's own
-                    // branch covers it, and one unpredictable branch is cheaper
-                    // than two)
-                    {
-                        let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, _mm256_cmpeq_epi32(zero, zero)));
-                        let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
-                        let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
-                        // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-                        let depth =
-                            _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
-                        store8(out, k0 + gi * LANES, cover, tri, depth, l1, l2);
-                    }
+                    let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
+                    let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
+                    let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
+                    // z0 + λ1·dz1 + λ2·dz2, in the scalar order
+                    let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                    store8(out, k0 + gi * LANES, cover, idv, depth, l1, l2);
                     g0 = _mm256_add_epi32(g0, gs[0]);
                     g1 = _mm256_add_epi32(g1, gs[1]);
                     g2 = _mm256_add_epi32(g2, gs[2]);
@@ -802,5 +834,6 @@ pub mod avx2 {
                 row2 = _mm256_add_epi32(row2, rs[2]);
             }
         }
+        interpolate_tile(triangles, out);
     }
 }
