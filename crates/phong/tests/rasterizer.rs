@@ -10,7 +10,7 @@ use std::sync::Arc;
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
 use phong::pipeline::raster::{
-    rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Interpolants, Triangles, TILE,
+    interpolate_tile, rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Triangles, TILE,
 };
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
