@@ -12,7 +12,7 @@
 
 use glam::Vec3;
 
-use crate::lanes::{self, F8, V8};
+use crate::lanes::{self, F, V};
 
 /// The material of a surface: the `m_*` of the chapter, the `mat*` uniforms of
 /// its fragment shader.
@@ -184,32 +184,39 @@ pub fn phong(n: Vec3, v: Vec3, m_d: Vec3, material: &Material, lights: &[Light],
     colour
 }
 
-/// [`phong`] for eight fragments at once (the fragment stage's SIMD path):
+/// [`phong`] for N fragments at once (the fragment stage's SIMD path):
 /// the same operations in the same order, lane by lane, so each lane's
 /// result is bit for bit the scalar one.
 #[inline(always)]
-pub fn phong_lanes(n: V8, v: V8, m_d: V8, material: &Material, lights: &[Light], terms: Terms) -> V8 {
-    let mut colour = V8::splat(Vec3::ZERO);
-    let zero = F8::splat(0.0);
+pub fn phong_lanes<const N: usize>(
+    n: V<N>,
+    v: V<N>,
+    m_d: V<N>,
+    material: &Material,
+    lights: &[Light],
+    terms: Terms,
+) -> V<N> {
+    let mut colour = V::splat(Vec3::ZERO);
+    let zero = F::splat(0.0);
     for light in lights {
-        let l = V8::splat(light.direction);
+        let l = V::splat(light.direction);
         let n_dot_l = n.dot(l);
         if terms.diffuse {
             // max(n·l, 0) s_d ⊗ m_d
-            colour = colour + V8::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
+            colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
         }
         if terms.specular {
             // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-            let r = n.scale(F8::splat(2.0)).scale(n_dot_l) - l;
-            let highlight = lanes::pow(r.dot(v).max(zero), F8::splat(material.shininess));
-            colour = colour + V8::splat(light.specular).scale(highlight) * V8::splat(material.specular);
+            let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
+            let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
+            colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
         }
         if terms.ambient {
-            colour = colour + V8::splat(ambient(light.ambient, material.ambient));
+            colour = colour + V::splat(ambient(light.ambient, material.ambient));
         }
     }
     if terms.emissive {
-        colour = colour + V8::splat(emissive(material.emissive));
+        colour = colour + V::splat(emissive(material.emissive));
     }
     colour
 }

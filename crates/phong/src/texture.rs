@@ -154,7 +154,7 @@ pub mod avx2 {
     use std::arch::x86_64::*;
 
     use super::Texture;
-    use crate::lanes::{F8, V8};
+    use crate::lanes::{F, F8, V, V8};
 
     /// [`super::wrap_unit`] in lanes.
     #[inline(always)]
@@ -235,7 +235,7 @@ pub mod avx2 {
             let top = lerp(t01[c], t11[c], a);
             _mm256_storeu_ps(out[c].as_mut_ptr(), _mm256_mul_ps(lerp(bottom, top, b), scale));
         }
-        V8 { x: F8(out[0]), y: F8(out[1]), z: F8(out[2]) }
+        V { x: F(out[0]), y: F(out[1]), z: F(out[2]) }
     }
 }
 

@@ -16,7 +16,7 @@ use glam::Vec3;
 
 use super::raster::{TileFragments, TILE};
 use super::vertex::Varyings;
-use crate::lanes::{F8, LANES, V8};
+use crate::lanes::{F, LANES, V};
 use crate::lighting::{self, Light, Material, Terms};
 use crate::texture::{Filter, Texture};
 
@@ -93,20 +93,22 @@ fn shade_tile_lanes<const AVX2: bool>(
     target: TileTarget,
     band: &mut [u8],
 ) {
+    // sixteen pixels of a row (two of the rasterizer's groups) at a time
+    const N: usize = 2 * LANES;
     for y in 0..target.tile_h {
-        for x0 in (0..target.tile_w).step_by(LANES) {
+        for x0 in (0..target.tile_w).step_by(N) {
             let k = y * TILE + x0;
-            let objects: [u32; LANES] = fragments.object[k..k + LANES].try_into().expect("8 lanes");
-            let lanes = LANES.min(target.tile_w - x0); // fewer past the image's edge
+            let lanes = N.min(target.tile_w - x0); // fewer past the image's edge
             let mut left = 0u32;
-            for (i, &z) in fragments.depth[k..k + LANES].iter().enumerate() {
+            for (i, &z) in fragments.depth[k..k + N].iter().enumerate() {
                 left |= ((z < 1.0) as u32) << i;
             }
             left &= (1u32 << lanes) - 1;
             if left == 0 {
                 continue;
             }
-            // usually one draw call covers all eight; otherwise each in turn
+            let objects: [u32; N] = fragments.object[k..k + N].try_into().expect("16 lanes");
+            // usually one draw call covers all of them; otherwise each in turn
             while left != 0 {
                 let object = objects[left.trailing_zeros() as usize];
                 let mut mine = 0u32;
@@ -115,8 +117,8 @@ fn shade_tile_lanes<const AVX2: bool>(
                 }
                 mine &= left;
                 left &= !mine;
-                let at = |j: usize| F8(fragments.varyings[j][k..k + LANES].try_into().expect("8 lanes"));
-                let colour = shade_lanes::<AVX2>(
+                let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
+                let colour = shade_lanes::<AVX2, N>(
                     &uniforms[object as usize],
                     [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)],
                     mine,
@@ -124,13 +126,13 @@ fn shade_tile_lanes<const AVX2: bool>(
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;
-                if mine == 0xff {
-                    // all eight: one 24-byte write
-                    let mut bytes = [0u8; 3 * LANES];
+                if mine == (1 << N) - 1 {
+                    // all sixteen: one 48-byte write
+                    let mut bytes = [0u8; 3 * N];
                     for (chunk, px) in bytes.chunks_exact_mut(3).zip(rgb) {
                         chunk.copy_from_slice(&px.to_le_bytes()[..3]);
                     }
-                    band[first..first + 3 * LANES].copy_from_slice(&bytes);
+                    band[first..first + 3 * N].copy_from_slice(&bytes);
                 } else {
                     for (i, px) in rgb.iter().enumerate().take(lanes) {
                         if mine & (1 << i) != 0 {
@@ -143,23 +145,31 @@ fn shade_tile_lanes<const AVX2: bool>(
     }
 }
 
-/// The fragment shader on eight fragments (`v`: the components of
+/// The fragment shader on N fragments (`v`: the components of
 /// `v_normal`, `v_view` and `v_texCoord`); `lanes` marks the real ones (the
 /// texture is sampled only for those).
 #[inline(always)]
-fn shade_lanes<const AVX2: bool>(u: &FragmentUniforms, v: [F8; 8], lanes: u32) -> V8 {
-    let normal = V8 { x: v[0], y: v[1], z: v[2] };
-    let view = V8 { x: v[3], y: v[4], z: v[5] };
+fn shade_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, v: [F<N>; 8], lanes: u32) -> V<N> {
+    let normal = V { x: v[0], y: v[1], z: v[2] };
+    let view = V { x: v[3], y: v[4], z: v[5] };
     let m_d = match u.texture {
-        None => V8::splat(u.material.diffuse),
+        None => V::splat(u.material.diffuse),
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
-        Some(t) if AVX2 && u.filter == Filter::Bilinear => unsafe {
-            crate::texture::avx2::sample_bilinear(t, v[6], v[7])
-        },
+        Some(t) if AVX2 && u.filter == Filter::Bilinear => {
+            // eight at a time, the gather's width
+            let mut m = V::<N>::default();
+            for half in (0..N).step_by(LANES) {
+                // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
+                let c = unsafe { crate::texture::avx2::sample_bilinear(t, v[6].part(half), v[7].part(half)) };
+                m.x.0[half..half + LANES].copy_from_slice(&c.x.0);
+                m.y.0[half..half + LANES].copy_from_slice(&c.y.0);
+                m.z.0[half..half + LANES].copy_from_slice(&c.z.0);
+            }
+            m
+        }
         Some(t) => {
-            let mut m = V8::default();
-            for i in 0..LANES {
+            let mut m = V::<N>::default();
+            for i in 0..N {
                 if lanes & (1 << i) != 0 {
                     let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
                     (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);

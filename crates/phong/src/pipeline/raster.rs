@@ -34,7 +34,7 @@
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
-use crate::lanes::{F8, I8, LANES, M8};
+use crate::lanes::{F, F8, I8, LANES, M8};
 
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
@@ -509,7 +509,7 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
 fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     // λ along the row: exact at its first pixel, then a float ramp (the
     // edge values of a large triangle overflow 32-bit lanes)
-    let ramp = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+    let ramp = F([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
     for y in b[1]..=b[3] {
@@ -540,7 +540,7 @@ fn partial_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, o
             row_step[k] = I8::splat(t.b[k] * ONE as i32);
         }
     }
-    let ramp = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+    let ramp = F([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
     for y in b[1]..=b[3] {
