@@ -213,6 +213,20 @@ fn malformed_files_are_refused_with_a_located_error() {
             "nomesh.gltf: no triangles",
         ),
         ("mesh.xyz", b"1 2 3".to_vec(), "mesh.xyz: unknown mesh format"),
+        (
+            "cycle.gltf",
+            br#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"children":[1,2]},{"children":[0,2]},{"children":[0,1]}]}"#.to_vec(),
+            "cycle.gltf: node 0 is reached twice",
+        ),
+        (
+            "past_end.gltf",
+            format!(
+                r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],"buffers":[{{"uri":"data:application/octet-stream;base64,{}","byteLength":36}}],"bufferViews":[{{"buffer":0,"byteLength":36}}],"accessors":[{{"bufferView":0,"componentType":5126,"count":1000,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}}]}}"#,
+                "A".repeat(48)
+            )
+            .into_bytes(),
+            "past_end.gltf: mesh 0 primitive 0: POSITION is missing or lies outside its buffer",
+        ),
     ];
     for (name, bytes, want) in cases {
         let path = d.join(name);

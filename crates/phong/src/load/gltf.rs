@@ -29,16 +29,23 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
         Some(s) => s.nodes().collect(),
         None => Vec::new(),
     };
-    let mut stack: Vec<(gltf::Node, DMat4, usize)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY, 0)).collect();
-    while let Some((node, parent, depth)) = stack.pop() {
-        if depth > 64 {
-            return Err(Error::input(path, "node hierarchy deeper than 64: expected a tree, not a cycle"));
+    let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
+    // glTF's nodes form trees: each is reached at most once (a cycle or a
+    // shared child would otherwise repeat, or never end)
+    let mut reached = vec![false; doc.nodes().len()];
+    while let Some((node, parent)) = stack.pop() {
+        let seen = reached.get_mut(node.index()).map(|r| std::mem::replace(r, true));
+        if seen != Some(false) {
+            return Err(Error::input(
+                path,
+                format!("node {} is reached twice: expected the nodes to form trees", node.index()),
+            ));
         }
         let local = glam::Mat4::from_cols_array_2d(&node.transform().matrix()).as_dmat4();
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                if let Some(part) = primitive(path, &prim, &buffers, &images, world, &mut textures)? {
+                if let Some(part) = primitive(path, mesh.index(), &prim, &buffers, &images, world, &mut textures)? {
                     parts.push(part);
                 }
             }
@@ -46,7 +53,7 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
         // children are pushed in reverse so they are visited in file order
         let children: Vec<_> = node.children().collect();
         for c in children.into_iter().rev() {
-            stack.push((c, world, depth + 1));
+            stack.push((c, world));
         }
     }
     if parts.is_empty() {
@@ -60,6 +67,7 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
 
 fn primitive(
     path: &Path,
+    mesh_index: usize,
     prim: &gltf::Primitive,
     buffers: &[gltf::buffer::Data],
     images: &[gltf::image::Data],
@@ -72,7 +80,14 @@ fn primitive(
     }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let Some(positions) = reader.read_positions() else {
-        return Err(Error::input(path, "a primitive has no POSITION: expected vertex positions"));
+        return Err(Error::input(
+            path,
+            format!(
+                "mesh {} primitive {}: POSITION is missing or lies outside its buffer: expected vertex positions",
+                mesh_index,
+                prim.index()
+            ),
+        ));
     };
     let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p).as_dvec3()).as_vec3()).collect();
     let n = positions.len();
