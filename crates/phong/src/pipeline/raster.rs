@@ -726,9 +726,8 @@ pub mod avx2 {
         let depth = out.depth.as_mut_ptr().add(k);
         let stored = _mm256_load_ps(depth);
         let pass = _mm256_and_ps(cover, _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored));
-        if _mm256_movemask_ps(pass) == 0 {
-            return;
-        }
+        // (no early exit when nothing passes: that branch is unpredictable
+        // and costs more than the four blends)
         std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
         blend_store(out.triangle.as_mut_ptr().add(k) as *mut f32, _mm256_castsi256_ps(id), pass);
         blend_store(out.lambda1.as_mut_ptr().add(k), l1, pass);
