@@ -76,16 +76,6 @@ impl<const N: usize> F<N> {
         self.zip(o, |a, b| if a < b { a } else { b })
     }
 
-    /// On where self < o (off for NaN).
-    #[inline(always)]
-    pub fn lt(self, o: F<N>) -> M<N> {
-        let mut r = [0; N];
-        for i in 0..N {
-            r[i] = if self.0[i] < o.0[i] { u32::MAX } else { 0 };
-        }
-        M(r)
-    }
-
     /// Lanes `from .. from + K` as a narrower vector.
     #[inline(always)]
     pub fn part<const K: usize>(self, from: usize) -> F<K> {
@@ -150,16 +140,6 @@ impl<const N: usize> Default for M<N> {
 
 impl<const N: usize> M<N> {
     pub const ALL: M<N> = M([u32::MAX; N]);
-
-    /// On in the lanes whose bit is set in `bits`.
-    #[inline(always)]
-    pub fn from_bits(bits: u32) -> M<N> {
-        let mut r = [0; N];
-        for i in 0..N {
-            r[i] = ((bits >> i) & 1).wrapping_neg();
-        }
-        M(r)
-    }
 
     #[inline(always)]
     pub fn and(self, o: M<N>) -> M<N> {

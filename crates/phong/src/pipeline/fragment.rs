@@ -32,7 +32,9 @@ pub struct FragmentUniforms<'a> {
     pub terms: Terms,
 }
 
-/// The fragment shader for one fragment: its colour before clamping.
+/// The fragment shader for one fragment, as the chapter writes it: its
+/// colour before clamping. [`shade_tile`] runs the same operations on
+/// sixteen fragments at once (a test holds the two to the same bytes).
 #[inline]
 pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings) -> Vec3 {
     // A zero vector has no direction; GLSL's normalize would give NaN, and
@@ -179,4 +181,72 @@ fn shade_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, v: [F<N>;
         }
     };
     lighting::phong_lanes(normal.normalize_or_zero(), view.normalize_or_zero(), m_d, u.material, u.lights, u.terms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::output::to_rgb8;
+    use glam::{Vec2, Vec3};
+
+    /// The whole fragment stage of a tile, SIMD included, against the
+    /// one-fragment shader: the same bytes at every pixel.
+    #[test]
+    fn a_shaded_tile_matches_the_scalar_shader() {
+        let material = Material { shininess: 20.0, emissive: Vec3::new(0.05, 0.0, 0.1), ..Material::default() };
+        let lights = [
+            Light::directional(Vec3::new(0.3, 1.0, 0.7), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap(),
+            Light::directional(Vec3::new(-1.0, 0.1, 0.4), Vec3::splat(0.4), Vec3::splat(0.6), Vec3::ZERO).unwrap(),
+        ];
+        let texture = crate::demo::checker(64, 4, [200, 30, 90], [20, 220, 140]);
+        let mut seed = 7u32;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut f = TileFragments::new();
+        for k in 0..TILE * TILE {
+            // some pixels empty, two draw calls, raw interpolated vectors
+            f.depth[k] = if k % 7 == 3 { 1.0 } else { 0.5 };
+            f.object[k] = (k % 5 == 0) as u32;
+            for j in 0..6 {
+                f.varyings[j][k] = rnd();
+            }
+            f.varyings[6][k] = rnd() * 3.0;
+            f.varyings[7][k] = rnd() * 3.0;
+        }
+        for filter in [Filter::Bilinear, Filter::Nearest] {
+            let u = [
+                FragmentUniforms {
+                    material: &material,
+                    texture: Some(&texture),
+                    filter,
+                    lights: &lights,
+                    terms: Terms::ALL,
+                },
+                FragmentUniforms { material: &material, texture: None, filter, lights: &lights, terms: Terms::ALL },
+            ];
+            let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
+            let mut band = vec![0u8; tile_w * tile_h * 3];
+            shade_tile(&u, &f, TileTarget { ox: 0, width: tile_w, tile_w, tile_h }, &mut band);
+            for y in 0..tile_h {
+                for x in 0..tile_w {
+                    let k = y * TILE + x;
+                    let got = &band[(y * tile_w + x) * 3..][..3];
+                    if f.depth[k] >= 1.0 {
+                        assert_eq!(got, [0, 0, 0], "({x}, {y}) has no fragment");
+                        continue;
+                    }
+                    let v = |j: usize| f.varyings[j][k];
+                    let varyings = Varyings {
+                        normal: Vec3::new(v(0), v(1), v(2)),
+                        view: Vec3::new(v(3), v(4), v(5)),
+                        uv: Vec2::new(v(6), v(7)),
+                    };
+                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings));
+                    assert_eq!(got, want, "({x}, {y}), {filter:?}");
+                }
+            }
+        }
+    }
 }
