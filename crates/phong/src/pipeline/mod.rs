@@ -6,13 +6,19 @@
 //!   textures       shader     guard band  perspective-correct       shader      8-bit colour
 //! ```
 //!
-//! Data flows one way. The vertex stage runs over every vertex; clipping and
-//! triangle setup over every triangle, in draw order; binning sorts the set-up
-//! triangles into screen tiles; then each tile, independently and in
-//! parallel, is rasterized (coverage and the depth test, so that each pixel
-//! keeps the nearest fragment), shaded once per covered pixel and written to
-//! the framebuffer. Because every tile sees its triangles in draw order, the
-//! image does not depend on the number of threads.
+//! Data flows one way. The vertex stage runs over every vertex, and the
+//! perspective divide once per vertex; clipping and triangle setup over
+//! every triangle, in draw order; binning sorts the set-up triangles into
+//! screen tiles; then each tile, independently and in parallel, is
+//! rasterized (coverage and the depth test, so that each pixel keeps the
+//! nearest fragment), the winning fragments' varyings are interpolated, and
+//! each covered pixel is shaded once and written to the framebuffer.
+//! Because every tile sees its triangles in draw order, the image does not
+//! depend on the number of threads.
+//!
+//! The hot loops work on many pixels at once (`crate::lanes`), with AVX2
+//! where the CPU has it; every such path does the scalar path's operations
+//! in the same order, so the image does not depend on the CPU either.
 
 pub mod clip;
 pub mod fragment;

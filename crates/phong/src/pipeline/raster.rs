@@ -28,9 +28,15 @@
 //!
 //! **Tiles.** Set-up triangles are binned to the 64×64 tiles their bounding
 //! boxes touch, in draw order, so that tiles can be rasterized
-//! independently (in parallel) with their depth and colour in cache. Within
-//! a tile, a large triangle is walked in 8×8 blocks: blocks wholly outside an
-//! edge are skipped, blocks wholly inside all three need no edge test.
+//! independently (in parallel) with their buffers in cache. Within a tile,
+//! pixels are tested eight of a row at a time: a small triangle's edge
+//! functions fit 32-bit lanes inside its bounding box; a large triangle is
+//! first walked in 8×8 blocks, skipped when wholly outside an edge and taken
+//! without edge tests when wholly inside.
+//!
+//! **Depth first.** The first pass over a tile keeps, per pixel, only the
+//! depth, triangle and λ of the nearest fragment ([`TileFragments`]); the
+//! second interpolates the varyings of those that won, once per pixel.
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
