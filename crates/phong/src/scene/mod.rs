@@ -1,4 +1,4 @@
-//! The scene in memory: what the pipeline draws. [`file`](self::file) reads it from the
+//! The scene in memory: what the pipeline draws. [`file`](mod@file) reads it from the
 //! TOML scene format; [`Scene::framing`] builds one around a bare mesh.
 
 pub mod file;
