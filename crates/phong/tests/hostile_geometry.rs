@@ -1,0 +1,93 @@
+//! Arbitrary geometry (NaN, infinities, huge and tiny coordinates,
+//! degenerate triangles, triangles behind the eye, texture coordinates of
+//! any size) renders without a panic, to the same bytes with one thread or
+//! two, and is not all garbage: a finite scene still shows.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::*;
+use glam::{DVec3, Vec2, Vec3};
+use phong::{render, Mesh, RenderOptions, Scene};
+use proptest::prelude::*;
+
+/// A coordinate: mostly ordinary, sometimes extreme.
+fn coordinate() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        8 => -3.0f32..3.0,
+        1 => prop::sample::select(vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30, -1e30, 1e-30, 0.0, f32::MAX, f32::MIN]),
+        1 => -1e6f32..1e6,
+    ]
+}
+
+fn vec3() -> impl Strategy<Value = Vec3> {
+    (coordinate(), coordinate(), coordinate()).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
+fn mesh() -> impl Strategy<Value = Mesh> {
+    (3usize..30).prop_flat_map(|n| {
+        (
+            prop::collection::vec(vec3(), n),
+            prop::collection::vec(vec3(), n),
+            prop::collection::vec((coordinate(), coordinate()).prop_map(|(u, v)| Vec2::new(u * 100.0, v)), n),
+            prop::collection::vec(prop::array::uniform3(0u32..n as u32), 1..40),
+        )
+            .prop_map(|(positions, normals, texcoords, triangles)| Mesh {
+                positions,
+                normals,
+                texcoords,
+                triangles,
+            })
+    })
+}
+
+fn scene(mesh: Mesh, textured: bool) -> Scene {
+    let mut obj = object(mesh, phong::Material { shininess: 0.0, ..phong::Material::default() });
+    if textured {
+        obj.texture = Some(Arc::new(phong::demo::checker(16, 2, [255, 0, 0], [0, 0, 255])));
+    }
+    let cam = camera(DVec3::new(0.3, 0.2, 4.0), DVec3::ZERO, 50.0, 0.1, 20.0);
+    let mut s = common::scene(61, 47, cam, vec![obj], vec![white_light(Vec3::new(0.2, 1.0, 0.5))]);
+    s.output.background = Vec3::new(0.1, 0.2, 0.3);
+    s
+}
+
+fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(f)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn any_geometry_renders_the_same_on_one_thread_or_two(mesh in mesh(), textured in any::<bool>()) {
+        let s = scene(mesh, textured);
+        let one = with_threads(1, || render(&s, &RenderOptions::default()));
+        let two = with_threads(2, || render(&s, &RenderOptions::default()));
+        prop_assert_eq!(one.rgb.len(), 61 * 47 * 3);
+        prop_assert!(one == two);
+    }
+}
+
+#[test]
+fn a_finite_triangle_among_hostile_ones_still_shows() {
+    let positions = vec![
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(1.0, -1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+        Vec3::new(f32::NAN, 0.0, 0.0),
+        Vec3::new(1e30, -1e30, 1e30),
+        Vec3::new(0.0, 0.0, 10.0), // behind the eye
+    ];
+    let mesh = Mesh {
+        normals: vec![Vec3::Z, Vec3::ZERO, Vec3::new(f32::NAN, 1.0, 0.0), Vec3::Z, Vec3::Z, Vec3::Z],
+        texcoords: vec![Vec2::splat(1e9); 6],
+        triangles: vec![[3, 4, 5], [0, 1, 2], [0, 3, 4], [5, 4, 0], [1, 1, 1]],
+        positions,
+    };
+    let fb = render(&scene(mesh, true), &RenderOptions::default());
+    let background = [26u8, 51, 76];
+    let drawn = fb.rgb.chunks(3).filter(|p| *p != background).count();
+    assert!(drawn > 300, "the finite triangle must be drawn: {drawn} pixels");
+}
