@@ -227,8 +227,13 @@ mod tests {
                 FragmentUniforms { material: &material, texture: None, filter, lights: &lights, terms: Terms::ALL },
             ];
             let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
+            let target = TileTarget { ox: 0, width: tile_w, tile_w, tile_h };
             let mut band = vec![0u8; tile_w * tile_h * 3];
-            shade_tile(&u, &f, TileTarget { ox: 0, width: tile_w, tile_w, tile_h }, &mut band);
+            shade_tile(&u, &f, target, &mut band);
+            // the portable lanes, as a CPU without AVX2 runs them
+            let mut portable = vec![0u8; tile_w * tile_h * 3];
+            shade_tile_lanes::<false>(&u, &f, target, &mut portable);
+            assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
             for y in 0..tile_h {
                 for x in 0..tile_w {
                     let k = y * TILE + x;
