@@ -306,5 +306,9 @@ mod tests {
         // (0, 1, 0): scale → (0,2,0); Rx 90° → (0,0,2); Ry 0; Rz 90° → (0,0,2); T → (1,0,2)
         let p = s.objects[0].world.transform_point3(DVec3::Y);
         assert!((p - DVec3::new(1.0, 0.0, 2.0)).length() < 1e-12, "{p}");
+        // (1, 0, 0): scale → (2,0,0); Rx leaves it; Rz 90° → (0,2,0); T → (1,2,0).
+        // Rotating about z before x would give (1, 0, 2) instead.
+        let q = s.objects[0].world.transform_point3(DVec3::X);
+        assert!((q - DVec3::new(1.0, 2.0, 0.0)).length() < 1e-12, "{q}");
     }
 }
