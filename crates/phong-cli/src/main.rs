@@ -190,6 +190,9 @@ impl CommonArgs {
     }
 }
 
+/// More threads than this is a typo, not a machine.
+const MAX_THREADS: usize = 1024;
+
 fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -211,8 +214,8 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
 
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
     let n = threads.unwrap_or_else(default_threads);
-    if n == 0 {
-        bail!("--threads 0: expected at least 1 thread");
+    if !(1..=MAX_THREADS).contains(&n) {
+        bail!("--threads {n}: expected 1 ..= {MAX_THREADS} threads");
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().context("cannot start the worker threads")?;
     Ok(pool.install(f))

@@ -196,6 +196,11 @@ fn usage_errors_exit_with_status_2() {
     let r = phong(&["render"]);
     assert_eq!(r.status.code(), Some(2));
     let d = scene_dir("terms_flag", "");
+    for t in ["0", "100000"] {
+        let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&d.join("x.png")), "--threads", t]);
+        assert_eq!(r.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&r.stderr).contains("expected 1 ..= 1024 threads"));
+    }
     let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&d.join("x.png")), "--terms", "glow"]);
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("unknown term `glow`"));
