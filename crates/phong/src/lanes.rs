@@ -276,13 +276,8 @@ impl<const N: usize> V<N> {
         let mut r = F::<N>::default();
         let mut ok = M::<N>::default();
         for i in 0..N {
-            let x = d.0[i];
-            let half = 0.5 * x;
-            let y = f32::from_bits(0x5f37_5a86u32.wrapping_sub(x.to_bits() >> 1));
-            let y = y * (1.5 - half * y * y);
-            r.0[i] = y * (1.5 - half * y * y);
-            let bits = x.to_bits() as i32;
-            ok.0[i] = ((bits > 0) & (bits < 0x7f80_0000)) as u32 * u32::MAX;
+            r.0[i] = crate::math::rsqrt(d.0[i]);
+            ok.0[i] = crate::math::is_positive_finite(d.0[i]) as u32 * u32::MAX;
         }
         let zero = F::splat(0.0);
         V { x: ok.select(self.x * r, zero), y: ok.select(self.y * r, zero), z: ok.select(self.z * r, zero) }

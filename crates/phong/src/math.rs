@@ -45,12 +45,21 @@ pub fn rsqrt(x: f32) -> f32 {
 #[inline(always)]
 pub fn normalize(v: glam::Vec3) -> glam::Vec3 {
     let d = v.x * v.x + v.y * v.y + v.z * v.z;
-    let bits = d.to_bits() as i32;
-    if bits > 0 && bits < 0x7f80_0000 {
+    if is_positive_finite(d) {
         v * rsqrt(d)
     } else {
         glam::Vec3::ZERO
     }
+}
+
+/// 0 < x < ∞ (false for NaN), tested on the bits: as an integer, a positive
+/// finite float lies in (0, 0x7f80_0000). Integer compares stay SIMD in
+/// lane loops, where the compiler would turn float class tests into scalar
+/// code.
+#[inline(always)]
+pub fn is_positive_finite(x: f32) -> bool {
+    let bits = x.to_bits() as i32;
+    bits > 0 && bits < 0x7f80_0000
 }
 
 /// log2(x) for finite x > 0 (other inputs give a finite but meaningless

@@ -126,7 +126,11 @@ fn write_gltf(path: &Path, p: &[Vec3], t: &[[u32; 3]], nodes: &str) {
 
 fn render_file(path: &Path) -> phong::Framebuffer {
     let file = load::mesh(path).unwrap_or_else(|e| panic!("{e}"));
-    let objects = file.parts.into_iter().map(|p| object(p.mesh, phong::Material::default())).collect();
+    let objects = file
+        .parts
+        .into_iter()
+        .map(|p| object(std::sync::Arc::unwrap_or_clone(p.mesh), phong::Material::default()))
+        .collect();
     let cam = camera(DVec3::new(0.5, -1.5, 3.0), DVec3::ZERO, 45.0, 0.5, 10.0);
     render(&scene(160, 120, cam, objects, vec![white_light(Vec3::new(0.3, 0.5, 1.0))]), &RenderOptions::default())
 }
@@ -166,7 +170,7 @@ fn obj_corners_keep_their_own_normals_and_texture_coordinates() {
     let d = dir("corners");
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvn 0 0 1\nvn 0 0 -1\nf 1/1/1 2/2/1 3/3/1\nf -3/-3/-1 -1/-1/-1 -2/-2/-1\n";
     std::fs::write(d.join("c.obj"), obj).unwrap();
-    let m = load::mesh(&d.join("c.obj")).unwrap().parts.remove(0).mesh;
+    let m = load::mesh(&d.join("c.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
     assert_eq!(m.triangles.len(), 2);
     // vertices 2 and 3 are shared by both faces but with different normals:
     // 3 + 3 distinct corners

@@ -149,7 +149,7 @@ fn primitive(
         }
     };
     Ok(Some(Part {
-        mesh: Mesh { positions, normals, texcoords, triangles },
+        mesh: Arc::new(Mesh { positions, normals, texcoords, triangles }),
         base_colour: Some(BaseColour { factor, texture }),
     }))
 }

@@ -24,7 +24,8 @@ use crate::texture::Texture;
 /// whole mesh for the other formats).
 #[derive(Clone, Debug)]
 pub struct Part {
-    pub mesh: Mesh,
+    /// Shared by every object drawn with it.
+    pub mesh: Arc<Mesh>,
     /// glTF's base colour, which gives m_d unless the scene says otherwise.
     pub base_colour: Option<BaseColour>,
 }
@@ -67,7 +68,7 @@ pub fn mesh(path: &Path) -> Result<MeshFile> {
 }
 
 fn plain(mesh: Mesh) -> Part {
-    Part { mesh, base_colour: None }
+    Part { mesh: Arc::new(mesh), base_colour: None }
 }
 
 /// Loads a texture image (PNG or JPEG).
@@ -101,7 +102,7 @@ fn objects(
             Object {
                 // texture coordinates are needed to use a texture at all
                 texture: tex.filter(|_| part.mesh.has_texcoords()),
-                mesh: Arc::new(part.mesh.clone()),
+                mesh: part.mesh.clone(),
                 world,
                 material,
             }

@@ -49,9 +49,9 @@ pub struct Framebuffer {
 impl Framebuffer {
     /// A framebuffer filled with one colour (glClearColor + glClear).
     pub fn new(width: u32, height: u32, clear: [u8; 3]) -> Framebuffer {
-        let n = width as usize * height as usize;
-        let rgb = if clear[0] == clear[1] && clear[1] == clear[2] { vec![clear[0]; n * 3] } else { clear.repeat(n) };
-        Framebuffer { width, height, rgb }
+        let mut fb = Framebuffer { width: 0, height: 0, rgb: Vec::new() };
+        fb.clear(width, height, clear);
+        fb
     }
 
     /// Resizes to `width` × `height` and fills with `clear`, reusing the

@@ -238,15 +238,16 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
     // Pixel x is a candidate when lo ≤ 256·x + 128 ≤ hi.
     let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
     let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
-    let x0 = first_px(v[0].x.min(v[1].x).min(v[2].x)).max(0);
-    let x1 = last_px(v[0].x.max(v[1].x).max(v[2].x)).min(width as i64 - 1);
-    let y0 = first_px(v[0].y.min(v[1].y).min(v[2].y)).max(0);
-    let y1 = last_px(v[0].y.max(v[1].y).max(v[2].y)).min(height as i64 - 1);
+    let (lo_x, hi_x) = (v[0].x.min(v[1].x).min(v[2].x), v[0].x.max(v[1].x).max(v[2].x));
+    let (lo_y, hi_y) = (v[0].y.min(v[1].y).min(v[2].y), v[0].y.max(v[1].y).max(v[2].y));
+    let x0 = first_px(lo_x).max(0);
+    let x1 = last_px(hi_x).min(width as i64 - 1);
+    let y0 = first_px(lo_y).max(0);
+    let y1 = last_px(hi_y).min(height as i64 - 1);
     if x0 > x1 || y0 > y1 {
         return None; // no pixel centre inside the bounding box
     }
-    let extent = |c: fn(&WindowVertex) -> i64| v.iter().map(c).max().unwrap_or(0) - v.iter().map(c).min().unwrap_or(0);
-    let small = extent(|p| p.x) <= SMALL_EXTENT && extent(|p| p.y) <= SMALL_EXTENT;
+    let small = hi_x - lo_x <= SMALL_EXTENT && hi_y - lo_y <= SMALL_EXTENT;
     // Twice the signed area. Winding does not matter (nothing is culled):
     // make it positive by swapping two vertices.
     let area2 = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
