@@ -1,8 +1,12 @@
 //! `phong`: the command-line program, a thin shell over the `phong` library.
 //!
 //! Every error is one line on stderr (`phong: FILE:LINE: what is wrong`) and
-//! exit status 1; a usage error is exit status 2. Output images are written
-//! atomically, so a failed run leaves the output path as it was.
+//! exit status 1; a usage error is exit status 2; an interrupted run (SIGINT,
+//! SIGTERM) exits 130 after removing its temporary file. Output images are
+//! written atomically, so a failed or interrupted run leaves the output path
+//! as it was.
+
+mod interrupt;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -11,7 +15,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use phong::{Filter, RenderOptions, Renderer, Scene, Terms};
+use phong::{Filter, Limits, RenderOptions, Renderer, Scene, Terms};
 
 #[derive(Parser)]
 #[command(name = "phong", version, about = "Renders 3D models lit by the Phong model, on the CPU")]
@@ -83,6 +87,10 @@ struct CommonArgs {
     /// Texture filter
     #[arg(long, value_enum, default_value_t = FilterArg::Bilinear)]
     filter: FilterArg,
+    /// Raise or lower a limit on the input (repeatable): file-bytes, triangles, vertices,
+    /// texture-pixels, output-pixels, gltf-items, nesting, memory; N a number or `max`
+    #[arg(long = "limit", value_name = "NAME=N")]
+    limits: Vec<String>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -92,6 +100,13 @@ enum FilterArg {
 }
 
 fn main() -> ExitCode {
+    interrupt::install();
+    std::panic::set_hook(Box::new(|info| {
+        // a bug, but still one line
+        let msg = info.payload_as_str().unwrap_or("a panic");
+        let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        eprintln!("phong: internal error (please report it): {}{at}", msg.replace('\n', " "));
+    }));
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -132,6 +147,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { out, common } => {
             let (w, h) = common.size(1280, 720)?;
             let scene = phong::demo::scene(w, h);
+            common.limits()?.check_scene(&scene, Path::new("demo"))?;
             let options = RenderOptions { filter: common.filter(), ..Default::default() };
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
@@ -176,6 +192,20 @@ impl CommonArgs {
         }
     }
 
+    fn limits(&self) -> Result<Limits> {
+        let mut limits = Limits::default();
+        for arg in &self.limits {
+            let bad = || anyhow!("--limit {arg}: expected NAME=N, N a whole number or `max`");
+            let (name, value) = arg.split_once('=').ok_or_else(bad)?;
+            let value = match value.trim() {
+                "max" => u64::MAX,
+                v => v.replace('_', "").parse().map_err(|_| bad())?,
+            };
+            limits.set(name.trim(), value).map_err(|e| anyhow!("--limit {arg}: {e}"))?;
+        }
+        Ok(limits)
+    }
+
     /// The output size: the flags where given, else `w` × `h`.
     fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
         let max = phong::scene::file::MAX_SIZE;
@@ -199,16 +229,26 @@ fn default_threads() -> usize {
 
 /// A scene file, or a mesh file framed as a viewer would show it.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
+    let mut limits = common.limits()?;
     let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
-        let mut scene = phong::load::scene(input)?;
+        // a size given on the command line replaces the file's, so only it
+        // is held to the pixel limit
+        let (flag_w, flag_h) = (common.width.is_some(), common.height.is_some());
+        let checked = limits;
+        if flag_w || flag_h {
+            limits.output_pixels = u64::MAX;
+            limits.memory = u64::MAX;
+        }
+        let mut scene = phong::load::scene_with(input, &limits)?;
         let (w, h) = common.size(scene.output.width, scene.output.height)?;
         scene.output.width = w;
         scene.output.height = h;
+        checked.check_scene(&scene, input)?;
         Ok(scene)
     } else {
         let (w, h) = common.size(1280, 720)?;
-        Ok(phong::load::mesh_scene(input, w, h)?)
+        Ok(phong::load::mesh_scene_with(input, w, h, &limits)?)
     }
 }
 
@@ -222,5 +262,7 @@ fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -
 }
 
 fn save(fb: &phong::Framebuffer, path: &Path) -> Result<()> {
+    // an interrupt while the temporary file exists removes it
+    let _guard = interrupt::Cleanup::new(&phong::temp_path(path));
     phong::save_png(fb, path).with_context(|| format!("{}: cannot write the image", path.display()))
 }

@@ -79,7 +79,7 @@ fn stages(c: &mut Criterion) {
 
     // one tile in the middle of the sphere
     let (tx, ty) = (bins.tiles_x / 2, bins.tiles_y / 2);
-    let ids = bins.tile(tx, ty).to_vec();
+    let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
     let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
     let mut fragments = TileFragments::new();
     c.bench_function("rasterize one 64x64 tile", |b| {

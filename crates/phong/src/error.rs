@@ -28,6 +28,15 @@ impl Error {
     pub fn at_line(path: &Path, line: usize, message: impl fmt::Display) -> Error {
         Error::Input { path: path.to_owned(), line: Some(line), message: message.to_string() }
     }
+
+    /// The same error, saying which file referred to the one at fault
+    /// (`… (object 2 of scene.toml)`).
+    pub fn named_by(self, by: &str) -> Error {
+        match self {
+            Error::Input { path, line, message } => Error::Input { path, line, message: format!("{message} ({by})") },
+            Error::Invalid(m) => Error::Invalid(format!("{m} ({by})")),
+        }
+    }
 }
 
 fn one_line(path: &Path, line: Option<usize>, message: &str) -> String {

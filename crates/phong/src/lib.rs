@@ -30,6 +30,7 @@ pub mod demo;
 pub mod error;
 pub mod lanes;
 pub mod lighting;
+pub mod limits;
 pub mod load;
 pub mod math;
 pub mod mesh;
@@ -40,6 +41,7 @@ pub mod texture;
 
 pub use error::{Error, Result};
 pub use lighting::{Light, Material, Terms};
+pub use limits::Limits;
 pub use mesh::Mesh;
 pub use pipeline::output::Framebuffer;
 pub use pipeline::{render, RenderOptions, Renderer};
@@ -48,16 +50,22 @@ pub use texture::{Filter, Texture};
 
 use std::path::Path;
 
-/// Writes `fb` as an 8-bit RGB PNG, atomically: into a temporary file in the
-/// same folder, renamed over `path` only once complete, so a failure never
-/// leaves a partial file or harms an existing one.
-pub fn save_png(fb: &Framebuffer, path: &Path) -> std::io::Result<()> {
+/// The temporary file [`save_png`] writes before renaming it to `path`:
+/// hidden, beside it, named after it and this process.
+pub fn temp_path(path: &Path) -> std::path::PathBuf {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    dir.join(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `fb` as an 8-bit RGB PNG, atomically: into a temporary file in the
+/// same folder, renamed over `path` only once complete, so a failure never
+/// leaves a partial file or harms an existing one.
+pub fn save_png(fb: &Framebuffer, path: &Path) -> std::io::Result<()> {
+    let tmp = temp_path(path);
     let result = (|| {
         use image::ImageEncoder;
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);

@@ -49,7 +49,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
     for ty in 0..bins.tiles_y {
         for tx in 0..bins.tiles_x {
             (sink.ox, sink.oy) = (tx * TILE, ty * TILE);
-            rasterize_tile(&set_up, bins.tile(tx, ty), sink.ox as i32, sink.oy as i32, &mut sink);
+            rasterize_tile(&set_up, bins.tile(tx, ty, &mut Vec::new()), sink.ox as i32, sink.oy as i32, &mut sink);
         }
     }
     sink.count
@@ -315,8 +315,8 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
             let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
             fast.clear();
             portable.clear();
-            resolve_tile(&triangles, bins.tile(tx, ty), ox, oy, &mut fast);
-            rasterize_tile(&triangles, bins.tile(tx, ty), ox, oy, portable.as_mut());
+            resolve_tile(&triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, &mut fast);
+            rasterize_tile(&triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, portable.as_mut());
             interpolate_tile(&triangles, &mut portable);
             assert_eq!(fast.depth.map(f32::to_bits), portable.depth.map(f32::to_bits), "depth, tile {tx},{ty}");
             for k in 0..TILE * TILE {

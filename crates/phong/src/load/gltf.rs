@@ -1,5 +1,5 @@
 //! glTF 2.0, `.gltf` (with its buffers and images) or `.glb`, read by the
-//! `gltf` crate.
+//! `gltf` crate; its buffers and images are fetched and checked here.
 //!
 //! Every mesh node of the default scene is drawn with its world transform
 //! (the node hierarchy's matrices, applied to positions, and to normals by
@@ -7,21 +7,56 @@
 //! the material only the base colour is Phong's: factor × texture gives
 //! m_d. glTF puts texture coordinate (0, 0) at the top-left of the image, so
 //! v is flipped to OpenGL's bottom-left origin.
+//!
+//! A glTF file is an index of byte ranges, and a hostile one points them
+//! anywhere: every count is checked against the limits, every buffer against
+//! its declared length, every buffer view against its buffer and every
+//! accessor against its view before a byte is read through it.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::io::Read;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use base64::Engine;
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use gltf::mesh::Mode;
 
 use super::{BaseColour, Part};
 use crate::error::{Error, Result};
+use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 use crate::texture::Texture;
 
-pub fn load(path: &Path) -> Result<Vec<Part>> {
-    let (doc, buffers, images) = gltf::import(path).map_err(|e| Error::input(path, format!("malformed glTF: {e}")))?;
+pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
+    let bad = |m: String| Error::input(path, m);
+    let mut bytes = Vec::new();
+    super::open(path, limits, "mesh")?
+        .read_to_end(&mut bytes)
+        .map_err(|e| bad(format!("cannot read the mesh: {e}")))?;
+    let (json, mut blob) = if bytes.starts_with(b"glTF") {
+        let glb = gltf::Glb::from_slice(&bytes).map_err(|e| bad(format!("malformed glTF (GLB): {e}")))?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes, None)
+    };
+    let root = gltf::json::Root::from_slice(&json).map_err(|e| bad(format!("malformed glTF: {e}")))?;
+    check_root(&root, path, limits)?;
+    let doc = gltf::Document::from_json(root).map_err(|e| bad(format!("malformed glTF: {e}")))?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let buffers = read_buffers(&doc, base, &mut blob, path, limits)?;
+    for view in doc.views() {
+        let (b, start, len) = (view.buffer().index(), view.offset(), view.length());
+        let end = start.checked_add(len);
+        if end.is_none_or(|end| end > buffers[b].len()) {
+            return Err(bad(format!(
+                "buffer view {}: bytes {start} + {len} lie outside buffer {b} ({} bytes)",
+                view.index(),
+                buffers[b].len()
+            )));
+        }
+    }
+
     let mut textures: HashMap<(usize, [u32; 3]), Arc<Texture>> = HashMap::new();
     let mut parts = Vec::new();
     let scene = doc.default_scene().or_else(|| doc.scenes().next());
@@ -29,23 +64,25 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
         Some(s) => s.nodes().collect(),
         None => Vec::new(),
     };
-    let mut stack: Vec<(gltf::Node, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
+    let mut stack: Vec<(gltf::Node, DMat4, u64)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY, 1)).collect();
     // glTF's nodes form trees: each is reached at most once (a cycle or a
     // shared child would otherwise repeat, or never end)
     let mut reached = vec![false; doc.nodes().len()];
-    while let Some((node, parent)) = stack.pop() {
+    while let Some((node, parent, depth)) = stack.pop() {
         let seen = reached.get_mut(node.index()).map(|r| std::mem::replace(r, true));
         if seen != Some(false) {
-            return Err(Error::input(
-                path,
-                format!("node {} is reached twice: expected the nodes to form trees", node.index()),
-            ));
+            return Err(bad(format!(
+                "malformed glTF: node {} is reached twice: expected the nodes to form trees",
+                node.index()
+            )));
         }
+        over(path, "nesting", &format!("levels deep (node {})", node.index()), depth, limits.nesting)?;
         let local = glam::Mat4::from_cols_array_2d(&node.transform().matrix()).as_dmat4();
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                if let Some(part) = primitive(path, mesh.index(), &prim, &buffers, &images, world, &mut textures)? {
+                let ctx = Context { path, limits, buffers: &buffers, base };
+                if let Some(part) = primitive(&ctx, mesh.index(), &prim, world, &mut textures)? {
                     parts.push(part);
                 }
             }
@@ -53,40 +90,189 @@ pub fn load(path: &Path) -> Result<Vec<Part>> {
         // children are pushed in reverse so they are visited in file order
         let children: Vec<_> = node.children().collect();
         for c in children.into_iter().rev() {
-            stack.push((c, world));
+            stack.push((c, world, depth + 1));
         }
     }
     if parts.is_empty() {
-        return Err(Error::input(
-            path,
-            "no triangles in the default scene: expected a mesh node with triangle primitives",
-        ));
+        return Err(bad("no triangles in the default scene: expected a mesh node with triangle primitives".into()));
     }
     Ok(parts)
 }
 
-fn primitive(
+/// Checks on the JSON before the `gltf` crate validates it: how many of
+/// each thing there are, and the one index its validation reads unchecked
+/// (a primitive's POSITION accessor).
+fn check_root(root: &gltf::json::Root, path: &Path, limits: &Limits) -> Result<()> {
+    let counts = [
+        ("buffers", root.buffers.len()),
+        ("buffer views", root.buffer_views.len()),
+        ("accessors", root.accessors.len()),
+        ("images", root.images.len()),
+        ("meshes", root.meshes.len()),
+        ("nodes", root.nodes.len()),
+    ];
+    for (what, n) in counts {
+        over(path, "gltf-items", &format!("{what} in the glTF file"), n as u64, limits.gltf_items)?;
+    }
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for index in prim.attributes.values().chain(prim.indices.as_ref()) {
+                if index.value() >= root.accessors.len() {
+                    return Err(Error::input(
+                        path,
+                        format!(
+                            "malformed glTF: mesh {m} primitive {p} uses accessor {}, but there are {}",
+                            index.value(),
+                            root.accessors.len()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every buffer's bytes, each at least as long as it declares.
+fn read_buffers(
+    doc: &gltf::Document,
+    base: &Path,
+    blob: &mut Option<Vec<u8>>,
     path: &Path,
+    limits: &Limits,
+) -> Result<Vec<Vec<u8>>> {
+    let mut buffers = Vec::new();
+    for buffer in doc.buffers() {
+        let i = buffer.index();
+        let declared = buffer.length();
+        over(path, "file-bytes", &format!("bytes in buffer {i}"), declared as u64, limits.file_bytes)?;
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                Error::input(path, format!("buffer {i} is the GLB's BIN chunk, which is missing or used twice"))
+            })?,
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, base, path, limits, &format!("buffer {i}"))?,
+        };
+        if data.len() < declared {
+            return Err(Error::input(
+                path,
+                format!("buffer {i} holds {} bytes: expected byteLength {declared}", data.len()),
+            ));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
+}
+
+/// The bytes a URI names: a base64 `data:` URI, or a file, relative to the
+/// glTF file's folder (percent-encoded) or absolute (`file:`).
+fn read_uri(uri: &str, base: &Path, path: &Path, limits: &Limits, what: &str) -> Result<Vec<u8>> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let Some((_, data)) = rest.split_once(";base64,") else {
+            return Err(Error::input(path, format!("{what}: a data URI that is not base64: expected `;base64,`")));
+        };
+        return base64::engine::general_purpose::STANDARD
+            .decode(data.trim_end())
+            .map_err(|e| Error::input(path, format!("{what}: bad base64 in its data URI: {e}")));
+    }
+    let file: PathBuf = if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
+        PathBuf::from(percent_decode(rest))
+    } else if uri.split('/').next().is_some_and(|first| first.contains(':')) {
+        return Err(Error::input(path, format!("{what}: unsupported URI `{uri}`: expected a file or a data URI")));
+    } else {
+        base.join(percent_decode(uri))
+    };
+    let mut bytes = Vec::new();
+    super::open(&file, limits, "glTF data")
+        .and_then(|mut f| {
+            f.read_to_end(&mut bytes).map_err(|e| Error::input(&file, format!("cannot read the glTF data: {e}")))
+        })
+        .map_err(|e| Error::input(path, format!("{what}: {e}")))?;
+    Ok(bytes)
+}
+
+/// `%XX` sequences decoded; bytes that are not UTF-8 become U+FFFD (the
+/// file is then not found, and the error says which name was tried).
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// What reading a primitive needs from its file.
+struct Context<'a> {
+    path: &'a Path,
+    limits: &'a Limits,
+    buffers: &'a [Vec<u8>],
+    base: &'a Path,
+}
+
+/// Checks that `accessor`'s elements lie inside its buffer view (whose
+/// range in its buffer is already checked) and that there are at most
+/// `max` of them.
+fn check_accessor(ctx: &Context, accessor: &gltf::Accessor, limit: &str, max: u64) -> Result<()> {
+    let i = accessor.index();
+    let bad = |m: String| Error::input(ctx.path, format!("accessor {i}: {m}"));
+    if accessor.sparse().is_some() {
+        return Err(bad("sparse accessors are not supported: expected plain arrays".into()));
+    }
+    let count = accessor.count() as u64;
+    over(ctx.path, limit, &format!("elements in accessor {i}"), count, max)?;
+    let Some(view) = accessor.view() else {
+        return Err(bad("it has no buffer view: expected its data in a buffer".into()));
+    };
+    if count == 0 {
+        return Ok(());
+    }
+    let size = accessor.size() as u64;
+    let stride = view.stride().map_or(size, |s| s as u64);
+    let needed = (accessor.offset() as u64).saturating_add(stride.saturating_mul(count - 1)).saturating_add(size);
+    if needed > view.length() as u64 {
+        return Err(bad(format!(
+            "{count} elements need {needed} bytes of buffer view {}, which has {}",
+            view.index(),
+            view.length()
+        )));
+    }
+    Ok(())
+}
+
+fn primitive(
+    ctx: &Context,
     mesh_index: usize,
     prim: &gltf::Primitive,
-    buffers: &[gltf::buffer::Data],
-    images: &[gltf::image::Data],
     world: DMat4,
     textures: &mut HashMap<(usize, [u32; 3]), Arc<Texture>>,
 ) -> Result<Option<Part>> {
+    let path = ctx.path;
     let mode = prim.mode();
     if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
         return Ok(None); // points and lines have no surface to light
     }
-    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let limits = ctx.limits;
+    for (_, accessor) in prim.attributes() {
+        check_accessor(ctx, &accessor, "vertices", limits.vertices)?;
+    }
+    if let Some(indices) = prim.indices() {
+        check_accessor(ctx, &indices, "triangles", limits.triangles.saturating_mul(3))?;
+    }
+    let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
     let Some(positions) = reader.read_positions() else {
         return Err(Error::input(
             path,
-            format!(
-                "mesh {} primitive {}: POSITION is missing or lies outside its buffer: expected vertex positions",
-                mesh_index,
-                prim.index()
-            ),
+            format!("mesh {} primitive {}: no POSITION: expected vertex positions", mesh_index, prim.index()),
         ));
     };
     let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p).as_dvec3()).as_vec3()).collect();
@@ -134,14 +320,12 @@ fn primitive(
     let texture = match info {
         None => None,
         Some(info) => {
-            let index = info.texture().source().index();
-            let key = (index, [r.to_bits(), g.to_bits(), b.to_bits()]);
+            let image = info.texture().source();
+            let key = (image.index(), [r.to_bits(), g.to_bits(), b.to_bits()]);
             match textures.get(&key) {
                 Some(t) => Some(t.clone()),
                 None => {
-                    let data =
-                        images.get(index).ok_or_else(|| Error::input(path, format!("image {index} is missing")))?;
-                    let t = Arc::new(image_texture(path, data, factor)?);
+                    let t = Arc::new(image_texture(ctx, &image, factor)?);
                     textures.insert(key, t.clone());
                     Some(t)
                 }
@@ -154,52 +338,32 @@ fn primitive(
     }))
 }
 
-/// A decoded glTF image as RGBA8 texels with the base colour factor
-/// multiplied in.
-fn image_texture(path: &Path, data: &gltf::image::Data, factor: Vec3) -> Result<Texture> {
-    use gltf::image::Format;
-    let (w, h) = (data.width as usize, data.height as usize);
-    let px = &data.pixels;
-    let count = w * h;
-    let channels = |bytes_per_channel: usize, channels: usize| -> Result<Vec<[f32; 4]>> {
-        if px.len() != count * channels * bytes_per_channel {
-            return Err(Error::input(path, "an image's pixel data does not match its size"));
+/// A glTF image, decoded by the texture loader (with its size checks), the
+/// base colour factor multiplied in.
+fn image_texture(ctx: &Context, image: &gltf::Image, factor: Vec3) -> Result<Texture> {
+    let what = format!("image {}", image.index());
+    let owned;
+    let bytes: &[u8] = match image.source() {
+        gltf::image::Source::View { view, .. } => {
+            // the view's range was checked against its buffer
+            &ctx.buffers[view.buffer().index()][view.offset()..view.offset() + view.length()]
         }
-        Ok((0..count)
-            .map(|i| {
-                let mut c = [0.0, 0.0, 0.0, 1.0];
-                for (k, slot) in c.iter_mut().enumerate().take(channels) {
-                    let o = (i * channels + k) * bytes_per_channel;
-                    *slot = match bytes_per_channel {
-                        1 => px[o] as f32 / 255.0,
-                        2 => u16::from_le_bytes([px[o], px[o + 1]]) as f32 / 65535.0,
-                        _ => f32::from_le_bytes([px[o], px[o + 1], px[o + 2], px[o + 3]]),
-                    };
-                }
-                if channels < 3 {
-                    // grey (and grey + alpha) images: replicate the grey
-                    c[2] = c[0];
-                    c[1] = c[0];
-                }
-                c
-            })
-            .collect())
+        gltf::image::Source::Uri { uri, .. } => {
+            owned = read_uri(uri, ctx.base, ctx.path, ctx.limits, &what)?;
+            &owned
+        }
     };
-    let texels = match data.format {
-        Format::R8 => channels(1, 1)?,
-        Format::R8G8 => channels(1, 2)?,
-        Format::R8G8B8 => channels(1, 3)?,
-        Format::R8G8B8A8 => channels(1, 4)?,
-        Format::R16 => channels(2, 1)?,
-        Format::R16G16 => channels(2, 2)?,
-        Format::R16G16B16 => channels(2, 3)?,
-        Format::R16G16B16A16 => channels(2, 4)?,
-        Format::R32G32B32FLOAT => channels(4, 3)?,
-        Format::R32G32B32A32FLOAT => channels(4, 4)?,
-    };
-    let f = [factor.x, factor.y, factor.z, 1.0];
-    let rgba: Vec<u8> =
-        texels.iter().flat_map(|c| (0..4).map(move |k| ((c[k] * f[k]).clamp(0.0, 1.0) * 255.0 + 0.5) as u8)).collect();
-    Texture::from_rgba8_top_down(data.width, data.height, &rgba)
-        .ok_or_else(|| Error::input(path, "an image has no pixels"))
+    let name = PathBuf::from(format!("{}: {what}", ctx.path.display()));
+    let img = super::image::decode_bytes(bytes, &name, ctx.limits)?;
+    let mut rgba = img.into_rgba8();
+    if factor != Vec3::ONE {
+        let f = [factor.x, factor.y, factor.z, 1.0];
+        for px in rgba.pixels_mut() {
+            for (c, f) in px.0.iter_mut().zip(f) {
+                *c = ((*c as f32 / 255.0 * f).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            }
+        }
+    }
+    Texture::from_rgba8_top_down(rgba.width(), rgba.height(), rgba.as_raw())
+        .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))
 }

@@ -1,40 +1,70 @@
 //! Textures from PNG and JPEG files, decoded by the `image` crate to RGBA8.
 //!
 //! Values are kept as stored: no sRGB decoding, as the chapter's shader does
-//! none. 16-bit images are scaled to 8 bits.
+//! none. 16-bit images are scaled to 8 bits. The size an image declares is
+//! checked against the limits before any pixel is decoded, so a small file
+//! that declares a huge image (a decompression bomb) is refused cheaply.
 
+use std::io::{BufRead, Cursor, Seek};
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::limits::{over, Limits, MAX_TEXTURE_SIZE};
 use crate::texture::Texture;
 
-/// The largest texture width or height accepted (GL_MAX_TEXTURE_SIZE of
-/// common hardware).
-pub const MAX_TEXTURE_SIZE: u32 = 16384;
+pub fn load(path: &Path, limits: &Limits) -> Result<Texture> {
+    super::open(path, limits, "texture")?;
+    let open = || -> Result<_> {
+        let file =
+            std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot read the texture: {e}")))?;
+        Ok(image::ImageReader::new(std::io::BufReader::new(file)))
+    };
+    let img = decode(open, path, limits)?;
+    from_image(img).ok_or_else(|| Error::input(path, "the texture has no pixels"))
+}
 
-pub fn load(path: &Path) -> Result<Texture> {
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| Error::input(path, format!("cannot read the texture: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| Error::input(path, format!("cannot read the texture: {e}")))?;
-    match reader.format() {
-        Some(image::ImageFormat::Png) | Some(image::ImageFormat::Jpeg) => {}
-        _ => return Err(Error::input(path, "not a PNG or JPEG image: expected a PNG or JPEG texture")),
+/// Decodes an image held in memory (a glTF buffer view or data URI);
+/// `name` says where it came from.
+pub fn decode_bytes(bytes: &[u8], name: &Path, limits: &Limits) -> Result<image::DynamicImage> {
+    decode(|| Ok(image::ImageReader::new(Cursor::new(bytes))), name, limits)
+}
+
+/// `open` gives a fresh reader at the image's start: one reads the header,
+/// the next the pixels.
+fn decode<R: BufRead + Seek>(
+    open: impl Fn() -> Result<image::ImageReader<R>>,
+    name: &Path,
+    limits: &Limits,
+) -> Result<image::DynamicImage> {
+    let guess = |r: image::ImageReader<R>| {
+        let r = r.with_guessed_format().map_err(|e| Error::input(name, format!("cannot read the texture: {e}")))?;
+        match r.format() {
+            Some(image::ImageFormat::Png) | Some(image::ImageFormat::Jpeg) => Ok(r),
+            _ => Err(Error::input(name, "not a PNG or JPEG image: expected a PNG or JPEG texture")),
+        }
+    };
+    // The declared size, read from the header alone.
+    let (w, h) =
+        guess(open()?)?.into_dimensions().map_err(|e| Error::input(name, format!("broken texture header: {e}")))?;
+    if w == 0 || h == 0 {
+        return Err(Error::input(name, format!("the texture is {w}×{h}: expected at least one pixel")));
     }
-    let (w, h) = reader.into_dimensions().map_err(|e| Error::input(path, format!("broken image header: {e}")))?;
     if w > MAX_TEXTURE_SIZE || h > MAX_TEXTURE_SIZE {
         return Err(Error::input(
-            path,
-            format!("texture is {w}×{h}: expected at most {MAX_TEXTURE_SIZE}×{MAX_TEXTURE_SIZE}"),
+            name,
+            format!("the texture is {w}×{h}: expected at most {MAX_TEXTURE_SIZE}×{MAX_TEXTURE_SIZE}"),
         ));
     }
-    // Opened again: `into_dimensions` consumed the reader.
-    let img = image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| Error::input(path, format!("cannot read the texture: {e}")))?
-        .decode()
-        .map_err(|e| Error::input(path, format!("cannot decode the texture: {e}")))?;
-    from_image(img).ok_or_else(|| Error::input(path, "the texture has no pixels"))
+    over(name, "texture-pixels", &format!("texture pixels ({w}×{h})"), w as u64 * h as u64, limits.texture_pixels)?;
+    // The decoder may allocate the image (up to 8 bytes a pixel, for 16-bit
+    // RGBA) and no more.
+    let mut reader = guess(open()?)?;
+    let mut decoder_limits = image::Limits::default();
+    decoder_limits.max_image_width = Some(w);
+    decoder_limits.max_image_height = Some(h);
+    decoder_limits.max_alloc = Some((w as u64 * h as u64 * 8).max(1 << 20));
+    reader.limits(decoder_limits);
+    reader.decode().map_err(|e| Error::input(name, format!("cannot decode the texture: {e}")))
 }
 
 /// A decoded image as a texture (rows flipped so that row 0 is the bottom).

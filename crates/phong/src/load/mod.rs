@@ -1,6 +1,7 @@
 //! File loading, outside the renderer's core: scene files, meshes (OBJ, glTF,
 //! STL, PLY) and textures (PNG, JPEG), each through a well-kept crate, each
-//! refusing a bad file with an [`Error`] that names it.
+//! refusing a bad file with an [`Error`] that names it, and every one
+//! within the [`Limits`] (sizes are checked before memory is allocated).
 
 pub mod gltf;
 pub mod image;
@@ -16,6 +17,7 @@ use glam::{DMat4, DVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::lighting::Material;
+use crate::limits::{over, Limits};
 use crate::mesh::Mesh;
 use crate::scene::{file, Object, Scene};
 use crate::texture::Texture;
@@ -46,14 +48,32 @@ pub struct MeshFile {
     pub up: DVec3,
 }
 
-/// Loads a mesh file, its format chosen by the file name's extension.
+/// Opens a file to read, after checking that it is a file within the size
+/// limit; `what` names it in errors ("mesh", "texture", ...).
+pub fn open(path: &Path, limits: &Limits, what: &str) -> Result<std::fs::File> {
+    let cannot = |e: &dyn std::fmt::Display| Error::input(path, format!("cannot read the {what}: {e}"));
+    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
+    let meta = file.metadata().map_err(|e| cannot(&e))?;
+    if !meta.is_file() {
+        return Err(cannot(&"not a file"));
+    }
+    over(path, "file-bytes", "bytes in the file", meta.len(), limits.file_bytes)?;
+    Ok(file)
+}
+
+/// Loads a mesh file with the default [`Limits`].
 pub fn mesh(path: &Path) -> Result<MeshFile> {
+    mesh_with(path, &Limits::default())
+}
+
+/// Loads a mesh file, its format chosen by the file name's extension.
+pub fn mesh_with(path: &Path, limits: &Limits) -> Result<MeshFile> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let (parts, up) = match ext.as_str() {
-        "obj" => (vec![plain(obj::load(path)?)], DVec3::Y),
-        "gltf" | "glb" => (gltf::load(path)?, DVec3::Y),
-        "stl" => (vec![plain(stl::load(path)?)], DVec3::Z),
-        "ply" => (vec![plain(ply::load(path)?)], DVec3::Y),
+        "obj" => (vec![plain(obj::load(path, limits)?)], DVec3::Y),
+        "gltf" | "glb" => (gltf::load(path, limits)?, DVec3::Y),
+        "stl" => (vec![plain(stl::load(path, limits)?)], DVec3::Z),
+        "ply" => (vec![plain(ply::load(path, limits)?)], DVec3::Y),
         _ => {
             return Err(Error::input(
                 path,
@@ -63,6 +83,8 @@ pub fn mesh(path: &Path) -> Result<MeshFile> {
     };
     for p in &parts {
         p.mesh.validate().map_err(|m| Error::input(path, m))?;
+        over(path, "vertices", "vertices in the mesh", p.mesh.positions.len() as u64, limits.vertices)?;
+        over(path, "triangles", "triangles in the mesh", p.mesh.triangles.len() as u64, limits.triangles)?;
     }
     Ok(MeshFile { parts, up })
 }
@@ -71,9 +93,14 @@ fn plain(mesh: Mesh) -> Part {
     Part { mesh: Arc::new(mesh), base_colour: None }
 }
 
-/// Loads a texture image (PNG or JPEG).
+/// Loads a texture image (PNG or JPEG) with the default [`Limits`].
 pub fn texture(path: &Path) -> Result<Texture> {
-    image::load(path)
+    texture_with(path, &Limits::default())
+}
+
+/// Loads a texture image (PNG or JPEG).
+pub fn texture_with(path: &Path, limits: &Limits) -> Result<Texture> {
+    image::load(path, limits)
 }
 
 /// The draw calls for one mesh file placed with `material` and `world`.
@@ -110,35 +137,52 @@ fn objects(
         .collect()
 }
 
-/// Reads a scene file and loads every mesh and texture it names (each file
-/// once, however many objects use it).
+/// Reads a scene file and everything it names with the default [`Limits`].
 pub fn scene(path: &Path) -> Result<Scene> {
-    let desc = file::read(path)?;
+    scene_with(path, &Limits::default())
+}
+
+/// Reads a scene file and loads every mesh and texture it names (each file
+/// once, however many objects use it), then checks the whole against
+/// `limits` ([`Limits::check_scene`]).
+pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
+    let desc = file::read(path, limits)?;
     let mut meshes: HashMap<PathBuf, MeshFile> = HashMap::new();
     let mut textures: HashMap<PathBuf, Arc<Texture>> = HashMap::new();
     let mut objects_out = Vec::new();
-    for ob in &desc.objects {
+    for (k, ob) in desc.objects.iter().enumerate() {
+        // a file the scene names is named in its errors, and so is the scene
+        let named_by = |e: Error| e.named_by(&format!("object {} of {}", k + 1, path.display()));
         if !meshes.contains_key(&ob.mesh) {
-            meshes.insert(ob.mesh.clone(), mesh(&ob.mesh)?);
+            meshes.insert(ob.mesh.clone(), mesh_with(&ob.mesh, limits).map_err(named_by)?);
         }
         let tex = match &ob.diffuse_texture {
             None => None,
             Some(t) => {
                 if !textures.contains_key(t) {
-                    textures.insert(t.clone(), Arc::new(texture(t)?));
+                    textures.insert(t.clone(), Arc::new(texture_with(t, limits).map_err(named_by)?));
                 }
                 textures.get(t).cloned()
             }
         };
         objects_out.extend(objects(&meshes[&ob.mesh], ob.material, ob.diffuse_given, tex.as_ref(), ob.world));
     }
-    Ok(Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights })
+    let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
+    limits.check_scene(&scene, path)?;
+    Ok(scene)
+}
+
+/// [`mesh_scene_with`] with the default [`Limits`].
+pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
+    mesh_scene_with(path, width, height, &Limits::default())
 }
 
 /// A scene around a mesh file alone: the default material, the camera framed
 /// on its bounding box, one light from the viewer's upper front right.
-pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
-    let file = mesh(path)?;
+pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits) -> Result<Scene> {
+    let file = mesh_with(path, limits)?;
     let objects = objects(&file, Material::default(), false, None, DMat4::IDENTITY);
-    Ok(Scene::framing(objects, file.up, width, height))
+    let scene = Scene::framing(objects, file.up, width, height);
+    limits.check_scene(&scene, path)?;
+    Ok(scene)
 }

@@ -7,17 +7,18 @@
 //! per `v` line before the corners are split.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
 
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 use crate::mesh::{smooth_normals, Mesh};
 
-pub fn load(path: &Path) -> Result<Mesh> {
-    let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read the mesh: {e}")))?;
+pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
+    // text: what tobj builds is a few times the file's size at most
+    let file = super::open(path, limits, "mesh")?;
     let mut reader = LineCounter::new(BufReader::new(file));
     let options = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));

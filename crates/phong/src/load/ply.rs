@@ -6,7 +6,8 @@
 //! `vertex_indices` (or `vertex_index`) lists are fan-triangulated.
 
 use std::fs::File;
-use std::io::BufReader;
+use std::io::Read;
+use std::io::{BufRead, BufReader, Seek, SeekFrom};
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -14,11 +15,14 @@ use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
 
 use crate::error::{Error, Result};
+use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 
-pub fn load(path: &Path) -> Result<Mesh> {
-    let file = File::open(path).map_err(|e| Error::input(path, format!("cannot read the mesh: {e}")))?;
+pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
+    let file = super::open(path, limits, "mesh")?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
     let mut reader = BufReader::new(file);
+    check_counts(&mut reader, len, path, limits)?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut reader)
         .map_err(|e| Error::input(path, format!("malformed PLY: {e}")))?;
@@ -73,4 +77,74 @@ pub fn load(path: &Path) -> Result<Mesh> {
         normals = smooth_normals(&positions, &triangles);
     }
     Ok(Mesh { positions, normals, texcoords, triangles })
+}
+
+/// Reads the header and checks each element's declared count against the
+/// bytes that follow it (every element takes some: 2 bytes a property in
+/// ASCII, its scalars' sizes in binary) and the limits, so that a header
+/// declaring billions of vertices is refused before parsing. A header that
+/// does not parse here is left for ply-rs-bw to report.
+fn check_counts(reader: &mut BufReader<File>, len: u64, path: &Path, limits: &Limits) -> Result<()> {
+    let mut header = Vec::new();
+    let mut line = Vec::new();
+    let mut ascii = true;
+    let mut elements: Vec<(String, u64, u64)> = Vec::new(); // name, count, bytes each at least
+    loop {
+        line.clear();
+        match reader.by_ref().take(4096).read_until(b'\n', &mut line) {
+            Ok(0) | Err(_) => break,
+            Ok(_) => {}
+        }
+        header.extend_from_slice(&line);
+        if header.len() > 1 << 20 {
+            break;
+        }
+        let text = String::from_utf8_lossy(&line);
+        let words: Vec<&str> = text.split_whitespace().collect();
+        match words.as_slice() {
+            ["format", f, ..] => ascii = *f == "ascii",
+            ["element", name, count] => elements.push((name.to_string(), count.parse().unwrap_or(0), 0)),
+            ["property", "list", count_type, ..] => {
+                if let Some(e) = elements.last_mut() {
+                    e.2 += if ascii { 2 } else { scalar_size(count_type) };
+                }
+            }
+            ["property", ty, _] => {
+                if let Some(e) = elements.last_mut() {
+                    e.2 += if ascii { 2 } else { scalar_size(ty) };
+                }
+            }
+            ["end_header"] => {
+                let body = len.saturating_sub(header.len() as u64);
+                for (name, count, each) in &elements {
+                    if count.saturating_mul(*each) > body {
+                        return Err(Error::input(
+                            path,
+                            format!(
+                                "malformed PLY: element `{name}` declares {count} items, more than the {body} bytes after the header can hold"
+                            ),
+                        ));
+                    }
+                    match name.as_str() {
+                        "vertex" => over(path, "vertices", "vertices in the mesh", *count, limits.vertices)?,
+                        "face" => over(path, "triangles", "faces in the mesh", *count, limits.triangles)?,
+                        _ => {}
+                    }
+                }
+                break;
+            }
+            _ => {}
+        }
+    }
+    reader.seek(SeekFrom::Start(0)).map_err(|e| Error::input(path, format!("cannot read the mesh: {e}")))?;
+    Ok(())
+}
+
+fn scalar_size(ty: &str) -> u64 {
+    match ty {
+        "char" | "uchar" | "int8" | "uint8" => 1,
+        "short" | "ushort" | "int16" | "uint16" => 2,
+        "double" | "float64" => 8,
+        _ => 4,
+    }
 }

@@ -163,8 +163,9 @@ impl Renderer {
         let bins = &self.bins;
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
             let mut fragments = self.take_tile_buffer();
+            let mut scratch = Vec::new();
             for tx in 0..bins.tiles_x {
-                let ids = bins.tile(tx, ty);
+                let ids = bins.tile(tx, ty, &mut scratch);
                 if ids.is_empty() {
                     continue; // already the clear colour
                 }

@@ -374,7 +374,16 @@ pub struct Bins {
     pub tiles_x: usize,
     pub tiles_y: usize,
     bins: Vec<Vec<u32>>,
+    /// Triangles whose bounding box spans more than [`MAX_BINNED_TILES`]
+    /// tiles, with that box in tiles: kept once here rather than in every
+    /// tile's bin, so the bins' memory is at most `MAX_BINNED_TILES` entries
+    /// per triangle whatever the triangles' sizes.
+    large: Vec<(u32, [u16; 4])>,
 }
+
+/// The most tiles a triangle is binned into one by one; larger ones go on
+/// the list every tile checks (there are few: each spans more than 16 tiles).
+pub const MAX_BINNED_TILES: usize = 16;
 
 impl Bins {
     /// Empties the bins for a `width` × `height` frame, keeping their memory.
@@ -384,12 +393,17 @@ impl Bins {
         self.bins.resize_with(self.tiles_x * self.tiles_y, Vec::new);
         self.bins.truncate(self.tiles_x * self.tiles_y);
         self.bins.iter_mut().for_each(Vec::clear);
+        self.large.clear();
     }
 
     /// Adds triangle `id` to every tile its bounding box touches.
     #[inline]
     pub fn insert(&mut self, id: u32, t: &Coverage) {
         let [x0, y0, x1, y1] = t.bbox.map(|c| c as usize / TILE);
+        if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_BINNED_TILES {
+            self.large.push((id, [x0, y0, x1, y1].map(|c| c as u16)));
+            return;
+        }
         for ty in y0..=y1 {
             for tx in x0..=x1 {
                 self.bins[ty * self.tiles_x + tx].push(id);
@@ -397,8 +411,38 @@ impl Bins {
         }
     }
 
-    pub fn tile(&self, tx: usize, ty: usize) -> &[u32] {
-        &self.bins[ty * self.tiles_x + tx]
+    /// The triangles touching tile (`tx`, `ty`), in draw order: its bin
+    /// merged with the large triangles over it (`scratch` holds the merge).
+    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut Vec<u32>) -> &'a [u32] {
+        let own = &self.bins[ty * self.tiles_x + tx];
+        let (tx, ty) = (tx as u16, ty as u16);
+        let mut large =
+            self.large.iter().filter(|(_, [x0, y0, x1, y1])| (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty));
+        let Some(&(first, _)) = large.next() else {
+            return own;
+        };
+        // ids grow in draw order: merge the two sorted lists
+        scratch.clear();
+        let mut next_large = Some(first);
+        let mut own_iter = own.iter().copied().peekable();
+        while let Some(l) = next_large {
+            while let Some(o) = own_iter.next_if(|&o| o < l) {
+                scratch.push(o);
+            }
+            scratch.push(l);
+            next_large = large.next().map(|&(id, _)| id);
+        }
+        scratch.extend(own_iter);
+        scratch
+    }
+
+    /// Entries held, for the memory estimate's check.
+    pub fn len(&self) -> usize {
+        self.bins.iter().map(Vec::len).sum::<usize>() + self.large.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 }
 
@@ -607,6 +651,9 @@ pub struct TileFragments {
     pub object: [u32; TILE * TILE],
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
 }
+
+/// Bytes of one tile's working buffers (one per thread).
+pub const TILE_BUFFER_BYTES: usize = std::mem::size_of::<TileFragments>();
 
 /// Components of the varyings: normal 3, view 3, texture coordinates 2.
 pub const VARYINGS: usize = 8;

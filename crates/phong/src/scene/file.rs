@@ -2,6 +2,7 @@
 //! with serde, every table closed to unknown keys, every value checked
 //! before anything is loaded.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
@@ -10,9 +11,10 @@ use serde::Deserialize;
 use super::{Camera, Output};
 use crate::error::{Error, Result};
 use crate::lighting::{Light, Material};
+use crate::limits::{over, Limits};
 
 /// The largest width or height the format allows.
-pub const MAX_SIZE: u32 = 16384;
+pub const MAX_SIZE: u32 = crate::limits::MAX_OUTPUT_SIZE;
 
 #[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
@@ -97,22 +99,51 @@ pub struct SceneDesc {
     pub lights: Vec<Light>,
 }
 
-/// Reads and checks the scene file at `path`.
-pub fn read(path: &Path) -> Result<SceneDesc> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
+/// Reads and checks the scene file at `path`; the image size is checked
+/// against `limits` here, before anything is loaded.
+pub fn read(path: &Path, limits: &Limits) -> Result<SceneDesc> {
+    let mut bytes = Vec::new();
+    crate::load::open(path, limits, "scene file")?
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
         Error::at_line(path, line, "the scene file is not UTF-8 text")
     })?;
-    parse(text, path)
+    let desc = parse(text, path)?;
+    let (w, h) = (desc.output.width as u64, desc.output.height as u64);
+    over(path, "output-pixels", &format!("pixels in the image ({w}×{h})"), w * h, limits.output_pixels)?;
+    Ok(desc)
+}
+
+/// The key whose value starts at byte `offset`, with its table
+/// (`[output] width`), for errors that serde gives without one.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('#') || key.starts_with('[') {
+        return None;
+    }
+    let table = text[..line_start].lines().rev().map(str::trim).find(|l| l.starts_with('['));
+    Some(match table {
+        Some(t) => format!("{t} {key}"),
+        None => key.to_string(),
+    })
 }
 
 /// Parses scene text; `path` names it in errors and anchors its relative
 /// paths.
 pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
     let table: SceneTable = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        Error::Input { path: path.to_owned(), line, message: e.message().to_string() }
+        let start = e.span().map(|s| s.start.min(text.len()));
+        let line = start.map(|s| text[..s].matches('\n').count() + 1);
+        let message = match start.and_then(|s| key_at(text, s)) {
+            Some(key) => format!("{key}: {}", e.message()),
+            None => e.message().to_string(),
+        };
+        Error::Input { path: path.to_owned(), line, message }
     })?;
     let base = path.parent().unwrap_or(Path::new(""));
     let bad = |key: &str, message: String| Error::input(path, format!("{key}: {message}"));
@@ -280,7 +311,7 @@ mod tests {
     #[test]
     fn errors_name_the_place() {
         let e = parse(&format!("{MINIMAL}[output]\nwidht = 3\n"), Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("s.toml:6: unknown field `widht`"), "{e}");
+        assert!(e.starts_with("s.toml:6: [output] widht: unknown field `widht`"), "{e}");
         let e = parse(&format!("{MINIMAL}[output]\nwidth = 0\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert_eq!(e, "s.toml: [output] width: 0 is out of range: expected 1 ..= 16384");
         let e =
@@ -293,7 +324,7 @@ mod tests {
         let e = parse(&MINIMAL.replace("[0, 0, 2]", "[0, nan, 2]"), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("not a finite number"), "{e}");
         let e = parse(&MINIMAL.replace("\"m.obj\"", "3"), Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.starts_with("s.toml:2: invalid type"), "{e}");
+        assert!(e.starts_with("s.toml:2: [[object]] mesh: invalid type"), "{e}");
     }
 
     #[test]

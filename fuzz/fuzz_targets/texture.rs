@@ -1,0 +1,5 @@
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let path = phong_fuzz::scratch("input.png", data);
+    let _ = phong::load::texture(&path);
+});
