@@ -65,14 +65,17 @@ fn render_a_scene_and_override_its_size() {
 }
 
 #[test]
-fn the_output_does_not_depend_on_the_thread_count() {
+fn the_output_does_not_depend_on_the_thread_count_or_the_run() {
     let d = scene_dir("threads", "");
-    let (a, b) = (d.join("a.png"), d.join("b.png"));
-    for (out, t) in [(&a, "1"), (&b, "2")] {
-        let r = phong(&["render", s(&d.join("s.toml")), "-o", s(out), "--threads", t]);
+    let runs = [("a.png", "1"), ("b.png", "2"), ("c.png", "1"), ("d.png", "3"), ("e.png", "2")];
+    for (out, t) in runs {
+        let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&d.join(out)), "--threads", t]);
         assert!(r.status.success());
     }
-    assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    let first = std::fs::read(d.join("a.png")).unwrap();
+    for (out, t) in runs {
+        assert!(std::fs::read(d.join(out)).unwrap() == first, "{out} ({t} threads) differs");
+    }
 }
 
 #[test]

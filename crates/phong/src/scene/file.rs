@@ -200,7 +200,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             specular: colour(&bad, &key("specular"), ob.specular, defaults.specular.to_array().map(f64::from))?,
             ambient: colour(&bad, &key("ambient"), ob.ambient, defaults.ambient.to_array().map(f64::from))?,
             emissive: colour(&bad, &key("emissive"), ob.emissive, [0.0; 3])?,
-            shininess: number(&bad, &key("shininess"), ob.shininess.unwrap_or(32.0))? as f32,
+            shininess: shininess(&bad, &key("shininess"), ob.shininess.unwrap_or(32.0))?,
         };
         let world = match ob.transform {
             None => DMat4::IDENTITY,
@@ -267,8 +267,26 @@ fn vector(bad: &Bad, key: &str, v: [f64; 3]) -> Result<DVec3> {
     Ok(DVec3::from_array(v))
 }
 
+/// The largest magnitude of a colour component or of `shininess`: far past
+/// any real light or material, and small enough that no sum or product of
+/// the model's terms can overflow f32 (so every colour computed is finite).
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
 fn colour(bad: &Bad, key: &str, v: Option<[f64; 3]>, default: [f64; 3]) -> Result<Vec3> {
-    Ok(vector(bad, key, v.unwrap_or(default))?.as_vec3())
+    let c = vector(bad, key, v.unwrap_or(default))?;
+    if c.abs().max_element() > MAX_MAGNITUDE {
+        return Err(bad(key, format!("{c} is out of range: expected components within ±{MAX_MAGNITUDE:e}")));
+    }
+    Ok(c.as_vec3())
+}
+
+/// sh: 0 (no falloff: pow(x, 0) = 1) up to [`MAX_MAGNITUDE`].
+fn shininess(bad: &Bad, key: &str, v: f64) -> Result<f32> {
+    let v = number(bad, key, v)?;
+    if !(0.0..=MAX_MAGNITUDE).contains(&v) {
+        return Err(bad(key, format!("{v} is out of range: expected 0 ..= {MAX_MAGNITUDE:e}")));
+    }
+    Ok(v as f32)
 }
 
 /// `worldMat` = T · Rz · Ry · Rx · S, or `matrix` as given (column-major).

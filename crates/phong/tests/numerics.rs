@@ -1,0 +1,166 @@
+//! Numerical robustness: each degenerate input has a defined result, and no
+//! NaN or infinity is ever computed as a colour from inputs the scene format
+//! accepts (colours within ±10⁶, shininess 0 ..= 10⁶), whatever the
+//! geometry hands the fragment stage (zero, NaN, infinite, denormal normals
+//! and view vectors; texture coordinates of any size).
+
+use glam::{Vec2, Vec3};
+use phong::pipeline::fragment::{shade_fragment, FragmentUniforms};
+use phong::pipeline::vertex::Varyings;
+use phong::{Filter, Light, Material, Terms};
+use proptest::prelude::*;
+
+fn light(direction: Vec3) -> Light {
+    Light { direction, diffuse: Vec3::ONE, specular: Vec3::ONE, ambient: Vec3::splat(0.25) }
+}
+
+fn shade(material: &Material, lights: &[Light], normal: Vec3, view: Vec3) -> Vec3 {
+    let u = FragmentUniforms { material, texture: None, filter: Filter::Bilinear, lights, terms: Terms::ALL };
+    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO })
+}
+
+fn material(shininess: f32) -> Material {
+    Material {
+        diffuse: Vec3::splat(0.5),
+        specular: Vec3::splat(0.5),
+        ambient: Vec3::splat(0.5),
+        emissive: Vec3::new(0.0, 0.0, 0.125),
+        shininess,
+    }
+}
+
+/// Equal but for the fast reciprocal square root in `normalize` (relative
+/// error ~10⁻⁵, far below 1/255).
+#[track_caller]
+fn close(a: Vec3, b: Vec3) {
+    assert!((a - b).abs().max_element() < 1e-3, "{a} vs {b}");
+}
+
+/// s_a ⊗ m_a + m_e: what is left when n or l has no direction.
+const AMBIENT_AND_EMISSIVE: Vec3 = Vec3::new(0.125, 0.125, 0.25);
+
+#[test]
+fn a_zero_or_nan_normal_leaves_ambient_emissive_and_the_formula_with_n_0() {
+    let l = light(Vec3::Z);
+    // n = 0: n·l = 0, r = −l, so r·v = −1 for v = l: no specular either
+    for n in [Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::splat(1e-30)] {
+        let c = shade(&material(32.0), &[l], n, Vec3::Z);
+        assert_eq!(c, AMBIENT_AND_EMISSIVE, "n = {n}");
+    }
+    // n = 0 and v = −l: r·v = 1, the highlight the formula gives
+    let c = shade(&material(32.0), &[l], Vec3::ZERO, -Vec3::Z);
+    close(c, AMBIENT_AND_EMISSIVE + Vec3::splat(0.5));
+}
+
+#[test]
+fn a_zero_light_direction_gives_no_diffuse_and_pow_0_sh_specular() {
+    // the scene format refuses it; the library defines it: l = 0, r = 0
+    assert!(Light::directional(Vec3::ZERO, Vec3::ONE, Vec3::ONE, Vec3::ZERO).is_none());
+    let l = light(Vec3::ZERO);
+    assert_eq!(shade(&material(32.0), &[l], Vec3::Z, Vec3::Z), AMBIENT_AND_EMISSIVE);
+    // sh = 0: pow(0, 0) = 1, full specular
+    assert_eq!(shade(&material(0.0), &[l], Vec3::Z, Vec3::Z), AMBIENT_AND_EMISSIVE + Vec3::splat(0.5));
+}
+
+#[test]
+fn the_eye_on_the_surface_has_no_view_direction() {
+    // v = 0 (eye exactly at the fragment): r·v = 0, specular pow(0, sh)
+    let l = light(Vec3::Z);
+    let lit = AMBIENT_AND_EMISSIVE + Vec3::splat(0.5); // n·l = 1: s_d ⊗ m_d
+    close(shade(&material(32.0), &[l], Vec3::Z, Vec3::ZERO), lit);
+    close(shade(&material(0.0), &[l], Vec3::Z, Vec3::ZERO), lit + Vec3::splat(0.5));
+}
+
+#[test]
+fn shininess_0_and_huge_are_pow_s_limits() {
+    let l = light(Vec3::Z);
+    let v = Vec3::new(0.6, 0.0, 0.8); // r = l = z, r·v = 0.8
+    let base = shade(&Material { specular: Vec3::ZERO, ..material(1.0) }, &[l], Vec3::Z, v);
+    // sh = 0: 0.8⁰ = 1
+    close(shade(&material(0.0), &[l], Vec3::Z, v), base + Vec3::splat(0.5));
+    // sh = 10⁶: 0.8^10⁶ = 0
+    assert_eq!(shade(&material(1e6), &[l], Vec3::Z, v), base);
+    // and finite however near r·v comes to 1 (the fast normalise can put
+    // it a little above 1, where x^10⁶ grows, but stays below 2)
+    let c = shade(&material(1e6), &[l], Vec3::Z, Vec3::Z);
+    assert!(c.is_finite() && c.max_element() < 2.0, "{c}");
+}
+
+#[test]
+fn the_8_bit_conversion_sends_nan_to_0_and_infinities_to_the_ends() {
+    use phong::pipeline::output::to_unorm8;
+    assert_eq!(to_unorm8(f32::NAN), 0);
+    assert_eq!(to_unorm8(f32::INFINITY), 255);
+    assert_eq!(to_unorm8(f32::NEG_INFINITY), 0);
+    assert_eq!(to_unorm8(f32::MAX), 255);
+    assert_eq!(to_unorm8(-0.0), 0);
+}
+
+fn extreme() -> impl Strategy<Value = f32> + Clone {
+    prop_oneof![
+        6 => -2.0f32..2.0,
+        1 => prop::sample::select(vec![
+            0.0, -0.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN, 1e-38, 1e-45, -1e-45, 1e30, -1e30
+        ]),
+        1 => -1e20f32..1e20,
+    ]
+}
+
+fn vec3(s: impl Strategy<Value = f32> + Clone) -> impl Strategy<Value = Vec3> {
+    (s.clone(), s.clone(), s).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
+/// A colour component the scene format accepts: within ±10⁶, often at the ends.
+fn component() -> impl Strategy<Value = f32> + Clone {
+    prop_oneof![4 => 0.0f32..2.0, 1 => -1e6f32..1e6, 1 => prop::sample::select(vec![1e6f32, -1e6, 0.0])]
+}
+
+fn material_strategy() -> impl Strategy<Value = Material> {
+    let shininess = prop_oneof![3 => 0.0f32..200.0, 1 => prop::sample::select(vec![0.0f32, 1e6, 1e-30, 0.5])];
+    (vec3(component()), vec3(component()), vec3(component()), vec3(component()), shininess).prop_map(
+        |(diffuse, specular, ambient, emissive, shininess)| Material {
+            diffuse,
+            specular,
+            ambient,
+            emissive,
+            shininess,
+        },
+    )
+}
+
+/// Lights as the scene format makes them: any non-zero direction, normalised.
+fn light_strategy() -> impl Strategy<Value = Light> {
+    (vec3(-1e6f32..1e6), vec3(component()), vec3(component()), vec3(component())).prop_map(
+        |(d, diffuse, specular, ambient)| {
+            Light::directional(d, diffuse, specular, ambient)
+                .unwrap_or(Light::directional(Vec3::Z, diffuse, specular, ambient).unwrap())
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_colour_computed_is_finite(
+        material in material_strategy(),
+        lights in prop::collection::vec(light_strategy(), 1..5),
+        normal in vec3(extreme()),
+        view in vec3(extreme()),
+        uv in (extreme(), extreme()).prop_map(|(u, v)| Vec2::new(u, v)),
+        textured in any::<bool>(),
+    ) {
+        let texture = phong::demo::checker(8, 2, [255, 255, 255], [0, 0, 0]);
+        for filter in [Filter::Nearest, Filter::Bilinear] {
+            let u = FragmentUniforms {
+                material: &material,
+                texture: textured.then_some(&texture),
+                filter,
+                lights: &lights,
+                terms: Terms::ALL,
+            };
+            let c = shade_fragment(&u, &Varyings { normal, view, uv });
+            prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
+        }
+    }
+}
