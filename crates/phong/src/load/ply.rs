@@ -11,8 +11,8 @@ use std::io::{BufRead, BufReader, Seek, SeekFrom};
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{DefaultElement, Property};
+use ply_rs_bw::parser::{Parser, Reader};
+use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
 
 use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
@@ -23,60 +23,186 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
     let len = file.metadata().map(|m| m.len()).unwrap_or(0);
     let mut reader = BufReader::new(file);
     check_counts(&mut reader, len, path, limits)?;
-    let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut reader)
-        .map_err(|e| Error::input(path, format!("malformed PLY: {e}")))?;
+    let malformed = |e: ply_rs_bw::parser::ParseError| Error::input(path, format!("malformed PLY: {e}"));
     let bad = |m: String| Error::input(path, m);
-    let vertices =
-        ply.payload.get("vertex").ok_or_else(|| bad("no `vertex` element: expected vertices with x, y, z".into()))?;
-    let scalar = |e: &DefaultElement, k: &str| e.get(k).and_then(Property::to_f32_lossy);
-    let mut positions = Vec::with_capacity(vertices.len());
-    let mut normals = Vec::with_capacity(vertices.len());
-    let mut texcoords = Vec::new();
-    let uv_keys = [("s", "t"), ("u", "v"), ("texture_u", "texture_v")];
-    let uv_key = vertices.first().and_then(|v| uv_keys.iter().find(|(u, w)| v.contains_key(*u) && v.contains_key(*w)));
-    let has_normals = vertices.first().is_some_and(|v| ["nx", "ny", "nz"].iter().all(|k| v.contains_key(*k)));
-    for (i, v) in vertices.iter().enumerate() {
-        let get = |k: &str| scalar(v, k).ok_or_else(|| bad(format!("vertex {i}: no number `{k}`: expected x, y, z")));
-        positions.push(Vec3::new(get("x")?, get("y")?, get("z")?));
-        if has_normals {
-            normals.push(Vec3::new(get("nx")?, get("ny")?, get("nz")?));
-        }
-        if let Some((u, w)) = uv_key {
-            texcoords.push(Vec2::new(get(u)?, get(w)?));
+    let mut reader = Reader::new(reader);
+    let header = Parser::<Vertex>::new().read_header(&mut reader).map_err(malformed)?;
+    let (mut vertices, mut faces) = (None, None);
+    // every element in file order, each into a small typed record (a
+    // generic property map would take ~300 bytes a vertex)
+    for element in header.elements.values() {
+        match element.name.as_str() {
+            "vertex" if vertices.is_none() => {
+                vertices = Some(
+                    Parser::<Vertex>::new()
+                        .read_payload_for_element(&mut reader, element, &header)
+                        .map_err(malformed)?,
+                )
+            }
+            "face" if faces.is_none() => {
+                faces = Some(
+                    Parser::<Face>::new().read_payload_for_element(&mut reader, element, &header).map_err(malformed)?,
+                )
+            }
+            _ => {
+                Parser::<Skip>::new().read_payload_for_element(&mut reader, element, &header).map_err(malformed)?;
+            }
         }
     }
-    let faces =
-        ply.payload.get("face").ok_or_else(|| bad("no `face` element: expected faces with vertex_indices".into()))?;
+    let vertices = vertices.ok_or_else(|| bad("no `vertex` element: expected vertices with x, y, z".into()))?;
+    let faces = faces.ok_or_else(|| bad("no `face` element: expected faces with vertex_indices".into()))?;
+    let first = vertices.first().map_or(0, |v| v.has);
+    for (i, v) in vertices.iter().enumerate() {
+        if let Some(k) = (0..3).find(|&k| v.has & (1 << k) == 0) {
+            let name = ["x", "y", "z"][k];
+            return Err(bad(format!("vertex {i}: no number `{name}`: expected x, y, z")));
+        }
+    }
+    let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.position)).collect();
+    let has_normals = first & NORMAL == NORMAL;
+    let has_uv = first & UV == UV;
+    let texcoords: Vec<Vec2> =
+        if has_uv { vertices.iter().map(|v| Vec2::from_array(v.uv)).collect() } else { Vec::new() };
+    let mut normals: Vec<Vec3> =
+        if has_normals { vertices.iter().map(|v| Vec3::from_array(v.normal)).collect() } else { Vec::new() };
+    drop(vertices);
     let mut triangles = Vec::with_capacity(faces.len());
     for (i, f) in faces.iter().enumerate() {
-        let list = f
-            .get("vertex_indices")
-            .or_else(|| f.get("vertex_index"))
-            .ok_or_else(|| bad(format!("face {i}: no `vertex_indices` list")))?;
-        let idx: Vec<i64> = match list {
-            Property::ListChar(v) => v.iter().map(|&x| x as i64).collect(),
-            Property::ListUChar(v) => v.iter().map(|&x| x as i64).collect(),
-            Property::ListShort(v) => v.iter().map(|&x| x as i64).collect(),
-            Property::ListUShort(v) => v.iter().map(|&x| x as i64).collect(),
-            Property::ListInt(v) => v.iter().map(|&x| x as i64).collect(),
-            Property::ListUInt(v) => v.iter().map(|&x| x as i64).collect(),
-            _ => return Err(bad(format!("face {i}: `vertex_indices` is not a list of integers"))),
-        };
-        if let Some(&k) = idx.iter().find(|&&k| k < 0 || k as usize >= positions.len()) {
+        if !f.listed {
+            return Err(bad(format!("face {i}: no `vertex_indices` list of integers")));
+        }
+        let idx = f.indices();
+        if let Some(k) = f.bad.or_else(|| idx.iter().map(|&k| k as i64).find(|&k| k as usize >= positions.len())) {
             return Err(bad(format!(
                 "face {i}: vertex index {k} is out of range: expected 0 ..= {}",
                 positions.len() as i64 - 1
             )));
         }
         for j in 1..idx.len().saturating_sub(1) {
-            triangles.push([idx[0] as u32, idx[j] as u32, idx[j + 1] as u32]);
+            triangles.push([idx[0], idx[j], idx[j + 1]]);
         }
     }
     if !has_normals {
         normals = smooth_normals(&positions, &triangles);
     }
     Ok(Mesh { positions, normals, texcoords, triangles })
+}
+
+/// Bits of [`Vertex::has`]: x, y, z, then the normal, then u, v.
+const NORMAL: u8 = 0b111 << 3;
+const UV: u8 = 0b11 << 6;
+
+/// The properties of a `vertex` that phong uses.
+#[derive(Clone, Copy, Default)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    uv: [f32; 2],
+    /// Which of the above the file gave.
+    has: u8,
+}
+
+impl PropertyAccess for Vertex {
+    fn new() -> Self {
+        Vertex::default()
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        let (slot, bit) = match name {
+            "x" => (&mut self.position[0], 0),
+            "y" => (&mut self.position[1], 1),
+            "z" => (&mut self.position[2], 2),
+            "nx" => (&mut self.normal[0], 3),
+            "ny" => (&mut self.normal[1], 4),
+            "nz" => (&mut self.normal[2], 5),
+            "s" | "u" | "texture_u" => (&mut self.uv[0], 6),
+            "t" | "v" | "texture_v" => (&mut self.uv[1], 7),
+            _ => return PropertyAccessResult::Ignored,
+        };
+        match property.to_f32_lossy() {
+            Some(v) => {
+                *slot = v;
+                self.has |= 1 << bit;
+                PropertyAccessResult::Set
+            }
+            None => PropertyAccessResult::Ignored,
+        }
+    }
+}
+
+/// A `face`'s vertex indices: up to four inline, more on the heap.
+#[derive(Default)]
+struct Face {
+    inline: [u32; 4],
+    len: u8,
+    more: Vec<u32>,
+    /// The first index that is negative or past u32, if any.
+    bad: Option<i64>,
+    listed: bool,
+}
+
+impl Face {
+    fn indices(&self) -> &[u32] {
+        if self.more.is_empty() {
+            &self.inline[..self.len as usize]
+        } else {
+            &self.more
+        }
+    }
+
+    fn set(&mut self, values: impl ExactSizeIterator<Item = i64>) -> PropertyAccessResult {
+        self.listed = true;
+        let n = values.len();
+        let mut store = |k: usize, v: i64| {
+            let v = match u32::try_from(v) {
+                Ok(v) => v,
+                Err(_) => {
+                    self.bad.get_or_insert(v);
+                    0
+                }
+            };
+            if n <= 4 {
+                self.inline[k] = v;
+            } else {
+                self.more.push(v);
+            }
+        };
+        for (k, v) in values.enumerate() {
+            store(k, v);
+        }
+        self.len = n.min(4) as u8;
+        PropertyAccessResult::Set
+    }
+}
+
+impl PropertyAccess for Face {
+    fn new() -> Self {
+        Face::default()
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        if name != "vertex_indices" && name != "vertex_index" {
+            return PropertyAccessResult::Ignored;
+        }
+        match property {
+            Property::ListChar(v) => self.set(v.into_iter().map(i64::from)),
+            Property::ListUChar(v) => self.set(v.into_iter().map(i64::from)),
+            Property::ListShort(v) => self.set(v.into_iter().map(i64::from)),
+            Property::ListUShort(v) => self.set(v.into_iter().map(i64::from)),
+            Property::ListInt(v) => self.set(v.into_iter().map(i64::from)),
+            Property::ListUInt(v) => self.set(v.into_iter().map(i64::from)),
+            _ => PropertyAccessResult::Ignored,
+        }
+    }
+}
+
+/// Any other element: read past and dropped.
+struct Skip;
+
+impl PropertyAccess for Skip {
+    fn new() -> Self {
+        Skip
+    }
 }
 
 /// Reads the header and checks each element's declared count against the
