@@ -15,6 +15,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use phong::pipeline::fragment::Shading;
 use phong::{Filter, Limits, RenderOptions, Renderer, Scene, Terms};
 
 #[derive(Parser)]
@@ -40,6 +41,15 @@ enum Command {
     },
     /// The chapter's figure: diffuse, specular, ambient, emissive and their sum, side by side
     Terms {
+        /// Scene file or mesh file
+        input: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// Flat, Gouraud and Phong shading of one scene side by side, labelled
+    Compare {
         /// Scene file or mesh file
         input: PathBuf,
         #[command(flatten)]
@@ -84,13 +94,33 @@ struct CommonArgs {
     /// Worker threads (default: all cores)
     #[arg(long)]
     threads: Option<usize>,
-    /// Texture filter
+    /// Texture filter, where the scene does not choose one
     #[arg(long, value_enum, default_value_t = FilterArg::Bilinear)]
     filter: FilterArg,
+    /// Shade every object this way, whatever the scene says (default: the scene's; phong)
+    #[arg(long, value_enum)]
+    shading: Option<ShadingArg>,
     /// Raise or lower a limit on the input (repeatable): file-bytes, triangles, vertices,
     /// texture-pixels, output-pixels, gltf-items, nesting, memory; N a number or `max`
     #[arg(long = "limit", value_name = "NAME=N")]
     limits: Vec<String>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ShadingArg {
+    Phong,
+    Gouraud,
+    Flat,
+}
+
+impl ShadingArg {
+    fn get(self) -> Shading {
+        match self {
+            ShadingArg::Phong => Shading::Phong,
+            ShadingArg::Gouraud => Shading::Gouraud,
+            ShadingArg::Flat => Shading::Flat,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -124,22 +154,36 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render { input, out, common, terms } => {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
-            let options = RenderOptions { terms, filter: common.filter() };
+            let options = RenderOptions { terms, ..common.options() };
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
         Command::Terms { input, out, common } => {
             let scene = load(&input, &common)?;
-            let filter = common.filter();
+            let base = common.options();
             let panels = with_threads(common.threads, || {
                 let mut renderer = Renderer::default();
                 let mut panels = Vec::new();
                 for name in Terms::NAMES {
                     let terms = Terms::only(name).unwrap_or(Terms::ALL);
-                    panels.push((name, renderer.render(&scene, &RenderOptions { terms, filter })));
+                    panels.push((name, renderer.render(&scene, &RenderOptions { terms, ..base })));
                 }
-                panels.push(("sum", renderer.render(&scene, &RenderOptions { terms: Terms::ALL, filter })));
+                panels.push(("sum", renderer.render(&scene, &RenderOptions { terms: Terms::ALL, ..base })));
                 panels
+            })?;
+            let refs: Vec<(&str, &phong::Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
+            save(&phong::sheet::contact_sheet(&refs), &out.output)
+        }
+        Command::Compare { input, out, common } => {
+            if common.shading.is_some() {
+                bail!("--shading: compare shows all three; expected no --shading");
+            }
+            let scene = load(&input, &common)?;
+            let base = common.options();
+            let modes = [("flat", Shading::Flat), ("gouraud", Shading::Gouraud), ("phong", Shading::Phong)];
+            let panels = with_threads(common.threads, || {
+                let mut renderer = Renderer::default();
+                modes.map(|(name, s)| (name, renderer.render(&scene, &RenderOptions { shading: Some(s), ..base })))
             })?;
             let refs: Vec<(&str, &phong::Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
             save(&phong::sheet::contact_sheet(&refs), &out.output)
@@ -148,7 +192,7 @@ fn run(cli: Cli) -> Result<()> {
             let (w, h) = common.size(1280, 720)?;
             let scene = phong::demo::scene(w, h);
             common.limits()?.check_scene(&scene, Path::new("demo"))?;
-            let options = RenderOptions { filter: common.filter(), ..Default::default() };
+            let options = common.options();
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
@@ -157,7 +201,7 @@ fn run(cli: Cli) -> Result<()> {
                 bail!("--frames 0: expected at least 1 frame");
             }
             let scene = load(&input, &common)?;
-            let options = RenderOptions { filter: common.filter(), ..Default::default() };
+            let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
             let mut times = with_threads(Some(threads), || {
                 let mut renderer = Renderer::default();
@@ -185,11 +229,12 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 impl CommonArgs {
-    fn filter(&self) -> Filter {
-        match self.filter {
+    fn options(&self) -> RenderOptions {
+        let filter = match self.filter {
             FilterArg::Nearest => Filter::Nearest,
             FilterArg::Bilinear => Filter::Bilinear,
-        }
+        };
+        RenderOptions { filter, shading: self.shading.map(ShadingArg::get), ..RenderOptions::default() }
     }
 
     fn limits(&self) -> Result<Limits> {

@@ -25,6 +25,7 @@ fn scene(stacks: u32) -> Scene {
         world: DMat4::IDENTITY,
         material: Material::default(),
         texture: Some(Arc::new(demo::checker(1024, 16, [200, 120, 40], [240, 240, 230]))),
+        options: Default::default(),
     };
     Scene {
         output: Output { width: W, height: H, background: Vec3::splat(0.1) },

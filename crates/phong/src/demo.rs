@@ -86,6 +86,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
             ..Material::default()
         },
         texture: Some(Arc::new(checker(256, 8, [230, 140, 40], [245, 235, 215]))),
+        options: Default::default(),
     };
     let ring = Object {
         mesh: Arc::new(torus(1.55, 0.18, 128, 32)),
@@ -98,6 +99,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
             ..Material::default()
         },
         texture: Some(Arc::new(checker(64, 2, [40, 90, 200], [200, 210, 230]))),
+        options: Default::default(),
     };
     Scene {
         output: Output { width, height, background: Vec3::new(0.08, 0.08, 0.1) },
@@ -115,6 +117,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
             diffuse: Vec3::splat(1.0),
             specular: Vec3::splat(1.0),
             ambient: Vec3::splat(0.25),
+            ..Light::default()
         }],
     }
 }

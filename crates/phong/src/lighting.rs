@@ -9,6 +9,13 @@
 //! `⊗` is the component-wise product (glam's `Vec3 * Vec3`). Every vector is
 //! in world space and unit length: the fragment stage normalises `n` and `v`,
 //! the scene normalises `l` once.
+//!
+//! Beyond the chapter (each off by default, so the chapter's scenes compute
+//! exactly the formula above): point and spot lights, whose l is
+//! normalize(position − p) at each point p and whose three terms are scaled
+//! by distance attenuation (and the spot's cone); the Blinn-Phong specular
+//! max(n·h, 0)^sh with h = normalize(l + v); and gating the specular term by
+//! n·l > 0.
 
 use glam::Vec3;
 
@@ -29,6 +36,22 @@ pub struct Material {
     pub emissive: Vec3,
     /// sh, `matSh`: the larger, the tighter the highlight.
     pub shininess: f32,
+    /// Which specular term (not the chapter's choice to make: it uses r·v).
+    pub specular_model: SpecularModel,
+    /// Whether the specular term is dropped where n·l ≤ 0. Off, as in the
+    /// chapter: its formula lights highlights on surfaces facing away from
+    /// the light when r happens to point at the viewer.
+    pub gate_specular: bool,
+}
+
+/// The specular term's form.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpecularModel {
+    /// max(r·v, 0)^sh, r = 2n(n·l) − l: the chapter's.
+    #[default]
+    Phong,
+    /// max(n·h, 0)^sh, h = normalize(l + v): Blinn's, cheaper and wider.
+    BlinnPhong,
 }
 
 impl Default for Material {
@@ -40,16 +63,31 @@ impl Default for Material {
             ambient: Vec3::splat(0.2),
             emissive: Vec3::ZERO,
             shininess: 32.0,
+            specular_model: SpecularModel::Phong,
+            gate_specular: false,
         }
     }
 }
 
-/// A directional light: the `src*` uniforms and `lightDir` of the shader.
+/// A light: the `src*` uniforms and `lightDir` of the shader for the
+/// chapter's directional light; point and spot lights add a position.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
-    /// l, `lightDir`: unit vector from the surface TOWARD the light, the same
-    /// for every point of the scene.
+    pub kind: LightKind,
+    /// Directional: l, `lightDir`, the unit vector from the surface TOWARD
+    /// the light, the same everywhere. Spot: the unit axis of its cone,
+    /// pointing from the light toward what it lights (GL_SPOT_DIRECTION).
     pub direction: Vec3,
+    /// Point and spot: where the light is, in world space.
+    pub position: Vec3,
+    /// Point and spot: (constant, linear, quadratic); the light's terms are
+    /// divided by constant + linear·d + quadratic·d² at distance d.
+    pub attenuation: Vec3,
+    /// Spot: cosines of the inner and outer cone half-angles. Inside the
+    /// inner cone the light is full, outside the outer none, smoothly
+    /// (smoothstep) between.
+    pub cos_inner: f32,
+    pub cos_outer: f32,
     /// s_d, `srcDiff`.
     pub diffuse: Vec3,
     /// s_s, `srcSpec`.
@@ -58,12 +96,115 @@ pub struct Light {
     pub ambient: Vec3,
 }
 
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightKind {
+    /// The chapter's: infinitely far, one direction for every point.
+    #[default]
+    Directional,
+    /// At a position, shining every way.
+    Point,
+    /// At a position, shining within a cone.
+    Spot,
+}
+
+impl Default for Light {
+    /// A white directional light from +z, the scene format's defaults.
+    fn default() -> Light {
+        Light {
+            kind: LightKind::Directional,
+            direction: Vec3::Z,
+            position: Vec3::ZERO,
+            attenuation: Vec3::X,
+            cos_inner: 1.0,
+            cos_outer: 0.0,
+            diffuse: Vec3::ONE,
+            specular: Vec3::ONE,
+            ambient: Vec3::splat(0.2),
+        }
+    }
+}
+
 impl Light {
     /// A light whose direction is normalised here, as the shader's
     /// `normalize(lightDir)` does. `None` for a zero or non-finite direction.
     pub fn directional(direction: Vec3, diffuse: Vec3, specular: Vec3, ambient: Vec3) -> Option<Light> {
         let direction = direction.try_normalize()?;
-        Some(Light { direction, diffuse, specular, ambient })
+        Some(Light { direction, diffuse, specular, ambient, ..Light::default() })
+    }
+
+    /// A point light at `position`.
+    pub fn point(position: Vec3, attenuation: Vec3, diffuse: Vec3, specular: Vec3, ambient: Vec3) -> Light {
+        Light { kind: LightKind::Point, position, attenuation, diffuse, specular, ambient, ..Light::default() }
+    }
+
+    /// A spot light at `position` shining along `direction` (normalised
+    /// here; `None` if zero), full within `inner_deg` of its axis, dark
+    /// past `outer_deg`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn spot(
+        position: Vec3,
+        direction: Vec3,
+        inner_deg: f32,
+        outer_deg: f32,
+        attenuation: Vec3,
+        diffuse: Vec3,
+        specular: Vec3,
+        ambient: Vec3,
+    ) -> Option<Light> {
+        Some(Light {
+            kind: LightKind::Spot,
+            position,
+            direction: direction.try_normalize()?,
+            cos_inner: inner_deg.to_radians().cos(),
+            cos_outer: outer_deg.to_radians().cos(),
+            attenuation,
+            diffuse,
+            specular,
+            ambient,
+        })
+    }
+
+    /// l at the world point `p` and the factor the light's terms are
+    /// scaled by there (1 for a directional light).
+    #[inline]
+    pub fn toward(&self, p: Vec3) -> (Vec3, f32) {
+        if self.kind == LightKind::Directional {
+            return (self.direction, 1.0);
+        }
+        let to_light = self.position - p;
+        let d = to_light.length();
+        // at the light itself there is no direction: l = 0, so only the
+        // ambient term remains (attenuated at distance 0)
+        let l = if d > 0.0 && d.is_finite() { to_light / d } else { Vec3::ZERO };
+        let d = if d.is_finite() { d } else { f32::MAX };
+        let a = self.attenuation;
+        // at least 1e-6, so that no light is infinitely bright
+        let factor = 1.0 / (a.x + a.y * d + a.z * d * d).max(1e-6);
+        let factor = if factor.is_finite() { factor } else { 0.0 };
+        if self.kind == LightKind::Point {
+            return (l, factor);
+        }
+        (l, factor * self.cone(-l.dot(self.direction)))
+    }
+
+    /// The spot's falloff at cos θ from its axis: 0 outside the outer cone,
+    /// 1 inside the inner, smoothstep between.
+    #[inline]
+    pub fn cone(&self, cos_theta: f32) -> f32 {
+        let (lo, hi) = (self.cos_outer, self.cos_inner);
+        if cos_theta.is_nan() || cos_theta < lo {
+            return 0.0;
+        }
+        if cos_theta >= hi || hi <= lo {
+            return 1.0;
+        }
+        let t = (cos_theta - lo) / (hi - lo);
+        t * t * (3.0 - 2.0 * t)
+    }
+
+    /// Whether l and the factor are the same everywhere (no need for p).
+    pub fn is_directional(&self) -> bool {
+        self.kind == LightKind::Directional
     }
 }
 
@@ -160,28 +301,107 @@ pub fn emissive(m_e: Vec3) -> Vec3 {
     m_e
 }
 
+/// The halfway vector h = normalize(l + v) of Blinn-Phong.
+#[inline]
+pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
+    crate::math::normalize(l + v)
+}
+
+/// Blinn-Phong's specular term: max(n·h, 0)^sh s_s ⊗ m_s.
+#[inline]
+pub fn blinn_specular(n: Vec3, h: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
+    crate::math::pow(n.dot(h).max(0.0), sh) * s_s * m_s
+}
+
 /// The Phong model: the sum of the selected terms over every light, with m_e
 /// once. `n` and `v` must be unit vectors; `m_d` comes from the texture or the
-/// material.
+/// material; `p` is the point in world space (used by point and spot lights
+/// only).
 #[inline]
-pub fn phong(n: Vec3, v: Vec3, m_d: Vec3, material: &Material, lights: &[Light], terms: Terms) -> Vec3 {
+pub fn phong(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: &[Light], terms: Terms) -> Vec3 {
+    let chapter = material.specular_model == SpecularModel::Phong && !material.gate_specular;
     let mut colour = Vec3::ZERO;
     for light in lights {
-        let l = light.direction;
-        if terms.diffuse {
-            colour += diffuse(n, l, light.diffuse, m_d);
+        if chapter && light.is_directional() {
+            // the chapter's own: exactly its shader's operations
+            let l = light.direction;
+            if terms.diffuse {
+                colour += diffuse(n, l, light.diffuse, m_d);
+            }
+            if terms.specular {
+                colour += specular(reflect(n, l), v, material.shininess, light.specular, material.specular);
+            }
+            if terms.ambient {
+                colour += ambient(light.ambient, material.ambient);
+            }
+            continue;
         }
-        if terms.specular {
-            colour += specular(reflect(n, l), v, material.shininess, light.specular, material.specular);
+        let (l, factor) = light.toward(p);
+        let mut c = Vec3::ZERO;
+        if terms.diffuse {
+            c += diffuse(n, l, light.diffuse, m_d);
+        }
+        if terms.specular && (!material.gate_specular || n.dot(l) > 0.0) {
+            c += match material.specular_model {
+                SpecularModel::Phong => {
+                    specular(reflect(n, l), v, material.shininess, light.specular, material.specular)
+                }
+                SpecularModel::BlinnPhong => {
+                    blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
+                }
+            };
         }
         if terms.ambient {
-            colour += ambient(light.ambient, material.ambient);
+            c += ambient(light.ambient, material.ambient);
         }
+        colour += c * factor;
     }
     if terms.emissive {
         colour += emissive(material.emissive);
     }
     colour
+}
+
+/// [`phong`] split around m_d, for Gouraud shading: (D, S) with
+/// colour = D ⊗ m_d + S, D the diffuse light Σ max(n·l, 0) s_d and S the
+/// specular and ambient terms and m_e. Evaluated at the vertices, D and S
+/// are interpolated and the texture (m_d) still sampled per fragment.
+pub fn phong_split(n: Vec3, v: Vec3, p: Vec3, material: &Material, lights: &[Light], terms: Terms) -> (Vec3, Vec3) {
+    let (mut d, mut s) = (Vec3::ZERO, Vec3::ZERO);
+    for light in lights {
+        let (l, factor) = light.toward(p);
+        if terms.diffuse {
+            d += n.dot(l).max(0.0) * light.diffuse * factor;
+        }
+        let mut c = Vec3::ZERO;
+        if terms.specular && (!material.gate_specular || n.dot(l) > 0.0) {
+            c += match material.specular_model {
+                SpecularModel::Phong => {
+                    specular(reflect(n, l), v, material.shininess, light.specular, material.specular)
+                }
+                SpecularModel::BlinnPhong => {
+                    blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
+                }
+            };
+        }
+        if terms.ambient {
+            c += ambient(light.ambient, material.ambient);
+        }
+        s += c * factor;
+    }
+    if terms.emissive {
+        s += emissive(material.emissive);
+    }
+    (d, s)
+}
+
+/// Whether [`phong_lanes`] computes `lights` for `material` (the chapter's
+/// case: directional lights, the Phong specular, ungated); otherwise the
+/// fragment stage runs [`phong`] lane by lane.
+pub fn lanes_cover(material: &Material, lights: &[Light]) -> bool {
+    material.specular_model == SpecularModel::Phong
+        && !material.gate_specular
+        && lights.iter().all(Light::is_directional)
 }
 
 /// [`phong`] for N fragments at once (the fragment stage's SIMD path):

@@ -18,6 +18,7 @@ fn every_pixel_matches_the_formula_in_f64() {
         ambient: Vec3::splat(0.25),
         emissive: Vec3::new(0.02, 0.03, 0.04),
         shininess: 24.0,
+        ..Material::default()
     };
     let l = DVec3::new(0.5, 0.8, 0.6).normalize();
     let light = phong::Light::directional(l.as_vec3(), Vec3::new(1.0, 0.95, 0.9), Vec3::ONE, Vec3::splat(0.3)).unwrap();

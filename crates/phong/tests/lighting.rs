@@ -55,6 +55,7 @@ fn material() -> Material {
         ambient: Vec3::splat(0.2),
         emissive: Vec3::new(0.05, 0.0, 0.0),
         shininess: 2.0,
+        ..Material::default()
     }
 }
 
@@ -65,16 +66,16 @@ fn the_sum_of_the_four_terms() {
     // n = z, l = (0, √½, √½): n·l = √½; r = (0, −√½, √½); v = z: r·v = √½, squared ½
     let h = 0.5f32.sqrt();
     let want = h * m.diffuse + 0.5 * Vec3::splat(0.5) + Vec3::splat(0.1) + m.emissive;
-    let got = phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light], Terms::ALL);
+    let got = phong(Vec3::Z, Vec3::Z, Vec3::ZERO, m.diffuse, &m, &[light], Terms::ALL);
     assert!(close(got, want), "{got} vs {want}");
     // each term alone, as the chapter's figures (a)-(d)
-    let only = |name| phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light], Terms::only(name).unwrap());
+    let only = |name| phong(Vec3::Z, Vec3::Z, Vec3::ZERO, m.diffuse, &m, &[light], Terms::only(name).unwrap());
     assert!(close(only("diffuse"), h * m.diffuse));
     assert!(close(only("specular"), Vec3::splat(0.25)));
     assert!(close(only("ambient"), Vec3::splat(0.1)));
     assert!(close(only("emissive"), m.emissive));
     // two lights: diffuse, specular and ambient add up, m_e counts once
-    let two = phong(Vec3::Z, Vec3::Z, m.diffuse, &m, &[light, light], Terms::ALL);
+    let two = phong(Vec3::Z, Vec3::Z, Vec3::ZERO, m.diffuse, &m, &[light, light], Terms::ALL);
     assert!(close(two, 2.0 * (want - m.emissive) + m.emissive));
 }
 
@@ -88,7 +89,7 @@ fn a_light_from_behind_still_gives_the_chapters_specular() {
     let r = reflect(Vec3::Z, l); // (0, −0.6, −0.8)
     assert!(close(r, Vec3::new(0.0, -0.6, -0.8)));
     let v = Vec3::new(0.0, -0.6, -0.8); // looking along r: a viewer below the surface
-    let got = phong(Vec3::Z, v, m.diffuse, &m, &[light], Terms::ALL);
+    let got = phong(Vec3::Z, v, Vec3::ZERO, m.diffuse, &m, &[light], Terms::ALL);
     assert!(close(got, Vec3::splat(0.5) + m.emissive), "{got}");
 }
 
@@ -129,8 +130,15 @@ fn eight_lanes_give_the_scalar_bits() {
         let got =
             phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
         for i in 0..8 {
-            let want =
-                phong(phong::math::normalize(ns[i]), phong::math::normalize(vs[i]), m.diffuse, &m, &lights, Terms::ALL);
+            let want = phong(
+                phong::math::normalize(ns[i]),
+                phong::math::normalize(vs[i]),
+                Vec3::ZERO,
+                m.diffuse,
+                &m,
+                &lights,
+                Terms::ALL,
+            );
             let lane = Vec3::new(got.x.0[i], got.y.0[i], got.z.0[i]);
             assert_eq!(
                 lane.to_array().map(f32::to_bits),

@@ -5,18 +5,35 @@
 //! and view vectors; texture coordinates of any size).
 
 use glam::{Vec2, Vec3};
-use phong::pipeline::fragment::{shade_fragment, FragmentUniforms};
+use phong::lighting::SpecularModel;
+use phong::pipeline::fragment::{shade_fragment, FragmentUniforms, Shading};
 use phong::pipeline::vertex::Varyings;
 use phong::{Filter, Light, Material, Terms};
 use proptest::prelude::*;
 
+/// The fields the numerics do not vary.
+fn uniforms() -> FragmentUniforms<'static> {
+    static MATERIAL: std::sync::OnceLock<Material> = std::sync::OnceLock::new();
+    FragmentUniforms {
+        material: MATERIAL.get_or_init(Material::default),
+        texture: None,
+        filter: Filter::Bilinear,
+        lights: &[],
+        terms: Terms::ALL,
+        shading: Default::default(),
+        two_sided: false,
+        rays: Default::default(),
+    }
+}
+
 fn light(direction: Vec3) -> Light {
-    Light { direction, diffuse: Vec3::ONE, specular: Vec3::ONE, ambient: Vec3::splat(0.25) }
+    Light { direction, diffuse: Vec3::ONE, specular: Vec3::ONE, ambient: Vec3::splat(0.25), ..Light::default() }
 }
 
 fn shade(material: &Material, lights: &[Light], normal: Vec3, view: Vec3) -> Vec3 {
-    let u = FragmentUniforms { material, texture: None, filter: Filter::Bilinear, lights, terms: Terms::ALL };
-    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO })
+    let u =
+        FragmentUniforms { material, texture: None, filter: Filter::Bilinear, lights, terms: Terms::ALL, ..uniforms() };
+    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO }, Vec3::ZERO, false)
 }
 
 fn material(shininess: f32) -> Material {
@@ -26,6 +43,7 @@ fn material(shininess: f32) -> Material {
         ambient: Vec3::splat(0.5),
         emissive: Vec3::new(0.0, 0.0, 0.125),
         shininess,
+        ..Material::default()
     }
 }
 
@@ -117,25 +135,50 @@ fn component() -> impl Strategy<Value = f32> + Clone {
 
 fn material_strategy() -> impl Strategy<Value = Material> {
     let shininess = prop_oneof![3 => 0.0f32..200.0, 1 => prop::sample::select(vec![0.0f32, 1e6, 1e-30, 0.5])];
-    (vec3(component()), vec3(component()), vec3(component()), vec3(component()), shininess).prop_map(
-        |(diffuse, specular, ambient, emissive, shininess)| Material {
+    let model = prop::sample::select(vec![SpecularModel::Phong, SpecularModel::BlinnPhong]);
+    (vec3(component()), vec3(component()), vec3(component()), vec3(component()), shininess, model, any::<bool>())
+        .prop_map(|(diffuse, specular, ambient, emissive, shininess, specular_model, gate_specular)| Material {
             diffuse,
             specular,
             ambient,
             emissive,
             shininess,
-        },
-    )
+            specular_model,
+            gate_specular,
+        })
 }
 
-/// Lights as the scene format makes them: any non-zero direction, normalised.
+/// Lights as the scene format makes them: directional with any non-zero
+/// direction, point and spot anywhere within ±10³⁰ with attenuation terms
+/// 0 ..= 10⁶ (not all 0) and cones 0 < outer ≤ 90°, 0 ≤ inner ≤ outer.
 fn light_strategy() -> impl Strategy<Value = Light> {
-    (vec3(-1e6f32..1e6), vec3(component()), vec3(component()), vec3(component())).prop_map(
-        |(d, diffuse, specular, ambient)| {
-            Light::directional(d, diffuse, specular, ambient)
-                .unwrap_or(Light::directional(Vec3::Z, diffuse, specular, ambient).unwrap())
-        },
+    let position = vec3(prop_oneof![4 => -10.0f32..10.0, 1 => prop::sample::select(vec![0.0f32, 1e30, -1e30, 1e-30])]);
+    let attenuation = (0.0f32..1e6, 0.0f32..10.0, 0.0f32..1e6, any::<u8>()).prop_map(|(c, l, q, zeros)| {
+        let a = Vec3::new(if zeros & 1 == 0 { c } else { 0.0 }, if zeros & 2 == 0 { l } else { 0.0 }, q);
+        if a == Vec3::ZERO {
+            Vec3::X
+        } else {
+            a
+        }
+    });
+    (
+        0u8..3,
+        vec3(-1e6f32..1e6),
+        position,
+        attenuation,
+        (0.0f32..=90.0, 0.0f32..=1.0),
+        (vec3(component()), vec3(component()), vec3(component())),
     )
+        .prop_map(|(kind, d, position, attenuation, (outer, inner_frac), (diffuse, specular, ambient))| {
+            let fallback = Light::directional(Vec3::Z, diffuse, specular, ambient).unwrap();
+            let outer = outer.max(1e-3);
+            match kind {
+                0 => Light::directional(d, diffuse, specular, ambient).unwrap_or(fallback),
+                1 => Light::point(position, attenuation, diffuse, specular, ambient),
+                _ => Light::spot(position, d, outer * inner_frac, outer, attenuation, diffuse, specular, ambient)
+                    .unwrap_or(fallback),
+            }
+        })
 }
 
 proptest! {
@@ -149,6 +192,10 @@ proptest! {
         view in vec3(extreme()),
         uv in (extreme(), extreme()).prop_map(|(u, v)| Vec2::new(u, v)),
         textured in any::<bool>(),
+        p in vec3(extreme()),
+        back in any::<bool>(),
+        two_sided in any::<bool>(),
+        gouraud in any::<bool>(),
     ) {
         let texture = phong::demo::checker(8, 2, [255, 255, 255], [0, 0, 0]);
         for filter in [Filter::Nearest, Filter::Bilinear] {
@@ -158,8 +205,19 @@ proptest! {
                 filter,
                 lights: &lights,
                 terms: Terms::ALL,
+                two_sided,
+                shading: if gouraud { Shading::Gouraud } else { Shading::Phong },
+                ..uniforms()
             };
-            let c = shade_fragment(&u, &Varyings { normal, view, uv });
+            // with Gouraud shading, the varyings are the vertex's D and S
+            let (normal, view) = if gouraud {
+                phong::lighting::phong_split(
+                    phong::math::normalize(normal), phong::math::normalize(view), p, &material, &lights, Terms::ALL,
+                )
+            } else {
+                (normal, view)
+            };
+            let c = shade_fragment(&u, &Varyings { normal, view, uv }, p, back);
             prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
         }
     }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
 use phong::pipeline::raster::{
-    interpolate_tile, rasterize_tile, setup_polygon, Bins, Chunk, FragmentSink, Triangles, TILE,
+    interpolate_tile, rasterize_tile, setup_polygon, Bins, Chunk, Cull, Draw, FragmentSink, Triangles, TILE,
 };
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
@@ -25,7 +25,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
             ..Default::default()
         });
-        setup_polygon(&poly, 0, w, h, &mut set_up);
+        setup_polygon(&poly, Draw { object: 0, cull: Cull::None }, w, h, &mut set_up);
     }
     let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
@@ -181,7 +181,7 @@ fn check_against_ray_cast(p: [DVec3; 3], uv: [Vec2; 3], cam: phong::scene::Camer
     let mut obj = object(mesh, phong::Material::default());
     obj.texture = Some(gradient());
     let scene = scene(w, h, cam, vec![obj], vec![white_light(Vec3::Z)]);
-    let options = RenderOptions { terms: Terms::only("diffuse").unwrap(), filter: Filter::Bilinear };
+    let options = RenderOptions { terms: Terms::only("diffuse").unwrap(), filter: Filter::Bilinear, shading: None };
     let fb = render(&scene, &options);
     let (mut covered, mut coverage_mismatch, mut worst) = (0, 0, 0.0f64);
     for y in 0..h {
@@ -300,7 +300,7 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
                 }
             })
             .collect();
-        setup_polygon(&poly, i % 3, w, h, &mut chunk);
+        setup_polygon(&poly, Draw { object: i % 3, cull: Cull::None }, w, h, &mut chunk);
     }
     let triangles = Triangles { chunks: vec![chunk] };
     let mut bins = Bins::default();

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::lighting::Material;
 use crate::limits::{over, Limits};
 use crate::mesh::Mesh;
-use crate::scene::{file, Object, Scene};
+use crate::scene::{file, Object, ObjectOptions, Scene};
 use crate::texture::Texture;
 
 /// One piece of a mesh file with a single material (a glTF primitive; the
@@ -112,6 +112,7 @@ fn objects(
     diffuse_given: bool,
     texture: Option<&Arc<Texture>>,
     world: DMat4,
+    options: ObjectOptions,
 ) -> Vec<Object> {
     file.parts
         .iter()
@@ -132,6 +133,7 @@ fn objects(
                 mesh: part.mesh.clone(),
                 world,
                 material,
+                options,
             }
         })
         .collect()
@@ -165,7 +167,14 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
                 textures.get(t).cloned()
             }
         };
-        objects_out.extend(objects(&meshes[&ob.mesh], ob.material, ob.diffuse_given, tex.as_ref(), ob.world));
+        objects_out.extend(objects(
+            &meshes[&ob.mesh],
+            ob.material,
+            ob.diffuse_given,
+            tex.as_ref(),
+            ob.world,
+            ob.options,
+        ));
     }
     let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
     limits.check_scene(&scene, path)?;
@@ -181,7 +190,7 @@ pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
 /// on its bounding box, one light from the viewer's upper front right.
 pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits) -> Result<Scene> {
     let file = mesh_with(path, limits)?;
-    let objects = objects(&file, Material::default(), false, None, DMat4::IDENTITY);
+    let objects = objects(&file, Material::default(), false, None, DMat4::IDENTITY, ObjectOptions::default());
     let scene = Scene::framing(objects, file.up, width, height);
     limits.check_scene(&scene, path)?;
     Ok(scene)

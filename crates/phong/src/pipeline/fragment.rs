@@ -11,10 +11,18 @@
 //! The interpolated normal and view vector are shorter than 1 between
 //! vertices, hence the normalisations (by a fast reciprocal square root,
 //! [`crate::math::rsqrt`]); `l` was normalised once with the scene.
+//!
+//! Beyond the chapter: with Gouraud shading the vertex stage has already
+//! lit each vertex, and the varyings carry the interpolated diffuse light D
+//! and the rest S, so `fragColor = D ⊗ m_d + S`; with flat shading setup
+//! gave all three vertices the face normal. Point and spot lights need the
+//! fragment's world position p, found from the pixel's ray and the
+//! interpolated clip-space w (no extra varyings); two-sided lighting flips
+//! n on back faces.
 
 use glam::Vec3;
 
-use super::raster::{TileFragments, TILE};
+use super::raster::{TileFragments, BACK_FACING, TILE};
 use super::vertex::Varyings;
 use crate::lanes::{F, LANES, V};
 use crate::lighting::{self, Light, Material, Terms};
@@ -30,22 +38,90 @@ pub struct FragmentUniforms<'a> {
     pub filter: Filter,
     pub lights: &'a [Light],
     pub terms: Terms,
+    /// How the varyings are to be read.
+    pub shading: Shading,
+    /// Flip n where the triangle faces away from the viewer.
+    pub two_sided: bool,
+    /// Each pixel's ray, for p.
+    pub rays: PixelRays,
+}
+
+/// Where lighting is computed (the chapter's is [`Shading::Phong`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Shading {
+    /// Per fragment, from interpolated normals: the chapter's.
+    #[default]
+    Phong,
+    /// Per vertex, the colours interpolated.
+    Gouraud,
+    /// Per fragment, with one face normal per triangle.
+    Flat,
+}
+
+/// The world position of a fragment from its pixel and clip-space w:
+/// p = eye + w · (origin + x·dx + y·dy) for pixel (x, y) (row 0 at the
+/// top). For a perspective camera w is the depth along the view axis, and
+/// the bracket is the ray through the pixel's centre scaled to unit depth.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelRays {
+    pub eye: Vec3,
+    pub origin: Vec3,
+    pub dx: Vec3,
+    pub dy: Vec3,
+}
+
+impl PixelRays {
+    /// For the camera `c` and an image `width` × `height`.
+    pub fn new(c: &crate::scene::Camera, width: u32, height: u32) -> PixelRays {
+        let f = (c.target - c.eye).normalize_or_zero();
+        let s = f.cross(c.up).normalize_or_zero();
+        let u = s.cross(f);
+        let t = (c.fov_y_deg.to_radians() / 2.0).tan();
+        let aspect = width as f64 / height as f64;
+        // x_ndc = 2(x + ½)/W − 1, y_ndc = 1 − 2(y + ½)/H
+        let sx = s * (t * aspect);
+        let uy = u * t;
+        let origin = f + sx * (1.0 / width as f64 - 1.0) + uy * (1.0 - 1.0 / height as f64);
+        PixelRays {
+            eye: c.eye.as_vec3(),
+            origin: origin.as_vec3(),
+            dx: (sx * (2.0 / width as f64)).as_vec3(),
+            dy: (uy * (-2.0 / height as f64)).as_vec3(),
+        }
+    }
+
+    #[inline]
+    pub fn position(&self, x: f32, y: f32, w: f32) -> Vec3 {
+        self.eye + (self.origin + self.dx * x + self.dy * y) * w
+    }
+}
+
+/// Does any light need the fragment's position?
+fn needs_position(lights: &[Light]) -> bool {
+    !lights.iter().all(Light::is_directional)
 }
 
 /// The fragment shader for one fragment, as the chapter writes it: its
-/// colour before clamping. [`shade_tile`] runs the same operations on
-/// sixteen fragments at once (a test holds the two to the same bytes).
+/// colour before clamping. `p` is its world position (used only by point
+/// and spot lights), `back` whether its triangle faces away. [`shade_tile`]
+/// runs the same operations on sixteen fragments at once (a test holds the
+/// two to the same bytes).
 #[inline]
-pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings) -> Vec3 {
-    // A zero vector has no direction; GLSL's normalize would give NaN, and
-    // zero is the defined answer here (no diffuse, no specular).
-    let n = crate::math::normalize(f.normal);
-    let v = crate::math::normalize(f.view);
+pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, p: Vec3, back: bool) -> Vec3 {
     let m_d = match u.texture {
         Some(t) => t.sample(f.uv, u.filter),
         None => u.material.diffuse,
     };
-    lighting::phong(n, v, m_d, u.material, u.lights, u.terms)
+    if u.shading == Shading::Gouraud {
+        // the vertex stage's D and S, interpolated
+        return f.normal * m_d + f.view;
+    }
+    // A zero vector has no direction; GLSL's normalize would give NaN, and
+    // zero is the defined answer here (no diffuse, no specular).
+    let n = crate::math::normalize(f.normal);
+    let n = if u.two_sided && back { -n } else { n };
+    let v = crate::math::normalize(f.view);
+    lighting::phong(n, v, p, m_d, u.material, u.lights, u.terms)
 }
 
 /// Where a tile's pixels are in the framebuffer band being written.
@@ -53,6 +129,8 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings) -> Vec3 {
 pub struct TileTarget {
     /// Left pixel column of the tile.
     pub ox: usize,
+    /// Top pixel row of the tile.
+    pub oy: usize,
     /// Width of the framebuffer, in pixels.
     pub width: usize,
     /// Pixels of the tile inside the framebuffer.
@@ -110,7 +188,8 @@ fn shade_tile_lanes<const AVX2: bool>(
                 continue;
             }
             let objects: [u32; N] = fragments.object[k..k + N].try_into().expect("16 lanes");
-            // usually one draw call covers all of them; otherwise each in turn
+            // usually one draw call (and one facing) covers all of them;
+            // otherwise each in turn
             while left != 0 {
                 let object = objects[left.trailing_zeros() as usize];
                 let mut mine = 0u32;
@@ -120,11 +199,32 @@ fn shade_tile_lanes<const AVX2: bool>(
                 mine &= left;
                 left &= !mine;
                 let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
-                let colour = shade_lanes::<AVX2, N>(
-                    &uniforms[object as usize],
-                    [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)],
-                    mine,
-                );
+                let u = &uniforms[(object & !BACK_FACING) as usize];
+                let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
+                let colour =
+                    if u.shading == Shading::Phong && !u.two_sided && lighting::lanes_cover(u.material, u.lights) {
+                        shade_lanes::<AVX2, N>(u, varyings, mine)
+                    } else {
+                        // beyond the chapter: the scalar shader, lane by lane
+                        let w: [f32; N] = fragments.w[k..k + N].try_into().expect("16 lanes");
+                        let need_p = needs_position(u.lights);
+                        let mut c = V::<N>::default();
+                        for i in 0..lanes {
+                            if mine & (1 << i) != 0 {
+                                let v = |j: usize| varyings[j].0[i];
+                                let f = Varyings {
+                                    normal: Vec3::new(v(0), v(1), v(2)),
+                                    view: Vec3::new(v(3), v(4), v(5)),
+                                    uv: glam::Vec2::new(v(6), v(7)),
+                                };
+                                let (x, y) = ((target.ox + x0 + i) as f32, (target.oy + y) as f32);
+                                let p = if need_p { u.rays.position(x, y, w[i]) } else { Vec3::ZERO };
+                                let rgb = shade_fragment(u, &f, p, object & BACK_FACING != 0);
+                                (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
+                            }
+                        }
+                        c
+                    };
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;
@@ -223,11 +323,23 @@ mod tests {
                     filter,
                     lights: &lights,
                     terms: Terms::ALL,
+                    shading: Shading::Phong,
+                    two_sided: false,
+                    rays: PixelRays::default(),
                 },
-                FragmentUniforms { material: &material, texture: None, filter, lights: &lights, terms: Terms::ALL },
+                FragmentUniforms {
+                    material: &material,
+                    texture: None,
+                    filter,
+                    lights: &lights,
+                    terms: Terms::ALL,
+                    shading: Shading::Phong,
+                    two_sided: false,
+                    rays: PixelRays::default(),
+                },
             ];
             let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
-            let target = TileTarget { ox: 0, width: tile_w, tile_w, tile_h };
+            let target = TileTarget { ox: 0, oy: 0, width: tile_w, tile_w, tile_h };
             let mut band = vec![0u8; tile_w * tile_h * 3];
             shade_tile(&u, &f, target, &mut band);
             // the portable lanes, as a CPU without AVX2 runs them
@@ -248,7 +360,7 @@ mod tests {
                         view: Vec3::new(v(3), v(4), v(5)),
                         uv: Vec2::new(v(6), v(7)),
                     };
-                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings));
+                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings, Vec3::ZERO, false));
                     assert_eq!(got, want, "({x}, {y}), {filter:?}");
                 }
             }

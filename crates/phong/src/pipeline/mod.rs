@@ -34,18 +34,21 @@ use crate::lighting::Terms;
 use crate::scene::Scene;
 use crate::texture::Filter;
 use clip::{ClipPlanes, Polygon};
-use fragment::FragmentUniforms;
+use fragment::{FragmentUniforms, PixelRays, Shading};
 use output::{to_rgb8, Framebuffer};
-use raster::{Bins, ProjectedVertex, TileFragments, Triangles, TILE};
-use vertex::ClipVertex;
+use raster::{Bins, Draw, ProjectedVertex, TileFragments, Triangles, TILE};
+use vertex::{ClipVertex, VertexLighting};
 
 /// Choices the scene file does not make.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RenderOptions {
     /// Which of the Phong terms are summed (all by default).
     pub terms: Terms,
-    /// How `s_tex0` is filtered (bilinear by default, as the format says).
+    /// How `s_tex0` is filtered where an object does not say (bilinear by
+    /// default, as the format says).
     pub filter: Filter,
+    /// Every object shaded this way, whatever the scene says (`--shading`).
+    pub shading: Option<Shading>,
 }
 
 /// The renderer, holding the buffers that one frame fills so that the next
@@ -87,7 +90,7 @@ impl Renderer {
     /// after frame, or `phong bench`, does.
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
-        self.geometry(scene);
+        self.geometry(scene, options);
         self.bins.reset(width, height);
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
@@ -98,7 +101,7 @@ impl Renderer {
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
     /// order.
-    fn geometry(&mut self, scene: &Scene) {
+    fn geometry(&mut self, scene: &Scene, options: &RenderOptions) {
         let (width, height) = (scene.output.width, scene.output.height);
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(width as f64 / height as f64);
@@ -108,10 +111,15 @@ impl Renderer {
         let planes = ClipPlanes::new(gx, gy);
         self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
         self.projected.resize_with(scene.objects.len(), Vec::new);
+        let shading = |o: &crate::scene::Object| options.shading.unwrap_or(o.options.shading);
+        let mut normal_matrices = Vec::with_capacity(scene.objects.len());
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
             let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
-            vertex::run(&uniforms, &object.mesh, out);
+            let lit = VertexLighting { material: &object.material, lights: &scene.lights, terms: options.terms };
+            let gouraud = shading(object) == Shading::Gouraud;
+            vertex::run_lit(&uniforms, gouraud.then_some(&lit), &object.mesh, out);
             raster::project_vertices(out, &planes, width, height, projected);
+            normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
         // (object, first triangle) of every setup task, in draw order
         let tasks: Vec<(usize, usize)> = scene
@@ -123,22 +131,36 @@ impl Renderer {
         self.triangles.chunks.resize_with(tasks.len(), Default::default);
         let clip_vertices = &self.clip_vertices;
         let projected = &self.projected;
+        let normal_matrices = &normal_matrices;
         self.triangles.chunks.par_iter_mut().zip(tasks).for_each(|(out, (o, start))| {
             out.clear();
-            let mesh = &scene.objects[o].mesh;
+            let object = &scene.objects[o];
+            let mesh = &object.mesh;
+            let draw = Draw { object: o as u32, cull: object.options.cull };
+            let flat = shading(object) == Shading::Flat;
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
             for tri in &mesh.triangles[start..end] {
                 let p = tri.map(|i| &projected[i as usize]);
                 let codes = p.map(|v| v.outcode);
+                if codes[0] & codes[1] & codes[2] != 0 {
+                    continue; // wholly outside one plane
+                }
+                let face = flat.then(|| face_normal(mesh, tri, normal_matrices[o], verts));
                 if codes[0] | codes[1] | codes[2] == 0 {
                     // inside every plane: the common case, no clipping
-                    raster::setup_projected(p, o as u32, width, height, out);
-                } else if codes[0] & codes[1] & codes[2] == 0 {
-                    let corners = tri.map(|i| verts[i as usize]);
+                    match face {
+                        None => raster::setup_projected(p, draw, width, height, out),
+                        Some(n) => raster::setup_projected_flat(p, n, draw, width, height, out),
+                    }
+                } else {
+                    let mut corners = tri.map(|i| verts[i as usize]);
+                    if let Some(n) = face {
+                        corners.iter_mut().for_each(|c| c.varyings.normal = n);
+                    }
                     if clip::clip_triangle(&corners, codes, &planes, &mut poly) {
-                        raster::setup_polygon(poly.vertices(), o as u32, width, height, out);
+                        raster::setup_polygon(poly.vertices(), draw, width, height, out);
                     }
                 }
             }
@@ -148,15 +170,19 @@ impl Renderer {
     /// Rasterizes, shades and writes every tile, a row of tiles per task.
     fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
+        let rays = PixelRays::new(&scene.camera, scene.output.width, scene.output.height);
         let uniforms: Vec<FragmentUniforms> = scene
             .objects
             .iter()
             .map(|o| FragmentUniforms {
                 material: &o.material,
                 texture: o.texture.as_deref(),
-                filter: options.filter,
+                filter: o.options.filter.unwrap_or(options.filter),
                 lights: &scene.lights,
                 terms: options.terms,
+                shading: options.shading.unwrap_or(o.options.shading),
+                two_sided: o.options.two_sided,
+                rays,
             })
             .collect();
         let triangles = &self.triangles;
@@ -173,7 +199,7 @@ impl Renderer {
                 fragments.clear();
                 raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =
-                    fragment::TileTarget { ox, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
+                    fragment::TileTarget { ox, oy, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
                 fragment::shade_tile(&uniforms, &fragments, target, band);
             }
             self.give_back_tile_buffer(fragments);
@@ -190,4 +216,22 @@ impl Renderer {
             pool.push(buffer);
         }
     }
+}
+
+/// Flat shading's one normal for triangle `tri`: the world-space face
+/// normal, the cross product of two edges taken through the normal matrix
+/// (for a linear map M, Ma × Mb = det(M) M⁻ᵀ (a × b)), turned to the side
+/// its vertex normals face so that the mesh's winding does not matter.
+fn face_normal(
+    mesh: &crate::Mesh,
+    tri: &[u32; 3],
+    (normal_matrix, flips): (glam::Mat3, bool),
+    verts: &[ClipVertex],
+) -> glam::Vec3 {
+    let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+    let n = normal_matrix * (b - a).cross(c - a);
+    let n = if flips { -n } else { n };
+    let smooth: glam::Vec3 = tri.iter().map(|&i| verts[i as usize].varyings.normal).sum();
+    let n = if n.dot(smooth) < 0.0 { -n } else { n };
+    n.normalize_or_zero()
 }

@@ -185,10 +185,54 @@ pub fn project_vertices(
     });
 }
 
+/// Which faces a draw call culls (glCullFace); none by default, as the
+/// scene format says.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Cull {
+    #[default]
+    None,
+    Back,
+    Front,
+}
+
+/// What setup needs to know of a triangle's draw call.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Draw {
+    /// Which object (draw call) it belongs to.
+    pub object: u32,
+    pub cull: Cull,
+}
+
+/// Set in a fragment's object id when its triangle faces away from the
+/// viewer (for two-sided lighting).
+pub const BACK_FACING: u32 = 1 << 31;
+
 /// Setup of a triangle whose three vertices are inside every clip plane.
 #[inline]
-pub fn setup_projected(v: [&ProjectedVertex; 3], object: u32, width: u32, height: u32, out: &mut Chunk) {
-    if let Some(t) = setup_triangle([v[0].window, v[1].window, v[2].window], object, width, height) {
+pub fn setup_projected(v: [&ProjectedVertex; 3], draw: Draw, width: u32, height: u32, out: &mut Chunk) {
+    if let Some(t) = setup_triangle([v[0].window, v[1].window, v[2].window], draw, width, height) {
+        out.push(t);
+    }
+}
+
+/// [`setup_projected`] with the normal replaced by `normal` at all three
+/// vertices (flat shading: one face normal per triangle).
+#[inline]
+pub fn setup_projected_flat(
+    v: [&ProjectedVertex; 3],
+    normal: glam::Vec3,
+    draw: Draw,
+    width: u32,
+    height: u32,
+    out: &mut Chunk,
+) {
+    let w = [v[0].window, v[1].window, v[2].window].map(|mut w| {
+        // attrs hold the varyings over w; attrs[0] is 1/w
+        let q = w.attrs[0];
+        w.attrs[1..4].copy_from_slice(&[normal.x * q, normal.y * q, normal.z * q]);
+        w
+    });
+    if let Some(t) = setup_triangle(w, draw, width, height) {
         out.push(t);
     }
 }
@@ -219,7 +263,7 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
 /// Triangle setup for the polygon `poly` (a triangle, or what clipping left
 /// of one) of draw call `object`: fans it into triangles and appends those
 /// that have area and a pixel centre in their bounding box to `out`.
-pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, out: &mut Chunk) {
+pub fn setup_polygon(poly: &[ClipVertex], draw: Draw, width: u32, height: u32, out: &mut Chunk) {
     if poly.len() < 3 {
         return;
     }
@@ -227,14 +271,14 @@ pub fn setup_polygon(poly: &[ClipVertex], object: u32, width: u32, height: u32, 
     let mut prev = to_window(&poly[1], width, height);
     for v in &poly[2..] {
         let next = to_window(v, width, height);
-        if let Some(t) = setup_triangle([first, prev, next], object, width, height) {
+        if let Some(t) = setup_triangle([first, prev, next], draw, width, height) {
             out.push(t);
         }
         prev = next;
     }
 }
 
-fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32) -> Option<Triangle> {
+fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32) -> Option<Triangle> {
     // Pixel x is a candidate when lo ≤ 256·x + 128 ≤ hi.
     let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
     let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
@@ -248,15 +292,23 @@ fn setup_triangle(mut v: [WindowVertex; 3], object: u32, width: u32, height: u32
         return None; // no pixel centre inside the bounding box
     }
     let small = hi_x - lo_x <= SMALL_EXTENT && hi_y - lo_y <= SMALL_EXTENT;
-    // Twice the signed area. Winding does not matter (nothing is culled):
-    // make it positive by swapping two vertices.
+    // Twice the signed area, in window coordinates with y down: negative
+    // for a triangle counter-clockwise in GL's y-up view, GL's front face.
+    // Culled as asked; the rest made positive by swapping two vertices.
     let area2 = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
     if area2 == 0 {
         return None;
     }
+    let back = area2 > 0;
+    match draw.cull {
+        Cull::Back if back => return None,
+        Cull::Front if !back => return None,
+        _ => {}
+    }
     if area2 < 0 {
         v.swap(1, 2);
     }
+    let object = draw.object | if back { BACK_FACING } else { 0 };
     let mut a = [0i64; 3];
     let mut b = [0i64; 3];
     let mut c = [0i64; 3];
@@ -650,6 +702,9 @@ pub struct TileFragments {
     pub lambda2: [f32; TILE * TILE],
     pub object: [u32; TILE * TILE],
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
+    /// Clip-space w (the depth along the view axis): with the pixel's ray
+    /// it gives the fragment's world position, for point and spot lights.
+    pub w: [f32; TILE * TILE],
 }
 
 /// Bytes of one tile's working buffers (one per thread).
@@ -666,6 +721,7 @@ impl TileFragments {
             lambda1: [0.0; TILE * TILE],
             lambda2: [0.0; TILE * TILE],
             object: [0; TILE * TILE],
+            w: [0.0; TILE * TILE],
             varyings: [[0.0; TILE * TILE]; VARYINGS],
         })
     }
@@ -704,6 +760,7 @@ pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
             let tri = triangles.interpolants(f.triangle[k]);
             f.object[k] = tri.object;
             let v = tri.interpolate([f.lambda1[k], f.lambda2[k]]);
+            f.w[k] = 1.0 / tri.at([f.lambda1[k], f.lambda2[k]])[0];
             let values = [v.normal.x, v.normal.y, v.normal.z, v.view.x, v.view.y, v.view.z, v.uv.x, v.uv.y];
             for (array, value) in f.varyings.iter_mut().zip(values) {
                 array[k] = value;
@@ -819,6 +876,7 @@ pub mod avx2 {
                 object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32)), mine);
             }
             let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
+            _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
             _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
             for j in 0..VARYINGS {
                 _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));

@@ -11,12 +11,17 @@
 //! The normal goes by the inverse transpose so that it stays perpendicular to
 //! the surface under non-uniform scaling. Both matrices depend only on the
 //! scene, so [`Uniforms`] computes them once (in f64), not per vertex.
+//!
+//! For Gouraud shading (not the chapter's) the lighting is done here, per
+//! vertex: `v_normal` and `v_view` then carry D and S of
+//! [`lighting::phong_split`], and the fragment stage computes D ⊗ m_d + S.
 
 use std::ops::{Add, Mul};
 
 use glam::{DMat3, DMat4, DVec3, Mat3, Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
+use crate::lighting::{self, Light, Material, Terms};
 use crate::mesh::Mesh;
 
 /// The vertex shader's outputs that the rasterizer interpolates (`out` in
@@ -105,6 +110,43 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
             uv,
         },
     }
+}
+
+/// What Gouraud shading lights each vertex with.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexLighting<'a> {
+    pub material: &'a Material,
+    pub lights: &'a [Light],
+    pub terms: Terms,
+}
+
+/// The vertex shader of Gouraud shading: the chapter's outputs, then the
+/// lighting at the vertex, its D and S in place of the normal and view.
+#[inline]
+pub fn shade_vertex_lit(u: &Uniforms, lit: &VertexLighting, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
+    let mut v = shade_vertex(u, position, normal, uv);
+    let p = (u.world * position.extend(1.0)).truncate();
+    let (d, s) = lighting::phong_split(v.varyings.normal, v.varyings.view, p, lit.material, lit.lights, lit.terms);
+    v.varyings.normal = d;
+    v.varyings.view = s;
+    v
+}
+
+/// Runs the vertex stage over every vertex of `mesh`, in parallel, into
+/// `out`; lit per vertex when `lit` is given (Gouraud shading).
+pub fn run_lit(u: &Uniforms, lit: Option<&VertexLighting>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+    let Some(lit) = lit else {
+        return run(u, mesh, out);
+    };
+    out.clear();
+    out.resize(mesh.positions.len(), ClipVertex::default());
+    out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
+        for (i, v) in chunk.iter_mut().enumerate() {
+            let k = c * 4096 + i;
+            let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
+            *v = shade_vertex_lit(u, lit, mesh.positions[k], mesh.normals[k], uv);
+        }
+    });
 }
 
 /// Runs the vertex stage over every vertex of `mesh`, in parallel, into `out`.

@@ -8,10 +8,13 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3, Vec3};
 use serde::Deserialize;
 
-use super::{Camera, Output};
+use super::{Camera, ObjectOptions, Output};
 use crate::error::{Error, Result};
-use crate::lighting::{Light, Material};
+use crate::lighting::{Light, Material, SpecularModel};
 use crate::limits::{over, Limits};
+use crate::pipeline::fragment::Shading;
+use crate::pipeline::raster::Cull;
+use crate::texture::Filter;
 
 /// The largest width or height the format allows.
 pub const MAX_SIZE: u32 = crate::limits::MAX_OUTPUT_SIZE;
@@ -55,13 +58,26 @@ struct ObjectTable {
     emissive: Option<[f64; 3]>,
     shininess: Option<f64>,
     transform: Option<TransformTable>,
+    // beyond the chapter (docs/scene-format.md, "Extensions")
+    shading: Option<String>,
+    specular_model: Option<String>,
+    gate_specular: Option<bool>,
+    cull: Option<String>,
+    two_sided: Option<bool>,
+    filter: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct LightTable {
     kind: Option<String>,
-    direction: [f64; 3],
+    direction: Option<[f64; 3]>,
+    position: Option<[f64; 3]>,
+    constant: Option<f64>,
+    linear: Option<f64>,
+    quadratic: Option<f64>,
+    inner_deg: Option<f64>,
+    outer_deg: Option<f64>,
     diffuse: Option<[f64; 3]>,
     specular: Option<[f64; 3]>,
     ambient: Option<[f64; 3]>,
@@ -88,6 +104,7 @@ pub struct ObjectDesc {
     /// Whether the file set `diffuse` itself (a glTF base colour yields to it).
     pub diffuse_given: bool,
     pub world: DMat4,
+    pub options: super::ObjectOptions,
 }
 
 /// A scene file read and checked, before its meshes and textures are loaded.
@@ -201,6 +218,37 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             ambient: colour(&bad, &key("ambient"), ob.ambient, defaults.ambient.to_array().map(f64::from))?,
             emissive: colour(&bad, &key("emissive"), ob.emissive, [0.0; 3])?,
             shininess: shininess(&bad, &key("shininess"), ob.shininess.unwrap_or(32.0))?,
+            specular_model: choice(
+                &bad,
+                &key("specular_model"),
+                ob.specular_model.as_deref(),
+                &[("phong", SpecularModel::Phong), ("blinn-phong", SpecularModel::BlinnPhong)],
+            )?,
+            gate_specular: ob.gate_specular.unwrap_or(false),
+        };
+        let options = ObjectOptions {
+            shading: choice(
+                &bad,
+                &key("shading"),
+                ob.shading.as_deref(),
+                &[("phong", Shading::Phong), ("gouraud", Shading::Gouraud), ("flat", Shading::Flat)],
+            )?,
+            cull: choice(
+                &bad,
+                &key("cull"),
+                ob.cull.as_deref(),
+                &[("none", Cull::None), ("back", Cull::Back), ("front", Cull::Front)],
+            )?,
+            two_sided: ob.two_sided.unwrap_or(false),
+            filter: match ob.filter.as_deref() {
+                None => None,
+                Some(f) => Some(choice(
+                    &bad,
+                    &key("filter"),
+                    Some(f),
+                    &[("nearest", Filter::Nearest), ("bilinear", Filter::Bilinear)],
+                )?),
+            },
         };
         let world = match ob.transform {
             None => DMat4::IDENTITY,
@@ -215,6 +263,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             material,
             diffuse_given: ob.diffuse.is_some(),
             world,
+            options,
         });
     }
 
@@ -224,33 +273,118 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
     let mut lights = Vec::with_capacity(table.light.len());
     for (i, l) in table.light.into_iter().enumerate() {
         let key = |k: &str| format!("[[light]] #{} {k}", i + 1);
-        match l.kind.as_deref().unwrap_or("directional") {
-            "directional" => {}
-            "point" | "spot" => {
+        let diffuse = colour(&bad, &key("diffuse"), l.diffuse, [1.0; 3])?;
+        let specular = colour(&bad, &key("specular"), l.specular, [1.0; 3])?;
+        let ambient = colour(&bad, &key("ambient"), l.ambient, [0.2; 3])?;
+        let kind = l.kind.as_deref().unwrap_or("directional");
+        let required = |name: &str, v: Option<[f64; 3]>| -> Result<DVec3> {
+            let v = v.ok_or_else(|| bad(&key(name), format!("is missing: a {kind} light needs one")))?;
+            let v = vector(&bad, &key(name), v)?;
+            if v.abs().max_element() > 1e30 {
+                return Err(bad(&key(name), format!("{v} is out of range: expected components within ±1e30")));
+            }
+            Ok(v)
+        };
+        let refuse = |name: &str, given: bool| -> Result<()> {
+            if given {
+                return Err(bad(&key(name), format!("is not used by a {kind} light: expected no `{name}`")));
+            }
+            Ok(())
+        };
+        // attenuation: 1 / (constant + linear·d + quadratic·d²), GL's defaults
+        let attenuation = || -> Result<Vec3> {
+            let term = |name: &str, v: Option<f64>, default: f64| -> Result<f32> {
+                let v = number(&bad, &key(name), v.unwrap_or(default))?;
+                if !(0.0..=MAX_MAGNITUDE).contains(&v) {
+                    return Err(bad(&key(name), format!("{v} is out of range: expected 0 ..= {MAX_MAGNITUDE:e}")));
+                }
+                Ok(v as f32)
+            };
+            let a = Vec3::new(
+                term("constant", l.constant, 1.0)?,
+                term("linear", l.linear, 0.0)?,
+                term("quadratic", l.quadratic, 0.0)?,
+            );
+            if a == Vec3::ZERO {
+                return Err(bad(
+                    &key("constant"),
+                    "constant, linear and quadratic are all 0: expected one above 0".into(),
+                ));
+            }
+            Ok(a)
+        };
+        let unattenuated = l.constant.is_none() && l.linear.is_none() && l.quadratic.is_none();
+        let light = match kind {
+            "directional" => {
+                refuse("position", l.position.is_some())?;
+                refuse("constant, linear, quadratic", !unattenuated)?;
+                refuse("inner_deg, outer_deg", l.inner_deg.is_some() || l.outer_deg.is_some())?;
+                let direction = required("direction", l.direction)?;
+                Light::directional(direction.as_vec3(), diffuse, specular, ambient)
+                    .ok_or_else(|| bad(&key("direction"), "is zero: expected the direction toward the light".into()))?
+            }
+            "point" => {
+                refuse("direction", l.direction.is_some())?;
+                refuse("inner_deg, outer_deg", l.inner_deg.is_some() || l.outer_deg.is_some())?;
+                let position = required("position", l.position)?;
+                Light::point(position.as_vec3(), attenuation()?, diffuse, specular, ambient)
+            }
+            "spot" => {
+                let position = required("position", l.position)?;
+                let direction = required("direction", l.direction)?;
+                let outer = number(&bad, &key("outer_deg"), l.outer_deg.unwrap_or(30.0))?;
+                let inner = number(&bad, &key("inner_deg"), l.inner_deg.unwrap_or(outer.min(25.0)))?;
+                if !(outer > 0.0 && outer <= 90.0) {
+                    return Err(bad(
+                        &key("outer_deg"),
+                        format!("{outer} is out of range: expected 0 < outer_deg <= 90"),
+                    ));
+                }
+                if !(0.0..=outer).contains(&inner) {
+                    return Err(bad(
+                        &key("inner_deg"),
+                        format!("{inner} is out of range: expected 0 <= inner_deg <= outer_deg"),
+                    ));
+                }
+                Light::spot(
+                    position.as_vec3(),
+                    direction.as_vec3(),
+                    inner as f32,
+                    outer as f32,
+                    attenuation()?,
+                    diffuse,
+                    specular,
+                    ambient,
+                )
+                .ok_or_else(|| bad(&key("direction"), "is zero: expected the spot's axis".into()))?
+            }
+            other => {
                 return Err(bad(
                     &key("kind"),
-                    format!(
-                        "\"{}\" lights are not supported yet: expected \"directional\"",
-                        l.kind.unwrap_or_default()
-                    ),
+                    format!("unknown kind \"{other}\": expected \"directional\", \"point\" or \"spot\""),
                 ))
             }
-            other => return Err(bad(&key("kind"), format!("unknown kind \"{other}\": expected \"directional\""))),
-        }
-        let direction = vector(&bad, &key("direction"), l.direction)?;
-        let light = Light::directional(
-            direction.as_vec3(),
-            colour(&bad, &key("diffuse"), l.diffuse, [1.0; 3])?,
-            colour(&bad, &key("specular"), l.specular, [1.0; 3])?,
-            colour(&bad, &key("ambient"), l.ambient, [0.2; 3])?,
-        )
-        .ok_or_else(|| bad(&key("direction"), "is zero: expected the direction toward the light".into()))?;
+        };
         lights.push(light);
     }
     Ok(SceneDesc { output, camera, objects, lights })
 }
 
 type Bad<'a> = dyn Fn(&str, String) -> Error + 'a;
+
+/// One of the names in `options` (the first is the default when missing).
+fn choice<T: Copy>(bad: &Bad, key: &str, v: Option<&str>, options: &[(&str, T)]) -> Result<T> {
+    let Some(v) = v else {
+        return Ok(options[0].1);
+    };
+    match options.iter().find(|(name, _)| *name == v) {
+        Some((_, t)) => Ok(*t),
+        None => {
+            let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            Err(bad(key, format!("unknown value \"{v}\": expected {}", names.join(", "))))
+        }
+    }
+}
 
 fn number(bad: &Bad, key: &str, v: f64) -> Result<f64> {
     if v.is_finite() {

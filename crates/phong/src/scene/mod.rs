@@ -10,7 +10,9 @@ use glam::{DMat4, DVec3, Vec3};
 use crate::camera;
 use crate::lighting::{Light, Material};
 use crate::mesh::Mesh;
-use crate::texture::Texture;
+use crate::pipeline::fragment::Shading;
+use crate::pipeline::raster::Cull;
+use crate::texture::{Filter, Texture};
 
 /// The `[output]` table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,6 +56,28 @@ pub struct Object {
     pub material: Material,
     /// `s_tex0`, giving m_d; only used when the mesh has texture coordinates.
     pub texture: Option<Arc<Texture>>,
+    pub options: ObjectOptions,
+}
+
+impl Object {
+    /// A draw call with the chapter's options.
+    pub fn new(mesh: Arc<Mesh>, world: DMat4, material: Material, texture: Option<Arc<Texture>>) -> Object {
+        Object { mesh, world, material, texture, options: ObjectOptions::default() }
+    }
+}
+
+/// Per-object choices beyond the chapter; each default is the chapter's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ObjectOptions {
+    /// Where lighting is computed: per fragment (the chapter), per vertex
+    /// (Gouraud) or per fragment with face normals (flat).
+    pub shading: Shading,
+    /// Which faces are not drawn.
+    pub cull: Cull,
+    /// Light back faces with n flipped.
+    pub two_sided: bool,
+    /// The texture filter; `None` takes the render's (bilinear by default).
+    pub filter: Option<Filter>,
 }
 
 /// Everything one frame needs.
@@ -120,6 +144,7 @@ impl Scene {
                 diffuse: Vec3::ONE,
                 specular: Vec3::ONE,
                 ambient: Vec3::splat(0.2),
+                ..Light::default()
             }],
         }
     }

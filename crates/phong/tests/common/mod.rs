@@ -17,12 +17,19 @@ pub fn scene(width: u32, height: u32, camera: Camera, objects: Vec<Object>, ligh
 }
 
 pub fn object(mesh: Mesh, material: Material) -> Object {
-    Object { mesh: Arc::new(mesh), world: DMat4::IDENTITY, material, texture: None }
+    Object::new(Arc::new(mesh), DMat4::IDENTITY, material, None)
 }
 
 /// A material that shows only m_e: flat colour, for coverage tests.
 pub fn flat(colour: Vec3) -> Material {
-    Material { diffuse: Vec3::ZERO, specular: Vec3::ZERO, ambient: Vec3::ZERO, emissive: colour, shininess: 1.0 }
+    Material {
+        diffuse: Vec3::ZERO,
+        specular: Vec3::ZERO,
+        ambient: Vec3::ZERO,
+        emissive: colour,
+        shininess: 1.0,
+        ..Material::default()
+    }
 }
 
 pub fn white_light(direction: Vec3) -> Light {
