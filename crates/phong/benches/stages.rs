@@ -63,7 +63,7 @@ fn stages(c: &mut Criterion) {
         chunk.clear();
         for tri in object.mesh.triangles.iter().take(Triangles::CHUNK_CAPACITY / 2) {
             let p = tri.map(|i| &projected[i as usize]);
-            raster::setup_projected(p, 0, W, H, chunk);
+            raster::setup_projected(p, raster::Draw::default(), W, H, chunk);
         }
     };
     let mut triangles = Triangles::default();
@@ -95,9 +95,12 @@ fn stages(c: &mut Criterion) {
         filter: phong::Filter::Bilinear,
         lights: &scene.lights,
         terms: phong::Terms::ALL,
+        shading: Default::default(),
+        two_sided: false,
+        rays: Default::default(),
     }];
     let mut band = vec![0u8; W as usize * TILE * 3];
-    let target = TileTarget { ox: ox as usize, width: W as usize, tile_w: TILE, tile_h: TILE };
+    let target = TileTarget { ox: ox as usize, oy: oy as usize, width: W as usize, tile_w: TILE, tile_h: TILE };
     c.bench_function("shade one 64x64 tile (textured)", |b| b.iter(|| shade_tile(&u, &fragments, target, &mut band)));
 }
 
