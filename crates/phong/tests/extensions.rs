@@ -1,0 +1,286 @@
+//! Beyond the chapter: point and spot lights, Blinn-Phong, the specular
+//! gate, Gouraud and flat shading, culling and two-sided lighting, each
+//! against what it must compute (in f64 where there is a formula).
+
+mod common;
+
+use common::*;
+use glam::{DVec3, Vec3};
+use phong::lighting::{self, SpecularModel};
+use phong::pipeline::fragment::Shading;
+use phong::pipeline::raster::Cull;
+use phong::{render, Light, Material, Mesh, RenderOptions, Scene, Terms};
+
+/// A square of side 2 in the plane y = 0, normal +y, in a grid of
+/// `n` × `n` quads (two triangles each), counter-clockwise seen from above.
+fn floor(n: u32) -> Mesh {
+    let mut m = Mesh::default();
+    for j in 0..=n {
+        for i in 0..=n {
+            m.positions.push(Vec3::new(-1.0 + 2.0 * i as f32 / n as f32, 0.0, -1.0 + 2.0 * j as f32 / n as f32));
+            m.normals.push(Vec3::Y);
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let k = j * (n + 1) + i;
+            m.triangles.push([k, k + n + 1, k + 1]);
+            m.triangles.push([k + 1, k + n + 1, k + n + 2]);
+        }
+    }
+    m
+}
+
+/// Diffuse only, m_d = 1: a pixel's value is the light's diffuse term.
+fn matte() -> Material {
+    Material { diffuse: Vec3::ONE, specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() }
+}
+
+/// The floor seen from above, lit by `light`.
+fn floor_scene(light: Light) -> Scene {
+    let cam = camera(DVec3::new(0.0, 3.0, 0.001), DVec3::ZERO, 50.0, 0.5, 10.0);
+    scene(96, 96, cam, vec![object(floor(1), matte())], vec![light])
+}
+
+/// For each pixel whose ray hits the floor: the world point and the 8-bit
+/// red value rendered there.
+fn floor_samples(s: &Scene) -> Vec<(DVec3, u8)> {
+    let fb = render(s, &RenderOptions::default());
+    let mut out = Vec::new();
+    for y in 0..s.output.height {
+        for x in 0..s.output.width {
+            let (o, d) = pixel_ray(&s.camera, s.output.width, s.output.height, x, y);
+            let t = -o.y / d.y;
+            let p = o + d * t;
+            // not too near the square's edges, where coverage decides
+            if t > 0.0 && p.x.abs() < 0.95 && p.z.abs() < 0.95 {
+                out.push((p, fb.pixel(x, y)[0]));
+            }
+        }
+    }
+    out
+}
+
+fn unorm(c: f64) -> f64 {
+    c.clamp(0.0, 1.0) * 255.0
+}
+
+#[test]
+fn point_light_falloff_matches_f64_at_every_distance() {
+    let pos = DVec3::new(0.3, 0.5, -0.2);
+    let (c, l, q) = (0.25, 0.5, 2.0);
+    let light = Light::point(pos.as_vec3(), Vec3::new(c, l, q), Vec3::ONE, Vec3::ZERO, Vec3::ZERO);
+    let samples = floor_samples(&floor_scene(light));
+    assert!(samples.len() > 4000, "{} samples", samples.len());
+    let mut worst: f64 = 0.0;
+    for (p, got) in samples {
+        let to = pos - p;
+        let d = to.length();
+        let want = (to / d).y.max(0.0) / (c as f64 + l as f64 * d + q as f64 * d * d);
+        worst = worst.max((got as f64 - unorm(want)).abs());
+    }
+    // 8-bit rounding (0.5) and the fast normalise and position in f32
+    assert!(worst <= 1.0, "worst error {worst}/255");
+}
+
+#[test]
+fn a_spot_is_full_inside_its_inner_cone_dark_outside_its_outer_and_smooth_between() {
+    let pos = DVec3::new(0.0, 1.0, 0.0);
+    let axis = DVec3::new(0.2, -1.0, 0.1).normalize();
+    let (inner, outer) = (15.0f64, 30.0f64);
+    let light = Light::spot(
+        pos.as_vec3(),
+        axis.as_vec3(),
+        inner as f32,
+        outer as f32,
+        Vec3::X,
+        Vec3::ONE,
+        Vec3::ZERO,
+        Vec3::ZERO,
+    )
+    .unwrap();
+    let (mut inside, mut outside, mut between) = (0, 0, 0);
+    for (p, got) in floor_samples(&floor_scene(light)) {
+        let l = (pos - p).normalize();
+        let cos = (-l).dot(axis);
+        let (ci, co) = (inner.to_radians().cos(), outer.to_radians().cos());
+        let cone = if cos <= co {
+            outside += 1;
+            0.0
+        } else if cos >= ci {
+            inside += 1;
+            1.0
+        } else {
+            between += 1;
+            let t = (cos - co) / (ci - co);
+            t * t * (3.0 - 2.0 * t)
+        };
+        let want = unorm(l.y.max(0.0) * cone);
+        assert!((got as f64 - want).abs() <= 1.0, "at {p}: got {got}, want {want:.2} (cos θ = {cos:.5})");
+    }
+    assert!(inside > 100 && outside > 100 && between > 100, "{inside} {outside} {between}");
+}
+
+#[test]
+fn blinn_phong_specular_matches_f64() {
+    let n = DVec3::new(0.1, 0.9, 0.3).normalize();
+    let v = DVec3::new(-0.4, 0.7, 0.6).normalize();
+    let l = DVec3::new(0.5, 0.6, -0.2).normalize();
+    let sh = 27.0;
+    let m = Material { specular: Vec3::new(0.9, 0.6, 0.3), specular_model: SpecularModel::BlinnPhong, ..matte() };
+    let light = Light::directional(l.as_vec3(), Vec3::ZERO, Vec3::new(1.0, 0.8, 0.5), Vec3::ZERO).unwrap();
+    let m = Material { shininess: sh as f32, diffuse: Vec3::ZERO, ..m };
+    let got = lighting::phong(n.as_vec3(), v.as_vec3(), Vec3::ZERO, Vec3::ZERO, &m, &[light], Terms::ALL);
+    let h = (l + v).normalize();
+    let k = n.dot(h).max(0.0).powf(sh);
+    let want = DVec3::new(0.9, 0.48, 0.15) * k;
+    // the fast normalise and pow are good to ~10⁻⁴ here, far below 1/255
+    assert!((got.as_dvec3() - want).abs().max_element() < 1e-4, "{got} vs {want}");
+    // and it is not the Phong term
+    let phong_term = (2.0 * n * n.dot(l) - l).dot(v).max(0.0).powf(sh);
+    assert!((k - phong_term).abs() > 0.01, "{k} {phong_term}");
+}
+
+#[test]
+fn the_gate_drops_highlights_of_lights_behind_the_surface_only() {
+    // light behind the surface (n·l < 0) with r toward the viewer: the
+    // chapter's formula gives a highlight, the gate removes it
+    let n = Vec3::Z;
+    let l = Vec3::new(0.0, 0.6, -0.8);
+    let r = lighting::reflect(n, l);
+    let light = Light::directional(l, Vec3::ONE, Vec3::ONE, Vec3::ZERO).unwrap();
+    let m = Material { ambient: Vec3::ZERO, specular: Vec3::ONE, shininess: 8.0, ..Material::default() };
+    let open = lighting::phong(n, r, Vec3::ZERO, m.diffuse, &m, &[light], Terms::ALL);
+    assert!(open.x > 0.9, "{open}");
+    let gated = Material { gate_specular: true, ..m };
+    assert_eq!(lighting::phong(n, r, Vec3::ZERO, m.diffuse, &gated, &[light], Terms::ALL), Vec3::ZERO);
+    // a light in front is gated through
+    let front = Light::directional(Vec3::new(0.0, 0.6, 0.8), Vec3::ONE, Vec3::ONE, Vec3::ZERO).unwrap();
+    let r = lighting::reflect(n, front.direction);
+    assert_eq!(
+        lighting::phong(n, r, Vec3::ZERO, m.diffuse, &gated, &[front], Terms::ALL),
+        lighting::phong(n, r, Vec3::ZERO, m.diffuse, &m, &[front], Terms::ALL)
+    );
+}
+
+fn with_shading(s: &Scene, shading: Shading) -> phong::Framebuffer {
+    render(s, &RenderOptions { shading: Some(shading), ..RenderOptions::default() })
+}
+
+#[test]
+fn gouraud_equals_phong_on_a_flat_lit_plane_and_differs_on_a_coarse_sphere() {
+    // diffuse and ambient only: constant over a plane, so per vertex = per pixel
+    let light =
+        Light::directional(Vec3::new(0.3, 1.0, 0.2), Vec3::new(0.9, 0.7, 0.5), Vec3::ZERO, Vec3::splat(0.2)).unwrap();
+    let mut s = floor_scene(light);
+    s.objects[0].material = Material { specular: Vec3::ZERO, ambient: Vec3::splat(0.5), ..Material::default() };
+    s.objects[0].mesh = std::sync::Arc::new(floor(4));
+    let (p, g) = (with_shading(&s, Shading::Phong), with_shading(&s, Shading::Gouraud));
+    let max_diff = p.rgb.iter().zip(&g.rgb).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(max_diff <= 1, "plane: Gouraud and Phong differ by {max_diff}");
+    // a coarse sphere with a highlight: per-vertex lighting misses it
+    let cam = camera(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, 40.0, 0.5, 10.0);
+    let m = Material { shininess: 60.0, specular: Vec3::ONE, ..Material::default() };
+    let s =
+        scene(96, 96, cam, vec![object(phong::demo::uv_sphere(8, 16), m)], vec![white_light(Vec3::new(0.2, 0.3, 1.0))]);
+    let (p, g) = (with_shading(&s, Shading::Phong), with_shading(&s, Shading::Gouraud));
+    let max_diff = p.rgb.iter().zip(&g.rgb).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    assert!(max_diff > 40, "sphere: Gouraud and Phong differ by only {max_diff}");
+}
+
+#[test]
+fn flat_shading_gives_each_triangle_one_colour_under_a_directional_light() {
+    let cam = camera(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, 40.0, 0.5, 10.0);
+    let m = Material { specular: Vec3::ZERO, ..Material::default() };
+    let s = scene(
+        120,
+        120,
+        cam,
+        vec![object(phong::demo::uv_sphere(6, 12), m)],
+        vec![white_light(Vec3::new(0.4, 0.5, 1.0))],
+    );
+    let fb = with_shading(&s, Shading::Flat);
+    // facets: few distinct colours (one per visible triangle, at most 72),
+    // against a smooth gradient with Phong
+    let distinct = |fb: &phong::Framebuffer| {
+        let mut set: Vec<[u8; 3]> = fb.rgb.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        set.sort();
+        set.dedup();
+        set.len()
+    };
+    let (flat, smooth) = (distinct(&fb), distinct(&with_shading(&s, Shading::Phong)));
+    assert!(flat <= 72 + 1, "flat shading shows {flat} colours");
+    assert!(smooth > 3 * flat, "phong shows {smooth} colours, flat {flat}");
+}
+
+#[test]
+fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
+    use phong::pipeline::raster::{project_vertices, setup_projected, Chunk, Draw};
+    use phong::pipeline::vertex::{run, Uniforms};
+    let c = camera(DVec3::new(0.5, 0.8, 3.0), DVec3::ZERO, 40.0, 0.5, 10.0);
+    let (w, h) = (200u32, 150u32);
+    let sphere = phong::demo::uv_sphere(12, 24);
+    let u = Uniforms::new(glam::DMat4::IDENTITY, c.view_matrix(), c.projection_matrix(w as f64 / h as f64), c.eye);
+    let mut clip = Vec::new();
+    run(&u, &sphere, &mut clip);
+    let planes = phong::pipeline::clip::ClipPlanes::new(100.0, 100.0);
+    let mut projected = Vec::new();
+    project_vertices(&clip, &planes, w, h, &mut projected);
+    let kept = |cull: Cull, tri: &[u32; 3]| {
+        let mut out = Chunk::default();
+        setup_projected(tri.map(|i| &projected[i as usize]), Draw { object: 0, cull }, w, h, &mut out);
+        !out.is_empty()
+    };
+    let (mut front, mut back) = (0, 0);
+    for tri in &sphere.triangles {
+        let [a, b, cc] = tri.map(|i| sphere.positions[i as usize].as_dvec3());
+        let normal = (b - a).cross(cc - a);
+        if normal.length() < 1e-9 || !kept(Cull::None, tri) {
+            continue; // no area, or no pixel centre: never drawn
+        }
+        // front facing in f64: the face normal toward the eye
+        let facing = normal.dot(c.eye - a) > 0.0;
+        assert_eq!(kept(Cull::Back, tri), facing, "cull back, triangle {tri:?}");
+        assert_eq!(kept(Cull::Front, tri), !facing, "cull front, triangle {tri:?}");
+        if facing {
+            front += 1
+        } else {
+            back += 1
+        }
+    }
+    assert!(front > 100 && back > 50, "{front} front, {back} back");
+    // and in a render, culling back faces of a closed mesh changes nothing
+    let m = Material::default();
+    let mut s = scene(w, h, c, vec![object(sphere, m)], vec![white_light(Vec3::new(0.2, 1.0, 0.4))]);
+    let all = render(&s, &RenderOptions::default());
+    s.objects[0].options.cull = Cull::Back;
+    assert!(render(&s, &RenderOptions::default()) == all);
+    s.objects[0].options.cull = Cull::Front;
+    assert!(render(&s, &RenderOptions::default()) != all);
+}
+
+#[test]
+fn two_sided_lighting_lights_a_back_face_as_its_front() {
+    // the floor seen from below, the light below too
+    let light = Light::directional(Vec3::new(0.2, -1.0, 0.1), Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap();
+    let cam = camera(DVec3::new(0.0, -3.0, 0.001), DVec3::ZERO, 50.0, 0.5, 10.0);
+    let mut s = scene(64, 64, cam, vec![object(floor(1), matte())], vec![light]);
+    let one_sided = render(&s, &RenderOptions::default());
+    assert!(one_sided.rgb.iter().all(|&c| c == 0), "n faces away: no diffuse");
+    s.objects[0].options.two_sided = true;
+    let two_sided = render(&s, &RenderOptions::default());
+    // the same as the front face lit from above, mirrored
+    let front = render(
+        &scene(
+            64,
+            64,
+            camera(DVec3::new(0.0, 3.0, 0.001), DVec3::ZERO, 50.0, 0.5, 10.0),
+            vec![object(floor(1), matte())],
+            vec![Light::directional(Vec3::new(0.2, 1.0, 0.1), Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap()],
+        ),
+        &RenderOptions::default(),
+    );
+    let centre = |fb: &phong::Framebuffer| fb.pixel(32, 32)[0];
+    assert!(centre(&two_sided) > 200, "{}", centre(&two_sided));
+    assert_eq!(centre(&two_sided), centre(&front));
+}
