@@ -127,6 +127,7 @@ impl ShadingArg {
 enum FilterArg {
     Nearest,
     Bilinear,
+    Trilinear,
 }
 
 fn main() -> ExitCode {
@@ -233,6 +234,7 @@ impl CommonArgs {
         let filter = match self.filter {
             FilterArg::Nearest => Filter::Nearest,
             FilterArg::Bilinear => Filter::Bilinear,
+            FilterArg::Trilinear => Filter::Trilinear,
         };
         RenderOptions { filter, shading: self.shading.map(ShadingArg::get), ..RenderOptions::default() }
     }

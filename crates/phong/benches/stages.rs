@@ -28,7 +28,7 @@ fn scene(stacks: u32) -> Scene {
         options: Default::default(),
     };
     Scene {
-        output: Output { width: W, height: H, background: Vec3::splat(0.1) },
+        output: Output::new(W, H, Vec3::splat(0.1)),
         camera: Camera {
             eye: DVec3::new(0.0, 0.5, 3.0),
             target: DVec3::ZERO,
@@ -98,10 +98,13 @@ fn stages(c: &mut Criterion) {
         shading: Default::default(),
         two_sided: false,
         rays: Default::default(),
+        output: Default::default(),
     }];
     let mut band = vec![0u8; W as usize * TILE * 3];
     let target = TileTarget { ox: ox as usize, oy: oy as usize, width: W as usize, tile_w: TILE, tile_h: TILE };
-    c.bench_function("shade one 64x64 tile (textured)", |b| b.iter(|| shade_tile(&u, &fragments, target, &mut band)));
+    c.bench_function("shade one 64x64 tile (textured)", |b| {
+        b.iter(|| shade_tile(&u, &triangles, &fragments, target, &mut band))
+    });
 }
 
 fn frames(c: &mut Criterion) {

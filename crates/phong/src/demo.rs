@@ -102,7 +102,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         options: Default::default(),
     };
     Scene {
-        output: Output { width, height, background: Vec3::new(0.08, 0.08, 0.1) },
+        output: Output::new(width, height, Vec3::new(0.08, 0.08, 0.1)),
         camera: Camera {
             eye: DVec3::new(0.0, 1.1, 5.2),
             target: DVec3::new(0.0, -0.05, 0.0),

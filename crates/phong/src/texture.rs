@@ -5,6 +5,11 @@
 //! bottom row first. Wrap mode is REPEAT. Bilinear filtering follows GL on
 //! level 0: `u = s·W − 0.5`, the four texels around `u`, weighted by its
 //! fraction.
+//!
+//! Beyond the chapter ([`Texture::sample_lod`]): trilinear filtering over
+//! box-filtered mip levels (built once, on first use), the level chosen from
+//! the level of detail λ = log2 ρ the fragment stage finds per 2×2 quad as
+//! GL does; and texels decoded from sRGB to linear before filtering.
 
 use glam::{Vec2, Vec3};
 
@@ -16,6 +21,9 @@ pub enum Filter {
     /// GL_LINEAR on the base level: the scene format's default.
     #[default]
     Bilinear,
+    /// GL_LINEAR_MIPMAP_LINEAR: bilinear in the two mip levels nearest the
+    /// level of detail, blended (GL_LINEAR when magnified).
+    Trilinear,
 }
 
 /// An RGBA8 image, bottom row first.
@@ -24,6 +32,17 @@ pub struct Texture {
     width: u32,
     height: u32,
     /// Rows from the bottom of the image up, each `width` texels.
+    texels: Vec<[u8; 4]>,
+    /// Mip levels 1, 2, … (each half the one before, down to 1×1), built
+    /// the first time trilinear filtering asks for them.
+    mips: std::sync::OnceLock<Vec<Level>>,
+}
+
+/// One mip level, bottom row first.
+#[derive(Clone, Debug, PartialEq)]
+struct Level {
+    width: usize,
+    height: usize,
     texels: Vec<[u8; 4]>,
 }
 
@@ -39,12 +58,12 @@ impl Texture {
         for row in rgba.chunks_exact(w * 4).rev() {
             texels.extend(row.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]));
         }
-        Some(Texture { width, height, texels })
+        Some(Texture { width, height, texels, mips: Default::default() })
     }
 
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
-        Texture { width: 1, height: 1, texels: vec![[rgb[0], rgb[1], rgb[2], 255]] }
+        Texture { width: 1, height: 1, texels: vec![[rgb[0], rgb[1], rgb[2], 255]], mips: Default::default() }
     }
 
     pub fn width(&self) -> u32 {
@@ -92,8 +111,108 @@ impl Texture {
                 let top = self.texel(x0, y1).lerp(self.texel(x1, y1), a);
                 bottom.lerp(top, b).to_unorm_rgb()
             }
+            // without a level of detail, trilinear is bilinear on level 0
+            Filter::Trilinear => self.sample(uv, Filter::Bilinear),
         }
     }
+
+    /// Builds the mip levels now (they are otherwise built on first use).
+    pub fn prepare_mipmaps(&self) {
+        let _ = self.mips();
+    }
+
+    /// Levels 1, 2, …: each texel the rounded mean of the 2×2 texels above
+    /// it (at an odd edge, the last row or column is used twice).
+    fn mips(&self) -> &[Level] {
+        self.mips.get_or_init(|| {
+            let mut levels: Vec<Level> = Vec::new();
+            let (mut w, mut h) = (self.width as usize, self.height as usize);
+            while w > 1 || h > 1 {
+                let above = levels.last().map_or(&self.texels, |l| &l.texels);
+                let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+                let mut texels = Vec::with_capacity(nw * nh);
+                for y in 0..nh {
+                    for x in 0..nw {
+                        let (x0, y0) = ((2 * x).min(w - 1), (2 * y).min(h - 1));
+                        let (x1, y1) = ((2 * x + 1).min(w - 1), (2 * y + 1).min(h - 1));
+                        let four = [above[y0 * w + x0], above[y0 * w + x1], above[y1 * w + x0], above[y1 * w + x1]];
+                        texels.push(std::array::from_fn(|c| {
+                            ((four.iter().map(|t| t[c] as u32).sum::<u32>() + 2) / 4) as u8
+                        }));
+                    }
+                }
+                levels.push(Level { width: nw, height: nh, texels });
+                (w, h) = (nw, nh);
+            }
+            levels
+        })
+    }
+
+    /// The general sampler, beyond the chapter. `lod` is the level of
+    /// detail λ (log2 of texels per pixel; ignored unless `filter` is
+    /// trilinear, and λ ≤ 0 magnifies: bilinear on level 0); with `srgb`,
+    /// texels are decoded from sRGB to linear light before they are
+    /// filtered. With λ ≤ 0 and no decoding this is [`Texture::sample`].
+    pub fn sample_lod(&self, uv: Vec2, filter: Filter, lod: f32, srgb: bool) -> Vec3 {
+        let base = (self.width as usize, self.height as usize, &self.texels[..]);
+        match filter {
+            Filter::Trilinear if lod > 0.0 => {
+                let mips = self.mips();
+                let level = |i: usize| -> (usize, usize, &[[u8; 4]]) {
+                    match i {
+                        0 => base,
+                        _ => {
+                            let l = &mips[i - 1];
+                            (l.width, l.height, &l.texels[..])
+                        }
+                    }
+                };
+                let d = lod.min(mips.len() as f32);
+                let i = d as usize; // floor: d ≥ 0
+                let f = d - i as f32;
+                let a = sample_level(level(i), uv, true, srgb);
+                if f == 0.0 || i == mips.len() {
+                    return a;
+                }
+                a + (sample_level(level(i + 1), uv, true, srgb) - a) * f
+            }
+            Filter::Nearest => sample_level(base, uv, false, srgb),
+            _ => sample_level(base, uv, true, srgb),
+        }
+    }
+}
+
+/// Nearest or bilinear sampling of one level (w, h, texels) in plain f32,
+/// texels decoded from sRGB first when asked.
+fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: bool, srgb: bool) -> Vec3 {
+    let s = wrap_unit(uv.x);
+    let t = wrap_unit(uv.y);
+    let read = |x: usize, y: usize| {
+        let [r, g, b, _] = texels[y * w + x];
+        let c = Vec3::new(r as f32, g as f32, b as f32) / 255.0;
+        if srgb {
+            use crate::pipeline::output::srgb_decode;
+            Vec3::new(srgb_decode(c.x), srgb_decode(c.y), srgb_decode(c.z))
+        } else {
+            c
+        }
+    };
+    if !bilinear {
+        let x = ((s * w as f32) as usize).min(w - 1);
+        let y = ((t * h as f32) as usize).min(h - 1);
+        return read(x, y);
+    }
+    let u = s * w as f32 - 0.5;
+    let v = t * h as f32 - 0.5;
+    let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
+    let (a, b) = (u - u0, v - v0);
+    let x0 = if u0 < 0.0 { w - 1 } else { (u0 as usize).min(w - 1) };
+    let y0 = if v0 < 0.0 { h - 1 } else { (v0 as usize).min(h - 1) };
+    let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
+    let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
+    let bottom = read(x0, y0).lerp(read(x1, y0), a);
+    let top = read(x0, y1).lerp(read(x1, y1), a);
+    bottom.lerp(top, b)
 }
 
 /// Four channels in 0 ..= 255 as floats: one SSE2 register on x86-64 (part

@@ -284,3 +284,78 @@ fn two_sided_lighting_lights_a_back_face_as_its_front() {
     assert!(centre(&two_sided) > 200, "{}", centre(&two_sided));
     assert_eq!(centre(&two_sided), centre(&front));
 }
+
+/// A floor receding to the horizon under a fine checkerboard, `w` × `h`.
+fn checker_floor(w: u32, h: u32, filter: phong::Filter) -> Scene {
+    let mut m = floor(1);
+    m.texcoords = m.positions.iter().map(|p| glam::Vec2::new(p.x + 1.0, p.z + 1.0) * 8.0).collect();
+    let cam = camera(DVec3::new(0.0, 0.25, 1.0), DVec3::new(0.0, 0.1, -1.0), 60.0, 0.05, 10.0);
+    // lit from straight above with s_d = 1 and nothing else: each pixel shows m_d
+    let mut o = object(m, Material { specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() });
+    o.texture = Some(std::sync::Arc::new(phong::demo::checker(128, 32, [255, 255, 255], [0, 0, 0])));
+    o.options.filter = Some(filter);
+    let light = Light::directional(Vec3::Y, Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap();
+    scene(w, h, cam, vec![o], vec![light])
+}
+
+#[test]
+fn trilinear_is_closer_than_bilinear_to_a_supersampled_reference() {
+    let (w, h) = (160u32, 120u32);
+    const K: u32 = 4; // 4 × 4 = 16 samples a pixel
+    let big = render(&checker_floor(w * K, h * K, phong::Filter::Bilinear), &RenderOptions::default());
+    let reference: Vec<f64> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let mut sum = 0.0;
+            for j in 0..K {
+                for i in 0..K {
+                    sum += big.pixel(x * K + i, y * K + j)[0] as f64;
+                }
+            }
+            sum / (K * K) as f64
+        })
+        .collect();
+    let rms = |filter| {
+        let fb = render(&checker_floor(w, h, filter), &RenderOptions::default());
+        let sq: f64 = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .zip(&reference)
+            .map(|((x, y), r)| (fb.pixel(x, y)[0] as f64 - r).powi(2))
+            .sum();
+        (sq / (w * h) as f64).sqrt()
+    };
+    let (bilinear, trilinear) = (rms(phong::Filter::Bilinear), rms(phong::Filter::Trilinear));
+    eprintln!("rms error against the 16x reference: trilinear {trilinear:.2}, bilinear {bilinear:.2}");
+    assert!(trilinear < 0.7 * bilinear, "rms error: trilinear {trilinear:.2}, bilinear {bilinear:.2}");
+}
+
+#[test]
+fn srgb_output_round_trips_a_flat_texture() {
+    let cam = camera(DVec3::new(0.0, 3.0, 0.001), DVec3::ZERO, 40.0, 0.5, 10.0);
+    let light = Light::directional(Vec3::Y, Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap();
+    for k in (0..=255u8).step_by(5) {
+        let mut m = floor(1);
+        m.texcoords = vec![glam::Vec2::ZERO; m.positions.len()];
+        let mut o = object(m, Material { specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() });
+        o.texture = Some(std::sync::Arc::new(phong::Texture::solid([k, k / 2, 255 - k])));
+        let mut s = scene(16, 16, cam, vec![o], vec![light]);
+        s.output.transform.color = phong::pipeline::output::ColorSpace::Srgb;
+        let fb = render(&s, &RenderOptions::default());
+        let got = fb.pixel(8, 8);
+        let want = [k, k / 2, 255 - k];
+        for c in 0..3 {
+            assert!(got[c].abs_diff(want[c]) <= 1, "texel {want:?} came out {got:?}");
+        }
+        // and in linear light the shading saw the decoded value: at half
+        // the light, the output is not half the texel
+        if k == 200 {
+            s.lights[0].diffuse = Vec3::splat(0.5);
+            let half = render(&s, &RenderOptions::default()).pixel(8, 8)[0];
+            let linear_half =
+                (phong::pipeline::output::srgb_encode(0.5 * phong::pipeline::output::srgb_decode(200.0 / 255.0))
+                    * 255.0)
+                    .round() as u8;
+            assert!(half.abs_diff(linear_half) <= 1 && half > 110, "{half} vs {linear_half}");
+        }
+    }
+}

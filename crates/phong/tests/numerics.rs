@@ -6,7 +6,7 @@
 
 use glam::{Vec2, Vec3};
 use phong::lighting::SpecularModel;
-use phong::pipeline::fragment::{shade_fragment, FragmentUniforms, Shading};
+use phong::pipeline::fragment::{shade_fragment, At, FragmentUniforms, Shading};
 use phong::pipeline::vertex::Varyings;
 use phong::{Filter, Light, Material, Terms};
 use proptest::prelude::*;
@@ -23,6 +23,7 @@ fn uniforms() -> FragmentUniforms<'static> {
         shading: Default::default(),
         two_sided: false,
         rays: Default::default(),
+        output: Default::default(),
     }
 }
 
@@ -33,7 +34,7 @@ fn light(direction: Vec3) -> Light {
 fn shade(material: &Material, lights: &[Light], normal: Vec3, view: Vec3) -> Vec3 {
     let u =
         FragmentUniforms { material, texture: None, filter: Filter::Bilinear, lights, terms: Terms::ALL, ..uniforms() };
-    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO }, Vec3::ZERO, false)
+    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO }, &At::default())
 }
 
 fn material(shininess: f32) -> Material {
@@ -217,7 +218,7 @@ proptest! {
             } else {
                 (normal, view)
             };
-            let c = shade_fragment(&u, &Varyings { normal, view, uv }, p, back);
+            let c = shade_fragment(&u, &Varyings { normal, view, uv }, &At { position: p, back_facing: back, lod: 0.0 });
             prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
         }
     }

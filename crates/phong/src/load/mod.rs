@@ -178,6 +178,11 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
     }
     let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
     limits.check_scene(&scene, path)?;
+    for o in &scene.objects {
+        if let (Some(t), Some(crate::texture::Filter::Trilinear)) = (&o.texture, o.options.filter) {
+            t.prepare_mipmaps(); // once, at load
+        }
+    }
     Ok(scene)
 }
 

@@ -22,7 +22,8 @@
 
 use glam::Vec3;
 
-use super::raster::{TileFragments, BACK_FACING, TILE};
+use super::output::{ColorSpace, OutputTransform};
+use super::raster::{TileFragments, Triangles, BACK_FACING, TILE};
 use super::vertex::Varyings;
 use crate::lanes::{F, LANES, V};
 use crate::lighting::{self, Light, Material, Terms};
@@ -44,6 +45,19 @@ pub struct FragmentUniforms<'a> {
     pub two_sided: bool,
     /// Each pixel's ray, for p.
     pub rays: PixelRays,
+    /// Exposure, tone map, colour space (for all objects alike).
+    pub output: OutputTransform,
+}
+
+/// What a fragment's shading needs besides its varyings, beyond the
+/// chapter: its world position (point and spot lights), whether its
+/// triangle faces away (two-sided lighting) and its texture level of
+/// detail (trilinear filtering).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct At {
+    pub position: Vec3,
+    pub back_facing: bool,
+    pub lod: f32,
 }
 
 /// Where lighting is computed (the chapter's is [`Shading::Phong`]).
@@ -96,22 +110,48 @@ impl PixelRays {
     }
 }
 
+/// GL's level of detail for the fragment at tile index `k`: over its 2×2
+/// quad, the texture coordinates at the quad's pixels (extrapolated on the
+/// fragment's triangle, as GL's helper invocations are) differenced along x
+/// and y, in texels; λ = log2 of the longer of the two.
+fn level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: &Texture) -> f32 {
+    let id = f.triangle[k];
+    let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));
+    let [[l1x, l1y], [l2x, l2y]] = cov.barycentric_steps();
+    let (x, y) = ((k % TILE) as f32, (k / TILE) as f32);
+    let (qx, qy) = ((k % TILE & !1) as f32, (k / TILE & !1) as f32);
+    let (l1, l2) = (f.lambda1[k] + l1x * (qx - x) + l1y * (qy - y), f.lambda2[k] + l2x * (qx - x) + l2y * (qy - y));
+    let uv = |dx: f32, dy: f32| tri.interpolate([l1 + l1x * dx + l1y * dy, l2 + l2x * dx + l2y * dy]).uv;
+    let size = glam::Vec2::new(texture.width() as f32, texture.height() as f32);
+    let o = uv(0.0, 0.0);
+    let ddx = (uv(1.0, 0.0) - o) * size;
+    let ddy = (uv(0.0, 1.0) - o) * size;
+    let rho = ddx.length().max(ddy.length());
+    if rho.is_finite() && rho > 0.0 {
+        rho.log2()
+    } else {
+        0.0
+    }
+}
+
 /// Does any light need the fragment's position?
 fn needs_position(lights: &[Light]) -> bool {
     !lights.iter().all(Light::is_directional)
 }
 
 /// The fragment shader for one fragment, as the chapter writes it: its
-/// colour before clamping. `p` is its world position (used only by point
-/// and spot lights), `back` whether its triangle faces away. [`shade_tile`]
+/// colour before clamping (and before the output transform). [`shade_tile`]
 /// runs the same operations on sixteen fragments at once (a test holds the
 /// two to the same bytes).
 #[inline]
-pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, p: Vec3, back: bool) -> Vec3 {
+pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
+    let srgb = u.output.color == ColorSpace::Srgb;
     let m_d = match u.texture {
+        Some(t) if srgb || u.filter == Filter::Trilinear => t.sample_lod(f.uv, u.filter, at.lod, srgb),
         Some(t) => t.sample(f.uv, u.filter),
         None => u.material.diffuse,
     };
+    let (p, back) = (at.position, at.back_facing);
     if u.shading == Shading::Gouraud {
         // the vertex stage's D and S, interpolated
         return f.normal * m_d + f.view;
@@ -143,25 +183,35 @@ pub struct TileTarget {
 /// framebuffer rows of this row of tiles).
 ///
 /// The lanes run as AVX2 where the CPU has it, checked once per call.
-pub fn shade_tile(uniforms: &[FragmentUniforms], fragments: &TileFragments, target: TileTarget, band: &mut [u8]) {
+/// `triangles` gives trilinear filtering its texture-coordinate
+/// derivatives (the set-up triangles' planes, as GL's derivatives come from
+/// the rasterizer's).
+pub fn shade_tile(
+    uniforms: &[FragmentUniforms],
+    triangles: &Triangles,
+    fragments: &TileFragments,
+    target: TileTarget,
+    band: &mut [u8],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { shade_tile_avx2(uniforms, fragments, target, band) };
+        unsafe { shade_tile_avx2(uniforms, triangles, fragments, target, band) };
         return;
     }
-    shade_tile_lanes::<false>(uniforms, fragments, target, band);
+    shade_tile_lanes::<false>(uniforms, triangles, fragments, target, band);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn shade_tile_avx2(
     uniforms: &[FragmentUniforms],
+    triangles: &Triangles,
     fragments: &TileFragments,
     target: TileTarget,
     band: &mut [u8],
 ) {
-    shade_tile_lanes::<true>(uniforms, fragments, target, band);
+    shade_tile_lanes::<true>(uniforms, triangles, fragments, target, band);
 }
 
 /// `AVX2`: instantiated with `true` only from [`shade_tile_avx2`], on a CPU
@@ -169,6 +219,7 @@ unsafe fn shade_tile_avx2(
 #[inline(always)]
 fn shade_tile_lanes<const AVX2: bool>(
     uniforms: &[FragmentUniforms],
+    triangles: &Triangles,
     fragments: &TileFragments,
     target: TileTarget,
     band: &mut [u8],
@@ -201,30 +252,48 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
                 let u = &uniforms[(object & !BACK_FACING) as usize];
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
-                let colour =
-                    if u.shading == Shading::Phong && !u.two_sided && lighting::lanes_cover(u.material, u.lights) {
-                        shade_lanes::<AVX2, N>(u, varyings, mine)
-                    } else {
-                        // beyond the chapter: the scalar shader, lane by lane
-                        let w: [f32; N] = fragments.w[k..k + N].try_into().expect("16 lanes");
-                        let need_p = needs_position(u.lights);
-                        let mut c = V::<N>::default();
-                        for i in 0..lanes {
-                            if mine & (1 << i) != 0 {
-                                let v = |j: usize| varyings[j].0[i];
-                                let f = Varyings {
-                                    normal: Vec3::new(v(0), v(1), v(2)),
-                                    view: Vec3::new(v(3), v(4), v(5)),
-                                    uv: glam::Vec2::new(v(6), v(7)),
-                                };
-                                let (x, y) = ((target.ox + x0 + i) as f32, (target.oy + y) as f32);
-                                let p = if need_p { u.rays.position(x, y, w[i]) } else { Vec3::ZERO };
-                                let rgb = shade_fragment(u, &f, p, object & BACK_FACING != 0);
-                                (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
-                            }
+                // the chapter's case runs in SIMD lanes; anything beyond it
+                // runs the scalar shader lane by lane
+                let chapter = u.shading == Shading::Phong
+                    && !u.two_sided
+                    && u.filter != Filter::Trilinear
+                    && u.output.color == ColorSpace::Linear
+                    && lighting::lanes_cover(u.material, u.lights);
+                let mut colour = if chapter {
+                    shade_lanes::<AVX2, N>(u, varyings, mine)
+                } else {
+                    let w: [f32; N] = fragments.w[k..k + N].try_into().expect("16 lanes");
+                    let need_p = needs_position(u.lights);
+                    let mut c = V::<N>::default();
+                    for i in 0..lanes {
+                        if mine & (1 << i) != 0 {
+                            let v = |j: usize| varyings[j].0[i];
+                            let f = Varyings {
+                                normal: Vec3::new(v(0), v(1), v(2)),
+                                view: Vec3::new(v(3), v(4), v(5)),
+                                uv: glam::Vec2::new(v(6), v(7)),
+                            };
+                            let (px, py) = ((target.ox + x0 + i) as f32, (target.oy + y) as f32);
+                            let at = At {
+                                position: if need_p { u.rays.position(px, py, w[i]) } else { Vec3::ZERO },
+                                back_facing: object & BACK_FACING != 0,
+                                lod: match (u.filter, u.texture) {
+                                    (Filter::Trilinear, Some(t)) => level_of_detail(triangles, fragments, k + i, t),
+                                    _ => 0.0,
+                                },
+                            };
+                            let rgb = shade_fragment(u, &f, &at);
+                            (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
                         }
-                        c
-                    };
+                    }
+                    c
+                };
+                if !u.output.is_identity() {
+                    for i in 0..N {
+                        let c = u.output.apply(Vec3::new(colour.x.0[i], colour.y.0[i], colour.z.0[i]));
+                        (colour.x.0[i], colour.y.0[i], colour.z.0[i]) = (c.x, c.y, c.z);
+                    }
+                }
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;
@@ -326,6 +395,7 @@ mod tests {
                     shading: Shading::Phong,
                     two_sided: false,
                     rays: PixelRays::default(),
+                    output: OutputTransform::default(),
                 },
                 FragmentUniforms {
                     material: &material,
@@ -336,15 +406,17 @@ mod tests {
                     shading: Shading::Phong,
                     two_sided: false,
                     rays: PixelRays::default(),
+                    output: OutputTransform::default(),
                 },
             ];
             let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
             let target = TileTarget { ox: 0, oy: 0, width: tile_w, tile_w, tile_h };
             let mut band = vec![0u8; tile_w * tile_h * 3];
-            shade_tile(&u, &f, target, &mut band);
+            let none = Triangles::default();
+            shade_tile(&u, &none, &f, target, &mut band);
             // the portable lanes, as a CPU without AVX2 runs them
             let mut portable = vec![0u8; tile_w * tile_h * 3];
-            shade_tile_lanes::<false>(&u, &f, target, &mut portable);
+            shade_tile_lanes::<false>(&u, &none, &f, target, &mut portable);
             assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
             for y in 0..tile_h {
                 for x in 0..tile_w {
@@ -360,7 +432,7 @@ mod tests {
                         view: Vec3::new(v(3), v(4), v(5)),
                         uv: Vec2::new(v(6), v(7)),
                     };
-                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings, Vec3::ZERO, false));
+                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings, &At::default()));
                     assert_eq!(got, want, "({x}, {y}), {filter:?}");
                 }
             }

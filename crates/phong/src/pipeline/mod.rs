@@ -95,7 +95,9 @@ impl Renderer {
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        fb.clear(width, height, to_rgb8(scene.output.background));
+        let t = &scene.output.transform;
+        let background = if t.is_identity() { scene.output.background } else { t.apply(scene.output.background) };
+        fb.clear(width, height, to_rgb8(background));
         self.tiles(scene, options, fb);
     }
 
@@ -183,6 +185,7 @@ impl Renderer {
                 shading: options.shading.unwrap_or(o.options.shading),
                 two_sided: o.options.two_sided,
                 rays,
+                output: scene.output.transform,
             })
             .collect();
         let triangles = &self.triangles;
@@ -200,7 +203,7 @@ impl Renderer {
                 raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =
                     fragment::TileTarget { ox, oy, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
-                fragment::shade_tile(&uniforms, &fragments, target, band);
+                fragment::shade_tile(&uniforms, triangles, &fragments, target, band);
             }
             self.give_back_tile_buffer(fragments);
         });

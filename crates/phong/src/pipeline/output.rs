@@ -5,6 +5,10 @@
 //! depth test:  pass when z < depth[pixel]   (GL_LESS, depth cleared to 1.0)
 //! colour:      round(clamp(c, 0, 1) · 255)  per channel
 //! ```
+//!
+//! Beyond the chapter, an [`OutputTransform`] may come first: c · exposure,
+//! a tone map (Reinhard c / (1 + c), or the ACES filmic curve), and the
+//! sRGB encoding, for scenes shaded in linear light.
 
 use glam::Vec3;
 
@@ -35,6 +39,94 @@ pub fn to_unorm8(c: f32) -> u8 {
 #[inline]
 pub fn to_rgb8(c: Vec3) -> [u8; 3] {
     [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
+}
+
+/// How the output colour is encoded (`[output] color`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColorSpace {
+    /// No conversion anywhere: the chapter's.
+    #[default]
+    Linear,
+    /// Textures decoded from sRGB, shading in linear light, output encoded
+    /// to sRGB.
+    Srgb,
+}
+
+/// `[output] tone_map`: how colours above 1 are brought into range.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ToneMap {
+    /// Clamp, as the chapter does.
+    #[default]
+    None,
+    /// c / (1 + c) per channel.
+    Reinhard,
+    /// The ACES filmic curve (Narkowicz's fit).
+    Aces,
+}
+
+/// What happens to a shaded colour before it is written as 8 bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputTransform {
+    pub exposure: f32,
+    pub tone_map: ToneMap,
+    pub color: ColorSpace,
+}
+
+impl Default for OutputTransform {
+    fn default() -> Self {
+        OutputTransform { exposure: 1.0, tone_map: ToneMap::None, color: ColorSpace::Linear }
+    }
+}
+
+impl OutputTransform {
+    /// The chapter's: nothing before the clamp.
+    pub fn is_identity(&self) -> bool {
+        *self == OutputTransform::default()
+    }
+
+    /// Exposure, tone map and encoding of one linear colour.
+    #[inline]
+    pub fn apply(&self, c: Vec3) -> Vec3 {
+        let c = c * self.exposure;
+        let c = match self.tone_map {
+            ToneMap::None => c,
+            ToneMap::Reinhard => {
+                let c = c.max(Vec3::ZERO);
+                c / (Vec3::ONE + c)
+            }
+            ToneMap::Aces => {
+                let c = c.max(Vec3::ZERO);
+                // the fit rises a little past 1 (to 2.51 / 2.43): clamped
+                ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).min(Vec3::ONE)
+            }
+        };
+        match self.color {
+            ColorSpace::Linear => c,
+            ColorSpace::Srgb => Vec3::new(srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)),
+        }
+    }
+}
+
+/// Linear light to the sRGB transfer curve (IEC 61966-2-1), on [0, 1].
+#[inline]
+pub fn srgb_encode(c: f32) -> f32 {
+    // NaN → 0, as to_unorm8 does
+    let c = if c > 0.0 { c.min(1.0) } else { 0.0 };
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The sRGB transfer curve back to linear light.
+#[inline]
+pub fn srgb_decode(c: f32) -> f32 {
+    if c <= 0.040_45 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// The finished image: 8-bit RGB, row 0 at the top.
@@ -96,6 +188,34 @@ mod tests {
         for k in 0..=255u32 {
             assert_eq!(to_unorm8(k as f32 / 255.0), k as u8);
         }
+    }
+
+    #[test]
+    fn srgb_round_trips_every_8_bit_value() {
+        for k in 0..=255u8 {
+            let c = srgb_decode(k as f32 / 255.0);
+            assert_eq!(to_unorm8(srgb_encode(c)), k);
+        }
+        // the curve's known points
+        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-5);
+        assert!((srgb_decode(0.5) - 0.214_041).abs() < 1e-5);
+    }
+
+    #[test]
+    fn tone_maps_stay_in_range_and_keep_order() {
+        for tone_map in [ToneMap::Reinhard, ToneMap::Aces] {
+            let t = OutputTransform { tone_map, ..OutputTransform::default() };
+            let mut last = -1.0;
+            for k in 0..200 {
+                let c = t.apply(Vec3::splat(k as f32 * 0.25)).x;
+                assert!((0.0..=1.0).contains(&c) && c >= last, "{tone_map:?} at {}: {c}", k as f32 * 0.25);
+                last = c;
+            }
+        }
+        assert_eq!(
+            OutputTransform { tone_map: ToneMap::Reinhard, ..Default::default() }.apply(Vec3::ONE),
+            Vec3::splat(0.5)
+        );
     }
 
     #[test]

@@ -105,6 +105,15 @@ impl Coverage {
         [0, 1, 2].map(|i| self.a[i] as i64 * sx + self.b[i] as i64 * sy + self.c[i])
     }
 
+    /// How λ_1 and λ_2 change from one pixel to the next: [[dλ_1/dx,
+    /// dλ_1/dy], [dλ_2/dx, dλ_2/dy]].
+    pub fn barycentric_steps(&self) -> [[f32; 2]; 2] {
+        let step = |i: usize| {
+            [(self.a[i] as i64 * ONE) as f32 * self.inv_area, (self.b[i] as i64 * ONE) as f32 * self.inv_area]
+        };
+        [step(1), step(2)]
+    }
+
     /// λ_1 and λ_2 from the edge functions (λ_0 = 1 − λ_1 − λ_2).
     #[inline]
     pub fn barycentrics(&self, e: [i64; 3]) -> [f32; 2] {

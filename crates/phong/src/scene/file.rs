@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::lighting::{Light, Material, SpecularModel};
 use crate::limits::{over, Limits};
 use crate::pipeline::fragment::Shading;
+use crate::pipeline::output::{ColorSpace, OutputTransform, ToneMap};
 use crate::pipeline::raster::Cull;
 use crate::texture::Filter;
 
@@ -25,6 +26,10 @@ struct OutputTable {
     width: Option<u32>,
     height: Option<u32>,
     background: Option<[f64; 3]>,
+    // beyond the chapter
+    color: Option<String>,
+    exposure: Option<f64>,
+    tone_map: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -174,10 +179,32 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             Err(bad(key, format!("{v} is out of range: expected 1 ..= {MAX_SIZE}")))
         }
     };
+    let exposure = number(&bad, "[output] exposure", o.exposure.unwrap_or(1.0))?;
+    if !(exposure > 0.0 && exposure <= MAX_MAGNITUDE) {
+        return Err(bad(
+            "[output] exposure",
+            format!("{exposure} is out of range: expected 0 < exposure <= {MAX_MAGNITUDE:e}"),
+        ));
+    }
     let output = Output {
         width: size("[output] width", o.width, 1280)?,
         height: size("[output] height", o.height, 720)?,
         background: colour(&bad, "[output] background", o.background, [0.0; 3])?,
+        transform: OutputTransform {
+            exposure: exposure as f32,
+            tone_map: choice(
+                &bad,
+                "[output] tone_map",
+                o.tone_map.as_deref(),
+                &[("none", ToneMap::None), ("reinhard", ToneMap::Reinhard), ("aces", ToneMap::Aces)],
+            )?,
+            color: choice(
+                &bad,
+                "[output] color",
+                o.color.as_deref(),
+                &[("linear", ColorSpace::Linear), ("srgb", ColorSpace::Srgb)],
+            )?,
+        },
     };
 
     let c = table.camera.unwrap_or_default();
@@ -246,7 +273,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
                     &bad,
                     &key("filter"),
                     Some(f),
-                    &[("nearest", Filter::Nearest), ("bilinear", Filter::Bilinear)],
+                    &[("nearest", Filter::Nearest), ("bilinear", Filter::Bilinear), ("trilinear", Filter::Trilinear)],
                 )?),
             },
         };

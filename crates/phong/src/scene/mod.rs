@@ -11,6 +11,7 @@ use crate::camera;
 use crate::lighting::{Light, Material};
 use crate::mesh::Mesh;
 use crate::pipeline::fragment::Shading;
+use crate::pipeline::output::OutputTransform;
 use crate::pipeline::raster::Cull;
 use crate::texture::{Filter, Texture};
 
@@ -19,8 +20,20 @@ use crate::texture::{Filter, Texture};
 pub struct Output {
     pub width: u32,
     pub height: u32,
-    /// The clear colour: pixels no triangle covers.
+    /// The clear colour: pixels no triangle covers (it goes through the same
+    /// output transform as shaded pixels).
     pub background: Vec3,
+    /// Exposure, tone map and colour space (beyond the chapter; the
+    /// default changes nothing).
+    pub transform: OutputTransform,
+}
+
+impl Output {
+    /// An image of `width` × `height` cleared to `background`, with the
+    /// chapter's (identity) output transform.
+    pub fn new(width: u32, height: u32, background: Vec3) -> Output {
+        Output { width, height, background, transform: OutputTransform::default() }
+    }
 }
 
 /// The `[camera]` table: gluLookAt and gluPerspective's arguments.
@@ -129,7 +142,7 @@ impl Scene {
         let eye = centre + dir * distance;
         let light = (0.5 * right + 0.6 * up + 0.6 * dir).normalize().as_vec3();
         Scene {
-            output: Output { width, height, background: Vec3::splat(0.1) },
+            output: Output::new(width, height, Vec3::splat(0.1)),
             camera: Camera {
                 eye,
                 target: centre,
