@@ -119,7 +119,7 @@ fn level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: 
     let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));
     let [[l1x, l1y], [l2x, l2y]] = cov.barycentric_steps();
     let (x, y) = ((k % TILE) as f32, (k / TILE) as f32);
-    let (qx, qy) = ((k % TILE & !1) as f32, (k / TILE & !1) as f32);
+    let (qx, qy) = (((k % TILE) & !1) as f32, ((k / TILE) & !1) as f32);
     let (l1, l2) = (f.lambda1[k] + l1x * (qx - x) + l1y * (qy - y), f.lambda2[k] + l2x * (qx - x) + l2y * (qy - y));
     let uv = |dx: f32, dy: f32| tri.interpolate([l1 + l1x * dx + l1y * dy, l2 + l2x * dx + l2y * dy]).uv;
     let size = glam::Vec2::new(texture.width() as f32, texture.height() as f32);
