@@ -114,6 +114,20 @@ fn check_root(root: &gltf::json::Root, path: &Path, limits: &Limits) -> Result<(
     for (what, n) in counts {
         over(path, "gltf-items", &format!("{what} in the glTF file"), n as u64, limits.gltf_items)?;
     }
+    // the gltf crate unwraps these when asked for an image's source
+    for (i, image) in root.images.iter().enumerate() {
+        let ok = match (&image.buffer_view, &image.uri) {
+            (Some(_), None) => image.mime_type.is_some(),
+            (None, Some(_)) => true,
+            _ => false,
+        };
+        if !ok {
+            return Err(Error::input(
+                path,
+                format!("malformed glTF: image {i}: expected a uri, or a bufferView with a mimeType"),
+            ));
+        }
+    }
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
             for index in prim.attributes.values().chain(prim.indices.as_ref()) {
