@@ -97,6 +97,9 @@ struct CommonArgs {
     /// Texture filter, where the scene does not choose one
     #[arg(long, value_enum, default_value_t = FilterArg::Bilinear)]
     filter: FilterArg,
+    /// Coverage samples a pixel, 1, 2, 4 or 8 (overrides the scene's `samples`)
+    #[arg(long)]
+    samples: Option<u32>,
     /// Shade every object this way, whatever the scene says (default: the scene's; phong)
     #[arg(long, value_enum)]
     shading: Option<ShadingArg>,
@@ -191,7 +194,8 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Demo { out, common } => {
             let (w, h) = common.size(1280, 720)?;
-            let scene = phong::demo::scene(w, h);
+            let mut scene = phong::demo::scene(w, h);
+            common.apply_samples(&mut scene)?;
             common.limits()?.check_scene(&scene, Path::new("demo"))?;
             let options = common.options();
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
@@ -253,6 +257,16 @@ impl CommonArgs {
         Ok(limits)
     }
 
+    fn apply_samples(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(n) = self.samples {
+            if ![1, 2, 4, 8].contains(&n) {
+                bail!("--samples {n}: expected 1, 2, 4 or 8");
+            }
+            scene.output.samples = n;
+        }
+        Ok(())
+    }
+
     /// The output size: the flags where given, else `w` × `h`.
     fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
         let max = phong::scene::file::MAX_SIZE;
@@ -291,11 +305,14 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
         let (w, h) = common.size(scene.output.width, scene.output.height)?;
         scene.output.width = w;
         scene.output.height = h;
+        common.apply_samples(&mut scene)?;
         checked.check_scene(&scene, input)?;
         Ok(scene)
     } else {
         let (w, h) = common.size(1280, 720)?;
-        Ok(phong::load::mesh_scene_with(input, w, h, &limits)?)
+        let mut scene = phong::load::mesh_scene_with(input, w, h, &limits)?;
+        common.apply_samples(&mut scene)?;
+        Ok(scene)
     }
 }
 

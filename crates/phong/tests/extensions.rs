@@ -228,7 +228,13 @@ fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
     project_vertices(&clip, &planes, w, h, &mut projected);
     let kept = |cull: Cull, tri: &[u32; 3]| {
         let mut out = Chunk::default();
-        setup_projected(tri.map(|i| &projected[i as usize]), Draw { object: 0, cull }, w, h, &mut out);
+        setup_projected(
+            tri.map(|i| &projected[i as usize]),
+            Draw { object: 0, cull, multisample: false },
+            w,
+            h,
+            &mut out,
+        );
         !out.is_empty()
     };
     let (mut front, mut back) = (0, 0);
@@ -356,6 +362,72 @@ fn srgb_output_round_trips_a_flat_texture() {
                     * 255.0)
                     .round() as u8;
             assert!(half.abs_diff(linear_half) <= 1 && half > 110, "{half} vs {linear_half}");
+        }
+    }
+}
+
+/// A flat white fan of thin wedges on black: edges at every angle.
+fn wedges(w: u32, h: u32, samples: u32) -> Scene {
+    let mut m = Mesh::default();
+    m.positions.push(Vec3::ZERO);
+    m.normals.push(Vec3::Z);
+    let n = 24;
+    for i in 0..=2 * n {
+        let a = i as f32 / (2 * n) as f32 * std::f32::consts::TAU;
+        m.positions.push(Vec3::new(a.cos(), a.sin(), 0.0) * 0.95);
+        m.normals.push(Vec3::Z);
+    }
+    for i in 0..n {
+        // every other wedge
+        m.triangles.push([0, 2 * i + 1, 2 * i + 2]);
+    }
+    let cam = camera(DVec3::new(0.0, 0.0, 2.6), DVec3::ZERO, 45.0, 0.5, 10.0);
+    let mut s = scene(w, h, cam, vec![object(m, flat(Vec3::ONE))], vec![white_light(Vec3::Z)]);
+    s.output.samples = samples;
+    s
+}
+
+#[test]
+fn four_samples_halve_the_edge_error_against_a_64x_reference_and_leave_interiors_alone() {
+    let (w, h) = (96u32, 96u32);
+    const K: u32 = 8; // 8 × 8 = 64 samples a pixel
+    let big = render(&wedges(w * K, h * K, 1), &RenderOptions::default());
+    let reference: Vec<f64> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let mut sum = 0.0;
+            for j in 0..K {
+                for k in 0..K {
+                    sum += big.pixel(x * K + k, y * K + j)[0] as f64;
+                }
+            }
+            sum / (K * K) as f64
+        })
+        .collect();
+    let one = render(&wedges(w, h, 1), &RenderOptions::default());
+    let error = |fb: &phong::Framebuffer| {
+        // over the edge pixels: those the reference shows partly covered
+        let (mut sq, mut n) = (0.0, 0);
+        for (i, &r) in reference.iter().enumerate() {
+            if r > 0.0 && r < 255.0 {
+                sq += (fb.pixel(i as u32 % w, i as u32 / w)[0] as f64 - r).powi(2);
+                n += 1;
+            }
+        }
+        (sq / n as f64).sqrt()
+    };
+    let e1 = error(&one);
+    for (samples, factor) in [(2, 0.8), (4, 0.55), (8, 0.45)] {
+        let fb = render(&wedges(w, h, samples), &RenderOptions::default());
+        let e = error(&fb);
+        eprintln!("edge rms error against 64 samples: 1 sample {e1:.1}, {samples} samples {e:.1}");
+        assert!(e < factor * e1, "{samples} samples: edge error {e:.1} vs {e1:.1} with one");
+        // smoother, not blurrier: pixels wholly inside or outside are unchanged
+        for (i, &r) in reference.iter().enumerate() {
+            if r == 0.0 || r == 255.0 {
+                let (x, y) = (i as u32 % w, i as u32 / w);
+                assert_eq!(fb.pixel(x, y), one.pixel(x, y), "pixel ({x}, {y}) away from any edge changed");
+            }
         }
     }
 }

@@ -25,7 +25,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
             ..Default::default()
         });
-        setup_polygon(&poly, Draw { object: 0, cull: Cull::None }, w, h, &mut set_up);
+        setup_polygon(&poly, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
     }
     let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
@@ -300,7 +300,7 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
                 }
             })
             .collect();
-        setup_polygon(&poly, Draw { object: i % 3, cull: Cull::None }, w, h, &mut chunk);
+        setup_polygon(&poly, Draw { object: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
     }
     let triangles = Triangles { chunks: vec![chunk] };
     let mut bins = Bins::default();

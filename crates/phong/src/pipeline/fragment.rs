@@ -115,12 +115,18 @@ impl PixelRays {
 /// fragment's triangle, as GL's helper invocations are) differenced along x
 /// and y, in texels; λ = log2 of the longer of the two.
 fn level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: &Texture) -> f32 {
-    let id = f.triangle[k];
+    let l = [f.lambda1[k], f.lambda2[k]];
+    level_of_detail_at(triangles, f.triangle[k], l, k % TILE, k / TILE, texture)
+}
+
+/// [`level_of_detail`] for triangle `id` at pixel (x, y) (any origin with
+/// even coordinates: only the quad matters), λ_1, λ_2 = `l` there.
+pub fn level_of_detail_at(triangles: &Triangles, id: u32, l: [f32; 2], x: usize, y: usize, texture: &Texture) -> f32 {
     let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));
     let [[l1x, l1y], [l2x, l2y]] = cov.barycentric_steps();
-    let (x, y) = ((k % TILE) as f32, (k / TILE) as f32);
-    let (qx, qy) = (((k % TILE) & !1) as f32, ((k / TILE) & !1) as f32);
-    let (l1, l2) = (f.lambda1[k] + l1x * (qx - x) + l1y * (qy - y), f.lambda2[k] + l2x * (qx - x) + l2y * (qy - y));
+    let (qx, qy) = ((x & !1) as f32, (y & !1) as f32);
+    let (x, y) = (x as f32, y as f32);
+    let (l1, l2) = (l[0] + l1x * (qx - x) + l1y * (qy - y), l[1] + l2x * (qx - x) + l2y * (qy - y));
     let uv = |dx: f32, dy: f32| tri.interpolate([l1 + l1x * dx + l1y * dy, l2 + l2x * dx + l2y * dy]).uv;
     let size = glam::Vec2::new(texture.width() as f32, texture.height() as f32);
     let o = uv(0.0, 0.0);

@@ -22,6 +22,7 @@
 
 pub mod clip;
 pub mod fragment;
+pub mod multisample;
 pub mod output;
 pub mod raster;
 pub mod vertex;
@@ -95,9 +96,7 @@ impl Renderer {
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        let t = &scene.output.transform;
-        let background = if t.is_identity() { scene.output.background } else { t.apply(scene.output.background) };
-        fb.clear(width, height, to_rgb8(background));
+        fb.clear(width, height, to_rgb8(self.background(scene)));
         self.tiles(scene, options, fb);
     }
 
@@ -138,7 +137,7 @@ impl Renderer {
             out.clear();
             let object = &scene.objects[o];
             let mesh = &object.mesh;
-            let draw = Draw { object: o as u32, cull: object.options.cull };
+            let draw = Draw { object: o as u32, cull: object.options.cull, multisample: scene.output.samples > 1 };
             let flat = shading(object) == Shading::Flat;
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
@@ -169,6 +168,16 @@ impl Renderer {
         });
     }
 
+    /// The clear colour after the output transform.
+    fn background(&self, scene: &Scene) -> glam::Vec3 {
+        let t = &scene.output.transform;
+        if t.is_identity() {
+            scene.output.background
+        } else {
+            t.apply(scene.output.background)
+        }
+    }
+
     /// Rasterizes, shades and writes every tile, a row of tiles per task.
     fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
@@ -190,15 +199,30 @@ impl Renderer {
             .collect();
         let triangles = &self.triangles;
         let bins = &self.bins;
+        let samples = scene.output.samples;
+        // what a sample no triangle covers holds, for the resolve
+        let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
             let mut fragments = self.take_tile_buffer();
             let mut scratch = Vec::new();
+            let mut sample_buffers = (samples > 1).then(|| multisample::SampleBuffers::new(samples));
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty, &mut scratch);
                 if ids.is_empty() {
                     continue; // already the clear colour
                 }
                 let (ox, oy) = (tx * TILE, ty * TILE);
+                if let Some(buffers) = sample_buffers.as_mut() {
+                    let target = fragment::TileTarget {
+                        ox,
+                        oy,
+                        width,
+                        tile_w: TILE.min(width - ox),
+                        tile_h: TILE.min(height - oy),
+                    };
+                    multisample::render_tile(&uniforms, triangles, ids, samples, target, background, buffers, band);
+                    continue;
+                }
                 fragments.clear();
                 raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =

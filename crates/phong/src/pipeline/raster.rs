@@ -45,8 +45,8 @@ use crate::lanes::{F, F8, I8, LANES, M8};
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
 pub const SUBPIXEL_BITS: u32 = 8;
-const ONE: i64 = 1 << SUBPIXEL_BITS;
-const HALF: i64 = ONE / 2;
+pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+pub const HALF: i64 = ONE / 2;
 
 /// Edge of a screen tile, in pixels.
 pub const TILE: usize = 64;
@@ -210,6 +210,9 @@ pub struct Draw {
     /// Which object (draw call) it belongs to.
     pub object: u32,
     pub cull: Cull,
+    /// Multisampling: keep triangles that cover a sample anywhere in a
+    /// pixel, not only its centre.
+    pub multisample: bool,
 }
 
 /// Set in a fragment's object id when its triangle faces away from the
@@ -293,10 +296,12 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
     let (lo_x, hi_x) = (v[0].x.min(v[1].x).min(v[2].x), v[0].x.max(v[1].x).max(v[2].x));
     let (lo_y, hi_y) = (v[0].y.min(v[1].y).min(v[2].y), v[0].y.max(v[1].y).max(v[2].y));
-    let x0 = first_px(lo_x).max(0);
-    let x1 = last_px(hi_x).min(width as i64 - 1);
-    let y0 = first_px(lo_y).max(0);
-    let y1 = last_px(hi_y).min(height as i64 - 1);
+    // samples lie within half a pixel of the centre
+    let spread = if draw.multisample { HALF - 1 } else { 0 };
+    let x0 = first_px(lo_x - spread).max(0);
+    let x1 = last_px(hi_x + spread).min(width as i64 - 1);
+    let y0 = first_px(lo_y - spread).max(0);
+    let y1 = last_px(hi_y + spread).min(height as i64 - 1);
     if x0 > x1 || y0 > y1 {
         return None; // no pixel centre inside the bounding box
     }

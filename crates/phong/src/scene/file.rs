@@ -27,6 +27,7 @@ struct OutputTable {
     height: Option<u32>,
     background: Option<[f64; 3]>,
     // beyond the chapter
+    samples: Option<u32>,
     color: Option<String>,
     exposure: Option<f64>,
     tone_map: Option<String>,
@@ -186,7 +187,12 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             format!("{exposure} is out of range: expected 0 < exposure <= {MAX_MAGNITUDE:e}"),
         ));
     }
+    let samples = o.samples.unwrap_or(1);
+    if ![1, 2, 4, 8].contains(&samples) {
+        return Err(bad("[output] samples", format!("{samples} is not a sample count: expected 1, 2, 4 or 8")));
+    }
     let output = Output {
+        samples,
         width: size("[output] width", o.width, 1280)?,
         height: size("[output] height", o.height, 720)?,
         background: colour(&bad, "[output] background", o.background, [0.0; 3])?,

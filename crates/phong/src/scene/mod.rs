@@ -26,13 +26,15 @@ pub struct Output {
     /// Exposure, tone map and colour space (beyond the chapter; the
     /// default changes nothing).
     pub transform: OutputTransform,
+    /// Coverage samples a pixel: 1 (the chapter's), 2, 4 or 8.
+    pub samples: u32,
 }
 
 impl Output {
     /// An image of `width` × `height` cleared to `background`, with the
     /// chapter's (identity) output transform.
     pub fn new(width: u32, height: u32, background: Vec3) -> Output {
-        Output { width, height, background, transform: OutputTransform::default() }
+        Output { width, height, background, transform: OutputTransform::default(), samples: 1 }
     }
 }
 
