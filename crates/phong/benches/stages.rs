@@ -26,6 +26,7 @@ fn scene(stacks: u32) -> Scene {
         material: Material::default(),
         texture: Some(Arc::new(demo::checker(1024, 16, [200, 120, 40], [240, 240, 230]))),
         options: Default::default(),
+        maps: Default::default(),
     };
     Scene {
         output: Output::new(W, H, Vec3::splat(0.1)),
@@ -99,6 +100,9 @@ fn stages(c: &mut Criterion) {
         two_sided: false,
         rays: Default::default(),
         output: Default::default(),
+        specular_map: None,
+        emissive_map: None,
+        normal_map: None,
     }];
     let mut band = vec![0u8; W as usize * TILE * 3];
     let target = TileTarget { ox: ox as usize, oy: oy as usize, width: W as usize, tile_w: TILE, tile_h: TILE };

@@ -431,3 +431,59 @@ fn four_samples_halve_the_edge_error_against_a_64x_reference_and_leave_interiors
         }
     }
 }
+
+#[test]
+fn specular_and_emissive_maps_scale_m_s_and_give_m_e() {
+    use std::sync::Arc;
+    let light = Light::directional(Vec3::new(0.1, 1.0, 0.3), Vec3::splat(0.6), Vec3::ONE, Vec3::splat(0.1)).unwrap();
+    let textured = |material: Material| {
+        let mut s = floor_scene(light);
+        let mut m = floor(2);
+        m.texcoords = m.positions.iter().map(|p| glam::Vec2::new(p.x, p.z)).collect();
+        s.objects[0] = object(m, material);
+        s
+    };
+    let shiny = Material { specular: Vec3::ONE, shininess: 4.0, ..Material::default() };
+    let plain = render(&textured(shiny), &RenderOptions::default());
+    // a white specular map changes nothing; a black one removes the highlight
+    let mut s = textured(shiny);
+    s.objects[0].maps.specular = Some(Arc::new(phong::Texture::solid([255, 255, 255])));
+    assert!(render(&s, &RenderOptions::default()) == plain, "a white specular map changed the image");
+    s.objects[0].maps.specular = Some(Arc::new(phong::Texture::solid([0, 0, 0])));
+    let dull = render(&textured(Material { specular: Vec3::ZERO, ..shiny }), &RenderOptions::default());
+    assert!(render(&s, &RenderOptions::default()) == dull, "a black specular map left a highlight");
+    assert!(plain != dull);
+    // an emissive map on an emissive-only material shows the map
+    let mut s = textured(flat(Vec3::ONE));
+    s.objects[0].maps.emissive = Some(Arc::new(phong::Texture::solid([10, 200, 30])));
+    let fb = render(&s, &RenderOptions::default());
+    assert_eq!(fb.pixel(48, 48), [10, 200, 30]);
+}
+
+#[test]
+fn a_flat_normal_map_changes_nothing_and_a_tilted_one_turns_n_along_the_tangent() {
+    use std::sync::Arc;
+    // the floor from above, u along +x, v along +z; light from +x or −x
+    let scene_lit_from = |x: f32, map: Option<[u8; 3]>| {
+        let light = Light::directional(Vec3::new(x, 1.0, 0.0), Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap();
+        let mut s = floor_scene(light);
+        let mut m = floor(2);
+        m.texcoords = m.positions.iter().map(|p| glam::Vec2::new(p.x, p.z)).collect();
+        s.objects[0] = object(m, Material { specular: Vec3::splat(0.3), ..matte() });
+        s.objects[0].maps.normal = map.map(|c| Arc::new(phong::Texture::solid(c)));
+        s
+    };
+    for x in [1.0, -1.0] {
+        let plain = render(&scene_lit_from(x, None), &RenderOptions::default());
+        let flat_map = render(&scene_lit_from(x, Some([128, 128, 255])), &RenderOptions::default());
+        assert!(flat_map == plain, "a flat normal map changed the image");
+        // tilted toward +u (+x): brighter under a light from +x, darker from −x
+        let tilted = render(&scene_lit_from(x, Some([200, 128, 220])), &RenderOptions::default());
+        let (a, b) = (tilted.pixel(48, 48)[0] as i32, plain.pixel(48, 48)[0] as i32);
+        if x > 0.0 {
+            assert!(a > b + 20, "light from +x: {a} vs {b}");
+        } else {
+            assert!(a < b - 20, "light from −x: {a} vs {b}");
+        }
+    }
+}

@@ -24,6 +24,9 @@ fn uniforms() -> FragmentUniforms<'static> {
         two_sided: false,
         rays: Default::default(),
         output: Default::default(),
+        specular_map: None,
+        emissive_map: None,
+        normal_map: None,
     }
 }
 
@@ -218,7 +221,7 @@ proptest! {
             } else {
                 (normal, view)
             };
-            let c = shade_fragment(&u, &Varyings { normal, view, uv }, &At { position: p, back_facing: back, lod: 0.0 });
+            let c = shade_fragment(&u, &Varyings { normal, view, uv }, &At { position: p, back_facing: back, ..At::default() });
             prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
         }
     }

@@ -22,7 +22,7 @@ use base64::Engine;
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use gltf::mesh::Mode;
 
-use super::{BaseColour, Part};
+use super::{BaseColour, Emissive, Part};
 use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
@@ -346,9 +346,47 @@ fn primitive(
             }
         }
     };
+    // m_e = emissive factor ⊗ emissive texture (read at the same
+    // texture coordinates as the base colour, when it uses the same set)
+    let material = prim.material();
+    let emissive_factor = Vec3::from(material.emissive_factor());
+    let emissive_texture = match material.emissive_texture() {
+        Some(info) if info.tex_coord() == set => {
+            let image = info.texture().source();
+            let key = (image.index(), [1.0f32.to_bits(); 3]);
+            match textures.get(&key) {
+                Some(t) => Some(t.clone()),
+                None => {
+                    let t = Arc::new(image_texture(ctx, &image, Vec3::ONE)?);
+                    textures.insert(key, t.clone());
+                    Some(t)
+                }
+            }
+        }
+        _ => None,
+    };
+    let emissive =
+        (emissive_factor != Vec3::ZERO).then_some(Emissive { factor: emissive_factor, texture: emissive_texture });
+    let normal_map = match material.normal_texture() {
+        Some(info) if info.tex_coord() == set => {
+            let image = info.texture().source();
+            let key = (image.index(), [1.0f32.to_bits(); 3]);
+            match textures.get(&key) {
+                Some(t) => Some(t.clone()),
+                None => {
+                    let t = Arc::new(image_texture(ctx, &image, Vec3::ONE)?);
+                    textures.insert(key, t.clone());
+                    Some(t)
+                }
+            }
+        }
+        _ => None,
+    };
     Ok(Some(Part {
         mesh: Arc::new(Mesh { positions, normals, texcoords, triangles }),
         base_colour: Some(BaseColour { factor, texture }),
+        emissive,
+        normal_map,
     }))
 }
 

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::lighting::Material;
 use crate::limits::{over, Limits};
 use crate::mesh::Mesh;
-use crate::scene::{file, Object, ObjectOptions, Scene};
+use crate::scene::{file, Maps, Object, ObjectOptions, Scene};
 use crate::texture::Texture;
 
 /// One piece of a mesh file with a single material (a glTF primitive; the
@@ -30,6 +30,18 @@ pub struct Part {
     pub mesh: Arc<Mesh>,
     /// glTF's base colour, which gives m_d unless the scene says otherwise.
     pub base_colour: Option<BaseColour>,
+    /// glTF's emissive factor and texture, which give m_e unless the scene
+    /// says otherwise.
+    pub emissive: Option<Emissive>,
+    /// glTF's normal texture, unless the scene gives one.
+    pub normal_map: Option<Arc<Texture>>,
+}
+
+/// A glTF material's emissive colour: factor ⊗ texture.
+#[derive(Clone, Debug)]
+pub struct Emissive {
+    pub factor: Vec3,
+    pub texture: Option<Arc<Texture>>,
 }
 
 /// A glTF material's base colour: factor × texture.
@@ -90,7 +102,7 @@ pub fn mesh_with(path: &Path, limits: &Limits) -> Result<MeshFile> {
 }
 
 fn plain(mesh: Mesh) -> Part {
-    Part { mesh: Arc::new(mesh), base_colour: None }
+    Part { mesh: Arc::new(mesh), base_colour: None, emissive: None, normal_map: None }
 }
 
 /// Loads a texture image (PNG or JPEG) with the default [`Limits`].
@@ -103,37 +115,76 @@ pub fn texture_with(path: &Path, limits: &Limits) -> Result<Texture> {
     image::load(path, limits)
 }
 
-/// The draw calls for one mesh file placed with `material` and `world`.
-/// A `texture` given here replaces any the file carries; `diffuse_given`
-/// keeps the material's m_d over a glTF base colour factor.
-fn objects(
-    file: &MeshFile,
+/// How a scene places a mesh file: what it says about the material and
+/// textures, where, and with which options.
+struct Placement<'a> {
     material: Material,
+    /// The scene set `diffuse` (it replaces a glTF base colour factor).
     diffuse_given: bool,
-    texture: Option<&Arc<Texture>>,
+    /// The scene set `emissive` (it replaces a glTF emissive factor).
+    emissive_given: bool,
+    /// The scene's `diffuse_texture` (it replaces a glTF base colour texture).
+    texture: Option<&'a Arc<Texture>>,
+    maps: Maps,
     world: DMat4,
     options: ObjectOptions,
-) -> Vec<Object> {
+}
+
+impl Placement<'_> {
+    /// A mesh file alone: the chapter's defaults.
+    fn plain() -> Placement<'static> {
+        Placement {
+            material: Material::default(),
+            diffuse_given: false,
+            emissive_given: false,
+            texture: None,
+            maps: Maps::default(),
+            world: DMat4::IDENTITY,
+            options: ObjectOptions::default(),
+        }
+    }
+}
+
+/// The draw calls for one mesh file placed by `at`: the scene's choices
+/// win over what a glTF material says.
+fn objects(file: &MeshFile, at: &Placement) -> Vec<Object> {
     file.parts
         .iter()
         .map(|part| {
-            let mut material = material;
-            let mut tex = texture.cloned();
+            let mut material = at.material;
+            let mut tex = at.texture.cloned();
+            let mut maps = at.maps.clone();
             if let Some(bc) = &part.base_colour {
-                if !diffuse_given {
+                if !at.diffuse_given {
                     material.diffuse = bc.factor;
                 }
                 if tex.is_none() {
                     tex = bc.texture.clone();
                 }
             }
+            if maps.normal.is_none() {
+                maps.normal = part.normal_map.clone();
+            }
+            if let Some(e) = &part.emissive {
+                if !at.emissive_given {
+                    material.emissive = e.factor;
+                }
+                if maps.emissive.is_none() {
+                    maps.emissive = e.texture.clone();
+                }
+            }
+            // texture coordinates are needed to use a texture at all
+            let uv = part.mesh.has_texcoords();
+            if !uv {
+                maps = Maps::default();
+            }
             Object {
-                // texture coordinates are needed to use a texture at all
-                texture: tex.filter(|_| part.mesh.has_texcoords()),
+                texture: tex.filter(|_| uv),
                 mesh: part.mesh.clone(),
-                world,
+                world: at.world,
                 material,
-                options,
+                options: at.options,
+                maps,
             }
         })
         .collect()
@@ -158,29 +209,39 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
         if !meshes.contains_key(&ob.mesh) {
             meshes.insert(ob.mesh.clone(), mesh_with(&ob.mesh, limits).map_err(named_by)?);
         }
-        let tex = match &ob.diffuse_texture {
-            None => None,
-            Some(t) => {
-                if !textures.contains_key(t) {
-                    textures.insert(t.clone(), Arc::new(texture_with(t, limits).map_err(named_by)?));
-                }
-                textures.get(t).cloned()
+        let mut texture = |t: &Option<PathBuf>| -> Result<Option<Arc<Texture>>> {
+            let Some(t) = t else { return Ok(None) };
+            if !textures.contains_key(t) {
+                textures.insert(t.clone(), Arc::new(texture_with(t, limits).map_err(named_by)?));
             }
+            Ok(textures.get(t).cloned())
         };
-        objects_out.extend(objects(
-            &meshes[&ob.mesh],
-            ob.material,
-            ob.diffuse_given,
-            tex.as_ref(),
-            ob.world,
-            ob.options,
-        ));
+        let tex = texture(&ob.diffuse_texture)?;
+        let maps = Maps {
+            specular: texture(&ob.specular_texture)?,
+            emissive: texture(&ob.emissive_texture)?,
+            normal: texture(&ob.normal_texture)?,
+        };
+        let at = Placement {
+            material: ob.material,
+            diffuse_given: ob.diffuse_given,
+            emissive_given: ob.emissive_given,
+            texture: tex.as_ref(),
+            maps,
+            world: ob.world,
+            options: ob.options,
+        };
+        objects_out.extend(objects(&meshes[&ob.mesh], &at));
     }
     let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
     limits.check_scene(&scene, path)?;
     for o in &scene.objects {
-        if let (Some(t), Some(crate::texture::Filter::Trilinear)) = (&o.texture, o.options.filter) {
-            t.prepare_mipmaps(); // once, at load
+        if o.options.filter == Some(crate::texture::Filter::Trilinear) {
+            // once, at load
+            [&o.texture, &o.maps.specular, &o.maps.emissive, &o.maps.normal]
+                .into_iter()
+                .flatten()
+                .for_each(|t| t.prepare_mipmaps());
         }
     }
     Ok(scene)
@@ -195,7 +256,7 @@ pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
 /// on its bounding box, one light from the viewer's upper front right.
 pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits) -> Result<Scene> {
     let file = mesh_with(path, limits)?;
-    let objects = objects(&file, Material::default(), false, None, DMat4::IDENTITY, ObjectOptions::default());
+    let objects = objects(&file, &Placement::plain());
     let scene = Scene::framing(objects, file.up, width, height);
     limits.check_scene(&scene, path)?;
     Ok(scene)

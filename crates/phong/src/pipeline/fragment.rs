@@ -47,6 +47,12 @@ pub struct FragmentUniforms<'a> {
     pub rays: PixelRays,
     /// Exposure, tone map, colour space (for all objects alike).
     pub output: OutputTransform,
+    /// Scales m_s by its grey level.
+    pub specular_map: Option<&'a Texture>,
+    /// Multiplies m_e.
+    pub emissive_map: Option<&'a Texture>,
+    /// Tangent-space normals, (r, g, b) = (x, y, z) with 128 as 0.
+    pub normal_map: Option<&'a Texture>,
 }
 
 /// What a fragment's shading needs besides its varyings, beyond the
@@ -58,6 +64,8 @@ pub struct At {
     pub position: Vec3,
     pub back_facing: bool,
     pub lod: f32,
+    /// The tangent and bitangent for a normal map ([`cotangent_frame`]).
+    pub tangents: Option<[Vec3; 2]>,
 }
 
 /// Where lighting is computed (the chapter's is [`Shading::Phong`]).
@@ -140,6 +148,55 @@ pub fn level_of_detail_at(triangles: &Triangles, id: u32, l: [f32; 2], x: usize,
     }
 }
 
+/// A normal map's texel as a tangent-space vector: (c·255 − 128) / 127 per
+/// channel, so that 128 is exactly 0 and (128, 128, 255) is exactly +z (a
+/// flat map changes nothing).
+#[inline]
+pub fn decode_normal(c: Vec3) -> Vec3 {
+    ((c * 255.0 - Vec3::splat(128.0)) / 127.0).clamp(Vec3::NEG_ONE, Vec3::ONE)
+}
+
+/// The tangent frame a normal map needs, for triangle `id` at pixel (x, y)
+/// (λ = `l` there), without precomputed tangents: from the screen-space
+/// derivatives of the world position and the texture coordinates over the
+/// triangle's plane (Schüler's cotangent frame), with `n` the interpolated
+/// normal. `None` where the texture coordinates do not vary (no frame).
+pub fn cotangent_frame(
+    triangles: &Triangles,
+    rays: &PixelRays,
+    id: u32,
+    l: [f32; 2],
+    (x, y): (f32, f32),
+    n: Vec3,
+) -> Option<[Vec3; 2]> {
+    let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));
+    let [[l1x, l1y], [l2x, l2y]] = cov.barycentric_steps();
+    // position and uv at this pixel and its right and lower neighbours,
+    // extrapolated on the triangle's plane
+    let at = |dx: f32, dy: f32| {
+        let l = [l[0] + l1x * dx + l1y * dy, l[1] + l2x * dx + l2y * dy];
+        let w = 1.0 / tri.at(l)[0];
+        (rays.position(x + dx, y + dy, w), tri.interpolate(l).uv)
+    };
+    let (p0, uv0) = at(0.0, 0.0);
+    let (px, uvx) = at(1.0, 0.0);
+    let (py, uvy) = at(0.0, 1.0);
+    // dFdx and dFdy as GL has them: GL's window y goes up, ours down
+    let (dp1, dp2, duv1, duv2) = (px - p0, p0 - py, uvx - uv0, uv0 - uvy);
+    let n = crate::math::normalize(n);
+    let dp2perp = dp2.cross(n);
+    let dp1perp = n.cross(dp1);
+    let t = dp2perp * duv1.x + dp1perp * duv2.x;
+    let b = dp2perp * duv1.y + dp1perp * duv2.y;
+    let scale = t.length_squared().max(b.length_squared());
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / scale.sqrt();
+    let (t, b) = (t * inv, b * inv);
+    (t.is_finite() && b.is_finite()).then_some([t, b])
+}
+
 /// Does any light need the fragment's position?
 fn needs_position(lights: &[Light]) -> bool {
     !lights.iter().all(Light::is_directional)
@@ -158,16 +215,40 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
         None => u.material.diffuse,
     };
     let (p, back) = (at.position, at.back_facing);
+    let mapped;
+    let material = if u.specular_map.is_none() && u.emissive_map.is_none() {
+        u.material
+    } else {
+        let mut m = *u.material;
+        if let Some(t) = u.specular_map {
+            // a grey level is data, never sRGB-encoded
+            let c = t.sample_lod(f.uv, u.filter, at.lod, false);
+            m.specular *= (c.x + c.y + c.z) / 3.0;
+        }
+        if let Some(t) = u.emissive_map {
+            m.emissive *= t.sample_lod(f.uv, u.filter, at.lod, srgb);
+        }
+        mapped = m;
+        &mapped
+    };
     if u.shading == Shading::Gouraud {
-        // the vertex stage's D and S, interpolated
+        // the vertex stage's D and S, interpolated (maps of m_s and m_e,
+        // per fragment by nature, do not apply)
         return f.normal * m_d + f.view;
     }
     // A zero vector has no direction; GLSL's normalize would give NaN, and
     // zero is the defined answer here (no diffuse, no specular).
     let n = crate::math::normalize(f.normal);
+    let n = match (u.normal_map, at.tangents) {
+        (Some(t), Some([tangent, bitangent])) => {
+            let m = decode_normal(t.sample_lod(f.uv, u.filter, at.lod, false));
+            crate::math::normalize(tangent * m.x + bitangent * m.y + n * m.z)
+        }
+        _ => n,
+    };
     let n = if u.two_sided && back { -n } else { n };
     let v = crate::math::normalize(f.view);
-    lighting::phong(n, v, p, m_d, u.material, u.lights, u.terms)
+    lighting::phong(n, v, p, m_d, material, u.lights, u.terms)
 }
 
 /// Where a tile's pixels are in the framebuffer band being written.
@@ -264,6 +345,9 @@ fn shade_tile_lanes<const AVX2: bool>(
                     && !u.two_sided
                     && u.filter != Filter::Trilinear
                     && u.output.color == ColorSpace::Linear
+                    && u.specular_map.is_none()
+                    && u.emissive_map.is_none()
+                    && u.normal_map.is_none()
                     && lighting::lanes_cover(u.material, u.lights);
                 let mut colour = if chapter {
                     shade_lanes::<AVX2, N>(u, varyings, mine)
@@ -287,6 +371,17 @@ fn shade_tile_lanes<const AVX2: bool>(
                                     (Filter::Trilinear, Some(t)) => level_of_detail(triangles, fragments, k + i, t),
                                     _ => 0.0,
                                 },
+                                tangents: u.normal_map.and_then(|_| {
+                                    let l = [fragments.lambda1[k + i], fragments.lambda2[k + i]];
+                                    cotangent_frame(
+                                        triangles,
+                                        &u.rays,
+                                        fragments.triangle[k + i],
+                                        l,
+                                        (px, py),
+                                        f.normal,
+                                    )
+                                }),
                             };
                             let rgb = shade_fragment(u, &f, &at);
                             (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
@@ -402,6 +497,9 @@ mod tests {
                     two_sided: false,
                     rays: PixelRays::default(),
                     output: OutputTransform::default(),
+                    specular_map: None,
+                    emissive_map: None,
+                    normal_map: None,
                 },
                 FragmentUniforms {
                     material: &material,
@@ -413,6 +511,9 @@ mod tests {
                     two_sided: false,
                     rays: PixelRays::default(),
                     output: OutputTransform::default(),
+                    specular_map: None,
+                    emissive_map: None,
+                    normal_map: None,
                 },
             ];
             let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge

@@ -195,6 +195,9 @@ impl Renderer {
                 two_sided: o.options.two_sided,
                 rays,
                 output: scene.output.transform,
+                specular_map: o.maps.specular.as_deref(),
+                emissive_map: o.maps.emissive.as_deref(),
+                normal_map: o.maps.normal.as_deref(),
             })
             .collect();
         let triangles = &self.triangles;

@@ -143,6 +143,7 @@ fn shade_at_centre(uniforms: &[FragmentUniforms], triangles: &Triangles, id: u32
             (Filter::Trilinear, Some(t)) => fragment::level_of_detail_at(triangles, id, l, x as usize, y as usize, t),
             _ => 0.0,
         },
+        tangents: u.normal_map.and_then(|_| fragment::cotangent_frame(triangles, &u.rays, id, l, (px, py), v.normal)),
     };
     let colour = fragment::shade_fragment(u, &v, &at);
     let colour = if u.output.is_identity() { colour } else { u.output.apply(colour) };

@@ -65,6 +65,9 @@ struct ObjectTable {
     shininess: Option<f64>,
     transform: Option<TransformTable>,
     // beyond the chapter (docs/scene-format.md, "Extensions")
+    specular_texture: Option<PathBuf>,
+    emissive_texture: Option<PathBuf>,
+    normal_texture: Option<PathBuf>,
     shading: Option<String>,
     specular_model: Option<String>,
     gate_specular: Option<bool>,
@@ -111,6 +114,12 @@ pub struct ObjectDesc {
     pub diffuse_given: bool,
     pub world: DMat4,
     pub options: super::ObjectOptions,
+    /// The maps beyond m_d's texture: m_s (grey) and m_e.
+    pub specular_texture: Option<PathBuf>,
+    pub emissive_texture: Option<PathBuf>,
+    pub normal_texture: Option<PathBuf>,
+    /// Whether the file set `emissive` itself (a glTF emissive factor yields to it).
+    pub emissive_given: bool,
 }
 
 /// A scene file read and checked, before its meshes and textures are loaded.
@@ -247,9 +256,20 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
         let defaults = Material::default();
         let material = Material {
             diffuse: colour(&bad, &key("diffuse"), ob.diffuse, defaults.diffuse.to_array().map(f64::from))?,
-            specular: colour(&bad, &key("specular"), ob.specular, defaults.specular.to_array().map(f64::from))?,
+            // with a map, the factor defaults to 1: the map gives the value
+            specular: colour(
+                &bad,
+                &key("specular"),
+                ob.specular,
+                if ob.specular_texture.is_some() { [1.0; 3] } else { defaults.specular.to_array().map(f64::from) },
+            )?,
             ambient: colour(&bad, &key("ambient"), ob.ambient, defaults.ambient.to_array().map(f64::from))?,
-            emissive: colour(&bad, &key("emissive"), ob.emissive, [0.0; 3])?,
+            emissive: colour(
+                &bad,
+                &key("emissive"),
+                ob.emissive,
+                if ob.emissive_texture.is_some() { [1.0; 3] } else { [0.0; 3] },
+            )?,
             shininess: shininess(&bad, &key("shininess"), ob.shininess.unwrap_or(32.0))?,
             specular_model: choice(
                 &bad,
@@ -297,6 +317,10 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             diffuse_given: ob.diffuse.is_some(),
             world,
             options,
+            specular_texture: ob.specular_texture.map(|t| base.join(t)),
+            emissive_texture: ob.emissive_texture.map(|t| base.join(t)),
+            normal_texture: ob.normal_texture.map(|t| base.join(t)),
+            emissive_given: ob.emissive.is_some(),
         });
     }
 

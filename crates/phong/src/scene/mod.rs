@@ -72,12 +72,28 @@ pub struct Object {
     /// `s_tex0`, giving m_d; only used when the mesh has texture coordinates.
     pub texture: Option<Arc<Texture>>,
     pub options: ObjectOptions,
+    /// Texture maps beyond the chapter's one.
+    pub maps: Maps,
+}
+
+/// Texture maps beyond `s_tex0` (m_d), read at the same texture
+/// coordinates.
+#[derive(Clone, Debug, Default)]
+pub struct Maps {
+    /// m_s is multiplied by the map's grey level (the mean of r, g, b).
+    pub specular: Option<Arc<Texture>>,
+    /// m_e is multiplied by the map.
+    pub emissive: Option<Arc<Texture>>,
+    /// Tangent-space normals: (r, g, b) = (x, y, z), 128 being 0; the
+    /// tangent frame comes from the screen-space derivatives of position and
+    /// texture coordinates (no precomputed tangents).
+    pub normal: Option<Arc<Texture>>,
 }
 
 impl Object {
     /// A draw call with the chapter's options.
     pub fn new(mesh: Arc<Mesh>, world: DMat4, material: Material, texture: Option<Arc<Texture>>) -> Object {
-        Object { mesh, world, material, texture, options: ObjectOptions::default() }
+        Object { mesh, world, material, texture, options: ObjectOptions::default(), maps: Maps::default() }
     }
 }
 
