@@ -341,9 +341,11 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 // the chapter's case runs in SIMD lanes; anything beyond it
                 // runs the scalar shader lane by lane
-                let chapter = u.shading == Shading::Phong
+                // (flat shading is the same fragment shader: setup gave
+                // it the face normal)
+                let chapter = u.shading != Shading::Gouraud
                     && !u.two_sided
-                    && u.filter != Filter::Trilinear
+                    && (u.filter != Filter::Trilinear || u.texture.is_none())
                     && u.output.color == ColorSpace::Linear
                     && u.specular_map.is_none()
                     && u.emissive_map.is_none()
