@@ -263,6 +263,27 @@ fn check_accessor(ctx: &Context, accessor: &gltf::Accessor, limit: &str, max: u6
     Ok(())
 }
 
+/// The component types and shapes the glTF specification allows for the
+/// attributes phong reads (the gltf crate's readers assume them, and panic
+/// otherwise).
+fn check_type(ctx: &Context, accessor: &gltf::Accessor, semantic: &gltf::Semantic) -> Result<()> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::Semantic as S;
+    let (ty, dims) = (accessor.data_type(), accessor.dimensions());
+    let (ok, expected) = match semantic {
+        S::Positions | S::Normals => (ty == T::F32 && dims == D::Vec3, "float VEC3"),
+        S::TexCoords(_) => (matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec2, "float, ubyte or ushort VEC2"),
+        _ => return Ok(()), // not read
+    };
+    if !ok {
+        return Err(Error::input(
+            ctx.path,
+            format!("accessor {}: {semantic:?} is {ty:?} {dims:?}: expected {expected}", accessor.index()),
+        ));
+    }
+    Ok(())
+}
+
 fn primitive(
     ctx: &Context,
     mesh_index: usize,
@@ -276,11 +297,19 @@ fn primitive(
         return Ok(None); // points and lines have no surface to light
     }
     let limits = ctx.limits;
-    for (_, accessor) in prim.attributes() {
+    for (semantic, accessor) in prim.attributes() {
         check_accessor(ctx, &accessor, "vertices", limits.vertices)?;
+        check_type(ctx, &accessor, &semantic)?;
     }
     if let Some(indices) = prim.indices() {
         check_accessor(ctx, &indices, "triangles", limits.triangles.saturating_mul(3))?;
+        use gltf::accessor::{DataType as T, Dimensions as D};
+        if !matches!(indices.data_type(), T::U8 | T::U16 | T::U32) || indices.dimensions() != D::Scalar {
+            return Err(Error::input(
+                path,
+                format!("accessor {}: indices must be unsigned integer scalars", indices.index()),
+            ));
+        }
     }
     let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
     let Some(positions) = reader.read_positions() else {
