@@ -89,6 +89,72 @@ fn render_a_mesh_alone() {
 }
 
 #[test]
+fn compare_makes_a_three_panel_sheet_and_the_extension_flags_render() {
+    let d = scene_dir("compare", "");
+    let out = d.join("sheet.png");
+    let r = phong(&["compare", s(&d.join("s.toml")), "-o", s(&out)]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(png_size(&out).0, 3 * 64);
+    let plain = d.join("plain.png");
+    assert!(phong(&["render", s(&d.join("s.toml")), "-o", s(&plain)]).status.success());
+    for flags in [
+        &["--shading", "gouraud"][..],
+        &["--shading", "flat"],
+        &["--samples", "4"],
+        &["--filter", "trilinear", "--samples", "8"],
+    ] {
+        let (o, input) = (d.join("o.png"), d.join("s.toml"));
+        let mut args = vec!["render", s(&input), "-o", s(&o)];
+        args.extend(flags);
+        let r = phong(&args);
+        assert!(r.status.success(), "{flags:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert_eq!(png_size(&o), (64, 48));
+        if flags[0] != "--filter" {
+            assert_ne!(std::fs::read(&o).unwrap(), std::fs::read(&plain).unwrap(), "{flags:?} changed nothing");
+        }
+    }
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&d.join("x.png")), "--samples", "3"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--samples 3: expected 1, 2, 4 or 8"));
+}
+
+#[test]
+fn the_extension_keys_are_read_and_bad_values_named() {
+    let d = scene_dir(
+        "extension-keys",
+        "[[light]]\nkind = \"point\"\nposition = [1, 2, 1]\nquadratic = 0.5\n\
+         [[light]]\nkind = \"spot\"\nposition = [0, 2, 0]\ndirection = [0, -1, 0]\nouter_deg = 40\n",
+    );
+    let scene = std::fs::read_to_string(d.join("s.toml")).unwrap();
+    let with_object_keys = scene.replace(
+        "mesh = \"t.obj\"\n",
+        "mesh = \"t.obj\"\nshading = \"flat\"\nspecular_model = \"blinn-phong\"\ngate_specular = true\n\
+         cull = \"back\"\ntwo_sided = true\nfilter = \"trilinear\"\n",
+    );
+    let with_output_keys = with_object_keys
+        .replace("height = 48\n", "height = 48\nsamples = 4\ncolor = \"srgb\"\nexposure = 2.0\ntone_map = \"aces\"\n");
+    std::fs::write(d.join("x.toml"), &with_output_keys).unwrap();
+    let r = phong(&["render", s(&d.join("x.toml")), "-o", s(&d.join("x.png"))]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for (from, to, says) in [
+        ("tone_map = \"aces\"", "tone_map = \"filmic\"", "[output] tone_map: unknown value \"filmic\""),
+        ("samples = 4", "samples = 3", "[output] samples: 3 is not a sample count"),
+        ("cull = \"back\"", "cull = \"both\"", "cull: unknown value \"both\""),
+        ("outer_deg = 40", "outer_deg = 120", "outer_deg: 120 is out of range"),
+        ("quadratic = 0.5", "quadratic = -1", "quadratic: -1 is out of range"),
+        ("kind = \"point\"\n", "kind = \"point\"\ndirection = [1, 0, 0]\n", "direction: is not used by a point light"),
+    ] {
+        assert!(with_output_keys.contains(from), "{from}");
+        std::fs::write(d.join("bad.toml"), with_output_keys.replace(from, to)).unwrap();
+        let r = phong(&["render", s(&d.join("bad.toml")), "-o", s(&d.join("bad.png"))]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{to}: {err}");
+        assert!(err.contains(says), "{to}: got {err}");
+        assert!(!d.join("bad.png").exists());
+    }
+}
+
+#[test]
 fn terms_makes_a_five_panel_sheet() {
     let d = scene_dir("terms", "");
     let out = d.join("sheet.png");
