@@ -55,6 +55,22 @@ pub struct FragmentUniforms<'a> {
     pub normal_map: Option<&'a Texture>,
 }
 
+impl FragmentUniforms<'_> {
+    /// Whether the SIMD fragment path computes this draw call: the
+    /// chapter's case (flat shading included: setup gave it the face
+    /// normal); everything beyond it runs [`shade_fragment`] lane by lane.
+    pub fn runs_in_lanes(&self) -> bool {
+        self.shading != Shading::Gouraud
+            && !self.two_sided
+            && (self.filter != Filter::Trilinear || self.texture.is_none())
+            && self.output.color == ColorSpace::Linear
+            && self.specular_map.is_none()
+            && self.emissive_map.is_none()
+            && self.normal_map.is_none()
+            && lighting::lanes_cover(self.material, self.lights)
+    }
+}
+
 /// What a fragment's shading needs besides its varyings, beyond the
 /// chapter: its world position (point and spot lights), whether its
 /// triangle faces away (two-sided lighting) and its texture level of
@@ -313,6 +329,9 @@ fn shade_tile_lanes<const AVX2: bool>(
 ) {
     // sixteen pixels of a row (two of the rasterizer's groups) at a time
     const N: usize = 2 * LANES;
+    // the chapter's case runs in SIMD lanes; anything beyond it runs the
+    // scalar shader lane by lane
+    let in_lanes: Vec<bool> = uniforms.iter().map(FragmentUniforms::runs_in_lanes).collect();
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(N) {
             let k = y * TILE + x0;
@@ -339,63 +358,16 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
                 let u = &uniforms[(object & !BACK_FACING) as usize];
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
-                // the chapter's case runs in SIMD lanes; anything beyond it
-                // runs the scalar shader lane by lane
-                // (flat shading is the same fragment shader: setup gave
-                // it the face normal)
-                let chapter = u.shading != Shading::Gouraud
-                    && !u.two_sided
-                    && (u.filter != Filter::Trilinear || u.texture.is_none())
-                    && u.output.color == ColorSpace::Linear
-                    && u.specular_map.is_none()
-                    && u.emissive_map.is_none()
-                    && u.normal_map.is_none()
-                    && lighting::lanes_cover(u.material, u.lights);
+                let index = (object & !BACK_FACING) as usize;
+                let chapter = in_lanes[index];
                 let mut colour = if chapter {
                     shade_lanes::<AVX2, N>(u, varyings, mine)
                 } else {
-                    let w: [f32; N] = fragments.w[k..k + N].try_into().expect("16 lanes");
-                    let need_p = needs_position(u.lights);
-                    let mut c = V::<N>::default();
-                    for i in 0..lanes {
-                        if mine & (1 << i) != 0 {
-                            let v = |j: usize| varyings[j].0[i];
-                            let f = Varyings {
-                                normal: Vec3::new(v(0), v(1), v(2)),
-                                view: Vec3::new(v(3), v(4), v(5)),
-                                uv: glam::Vec2::new(v(6), v(7)),
-                            };
-                            let (px, py) = ((target.ox + x0 + i) as f32, (target.oy + y) as f32);
-                            let at = At {
-                                position: if need_p { u.rays.position(px, py, w[i]) } else { Vec3::ZERO },
-                                back_facing: object & BACK_FACING != 0,
-                                lod: match (u.filter, u.texture) {
-                                    (Filter::Trilinear, Some(t)) => level_of_detail(triangles, fragments, k + i, t),
-                                    _ => 0.0,
-                                },
-                                tangents: u.normal_map.and_then(|_| {
-                                    let l = [fragments.lambda1[k + i], fragments.lambda2[k + i]];
-                                    cotangent_frame(
-                                        triangles,
-                                        &u.rays,
-                                        fragments.triangle[k + i],
-                                        l,
-                                        (px, py),
-                                        f.normal,
-                                    )
-                                }),
-                            };
-                            let rgb = shade_fragment(u, &f, &at);
-                            (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
-                        }
-                    }
-                    c
+                    let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
+                    shade_lanes_scalar(u, &at, varyings, mine)
                 };
                 if !u.output.is_identity() {
-                    for i in 0..N {
-                        let c = u.output.apply(Vec3::new(colour.x.0[i], colour.y.0[i], colour.z.0[i]));
-                        (colour.x.0[i], colour.y.0[i], colour.z.0[i]) = (c.x, c.y, c.z);
-                    }
+                    apply_output(&u.output, &mut colour);
                 }
                 // the output merge: 8-bit RGB, packed per pixel
                 let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
@@ -416,6 +388,68 @@ fn shade_tile_lanes<const AVX2: bool>(
                 }
             }
         }
+    }
+}
+
+/// Where a group of fragments is, for [`shade_lanes_scalar`].
+struct Group<'a> {
+    triangles: &'a Triangles,
+    fragments: &'a TileFragments,
+    /// Tile index of the first fragment.
+    k: usize,
+    /// Image column and row of the first fragment.
+    x: usize,
+    y: usize,
+    /// How many of the 16 lie inside the image.
+    lanes: usize,
+    /// The object id, with the facing bit.
+    object: u32,
+}
+
+/// Beyond the chapter: the scalar fragment shader, lane by lane, for the
+/// lanes in `mine` (kept out of line so the chapter's SIMD loop stays tight).
+#[inline(never)]
+fn shade_lanes_scalar<const N: usize>(u: &FragmentUniforms, g: &Group, varyings: [F<N>; 8], mine: u32) -> V<N> {
+    let f = g.fragments;
+    let w: [f32; N] = f.w[g.k..g.k + N].try_into().expect("16 lanes");
+    let need_p = needs_position(u.lights);
+    let mut c = V::<N>::default();
+    for i in 0..g.lanes {
+        if mine & (1 << i) == 0 {
+            continue;
+        }
+        let v = |j: usize| varyings[j].0[i];
+        let vary = Varyings {
+            normal: Vec3::new(v(0), v(1), v(2)),
+            view: Vec3::new(v(3), v(4), v(5)),
+            uv: glam::Vec2::new(v(6), v(7)),
+        };
+        let (px, py) = ((g.x + i) as f32, g.y as f32);
+        let k = g.k + i;
+        let at = At {
+            position: if need_p { u.rays.position(px, py, w[i]) } else { Vec3::ZERO },
+            back_facing: g.object & BACK_FACING != 0,
+            lod: match (u.filter, u.texture) {
+                (Filter::Trilinear, Some(t)) => level_of_detail(g.triangles, f, k, t),
+                _ => 0.0,
+            },
+            tangents: u.normal_map.and_then(|_| {
+                let l = [f.lambda1[k], f.lambda2[k]];
+                cotangent_frame(g.triangles, &u.rays, f.triangle[k], l, (px, py), vary.normal)
+            }),
+        };
+        let rgb = shade_fragment(u, &vary, &at);
+        (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
+    }
+    c
+}
+
+/// Exposure, tone map and encoding of N colours (out of line, as above).
+#[inline(never)]
+fn apply_output<const N: usize>(t: &OutputTransform, colour: &mut V<N>) {
+    for i in 0..N {
+        let c = t.apply(Vec3::new(colour.x.0[i], colour.y.0[i], colour.z.0[i]));
+        (colour.x.0[i], colour.y.0[i], colour.z.0[i]) = (c.x, c.y, c.z);
     }
 }
 

@@ -203,6 +203,8 @@ impl Renderer {
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
+        // only point and spot lights need the fragments' w
+        let want_w = scene.lights.iter().any(|l| !l.is_directional());
         // what a sample no triangle covers holds, for the resolve
         let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
@@ -227,6 +229,7 @@ impl Renderer {
                     continue;
                 }
                 fragments.clear();
+                fragments.want_w = want_w;
                 raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =
                     fragment::TileTarget { ox, oy, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };

@@ -718,7 +718,9 @@ pub struct TileFragments {
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
     /// Clip-space w (the depth along the view axis): with the pixel's ray
     /// it gives the fragment's world position, for point and spot lights.
+    /// Written only when `want_w` is set.
     pub w: [f32; TILE * TILE],
+    pub want_w: bool,
 }
 
 /// Bytes of one tile's working buffers (one per thread).
@@ -736,6 +738,7 @@ impl TileFragments {
             lambda2: [0.0; TILE * TILE],
             object: [0; TILE * TILE],
             w: [0.0; TILE * TILE],
+            want_w: false,
             varyings: [[0.0; TILE * TILE]; VARYINGS],
         })
     }
@@ -774,7 +777,9 @@ pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
             let tri = triangles.interpolants(f.triangle[k]);
             f.object[k] = tri.object;
             let v = tri.interpolate([f.lambda1[k], f.lambda2[k]]);
-            f.w[k] = 1.0 / tri.at([f.lambda1[k], f.lambda2[k]])[0];
+            if f.want_w {
+                f.w[k] = 1.0 / tri.at([f.lambda1[k], f.lambda2[k]])[0];
+            }
             let values = [v.normal.x, v.normal.y, v.normal.z, v.view.x, v.view.y, v.view.z, v.uv.x, v.uv.y];
             for (array, value) in f.varyings.iter_mut().zip(values) {
                 array[k] = value;
@@ -890,7 +895,9 @@ pub mod avx2 {
                 object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32)), mine);
             }
             let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
-            _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
+            if f.want_w {
+                _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
+            }
             _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
             for j in 0..VARYINGS {
                 _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
