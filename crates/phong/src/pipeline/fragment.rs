@@ -360,32 +360,44 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 let index = (object & !BACK_FACING) as usize;
                 let chapter = in_lanes[index];
-                let mut colour = if chapter {
-                    shade_lanes::<AVX2, N>(u, varyings, mine)
-                } else {
-                    let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
-                    shade_lanes_scalar(u, &at, varyings, mine)
-                };
-                if !u.output.is_identity() {
-                    apply_output(&u.output, &mut colour);
-                }
-                // the output merge: 8-bit RGB, packed per pixel
-                let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
                 let first = (y * target.width + target.ox + x0) * 3;
-                if mine == (1 << N) - 1 {
-                    // all sixteen: one 48-byte write
-                    let mut bytes = [0u8; 3 * N];
-                    for (chunk, px) in bytes.chunks_exact_mut(3).zip(rgb) {
-                        chunk.copy_from_slice(&px.to_le_bytes()[..3]);
-                    }
-                    band[first..first + 3 * N].copy_from_slice(&bytes);
+                let out = &mut band[first..];
+                if chapter && u.output.is_identity() {
+                    // the chapter's own: SIMD lanes straight to 8 bits
+                    write_group(shade_lanes::<AVX2, N>(u, varyings, mine), mine, lanes, out);
                 } else {
-                    for (i, px) in rgb.iter().enumerate().take(lanes) {
-                        if mine & (1 << i) != 0 {
-                            band[first + 3 * i..first + 3 * i + 3].copy_from_slice(&px.to_le_bytes()[..3]);
-                        }
+                    let mut colour = if chapter {
+                        shade_lanes::<AVX2, N>(u, varyings, mine)
+                    } else {
+                        let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
+                        shade_lanes_scalar(u, &at, varyings, mine)
+                    };
+                    if !u.output.is_identity() {
+                        apply_output(&u.output, &mut colour);
                     }
+                    write_group(colour, mine, lanes, out);
                 }
+            }
+        }
+    }
+}
+
+/// The output merge of a group: 8-bit RGB, packed per pixel, for the lanes
+/// in `mine` (of the first `lanes`) into `out`, which starts at the first.
+#[inline(always)]
+fn write_group<const N: usize>(colour: V<N>, mine: u32, lanes: usize, out: &mut [u8]) {
+    let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
+    if mine == (1 << N) - 1 {
+        // all sixteen: one 48-byte write
+        let mut bytes = [0u8; 48];
+        for (chunk, px) in bytes.chunks_exact_mut(3).zip(rgb) {
+            chunk.copy_from_slice(&px.to_le_bytes()[..3]);
+        }
+        out[..3 * N].copy_from_slice(&bytes[..3 * N]);
+    } else {
+        for (i, px) in rgb.iter().enumerate().take(lanes) {
+            if mine & (1 << i) != 0 {
+                out[3 * i..3 * i + 3].copy_from_slice(&px.to_le_bytes()[..3]);
             }
         }
     }
