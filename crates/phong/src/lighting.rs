@@ -404,6 +404,87 @@ pub fn lanes_cover(material: &Material, lights: &[Light]) -> bool {
         && lights.iter().all(Light::is_directional)
 }
 
+/// [`phong`] for N fragments at once, with every kind of light and
+/// specular model (beyond the chapter; [`phong_lanes`] is the chapter's
+/// case): `p` holds the fragments' world positions (used by point and spot
+/// lights only). The same operations in the same order as [`phong`], lane by
+/// lane (a light's direction and factor come from [`Light::toward`] itself).
+#[inline(always)]
+pub fn phong_lanes_at<const N: usize>(
+    n: V<N>,
+    v: V<N>,
+    p: &V<N>,
+    m_d: V<N>,
+    material: &Material,
+    lights: &[Light],
+    terms: Terms,
+) -> V<N> {
+    let chapter = material.specular_model == SpecularModel::Phong && !material.gate_specular;
+    let mut colour = V::splat(Vec3::ZERO);
+    let zero = F::splat(0.0);
+    for light in lights {
+        if chapter && light.is_directional() {
+            // the chapter's own, accumulated as `phong` does
+            let l = V::splat(light.direction);
+            let n_dot_l = n.dot(l);
+            if terms.diffuse {
+                colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
+            }
+            if terms.specular {
+                let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
+                let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
+                colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
+            }
+            if terms.ambient {
+                colour = colour + V::splat(ambient(light.ambient, material.ambient));
+            }
+            continue;
+        }
+        let (l, factor) = if light.is_directional() {
+            (V::splat(light.direction), F::splat(1.0))
+        } else {
+            let (mut l, mut f) = (V::<N>::default(), F::<N>::default());
+            for i in 0..N {
+                let (li, fi) = light.toward(Vec3::new(p.x.0[i], p.y.0[i], p.z.0[i]));
+                (l.x.0[i], l.y.0[i], l.z.0[i], f.0[i]) = (li.x, li.y, li.z, fi);
+            }
+            (l, f)
+        };
+        let n_dot_l = n.dot(l);
+        let mut c = V::splat(Vec3::ZERO);
+        if terms.diffuse {
+            c = c + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
+        }
+        if terms.specular {
+            let base = match material.specular_model {
+                SpecularModel::Phong => (n.scale(F::splat(2.0)).scale(n_dot_l) - l).dot(v),
+                SpecularModel::BlinnPhong => n.dot((l + v).normalize_or_zero()),
+            };
+            let highlight = lanes::pow(base.max(zero), F::splat(material.shininess));
+            let term = V::splat(light.specular).scale(highlight) * V::splat(material.specular);
+            c = if material.gate_specular {
+                // only where n·l > 0
+                let mut lit = crate::lanes::M::<N>::default();
+                for i in 0..N {
+                    lit.0[i] = if n_dot_l.0[i] > 0.0 { u32::MAX } else { 0 };
+                }
+                let added = c + term;
+                V { x: lit.select(added.x, c.x), y: lit.select(added.y, c.y), z: lit.select(added.z, c.z) }
+            } else {
+                c + term
+            };
+        }
+        if terms.ambient {
+            c = c + V::splat(ambient(light.ambient, material.ambient));
+        }
+        colour = colour + c.scale(factor);
+    }
+    if terms.emissive {
+        colour = colour + V::splat(emissive(material.emissive));
+    }
+    colour
+}
+
 /// [`phong`] for N fragments at once (the fragment stage's SIMD path):
 /// the same operations in the same order, lane by lane, so each lane's
 /// result is bit for bit the scalar one.

@@ -56,18 +56,18 @@ pub struct FragmentUniforms<'a> {
 }
 
 impl FragmentUniforms<'_> {
-    /// Whether the SIMD fragment path computes this draw call: the
-    /// chapter's case (flat shading included: setup gave it the face
-    /// normal); everything beyond it runs [`shade_fragment`] lane by lane.
+    /// Whether the SIMD fragment path computes this draw call: Phong or
+    /// flat shading (setup gave flat its face normal), any lights and
+    /// specular models, one- or two-sided, with a bilinear or nearest
+    /// texture in linear colour and no maps. Everything else runs
+    /// [`shade_fragment`] lane by lane.
     pub fn runs_in_lanes(&self) -> bool {
         self.shading != Shading::Gouraud
-            && !self.two_sided
             && (self.filter != Filter::Trilinear || self.texture.is_none())
             && self.output.color == ColorSpace::Linear
             && self.specular_map.is_none()
             && self.emissive_map.is_none()
             && self.normal_map.is_none()
-            && lighting::lanes_cover(self.material, self.lights)
     }
 }
 
@@ -332,6 +332,9 @@ fn shade_tile_lanes<const AVX2: bool>(
     // the chapter's case runs in SIMD lanes; anything beyond it runs the
     // scalar shader lane by lane
     let in_lanes: Vec<bool> = uniforms.iter().map(FragmentUniforms::runs_in_lanes).collect();
+    // and of those, the chapter's very case: directional lights, its specular
+    let chapter_lights: Vec<bool> =
+        uniforms.iter().map(|u| !u.two_sided && lighting::lanes_cover(u.material, u.lights)).collect();
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(N) {
             let k = y * TILE + x0;
@@ -362,12 +365,13 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let chapter = in_lanes[index];
                 let first = (y * target.width + target.ox + x0) * 3;
                 let out = &mut band[first..];
-                if chapter && u.output.is_identity() {
+                if chapter && u.output.is_identity() && chapter_lights[index] {
                     // the chapter's own: SIMD lanes straight to 8 bits
-                    write_group(shade_lanes::<AVX2, N>(u, varyings, mine), mine, lanes, out);
+                    write_group(shade_lanes::<AVX2, N>(u, varyings, mine, None), mine, lanes, out);
                 } else {
                     let mut colour = if chapter {
-                        shade_lanes::<AVX2, N>(u, varyings, mine)
+                        let at = lanes_at(u, fragments, k, target.ox + x0, target.oy + y, object);
+                        shade_lanes::<AVX2, N>(u, varyings, mine, Some(&at))
                     } else {
                         let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
                         shade_lanes_scalar(u, &at, varyings, mine)
@@ -401,6 +405,27 @@ fn write_group<const N: usize>(colour: V<N>, mine: u32, lanes: usize, out: &mut 
             }
         }
     }
+}
+
+/// The world positions (for point and spot lights) and the facing of a
+/// group of 16 fragments.
+#[inline(always)]
+fn lanes_at<const N: usize>(
+    u: &FragmentUniforms,
+    f: &TileFragments,
+    k: usize,
+    x: usize,
+    y: usize,
+    object: u32,
+) -> LanesAt<N> {
+    let mut position = V::<N>::default();
+    if needs_position(u.lights) {
+        for i in 0..N {
+            let p = u.rays.position((x + i) as f32, y as f32, f.w[k + i]);
+            (position.x.0[i], position.y.0[i], position.z.0[i]) = (p.x, p.y, p.z);
+        }
+    }
+    LanesAt { position, back_facing: object & BACK_FACING != 0 }
 }
 
 /// Where a group of fragments is, for [`shade_lanes_scalar`].
@@ -469,7 +494,12 @@ fn apply_output<const N: usize>(t: &OutputTransform, colour: &mut V<N>) {
 /// `v_normal`, `v_view` and `v_texCoord`); `lanes` marks the real ones (the
 /// texture is sampled only for those).
 #[inline(always)]
-fn shade_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, v: [F<N>; 8], lanes: u32) -> V<N> {
+fn shade_lanes<const AVX2: bool, const N: usize>(
+    u: &FragmentUniforms,
+    v: [F<N>; 8],
+    lanes: u32,
+    at: Option<&LanesAt<N>>,
+) -> V<N> {
     let normal = V { x: v[0], y: v[1], z: v[2] };
     let view = V { x: v[3], y: v[4], z: v[5] };
     let m_d = match u.texture {
@@ -498,7 +528,21 @@ fn shade_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, v: [F<N>;
             m
         }
     };
-    lighting::phong_lanes(normal.normalize_or_zero(), view.normalize_or_zero(), m_d, u.material, u.lights, u.terms)
+    let (n, v) = (normal.normalize_or_zero(), view.normalize_or_zero());
+    match at {
+        None => lighting::phong_lanes(n, v, m_d, u.material, u.lights, u.terms),
+        Some(at) => {
+            // beyond the chapter: n flipped on back faces, lights of every kind
+            let n = if u.two_sided && at.back_facing { n.scale(F::splat(-1.0)) } else { n };
+            lighting::phong_lanes_at(n, v, &at.position, m_d, u.material, u.lights, u.terms)
+        }
+    }
+}
+
+/// What [`shade_lanes`] needs beyond the chapter's case.
+struct LanesAt<const N: usize> {
+    position: V<N>,
+    back_facing: bool,
 }
 
 #[cfg(test)]
@@ -511,11 +555,42 @@ mod tests {
     /// one-fragment shader: the same bytes at every pixel.
     #[test]
     fn a_shaded_tile_matches_the_scalar_shader() {
-        let material = Material { shininess: 20.0, emissive: Vec3::new(0.05, 0.0, 0.1), ..Material::default() };
-        let lights = [
+        let chapter = Material { shininess: 20.0, emissive: Vec3::new(0.05, 0.0, 0.1), ..Material::default() };
+        let blinn_gated =
+            Material { specular_model: lighting::SpecularModel::BlinnPhong, gate_specular: true, ..chapter };
+        let directional = [
             Light::directional(Vec3::new(0.3, 1.0, 0.7), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap(),
             Light::directional(Vec3::new(-1.0, 0.1, 0.4), Vec3::splat(0.4), Vec3::splat(0.6), Vec3::ZERO).unwrap(),
         ];
+        // beyond the chapter: a point and a spot light among directional ones
+        let mixed = [
+            directional[0],
+            Light::point(
+                Vec3::new(0.5, 2.0, 1.0),
+                Vec3::new(0.5, 0.2, 0.3),
+                Vec3::ONE,
+                Vec3::splat(0.8),
+                Vec3::splat(0.1),
+            ),
+            Light::spot(
+                Vec3::new(-1.0, 1.5, 2.0),
+                Vec3::new(0.4, -0.5, -0.8),
+                10.0,
+                35.0,
+                Vec3::X,
+                Vec3::new(0.3, 0.6, 1.0),
+                Vec3::ONE,
+                Vec3::ZERO,
+            )
+            .unwrap(),
+            directional[1],
+        ];
+        let rays = PixelRays {
+            eye: Vec3::new(0.2, 0.5, 4.0),
+            origin: Vec3::new(-0.6, 0.4, -1.0),
+            dx: Vec3::X * 0.02,
+            dy: Vec3::Y * -0.02,
+        };
         let texture = crate::demo::checker(64, 4, [200, 30, 90], [20, 220, 140]);
         let mut seed = 7u32;
         let mut rnd = || {
@@ -523,72 +598,74 @@ mod tests {
             (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
         };
         let mut f = TileFragments::new();
+        f.want_w = true;
         for k in 0..TILE * TILE {
-            // some pixels empty, two draw calls, raw interpolated vectors
+            // some pixels empty, two draw calls (some fragments back-facing),
+            // raw interpolated vectors
             f.depth[k] = if k % 7 == 3 { 1.0 } else { 0.5 };
-            f.object[k] = (k % 5 == 0) as u32;
+            f.object[k] = (k % 5 == 0) as u32 | if k % 3 == 0 { BACK_FACING } else { 0 };
             for j in 0..6 {
                 f.varyings[j][k] = rnd();
             }
             f.varyings[6][k] = rnd() * 3.0;
             f.varyings[7][k] = rnd() * 3.0;
+            f.w[k] = 2.0 + rnd();
         }
-        for filter in [Filter::Bilinear, Filter::Nearest] {
-            let u = [
-                FragmentUniforms {
-                    material: &material,
+        let cases: [(&Material, &[Light], bool); 4] = [
+            (&chapter, &directional, false),
+            (&chapter, &mixed, false),
+            (&blinn_gated, &mixed, true),
+            (&blinn_gated, &directional, false),
+        ];
+        for (material, lights, two_sided) in cases {
+            for filter in [Filter::Bilinear, Filter::Nearest] {
+                let base = FragmentUniforms {
+                    material,
                     texture: Some(&texture),
                     filter,
-                    lights: &lights,
+                    lights,
                     terms: Terms::ALL,
                     shading: Shading::Phong,
-                    two_sided: false,
-                    rays: PixelRays::default(),
+                    two_sided,
+                    rays,
                     output: OutputTransform::default(),
                     specular_map: None,
                     emissive_map: None,
                     normal_map: None,
-                },
-                FragmentUniforms {
-                    material: &material,
-                    texture: None,
-                    filter,
-                    lights: &lights,
-                    terms: Terms::ALL,
-                    shading: Shading::Phong,
-                    two_sided: false,
-                    rays: PixelRays::default(),
-                    output: OutputTransform::default(),
-                    specular_map: None,
-                    emissive_map: None,
-                    normal_map: None,
-                },
-            ];
-            let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
-            let target = TileTarget { ox: 0, oy: 0, width: tile_w, tile_w, tile_h };
-            let mut band = vec![0u8; tile_w * tile_h * 3];
-            let none = Triangles::default();
-            shade_tile(&u, &none, &f, target, &mut band);
-            // the portable lanes, as a CPU without AVX2 runs them
-            let mut portable = vec![0u8; tile_w * tile_h * 3];
-            shade_tile_lanes::<false>(&u, &none, &f, target, &mut portable);
-            assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
-            for y in 0..tile_h {
-                for x in 0..tile_w {
-                    let k = y * TILE + x;
-                    let got = &band[(y * tile_w + x) * 3..][..3];
-                    if f.depth[k] >= 1.0 {
-                        assert_eq!(got, [0, 0, 0], "({x}, {y}) has no fragment");
-                        continue;
+                };
+                let u = [base, FragmentUniforms { texture: None, ..base }];
+                let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
+                let target = TileTarget { ox: 0, oy: 0, width: tile_w, tile_w, tile_h };
+                let mut band = vec![0u8; tile_w * tile_h * 3];
+                let none = Triangles::default();
+                shade_tile(&u, &none, &f, target, &mut band);
+                // the portable lanes, as a CPU without AVX2 runs them
+                let mut portable = vec![0u8; tile_w * tile_h * 3];
+                shade_tile_lanes::<false>(&u, &none, &f, target, &mut portable);
+                assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
+                for y in 0..tile_h {
+                    for x in 0..tile_w {
+                        let k = y * TILE + x;
+                        let got = &band[(y * tile_w + x) * 3..][..3];
+                        if f.depth[k] >= 1.0 {
+                            assert_eq!(got, [0, 0, 0], "({x}, {y}) has no fragment");
+                            continue;
+                        }
+                        let v = |j: usize| f.varyings[j][k];
+                        let varyings = Varyings {
+                            normal: Vec3::new(v(0), v(1), v(2)),
+                            view: Vec3::new(v(3), v(4), v(5)),
+                            uv: Vec2::new(v(6), v(7)),
+                        };
+                        let at = At {
+                            position: rays.position(x as f32, y as f32, f.w[k]),
+                            back_facing: f.object[k] & BACK_FACING != 0,
+                            ..At::default()
+                        };
+                        let object = (f.object[k] & !BACK_FACING) as usize;
+                        let want = to_rgb8(shade_fragment(&u[object], &varyings, &at));
+                        assert_eq!(got, want, "({x}, {y}), {filter:?}, {} lights, two-sided {two_sided}", lights.len());
                     }
-                    let v = |j: usize| f.varyings[j][k];
-                    let varyings = Varyings {
-                        normal: Vec3::new(v(0), v(1), v(2)),
-                        view: Vec3::new(v(3), v(4), v(5)),
-                        uv: Vec2::new(v(6), v(7)),
-                    };
-                    let want = to_rgb8(shade_fragment(&u[f.object[k] as usize], &varyings, &At::default()));
-                    assert_eq!(got, want, "({x}, {y}), {filter:?}");
                 }
             }
         }
