@@ -146,3 +146,26 @@ fn an_interrupted_render_leaves_the_old_output_and_no_temporary_file() {
     assert_eq!(left, vec![std::ffi::OsString::from("out.png")], "left behind: {left:?}");
     assert_eq!(std::fs::read(d.join("out.png")).unwrap(), b"the old image");
 }
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_or_a_device_as_a_mesh_is_refused_without_waiting_or_reading_forever() {
+    let d = out_dir("special-files");
+    let fifo = d.join("pipe.obj");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "mkfifo");
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
+    std::fs::write(
+        d.join("z.gltf"),
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":4,"uri":"file:///dev/zero"}]}"#,
+    )
+    .unwrap();
+    for name in ["pipe.obj", "zero.obj", "z.gltf"] {
+        let Some((code, err)) = run_limited(&d, &["render", name, "-o", "out.png"], Duration::from_secs(10)) else {
+            panic!("{name}: still running after 10 s");
+        };
+        assert_eq!(code, Some(1), "{name}: {err}");
+        assert!(err.contains("not a regular file") && err.trim_end().lines().count() == 1, "{name}: {err}");
+    }
+    assert!(!d.join("out.png").exists());
+}

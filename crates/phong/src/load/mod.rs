@@ -64,11 +64,13 @@ pub struct MeshFile {
 /// limit; `what` names it in errors ("mesh", "texture", ...).
 pub fn open(path: &Path, limits: &Limits, what: &str) -> Result<std::fs::File> {
     let cannot = |e: &dyn std::fmt::Display| Error::input(path, format!("cannot read the {what}: {e}"));
-    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
-    let meta = file.metadata().map_err(|e| cannot(&e))?;
+    // checked before opening: opening a FIFO would wait for a writer, and a
+    // device such as /dev/zero never ends
+    let meta = std::fs::metadata(path).map_err(|e| cannot(&e))?;
     if !meta.is_file() {
-        return Err(cannot(&"not a file"));
+        return Err(cannot(&"not a regular file"));
     }
+    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
     over(path, "file-bytes", "bytes in the file", meta.len(), limits.file_bytes)?;
     Ok(file)
 }
