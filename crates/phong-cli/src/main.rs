@@ -97,6 +97,9 @@ struct CommonArgs {
     /// Texture filter, where the scene does not choose one
     #[arg(long, value_enum, default_value_t = FilterArg::Bilinear)]
     filter: FilterArg,
+    /// For a mesh file alone: use a glTF material's emissive and normal maps
+    #[arg(long)]
+    gltf_maps: bool,
     /// Coverage samples a pixel, 1, 2, 4 or 8 (overrides the scene's `samples`)
     #[arg(long)]
     samples: Option<u32>,
@@ -310,7 +313,8 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
         Ok(scene)
     } else {
         let (w, h) = common.size(1280, 720)?;
-        let mut scene = phong::load::mesh_scene_with(input, w, h, &limits)?;
+        let options = phong::scene::ObjectOptions { gltf_maps: common.gltf_maps, ..Default::default() };
+        let mut scene = phong::load::mesh_scene_with(input, w, h, &limits, options)?;
         common.apply_samples(&mut scene)?;
         Ok(scene)
     }

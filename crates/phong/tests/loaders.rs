@@ -262,3 +262,21 @@ fn textures_load_bottom_row_first_and_bad_ones_are_refused() {
     let e = load::texture(&d.join("notes.txt")).unwrap_err().to_string();
     assert!(e.contains("notes.txt: not a PNG or JPEG"), "{e}");
 }
+
+#[test]
+fn gltf_emissive_and_normal_maps_are_used_only_when_asked() {
+    let d = dir("gltf-maps");
+    let (p, t) = bumps();
+    let path = d.join("e.gltf");
+    write_gltf(&path, &p, &t, "[{\"mesh\":0}]");
+    // give the primitive a material with an emissive factor
+    let mut json = std::fs::read_to_string(&path).unwrap().replace("\"indices\":1}", "\"indices\":1,\"material\":0}");
+    assert_eq!(json.pop(), Some('}'));
+    json.push_str(",\"materials\":[{\"emissiveFactor\":[0.5,0.25,0.0]}]}");
+    std::fs::write(&path, &json).unwrap();
+    let plain = load::mesh_scene(&path, 32, 24).unwrap_or_else(|e| panic!("{e}\n{json}"));
+    assert_eq!(plain.objects[0].material.emissive, Vec3::ZERO, "the chapter's: no glTF emissive by default");
+    let options = phong::scene::ObjectOptions { gltf_maps: true, ..Default::default() };
+    let mapped = load::mesh_scene_with(&path, 32, 24, &phong::Limits::default(), options).unwrap();
+    assert_eq!(mapped.objects[0].material.emissive, Vec3::new(0.5, 0.25, 0.0));
+}

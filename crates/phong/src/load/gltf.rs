@@ -362,18 +362,7 @@ fn primitive(
     let factor = Vec3::new(r, g, b);
     let texture = match info {
         None => None,
-        Some(info) => {
-            let image = info.texture().source();
-            let key = (image.index(), [r.to_bits(), g.to_bits(), b.to_bits()]);
-            match textures.get(&key) {
-                Some(t) => Some(t.clone()),
-                None => {
-                    let t = Arc::new(image_texture(ctx, &image, factor)?);
-                    textures.insert(key, t.clone());
-                    Some(t)
-                }
-            }
-        }
+        Some(info) => Some(cached_texture(ctx, textures, &info.texture().source(), factor)?),
     };
     // m_e = emissive factor ⊗ emissive texture (read at the same
     // texture coordinates as the base colour, when it uses the same set)
@@ -381,16 +370,7 @@ fn primitive(
     let emissive_factor = Vec3::from(material.emissive_factor());
     let emissive_texture = match material.emissive_texture() {
         Some(info) if info.tex_coord() == set => {
-            let image = info.texture().source();
-            let key = (image.index(), [1.0f32.to_bits(); 3]);
-            match textures.get(&key) {
-                Some(t) => Some(t.clone()),
-                None => {
-                    let t = Arc::new(image_texture(ctx, &image, Vec3::ONE)?);
-                    textures.insert(key, t.clone());
-                    Some(t)
-                }
-            }
+            Some(cached_texture(ctx, textures, &info.texture().source(), Vec3::ONE)?)
         }
         _ => None,
     };
@@ -398,16 +378,7 @@ fn primitive(
         (emissive_factor != Vec3::ZERO).then_some(Emissive { factor: emissive_factor, texture: emissive_texture });
     let normal_map = match material.normal_texture() {
         Some(info) if info.tex_coord() == set => {
-            let image = info.texture().source();
-            let key = (image.index(), [1.0f32.to_bits(); 3]);
-            match textures.get(&key) {
-                Some(t) => Some(t.clone()),
-                None => {
-                    let t = Arc::new(image_texture(ctx, &image, Vec3::ONE)?);
-                    textures.insert(key, t.clone());
-                    Some(t)
-                }
-            }
+            Some(cached_texture(ctx, textures, &info.texture().source(), Vec3::ONE)?)
         }
         _ => None,
     };
@@ -417,6 +388,23 @@ fn primitive(
         emissive,
         normal_map,
     }))
+}
+
+/// Image `image` with `factor` multiplied in, decoded once per file for each
+/// factor it is used with.
+fn cached_texture(
+    ctx: &Context,
+    textures: &mut HashMap<(usize, [u32; 3]), Arc<Texture>>,
+    image: &gltf::Image,
+    factor: Vec3,
+) -> Result<Arc<Texture>> {
+    let key = (image.index(), factor.to_array().map(f32::to_bits));
+    if let Some(t) = textures.get(&key) {
+        return Ok(t.clone());
+    }
+    let t = Arc::new(image_texture(ctx, image, factor)?);
+    textures.insert(key, t.clone());
+    Ok(t)
 }
 
 /// A glTF image, decoded by the texture loader (with its size checks), the

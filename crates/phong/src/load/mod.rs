@@ -164,10 +164,10 @@ fn objects(file: &MeshFile, at: &Placement) -> Vec<Object> {
                     tex = bc.texture.clone();
                 }
             }
-            if maps.normal.is_none() {
+            if at.options.gltf_maps && maps.normal.is_none() {
                 maps.normal = part.normal_map.clone();
             }
-            if let Some(e) = &part.emissive {
+            if let Some(e) = part.emissive.as_ref().filter(|_| at.options.gltf_maps) {
                 if !at.emissive_given {
                     material.emissive = e.factor;
                 }
@@ -249,16 +249,16 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
     Ok(scene)
 }
 
-/// [`mesh_scene_with`] with the default [`Limits`].
+/// [`mesh_scene_with`] with the default [`Limits`] and the chapter's options.
 pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
-    mesh_scene_with(path, width, height, &Limits::default())
+    mesh_scene_with(path, width, height, &Limits::default(), ObjectOptions::default())
 }
 
 /// A scene around a mesh file alone: the default material, the camera framed
 /// on its bounding box, one light from the viewer's upper front right.
-pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits) -> Result<Scene> {
+pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits, options: ObjectOptions) -> Result<Scene> {
     let file = mesh_with(path, limits)?;
-    let objects = objects(&file, &Placement::plain());
+    let objects = objects(&file, &Placement { options, ..Placement::plain() });
     let scene = Scene::framing(objects, file.up, width, height);
     limits.check_scene(&scene, path)?;
     Ok(scene)

@@ -74,6 +74,7 @@ struct ObjectTable {
     cull: Option<String>,
     two_sided: Option<bool>,
     filter: Option<String>,
+    gltf_maps: Option<bool>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -293,6 +294,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
                 &[("none", Cull::None), ("back", Cull::Back), ("front", Cull::Front)],
             )?,
             two_sided: ob.two_sided.unwrap_or(false),
+            gltf_maps: ob.gltf_maps.unwrap_or(false),
             filter: match ob.filter.as_deref() {
                 None => None,
                 Some(f) => Some(choice(

@@ -109,6 +109,9 @@ pub struct ObjectOptions {
     pub two_sided: bool,
     /// The texture filter; `None` takes the render's (bilinear by default).
     pub filter: Option<Filter>,
+    /// Use a glTF material's emissive and normal maps (off by default, so
+    /// that a glTF file renders as the chapter's model: base colour only).
+    pub gltf_maps: bool,
 }
 
 /// Everything one frame needs.
