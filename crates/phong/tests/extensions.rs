@@ -487,3 +487,40 @@ fn a_flat_normal_map_changes_nothing_and_a_tilted_one_turns_n_along_the_tangent(
         }
     }
 }
+
+#[test]
+fn the_simd_fragment_path_gives_the_scalar_shaders_bytes_for_every_option() {
+    use std::sync::Arc;
+    // A white specular map multiplies m_s by exactly 1 but sends a draw
+    // call down the scalar path: the two renders must agree byte for byte.
+    let point =
+        Light::point(Vec3::new(0.3, 0.8, 0.4), Vec3::new(0.5, 0.5, 1.0), Vec3::ONE, Vec3::ONE, Vec3::splat(0.1));
+    let sun = Light::directional(Vec3::new(-0.4, 1.0, 0.2), Vec3::splat(0.5), Vec3::splat(0.5), Vec3::ZERO).unwrap();
+    for (filter, srgb, model, gate, two_sided) in [
+        (phong::Filter::Trilinear, false, SpecularModel::Phong, false, false),
+        (phong::Filter::Bilinear, true, SpecularModel::BlinnPhong, true, true),
+        (phong::Filter::Trilinear, true, SpecularModel::Phong, false, true),
+        (phong::Filter::Nearest, false, SpecularModel::BlinnPhong, false, false),
+    ] {
+        let mut s = checker_floor(120, 90, filter);
+        s.lights = vec![point, sun];
+        s.objects[0].material = Material {
+            specular: Vec3::splat(0.7),
+            shininess: 12.0,
+            specular_model: model,
+            gate_specular: gate,
+            ..s.objects[0].material
+        };
+        s.objects[0].options.two_sided = two_sided;
+        if srgb {
+            s.output.transform.color = phong::pipeline::output::ColorSpace::Srgb;
+        }
+        let simd = render(&s, &RenderOptions::default());
+        s.objects[0].maps.specular = Some(Arc::new(phong::Texture::solid([255, 255, 255])));
+        let scalar = render(&s, &RenderOptions::default());
+        assert!(
+            simd == scalar,
+            "{filter:?}, srgb {srgb}, {model:?}, gate {gate}, two-sided {two_sided}: the paths differ"
+        );
+    }
+}

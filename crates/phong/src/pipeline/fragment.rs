@@ -58,13 +58,11 @@ pub struct FragmentUniforms<'a> {
 impl FragmentUniforms<'_> {
     /// Whether the SIMD fragment path computes this draw call: Phong or
     /// flat shading (setup gave flat its face normal), any lights and
-    /// specular models, one- or two-sided, with a bilinear or nearest
-    /// texture in linear colour and no maps. Everything else runs
-    /// [`shade_fragment`] lane by lane.
+    /// specular models, one- or two-sided, any texture filter and colour
+    /// space (trilinear and sRGB textures sampled lane by lane), no maps.
+    /// Gouraud shading and maps run [`shade_fragment`] lane by lane.
     pub fn runs_in_lanes(&self) -> bool {
         self.shading != Shading::Gouraud
-            && (self.filter != Filter::Trilinear || self.texture.is_none())
-            && self.output.color == ColorSpace::Linear
             && self.specular_map.is_none()
             && self.emissive_map.is_none()
             && self.normal_map.is_none()
@@ -333,8 +331,14 @@ fn shade_tile_lanes<const AVX2: bool>(
     // scalar shader lane by lane
     let in_lanes: Vec<bool> = uniforms.iter().map(FragmentUniforms::runs_in_lanes).collect();
     // and of those, the chapter's very case: directional lights, its specular
-    let chapter_lights: Vec<bool> =
-        uniforms.iter().map(|u| !u.two_sided && lighting::lanes_cover(u.material, u.lights)).collect();
+    let chapter_lights: Vec<bool> = uniforms
+        .iter()
+        .map(|u| {
+            !u.two_sided
+                && lighting::lanes_cover(u.material, u.lights)
+                && !(u.filter == Filter::Trilinear && u.texture.is_some())
+        })
+        .collect();
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(N) {
             let k = y * TILE + x0;
@@ -370,7 +374,7 @@ fn shade_tile_lanes<const AVX2: bool>(
                     write_group(shade_lanes::<AVX2, N>(u, varyings, mine, None), mine, lanes, out);
                 } else {
                     let mut colour = if chapter {
-                        let at = lanes_at(u, fragments, k, target.ox + x0, target.oy + y, object);
+                        let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, object, mine);
                         shade_lanes::<AVX2, N>(u, varyings, mine, Some(&at))
                     } else {
                         let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
@@ -410,13 +414,16 @@ fn write_group<const N: usize>(colour: V<N>, mine: u32, lanes: usize, out: &mut 
 /// The world positions (for point and spot lights) and the facing of a
 /// group of 16 fragments.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn lanes_at<const N: usize>(
     u: &FragmentUniforms,
+    triangles: &Triangles,
     f: &TileFragments,
     k: usize,
     x: usize,
     y: usize,
     object: u32,
+    mine: u32,
 ) -> LanesAt<N> {
     let mut position = V::<N>::default();
     if needs_position(u.lights) {
@@ -425,7 +432,21 @@ fn lanes_at<const N: usize>(
             (position.x.0[i], position.y.0[i], position.z.0[i]) = (p.x, p.y, p.z);
         }
     }
-    LanesAt { position, back_facing: object & BACK_FACING != 0 }
+    let srgb = u.output.color == ColorSpace::Srgb;
+    let m_d = match u.texture {
+        Some(t) if srgb || u.filter == Filter::Trilinear => {
+            let mut m = V::<N>::default();
+            for i in (0..N).filter(|i| mine & (1 << i) != 0) {
+                let lod = if u.filter == Filter::Trilinear { level_of_detail(triangles, f, k + i, t) } else { 0.0 };
+                let uv = glam::Vec2::new(f.varyings[6][k + i], f.varyings[7][k + i]);
+                let c = t.sample_lod(uv, u.filter, lod, srgb);
+                (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
+            }
+            Some(m)
+        }
+        _ => None,
+    };
+    LanesAt { position, back_facing: object & BACK_FACING != 0, m_d }
 }
 
 /// Where a group of fragments is, for [`shade_lanes_scalar`].
@@ -502,31 +523,10 @@ fn shade_lanes<const AVX2: bool, const N: usize>(
 ) -> V<N> {
     let normal = V { x: v[0], y: v[1], z: v[2] };
     let view = V { x: v[3], y: v[4], z: v[5] };
-    let m_d = match u.texture {
-        None => V::splat(u.material.diffuse),
-        #[cfg(target_arch = "x86_64")]
-        Some(t) if AVX2 && u.filter == Filter::Bilinear => {
-            // eight at a time, the gather's width
-            let mut m = V::<N>::default();
-            for half in (0..N).step_by(LANES) {
-                // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
-                let c = unsafe { crate::texture::avx2::sample_bilinear(t, v[6].part(half), v[7].part(half)) };
-                m.x.0[half..half + LANES].copy_from_slice(&c.x.0);
-                m.y.0[half..half + LANES].copy_from_slice(&c.y.0);
-                m.z.0[half..half + LANES].copy_from_slice(&c.z.0);
-            }
-            m
-        }
-        Some(t) => {
-            let mut m = V::<N>::default();
-            for i in 0..N {
-                if lanes & (1 << i) != 0 {
-                    let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
-                    (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
-                }
-            }
-            m
-        }
+    let m_d = match (u.texture, at.and_then(|a| a.m_d)) {
+        (_, Some(m)) => m,
+        (None, None) => V::splat(u.material.diffuse),
+        (Some(t), None) => sample_lanes::<AVX2, N>(u, t, v, lanes),
     };
     let (n, v) = (normal.normalize_or_zero(), view.normalize_or_zero());
     match at {
@@ -539,10 +539,38 @@ fn shade_lanes<const AVX2: bool, const N: usize>(
     }
 }
 
+/// m_d of N fragments from a bilinear or nearest texture in linear colour
+/// (the AVX2 gather where the CPU has it); `lanes` marks the real ones.
+#[inline(always)]
+fn sample_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, t: &Texture, v: [F<N>; 8], lanes: u32) -> V<N> {
+    let mut m = V::<N>::default();
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 && u.filter == Filter::Bilinear {
+        // eight at a time, the gather's width
+        for half in (0..N).step_by(LANES) {
+            // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
+            let c = unsafe { crate::texture::avx2::sample_bilinear(t, v[6].part(half), v[7].part(half)) };
+            m.x.0[half..half + LANES].copy_from_slice(&c.x.0);
+            m.y.0[half..half + LANES].copy_from_slice(&c.y.0);
+            m.z.0[half..half + LANES].copy_from_slice(&c.z.0);
+        }
+        return m;
+    }
+    for i in 0..N {
+        if lanes & (1 << i) != 0 {
+            let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
+            (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
+        }
+    }
+    m
+}
+
 /// What [`shade_lanes`] needs beyond the chapter's case.
 struct LanesAt<const N: usize> {
     position: V<N>,
     back_facing: bool,
+    /// m_d already sampled lane by lane (trilinear or sRGB textures).
+    m_d: Option<V<N>>,
 }
 
 #[cfg(test)]
