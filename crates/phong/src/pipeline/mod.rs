@@ -225,7 +225,9 @@ impl Renderer {
                         tile_w: TILE.min(width - ox),
                         tile_h: TILE.min(height - oy),
                     };
-                    multisample::render_tile(&uniforms, triangles, ids, samples, target, background, buffers, band);
+                    multisample::render_tile(
+                        &uniforms, triangles, ids, samples, target, background, want_w, buffers, band,
+                    );
                     continue;
                 }
                 fragments.clear();

@@ -12,15 +12,18 @@
 //! drivers. As in GL without `centroid`, a triangle's varyings are taken at
 //! the pixel centre even when only an off-centre sample is covered.
 //!
-//! This path is written for clarity, not speed: edge functions in i64 per
-//! sample, one triangle at a time (the single-sample path in
-//! [`super::raster`] is the fast one).
+//! Coverage is tested plainly, edge functions in i64 per sample, one
+//! triangle at a time. Shading goes through the fragment stage's SIMD path:
+//! each pixel's main triangle (the one with the most samples) is shaded for
+//! the whole tile at once, as without multisampling, and only edge pixels
+//! shade their other triangles one by one. The resolve averages the 8-bit
+//! sample values, as a GL multisample resolve does.
 
 use glam::Vec3;
 
 use super::fragment::{self, At, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8};
-use super::raster::{Triangles, BACK_FACING, HALF, ONE, TILE};
+use super::raster::{interpolate, TileFragments, Triangles, BACK_FACING, ONE, TILE};
 use super::vertex::Varyings;
 use crate::texture::Filter;
 
@@ -34,16 +37,28 @@ pub fn sample_offsets(samples: u32) -> &'static [(i64, i64)] {
     }
 }
 
-/// The per-sample depth and winning triangle of one tile.
+/// The per-sample depth and winning triangle of one tile, and the
+/// fragments its pixels' main triangles give.
 pub struct SampleBuffers {
     depth: Vec<f32>,
     triangle: Vec<u32>,
+    fragments: Box<TileFragments>,
+    /// Pixels covered by more than their main triangle: tile index, and
+    /// (triangle, samples won) with the count of the rest.
+    edges: Vec<Edge>,
+}
+
+struct Edge {
+    k: usize,
+    won: [(u32, u32); 8],
+    distinct: usize,
+    empty: u32,
 }
 
 impl SampleBuffers {
     pub fn new(samples: u32) -> SampleBuffers {
         let n = samples as usize * TILE * TILE;
-        SampleBuffers { depth: vec![1.0; n], triangle: vec![0; n] }
+        SampleBuffers { depth: vec![1.0; n], triangle: vec![0; n], fragments: TileFragments::new(), edges: Vec::new() }
     }
 }
 
@@ -56,6 +71,7 @@ pub fn render_tile(
     samples: u32,
     target: TileTarget,
     background: Vec3,
+    want_w: bool,
     buffers: &mut SampleBuffers,
     band: &mut [u8],
 ) {
@@ -70,38 +86,59 @@ pub fn render_tile(
         let x1 = (c.bbox[2] as i64).min(ox + target.tile_w as i64 - 1);
         let y0 = (c.bbox[1] as i64).max(oy);
         let y1 = (c.bbox[3] as i64).min(oy + target.tile_h as i64 - 1);
+        if x0 > x1 || y0 > y1 {
+            continue;
+        }
+        // E_i at a sample = E_i at the pixel centre + a_i dx + b_i dy; from
+        // one pixel to the next, E_i grows by a_i (in x) or b_i (in y) · ONE
+        let (a, b) = (c.a.map(|a| a as i64), c.b.map(|b| b as i64));
+        let mut shift = [[0i64; 3]; 8];
+        for (s, &(dx, dy)) in offsets.iter().enumerate() {
+            shift[s] = [0, 1, 2].map(|i| a[i] * dx * (ONE / 16) + b[i] * dy * (ONE / 16));
+        }
+        let mut row = c.edges_at(x0 as i32, y0 as i32);
         for y in y0..=y1 {
+            let mut e = row;
             for x in x0..=x1 {
                 let k = ((y - oy) as usize * TILE + (x - ox) as usize) * s_count;
-                for (s, &(dx, dy)) in offsets.iter().enumerate() {
-                    let (sx, sy) = (x * ONE + HALF + dx * (ONE / 16), y * ONE + HALF + dy * (ONE / 16));
-                    let e = [0, 1, 2].map(|i| c.a[i] as i64 * sx + c.b[i] as i64 * sy + c.c[i]);
-                    if e.iter().any(|&e| e < 0) {
+                for (s, d) in shift[..s_count].iter().enumerate() {
+                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                    if es[0] < 0 || es[1] < 0 || es[2] < 0 {
                         continue;
                     }
-                    let (l1, l2) = (e[1] as f32 * c.inv_area, e[2] as f32 * c.inv_area);
+                    let (l1, l2) = (es[1] as f32 * c.inv_area, es[2] as f32 * c.inv_area);
                     let z = c.z[0] + l1 * c.z[1] + l2 * c.z[2];
                     if depth_test(z, buffers.depth[k + s]) {
                         buffers.depth[k + s] = z;
                         buffers.triangle[k + s] = id;
                     }
                 }
+                for i in 0..3 {
+                    e[i] += a[i] * ONE;
+                }
+            }
+            for i in 0..3 {
+                row[i] += b[i] * ONE;
             }
         }
     }
-    // shade each (pixel, triangle) once and average
+    // each pixel's main triangle, at its centre, as one tile of fragments
+    let f = &mut buffers.fragments;
+    f.clear();
+    f.want_w = want_w;
+    buffers.edges.clear();
     for ty in 0..target.tile_h {
         for tx in 0..target.tile_w {
-            let k = (ty * TILE + tx) * s_count;
+            let k = ty * TILE + tx;
             let mut won: [(u32, u32); 8] = [(0, 0); 8];
             let mut distinct = 0;
             let mut empty = 0;
             for s in 0..s_count {
-                if buffers.depth[k + s] >= 1.0 {
+                if buffers.depth[k * s_count + s] >= 1.0 {
                     empty += 1;
                     continue;
                 }
-                let id = buffers.triangle[k + s];
+                let id = buffers.triangle[k * s_count + s];
                 match won[..distinct].iter_mut().find(|(t, _)| *t == id) {
                     Some((_, n)) => *n += 1,
                     None => {
@@ -113,14 +150,37 @@ pub fn render_tile(
             if distinct == 0 {
                 continue; // the clear colour is already there
             }
-            let (x, y) = ((target.ox + tx) as i64, (target.oy + ty) as i64);
-            let mut sum = background * empty as f32;
-            for &(id, n) in &won[..distinct] {
-                sum += shade_at_centre(uniforms, triangles, id, x, y) * n as f32;
+            // the one with the most samples (of equal counts, the first found)
+            let main = (1..distinct).fold(0, |m, i| if won[i].1 > won[m].1 { i } else { m });
+            won.swap(0, main);
+            let id = won[0].0;
+            let c = triangles.coverage(id);
+            let l = c.barycentrics(c.edges_at((target.ox + tx) as i32, (target.oy + ty) as i32));
+            (f.depth[k], f.triangle[k], f.lambda1[k], f.lambda2[k]) = (0.0, id, l[0], l[1]);
+            if distinct > 1 || empty > 0 {
+                buffers.edges.push(Edge { k, won, distinct, empty });
             }
-            let rgb = to_rgb8(sum / s_count as f32);
-            let i = (ty * target.width + target.ox + tx) * 3;
-            band[i..i + 3].copy_from_slice(&rgb);
+        }
+    }
+    interpolate(triangles, f);
+    fragment::shade_tile(uniforms, triangles, f, target, band);
+    // the resolve, where a pixel's samples are not all its main triangle's
+    let clear = to_rgb8(background);
+    for e in &buffers.edges {
+        let (tx, ty) = (e.k % TILE, e.k / TILE);
+        let i = (ty * target.width + target.ox + tx) * 3;
+        let main = [band[i], band[i + 1], band[i + 2]];
+        let mut sum = [0u32; 3];
+        let mut add = |rgb: [u8; 3], n: u32| sum.iter_mut().zip(rgb).for_each(|(s, c)| *s += c as u32 * n);
+        add(main, e.won[0].1);
+        add(clear, e.empty);
+        for &(id, n) in &e.won[1..e.distinct] {
+            let (x, y) = ((target.ox + tx) as i64, (target.oy + ty) as i64);
+            add(to_rgb8(shade_at_centre(uniforms, triangles, id, x, y)), n);
+        }
+        let s = s_count as u32;
+        for c in 0..3 {
+            band[i + c] = ((sum[c] + s / 2) / s) as u8;
         }
     }
 }

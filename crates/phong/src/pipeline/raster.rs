@@ -788,6 +788,18 @@ pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
     }
 }
 
+/// The varyings of every fragment a tile holds (depth below 1), from its
+/// triangle and λ: [`interpolate_tile`], with AVX2 where the CPU has it.
+pub fn interpolate(triangles: &Triangles, f: &mut TileFragments) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { avx2::interpolate_tile(triangles, f) };
+        return;
+    }
+    interpolate_tile(triangles, f);
+}
+
 /// Rasterizes a whole tile: coverage and the depth test, then the varyings
 /// of the fragments that won; with AVX2 where the CPU has it.
 pub fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
@@ -869,7 +881,7 @@ pub mod avx2 {
     /// a = base + λ1·d1 + λ2·d2 in all lanes, kept where it applies, then
     /// each varying times w = 1/a₀, as `Interpolants::interpolate` does.
     #[inline(always)]
-    unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
+    pub unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
         for k in (0..TILE * TILE).step_by(LANES) {
             let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
             let mut left = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
