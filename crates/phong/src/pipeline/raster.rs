@@ -881,7 +881,7 @@ pub mod avx2 {
     /// a = base + λ1·d1 + λ2·d2 in all lanes, kept where it applies, then
     /// each varying times w = 1/a₀, as `Interpolants::interpolate` does.
     #[inline(always)]
-    pub unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
+    pub(super) unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
         for k in (0..TILE * TILE).step_by(LANES) {
             let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
             let mut left = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
