@@ -300,6 +300,10 @@ def main():
     put("scene-near-zero.toml", "[camera]\nnear = 0\n" + obj, "near")
     put("scene-fov-180.toml", "[camera]\nfov_y_deg = 180\n" + obj, "fov_y_deg")
     put("mesh-unknown-extension.xyz", "v 0 0 0\n", "unknown mesh format")
+    # valid files over a lowered limit: what a huge scene or glTF JSON gets
+    put("scene-over-text-limit.toml", obj, "bytes of text in the scene file", "--limit text-bytes=40")
+    put("gltf-over-text-limit.gltf", json.dumps(gltf_doc(328, uri=data_uri(gltf_bin()))), "bytes of glTF JSON",
+        "--limit text-bytes=100")
 
     with open(os.path.join(CORPUS, "expected.tsv"), "w") as f:
         f.write("# file\tpiece of the one-line error (empty: any one-line error)\textra arguments\n")

@@ -107,7 +107,7 @@ struct CommonArgs {
     #[arg(long, value_enum)]
     shading: Option<ShadingArg>,
     /// Raise or lower a limit on the input (repeatable): file-bytes, triangles, vertices,
-    /// texture-pixels, output-pixels, gltf-items, nesting, memory; N a number or `max`
+    /// texture-pixels, output-pixels, gltf-items, nesting, text-bytes, memory; N a number or `max`
     #[arg(long = "limit", value_name = "NAME=N")]
     limits: Vec<String>,
 }

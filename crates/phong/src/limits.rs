@@ -34,6 +34,10 @@ pub struct Limits {
     pub gltf_items: u64,
     /// `nesting`: depth of a glTF node tree.
     pub nesting: u64,
+    /// `text-bytes`: the size of a scene file, or of a glTF file's JSON:
+    /// text that is parsed whole into a tree, which takes several times its
+    /// size in memory.
+    pub text_bytes: u64,
     /// `memory`: bytes a render may need, by [`Limits::memory_estimate`].
     pub memory: u64,
 }
@@ -57,6 +61,7 @@ impl Default for Limits {
             output_pixels: 1 << 27,  // 16384 × 8192
             gltf_items: 100_000,
             nesting: 256,
+            text_bytes: 64 << 20,
             memory: 16 * GIB,
         }
     }
@@ -85,11 +90,12 @@ impl Limits {
         output_pixels: u64::MAX,
         gltf_items: u64::MAX,
         nesting: u64::MAX,
+        text_bytes: u64::MAX,
         memory: u64::MAX,
     };
 
     /// The names `--limit` takes, with what each bounds.
-    pub const NAMES: [(&'static str, &'static str); 8] = [
+    pub const NAMES: [(&'static str, &'static str); 9] = [
         ("file-bytes", "bytes in any one file read"),
         ("triangles", "triangles drawn per frame"),
         ("vertices", "vertices shaded per frame"),
@@ -97,6 +103,7 @@ impl Limits {
         ("output-pixels", "width × height of the image"),
         ("gltf-items", "buffers, views, accessors, images, meshes or nodes in a glTF file"),
         ("nesting", "depth of a glTF node tree"),
+        ("text-bytes", "bytes of a scene file or of a glTF file's JSON"),
         ("memory", "bytes a render may need"),
     ];
 
@@ -110,6 +117,7 @@ impl Limits {
             "output-pixels" => &mut self.output_pixels,
             "gltf-items" => &mut self.gltf_items,
             "nesting" => &mut self.nesting,
+            "text-bytes" => &mut self.text_bytes,
             "memory" => &mut self.memory,
             _ => {
                 let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();

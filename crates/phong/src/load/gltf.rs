@@ -40,6 +40,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
     } else {
         (bytes, None)
     };
+    over(path, "text-bytes", "bytes of glTF JSON", json.len() as u64, limits.text_bytes)?;
     let root = gltf::json::Root::from_slice(&json).map_err(|e| bad(format!("malformed glTF: {e}")))?;
     check_root(&root, path, limits)?;
     let doc = gltf::Document::from_json(root).map_err(|e| bad(format!("malformed glTF: {e}")))?;

@@ -136,7 +136,10 @@ pub struct SceneDesc {
 /// against `limits` here, before anything is loaded.
 pub fn read(path: &Path, limits: &Limits) -> Result<SceneDesc> {
     let mut bytes = Vec::new();
-    crate::load::open(path, limits, "scene file")?
+    let file = crate::load::open(path, limits, "scene file")?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    over(path, "text-bytes", "bytes of text in the scene file", len, limits.text_bytes)?;
+    file.take(limits.text_bytes.saturating_add(1))
         .read_to_end(&mut bytes)
         .map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
