@@ -36,6 +36,8 @@ pub struct Texture {
     /// Mip levels 1, 2, … (each half the one before, down to 1×1), built
     /// the first time trilinear filtering asks for them.
     mips: std::sync::OnceLock<Vec<Level>>,
+    /// The same, averaged in linear light, for textures read as sRGB.
+    srgb_mips: std::sync::OnceLock<Vec<Level>>,
 }
 
 /// One mip level, bottom row first.
@@ -58,12 +60,18 @@ impl Texture {
         for row in rgba.chunks_exact(w * 4).rev() {
             texels.extend(row.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]));
         }
-        Some(Texture { width, height, texels, mips: Default::default() })
+        Some(Texture { width, height, texels, mips: Default::default(), srgb_mips: Default::default() })
     }
 
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
-        Texture { width: 1, height: 1, texels: vec![[rgb[0], rgb[1], rgb[2], 255]], mips: Default::default() }
+        Texture {
+            width: 1,
+            height: 1,
+            texels: vec![[rgb[0], rgb[1], rgb[2], 255]],
+            mips: Default::default(),
+            srgb_mips: Default::default(),
+        }
     }
 
     pub fn width(&self) -> u32 {
@@ -116,15 +124,28 @@ impl Texture {
         }
     }
 
-    /// Builds the mip levels now (they are otherwise built on first use).
-    pub fn prepare_mipmaps(&self) {
-        let _ = self.mips();
+    /// Builds the mip levels now (they are otherwise built on first use):
+    /// those for stored values, or with `srgb` those averaged in linear
+    /// light.
+    pub fn prepare_mipmaps(&self, srgb: bool) {
+        let _ = self.mips(srgb);
     }
 
     /// Levels 1, 2, …: each texel the rounded mean of the 2×2 texels above
-    /// it (at an odd edge, the last row or column is used twice).
-    fn mips(&self) -> &[Level] {
-        self.mips.get_or_init(|| {
+    /// it (at an odd edge, the last row or column is used twice); with
+    /// `srgb` the mean is taken in linear light and encoded back.
+    fn mips(&self, srgb: bool) -> &[Level] {
+        let lock = if srgb { &self.srgb_mips } else { &self.mips };
+        lock.get_or_init(|| {
+            use crate::pipeline::output::{srgb_decode, srgb_encode, to_unorm8};
+            let mean = |four: [[u8; 4]; 4], c: usize| -> u8 {
+                if srgb && c < 3 {
+                    let sum: f32 = four.iter().map(|t| srgb_decode(t[c] as f32 / 255.0)).sum();
+                    to_unorm8(srgb_encode(sum / 4.0))
+                } else {
+                    ((four.iter().map(|t| t[c] as u32).sum::<u32>() + 2) / 4) as u8
+                }
+            };
             let mut levels: Vec<Level> = Vec::new();
             let (mut w, mut h) = (self.width as usize, self.height as usize);
             while w > 1 || h > 1 {
@@ -136,9 +157,7 @@ impl Texture {
                         let (x0, y0) = ((2 * x).min(w - 1), (2 * y).min(h - 1));
                         let (x1, y1) = ((2 * x + 1).min(w - 1), (2 * y + 1).min(h - 1));
                         let four = [above[y0 * w + x0], above[y0 * w + x1], above[y1 * w + x0], above[y1 * w + x1]];
-                        texels.push(std::array::from_fn(|c| {
-                            ((four.iter().map(|t| t[c] as u32).sum::<u32>() + 2) / 4) as u8
-                        }));
+                        texels.push(std::array::from_fn(|c| mean(four, c)));
                     }
                 }
                 levels.push(Level { width: nw, height: nh, texels });
@@ -157,7 +176,7 @@ impl Texture {
         let base = (self.width as usize, self.height as usize, &self.texels[..]);
         match filter {
             Filter::Trilinear if lod > 0.0 => {
-                let mips = self.mips();
+                let mips = self.mips(srgb);
                 let level = |i: usize| -> (usize, usize, &[[u8; 4]]) {
                     match i {
                         0 => base,

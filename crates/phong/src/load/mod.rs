@@ -239,11 +239,16 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
     limits.check_scene(&scene, path)?;
     for o in &scene.objects {
         if o.options.filter == Some(crate::texture::Filter::Trilinear) {
-            // once, at load
-            [&o.texture, &o.maps.specular, &o.maps.emissive, &o.maps.normal]
-                .into_iter()
-                .flatten()
-                .for_each(|t| t.prepare_mipmaps());
+            // once, at load; in an sRGB render colour maps are averaged in
+            // linear light, data maps (specular grey, normals) never
+            let srgb = scene.output.transform.color == crate::pipeline::output::ColorSpace::Srgb;
+            let maps =
+                [(&o.texture, srgb), (&o.maps.emissive, srgb), (&o.maps.specular, false), (&o.maps.normal, false)];
+            for (t, linear_light) in maps {
+                if let Some(t) = t {
+                    t.prepare_mipmaps(linear_light);
+                }
+            }
         }
     }
     Ok(scene)
