@@ -396,6 +396,19 @@ fn wrap_unit(x: f32) -> f32 {
 mod tests {
     use super::*;
 
+    #[test]
+    fn mip_levels_average_stored_values_or_linear_light() {
+        let t = two_by_one();
+        // black and white: 128 as stored values, 188 (sRGB of 0.5) in light
+        assert_eq!(t.mips(false)[0].texels[0], [128, 128, 128, 255]);
+        assert_eq!(t.mips(true)[0].texels[0], [188, 188, 188, 255]);
+        // a 5 × 3 texture goes down to 1 × 1 in 2 levels: 2 × 1, then 1 × 1
+        let odd = Texture::from_rgba8_top_down(5, 3, &[7; 5 * 3 * 4]).unwrap();
+        let sizes: Vec<_> = odd.mips(false).iter().map(|l| (l.width, l.height)).collect();
+        assert_eq!(sizes, [(2, 1), (1, 1)]);
+        assert!(odd.mips(false).iter().all(|l| l.texels.iter().all(|&t| t == [7; 4])));
+    }
+
     fn two_by_one() -> Texture {
         // file order: one row, black then white
         Texture::from_rgba8_top_down(2, 1, &[0, 0, 0, 255, 255, 255, 255, 255]).unwrap()
