@@ -341,15 +341,8 @@ pub fn phong(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: 
         if terms.diffuse {
             c += diffuse(n, l, light.diffuse, m_d);
         }
-        if terms.specular && (!material.gate_specular || n.dot(l) > 0.0) {
-            c += match material.specular_model {
-                SpecularModel::Phong => {
-                    specular(reflect(n, l), v, material.shininess, light.specular, material.specular)
-                }
-                SpecularModel::BlinnPhong => {
-                    blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
-                }
-            };
+        if let Some(term) = specular_term(terms, material, light, n, l, v) {
+            c += term;
         }
         if terms.ambient {
             c += ambient(light.ambient, material.ambient);
@@ -360,6 +353,22 @@ pub fn phong(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: 
         colour += emissive(material.emissive);
     }
     colour
+}
+
+/// The specular term of `light` with `l` its direction at the point, in
+/// the material's model; `None` where it is not summed (not selected, or
+/// gated off by n·l ≤ 0).
+#[inline]
+fn specular_term(terms: Terms, material: &Material, light: &Light, n: Vec3, l: Vec3, v: Vec3) -> Option<Vec3> {
+    if !terms.specular || (material.gate_specular && !(n.dot(l) > 0.0)) {
+        return None;
+    }
+    Some(match material.specular_model {
+        SpecularModel::Phong => specular(reflect(n, l), v, material.shininess, light.specular, material.specular),
+        SpecularModel::BlinnPhong => {
+            blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
+        }
+    })
 }
 
 /// [`phong`] split around m_d, for Gouraud shading: (D, S) with
@@ -374,15 +383,8 @@ pub fn phong_split(n: Vec3, v: Vec3, p: Vec3, material: &Material, lights: &[Lig
             d += n.dot(l).max(0.0) * light.diffuse * factor;
         }
         let mut c = Vec3::ZERO;
-        if terms.specular && (!material.gate_specular || n.dot(l) > 0.0) {
-            c += match material.specular_model {
-                SpecularModel::Phong => {
-                    specular(reflect(n, l), v, material.shininess, light.specular, material.specular)
-                }
-                SpecularModel::BlinnPhong => {
-                    blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
-                }
-            };
+        if let Some(term) = specular_term(terms, material, light, n, l, v) {
+            c += term;
         }
         if terms.ambient {
             c += ambient(light.ambient, material.ambient);
