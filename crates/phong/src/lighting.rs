@@ -360,7 +360,9 @@ pub fn phong(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: 
 /// gated off by n·l ≤ 0).
 #[inline]
 fn specular_term(terms: Terms, material: &Material, light: &Light, n: Vec3, l: Vec3, v: Vec3) -> Option<Vec3> {
-    if !terms.specular || (material.gate_specular && !(n.dot(l) > 0.0)) {
+    // (a NaN n·l counts as not lit)
+    let lit = n.dot(l) > 0.0;
+    if !terms.specular || (material.gate_specular && !lit) {
         return None;
     }
     Some(match material.specular_model {
