@@ -90,20 +90,8 @@ fn stages(c: &mut Criterion) {
             raster::resolve_tile(&triangles, &ids, ox, oy, &mut fragments)
         })
     });
-    let u = [FragmentUniforms {
-        material: &object.material,
-        texture: object.texture.as_deref(),
-        filter: phong::Filter::Bilinear,
-        lights: &scene.lights,
-        terms: phong::Terms::ALL,
-        shading: Default::default(),
-        two_sided: false,
-        rays: Default::default(),
-        output: Default::default(),
-        specular_map: None,
-        emissive_map: None,
-        normal_map: None,
-    }];
+    let u =
+        [FragmentUniforms::new(&object.material, object.texture.as_deref(), phong::Filter::Bilinear, &scene.lights)];
     let mut band = vec![0u8; W as usize * TILE * 3];
     let target = TileTarget { ox: ox as usize, oy: oy as usize, width: W as usize, tile_w: TILE, tile_h: TILE };
     c.bench_function("shade one 64x64 tile (textured)", |b| {

@@ -429,19 +429,7 @@ pub fn phong_lanes_at<const N: usize>(
     for light in lights {
         if chapter && light.is_directional() {
             // the chapter's own, accumulated as `phong` does
-            let l = V::splat(light.direction);
-            let n_dot_l = n.dot(l);
-            if terms.diffuse {
-                colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
-            }
-            if terms.specular {
-                let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
-                let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
-                colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
-            }
-            if terms.ambient {
-                colour = colour + V::splat(ambient(light.ambient, material.ambient));
-            }
+            colour = add_chapter_light(colour, n, v, m_d, material, light, terms);
             continue;
         }
         let (l, factor) = if light.is_directional() {
@@ -502,26 +490,42 @@ pub fn phong_lanes<const N: usize>(
     terms: Terms,
 ) -> V<N> {
     let mut colour = V::splat(Vec3::ZERO);
-    let zero = F::splat(0.0);
     for light in lights {
-        let l = V::splat(light.direction);
-        let n_dot_l = n.dot(l);
-        if terms.diffuse {
-            // max(n·l, 0) s_d ⊗ m_d
-            colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
-        }
-        if terms.specular {
-            // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-            let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
-            let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
-            colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
-        }
-        if terms.ambient {
-            colour = colour + V::splat(ambient(light.ambient, material.ambient));
-        }
+        colour = add_chapter_light(colour, n, v, m_d, material, light, terms);
     }
     if terms.emissive {
         colour = colour + V::splat(emissive(material.emissive));
+    }
+    colour
+}
+
+/// One directional light's diffuse, specular and ambient terms, the
+/// chapter's way, added to `colour` term by term (in `phong`'s order).
+#[inline(always)]
+fn add_chapter_light<const N: usize>(
+    mut colour: V<N>,
+    n: V<N>,
+    v: V<N>,
+    m_d: V<N>,
+    material: &Material,
+    light: &Light,
+    terms: Terms,
+) -> V<N> {
+    let zero = F::splat(0.0);
+    let l = V::splat(light.direction);
+    let n_dot_l = n.dot(l);
+    if terms.diffuse {
+        // max(n·l, 0) s_d ⊗ m_d
+        colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
+    }
+    if terms.specular {
+        // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
+        let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
+        let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
+        colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
+    }
+    if terms.ambient {
+        colour = colour + V::splat(ambient(light.ambient, material.ambient));
     }
     colour
 }

@@ -135,13 +135,7 @@ impl Limits {
     /// such triangles are few in any scene a camera can see.
     pub fn memory_estimate(scene: &Scene) -> u64 {
         let (vertices, triangles) = counts(scene);
-        let pixels = scene.output.width as u64 * scene.output.height as u64;
-        let tiles = rayon::current_num_threads() as u64 * crate::pipeline::raster::TILE_BUFFER_BYTES as u64;
-        vertices
-            .saturating_mul(BYTES_PER_VERTEX)
-            .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
-            .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
-            .saturating_add(tiles)
+        estimate(scene, vertices, triangles)
     }
 
     /// Checks a loaded scene (output size, vertex and triangle counts,
@@ -159,13 +153,24 @@ impl Limits {
             ("output-pixels", "pixels in the image", w as u64 * h as u64, self.output_pixels),
             ("vertices", "vertices to draw", vertices, self.vertices),
             ("triangles", "triangles to draw", triangles, self.triangles),
-            ("memory", "bytes of memory needed", Self::memory_estimate(scene), self.memory),
+            ("memory", "bytes of memory needed", estimate(scene, vertices, triangles), self.memory),
         ];
         for (limit, what, value, max) in checks {
             over(name, limit, what, value, max)?;
         }
         Ok(())
     }
+}
+
+/// [`Limits::memory_estimate`] with the counts already made.
+fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
+    let pixels = scene.output.width as u64 * scene.output.height as u64;
+    let tiles = rayon::current_num_threads() as u64 * crate::pipeline::raster::TILE_BUFFER_BYTES as u64;
+    vertices
+        .saturating_mul(BYTES_PER_VERTEX)
+        .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
+        .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
+        .saturating_add(tiles)
 }
 
 /// Vertices and triangles drawn per frame.

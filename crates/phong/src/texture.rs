@@ -100,21 +100,11 @@ impl Texture {
         let (w, h) = (self.width as usize, self.height as usize);
         match filter {
             Filter::Nearest => {
-                let x = ((s * w as f32) as usize).min(w - 1);
-                let y = ((t * h as f32) as usize).min(h - 1);
+                let (x, y) = nearest_texel(s, t, w, h);
                 self.texel(x, y).to_unorm_rgb()
             }
             Filter::Bilinear => {
-                let u = s * w as f32 - 0.5;
-                let v = t * h as f32 - 0.5;
-                let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
-                let (a, b) = (u - u0, v - v0);
-                // u0 is in [−1, w − 1] (s is in [0, 1)): wrapping needs no
-                // division, only the two ends
-                let x0 = if u0 < 0.0 { w - 1 } else { u0 as usize };
-                let y0 = if v0 < 0.0 { h - 1 } else { v0 as usize };
-                let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
-                let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
+                let ([x0, y0, x1, y1], a, b) = bilinear_taps(s, t, w, h);
                 let bottom = self.texel(x0, y0).lerp(self.texel(x1, y0), a);
                 let top = self.texel(x0, y1).lerp(self.texel(x1, y1), a);
                 bottom.lerp(top, b).to_unorm_rgb()
@@ -201,6 +191,29 @@ impl Texture {
     }
 }
 
+/// GL_NEAREST: the texel that wrapped coordinates (s, t) in [0, 1) fall in,
+/// in a w × h level.
+#[inline(always)]
+fn nearest_texel(s: f32, t: f32, w: usize, h: usize) -> (usize, usize) {
+    (((s * w as f32) as usize).min(w - 1), ((t * h as f32) as usize).min(h - 1))
+}
+
+/// GL_LINEAR with REPEAT: the texel columns x0, x1 and rows y0, y1 around
+/// wrapped (s, t) in a w × h level, and the weights of x1 and y1.
+#[inline(always)]
+fn bilinear_taps(s: f32, t: f32, w: usize, h: usize) -> ([usize; 4], f32, f32) {
+    let u = s * w as f32 - 0.5;
+    let v = t * h as f32 - 0.5;
+    let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
+    // u0 is in [−1, w − 1] (s is in [0, 1)): wrapping needs no division,
+    // only the two ends
+    let x0 = if u0 < 0.0 { w - 1 } else { u0 as usize };
+    let y0 = if v0 < 0.0 { h - 1 } else { v0 as usize };
+    let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
+    let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
+    ([x0, y0, x1, y1], u - u0, v - v0)
+}
+
 /// Nearest or bilinear sampling of one level (w, h, texels) in plain f32,
 /// texels decoded from sRGB first when asked.
 fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: bool, srgb: bool) -> Vec3 {
@@ -217,18 +230,10 @@ fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: 
         }
     };
     if !bilinear {
-        let x = ((s * w as f32) as usize).min(w - 1);
-        let y = ((t * h as f32) as usize).min(h - 1);
+        let (x, y) = nearest_texel(s, t, w, h);
         return read(x, y);
     }
-    let u = s * w as f32 - 0.5;
-    let v = t * h as f32 - 0.5;
-    let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
-    let (a, b) = (u - u0, v - v0);
-    let x0 = if u0 < 0.0 { w - 1 } else { (u0 as usize).min(w - 1) };
-    let y0 = if v0 < 0.0 { h - 1 } else { (v0 as usize).min(h - 1) };
-    let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
-    let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
+    let ([x0, y0, x1, y1], a, b) = bilinear_taps(s, t, w, h);
     let bottom = read(x0, y0).lerp(read(x1, y0), a);
     let top = read(x0, y1).lerp(read(x1, y1), a);
     bottom.lerp(top, b)

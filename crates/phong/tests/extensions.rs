@@ -304,23 +304,29 @@ fn checker_floor(w: u32, h: u32, filter: phong::Filter) -> Scene {
     scene(w, h, cam, vec![o], vec![light])
 }
 
+/// A `k`-times supersampled image's red channel box-filtered down to
+/// `w` × `h`, row by row: the reference the anti-aliasing tests compare with.
+fn box_filtered(big: &phong::Framebuffer, w: u32, h: u32, k: u32) -> Vec<f64> {
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let mut sum = 0.0;
+            for j in 0..k {
+                for q in 0..k {
+                    sum += big.pixel(x * k + q, y * k + j)[0] as f64;
+                }
+            }
+            sum / (k * k) as f64
+        })
+        .collect()
+}
+
 #[test]
 fn trilinear_is_closer_than_bilinear_to_a_supersampled_reference() {
     let (w, h) = (160u32, 120u32);
     const K: u32 = 4; // 4 × 4 = 16 samples a pixel
     let big = render(&checker_floor(w * K, h * K, phong::Filter::Bilinear), &RenderOptions::default());
-    let reference: Vec<f64> = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| {
-            let mut sum = 0.0;
-            for j in 0..K {
-                for i in 0..K {
-                    sum += big.pixel(x * K + i, y * K + j)[0] as f64;
-                }
-            }
-            sum / (K * K) as f64
-        })
-        .collect();
+    let reference = box_filtered(&big, w, h, K);
     let rms = |filter| {
         let fb = render(&checker_floor(w, h, filter), &RenderOptions::default());
         let sq: f64 = (0..h)
@@ -392,18 +398,7 @@ fn four_samples_halve_the_edge_error_against_a_64x_reference_and_leave_interiors
     let (w, h) = (96u32, 96u32);
     const K: u32 = 8; // 8 × 8 = 64 samples a pixel
     let big = render(&wedges(w * K, h * K, 1), &RenderOptions::default());
-    let reference: Vec<f64> = (0..w * h)
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            let mut sum = 0.0;
-            for j in 0..K {
-                for k in 0..K {
-                    sum += big.pixel(x * K + k, y * K + j)[0] as f64;
-                }
-            }
-            sum / (K * K) as f64
-        })
-        .collect();
+    let reference = box_filtered(&big, w, h, K);
     let one = render(&wedges(w, h, 1), &RenderOptions::default());
     let error = |fb: &phong::Framebuffer| {
         // over the edge pixels: those the reference shows partly covered

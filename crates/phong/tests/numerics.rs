@@ -11,32 +11,12 @@ use phong::pipeline::vertex::Varyings;
 use phong::{Filter, Light, Material, Terms};
 use proptest::prelude::*;
 
-/// The fields the numerics do not vary.
-fn uniforms() -> FragmentUniforms<'static> {
-    static MATERIAL: std::sync::OnceLock<Material> = std::sync::OnceLock::new();
-    FragmentUniforms {
-        material: MATERIAL.get_or_init(Material::default),
-        texture: None,
-        filter: Filter::Bilinear,
-        lights: &[],
-        terms: Terms::ALL,
-        shading: Default::default(),
-        two_sided: false,
-        rays: Default::default(),
-        output: Default::default(),
-        specular_map: None,
-        emissive_map: None,
-        normal_map: None,
-    }
-}
-
 fn light(direction: Vec3) -> Light {
     Light { direction, diffuse: Vec3::ONE, specular: Vec3::ONE, ambient: Vec3::splat(0.25), ..Light::default() }
 }
 
 fn shade(material: &Material, lights: &[Light], normal: Vec3, view: Vec3) -> Vec3 {
-    let u =
-        FragmentUniforms { material, texture: None, filter: Filter::Bilinear, lights, terms: Terms::ALL, ..uniforms() };
+    let u = FragmentUniforms::new(material, None, Filter::Bilinear, lights);
     shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO }, &At::default())
 }
 
@@ -204,14 +184,9 @@ proptest! {
         let texture = phong::demo::checker(8, 2, [255, 255, 255], [0, 0, 0]);
         for filter in [Filter::Nearest, Filter::Bilinear] {
             let u = FragmentUniforms {
-                material: &material,
-                texture: textured.then_some(&texture),
-                filter,
-                lights: &lights,
-                terms: Terms::ALL,
                 two_sided,
                 shading: if gouraud { Shading::Gouraud } else { Shading::Phong },
-                ..uniforms()
+                ..FragmentUniforms::new(&material, textured.then_some(&texture), filter, &lights)
             };
             // with Gouraud shading, the varyings are the vertex's D and S
             let (normal, view) = if gouraud {

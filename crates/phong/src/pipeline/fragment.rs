@@ -55,7 +55,26 @@ pub struct FragmentUniforms<'a> {
     pub normal_map: Option<&'a Texture>,
 }
 
-impl FragmentUniforms<'_> {
+impl<'a> FragmentUniforms<'a> {
+    /// A draw call with the chapter's choices: all four terms, Phong
+    /// shading, one-sided, no maps, linear colour.
+    pub fn new(material: &'a Material, texture: Option<&'a Texture>, filter: Filter, lights: &'a [Light]) -> Self {
+        FragmentUniforms {
+            material,
+            texture,
+            filter,
+            lights,
+            terms: Terms::ALL,
+            shading: Shading::Phong,
+            two_sided: false,
+            rays: PixelRays::default(),
+            output: OutputTransform::default(),
+            specular_map: None,
+            emissive_map: None,
+            normal_map: None,
+        }
+    }
+
     /// Whether the SIMD fragment path computes this draw call: Phong or
     /// flat shading (setup gave flat its face normal), any lights and
     /// specular models, one- or two-sided, any texture filter and colour
@@ -211,8 +230,34 @@ pub fn cotangent_frame(
     (t.is_finite() && b.is_finite()).then_some([t, b])
 }
 
+/// What [`shade_fragment`] needs beyond the varyings for the fragment of
+/// triangle `id` at pixel (x, y), λ = `l` there, with clip-space `w` and
+/// interpolated `normal`: its position (if a light needs it), facing,
+/// texture level of detail and tangent frame (if asked for).
+#[allow(clippy::too_many_arguments)]
+pub fn at_fragment(
+    u: &FragmentUniforms,
+    triangles: &Triangles,
+    id: u32,
+    l: [f32; 2],
+    (x, y): (usize, usize),
+    w: f32,
+    normal: Vec3,
+) -> At {
+    let (px, py) = (x as f32, y as f32);
+    At {
+        position: if needs_position(u.lights) { u.rays.position(px, py, w) } else { Vec3::ZERO },
+        back_facing: triangles.interpolants(id).object & BACK_FACING != 0,
+        lod: match (u.filter, u.texture) {
+            (Filter::Trilinear, Some(t)) => level_of_detail_at(triangles, id, l, x, y, t),
+            _ => 0.0,
+        },
+        tangents: u.normal_map.and_then(|_| cotangent_frame(triangles, &u.rays, id, l, (px, py), normal)),
+    }
+}
+
 /// Does any light need the fragment's position?
-fn needs_position(lights: &[Light]) -> bool {
+pub fn needs_position(lights: &[Light]) -> bool {
     !lights.iter().all(Light::is_directional)
 }
 
@@ -377,7 +422,7 @@ fn shade_tile_lanes<const AVX2: bool>(
                         let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, object, mine);
                         shade_lanes::<AVX2, N>(u, varyings, mine, Some(&at))
                     } else {
-                        let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes, object };
+                        let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes };
                         shade_lanes_scalar(u, &at, varyings, mine)
                     };
                     if !u.output.is_identity() {
@@ -460,8 +505,6 @@ struct Group<'a> {
     y: usize,
     /// How many of the 16 lie inside the image.
     lanes: usize,
-    /// The object id, with the facing bit.
-    object: u32,
 }
 
 /// Beyond the chapter: the scalar fragment shader, lane by lane, for the
@@ -469,8 +512,6 @@ struct Group<'a> {
 #[inline(never)]
 fn shade_lanes_scalar<const N: usize>(u: &FragmentUniforms, g: &Group, varyings: [F<N>; 8], mine: u32) -> V<N> {
     let f = g.fragments;
-    let w: [f32; N] = f.w[g.k..g.k + N].try_into().expect("16 lanes");
-    let need_p = needs_position(u.lights);
     let mut c = V::<N>::default();
     for i in 0..g.lanes {
         if mine & (1 << i) == 0 {
@@ -482,20 +523,9 @@ fn shade_lanes_scalar<const N: usize>(u: &FragmentUniforms, g: &Group, varyings:
             view: Vec3::new(v(3), v(4), v(5)),
             uv: glam::Vec2::new(v(6), v(7)),
         };
-        let (px, py) = ((g.x + i) as f32, g.y as f32);
         let k = g.k + i;
-        let at = At {
-            position: if need_p { u.rays.position(px, py, w[i]) } else { Vec3::ZERO },
-            back_facing: g.object & BACK_FACING != 0,
-            lod: match (u.filter, u.texture) {
-                (Filter::Trilinear, Some(t)) => level_of_detail(g.triangles, f, k, t),
-                _ => 0.0,
-            },
-            tangents: u.normal_map.and_then(|_| {
-                let l = [f.lambda1[k], f.lambda2[k]];
-                cotangent_frame(g.triangles, &u.rays, f.triangle[k], l, (px, py), vary.normal)
-            }),
-        };
+        let l = [f.lambda1[k], f.lambda2[k]];
+        let at = at_fragment(u, g.triangles, f.triangle[k], l, (g.x + i, g.y), f.w[k], vary.normal);
         let rgb = shade_fragment(u, &vary, &at);
         (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
     }
@@ -648,18 +678,9 @@ mod tests {
         for (material, lights, two_sided) in cases {
             for filter in [Filter::Bilinear, Filter::Nearest] {
                 let base = FragmentUniforms {
-                    material,
-                    texture: Some(&texture),
-                    filter,
-                    lights,
-                    terms: Terms::ALL,
-                    shading: Shading::Phong,
                     two_sided,
                     rays,
-                    output: OutputTransform::default(),
-                    specular_map: None,
-                    emissive_map: None,
-                    normal_map: None,
+                    ..FragmentUniforms::new(material, Some(&texture), filter, lights)
                 };
                 let u = [base, FragmentUniforms { texture: None, ..base }];
                 let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge

@@ -204,7 +204,7 @@ impl Renderer {
         let bins = &self.bins;
         let samples = scene.output.samples;
         // only point and spot lights need the fragments' w
-        let want_w = scene.lights.iter().any(|l| !l.is_directional());
+        let want_w = fragment::needs_position(&scene.lights);
         // what a sample no triangle covers holds, for the resolve
         let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {

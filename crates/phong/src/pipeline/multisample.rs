@@ -21,11 +21,10 @@
 
 use glam::Vec3;
 
-use super::fragment::{self, At, FragmentUniforms, TileTarget};
+use super::fragment::{self, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8};
 use super::raster::{interpolate, TileFragments, Triangles, BACK_FACING, ONE, TILE};
 use super::vertex::Varyings;
-use crate::texture::Filter;
 
 /// Sample offsets from the pixel centre, in 1/16 pixel, y down.
 pub fn sample_offsets(samples: u32) -> &'static [(i64, i64)] {
@@ -194,17 +193,7 @@ fn shade_at_centre(uniforms: &[FragmentUniforms], triangles: &Triangles, id: u32
     let u = &uniforms[(tri.object & !BACK_FACING) as usize];
     let v: Varyings = tri.interpolate(l);
     let w = 1.0 / tri.at(l)[0];
-    let (px, py) = (x as f32, y as f32);
-    let needs_p = u.lights.iter().any(|l| !l.is_directional());
-    let at = At {
-        position: if needs_p { u.rays.position(px, py, w) } else { Vec3::ZERO },
-        back_facing: tri.object & BACK_FACING != 0,
-        lod: match (u.filter, u.texture) {
-            (Filter::Trilinear, Some(t)) => fragment::level_of_detail_at(triangles, id, l, x as usize, y as usize, t),
-            _ => 0.0,
-        },
-        tangents: u.normal_map.and_then(|_| fragment::cotangent_frame(triangles, &u.rays, id, l, (px, py), v.normal)),
-    };
+    let at = fragment::at_fragment(u, triangles, id, l, (x as usize, y as usize), w, v.normal);
     let colour = fragment::shade_fragment(u, &v, &at);
     let colour = if u.output.is_identity() { colour } else { u.output.apply(colour) };
     // NaN → 0, as the 8-bit conversion does
