@@ -304,13 +304,36 @@ componentwise!(Sub, sub, -);
 // the component-wise product ⊗
 componentwise!(Mul, mul, *);
 
-/// [`crate::math::pow`] in every lane, the same operations in the same
-/// order.
+/// [`crate::math::pow`]`(x, y)` in every lane, one exponent for all, the
+/// same operations in the same order.
 #[inline(always)]
-pub fn pow<const N: usize>(x: F<N>, y: F<N>) -> F<N> {
+pub fn pow<const N: usize>(x: F<N>, y: f32) -> F<N> {
     let mut r = [0.0; N];
-    for i in 0..N {
-        r[i] = crate::math::pow(x.0[i], y.0[i]);
+    match crate::math::whole_exponent(y) {
+        Some(n) => {
+            // the squarings in lanes: the loop over n's digits is the same
+            // for all of them
+            let floor = crate::math::squaring_floor(n);
+            for i in 0..N {
+                r[i] = if x.0[i] < floor { 0.0 } else { x.0[i] };
+            }
+            let (mut p, mut acc, mut k) = (F(r), F::splat(1.0), n);
+            loop {
+                if k & 1 != 0 {
+                    acc = acc * p;
+                }
+                k >>= 1;
+                if k == 0 {
+                    return acc;
+                }
+                p = p * p;
+            }
+        }
+        None => {
+            for i in 0..N {
+                r[i] = crate::math::pow_exp2(x.0[i], y);
+            }
+            F(r)
+        }
     }
-    F(r)
 }

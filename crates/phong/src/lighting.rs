@@ -280,13 +280,15 @@ pub fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
 
 /// Specular term: max(r·v, 0)^sh s_s ⊗ m_s.
 ///
-/// `pow` is GLSL's, exp2(sh · log2 x) ([`crate::math::pow`]).
+/// `pow` is [`crate::math::pow`]: repeated squaring for a whole-number
+/// sh, else GLSL's exp2(sh · log2 x). The base is at most 1 for unit
+/// vectors; it is capped there against the last bit of rounding.
 ///
 /// As in the chapter, it is not gated by n·l: a light behind the surface can
 /// still give a highlight where r happens to point at the viewer.
 #[inline]
 pub fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(r.dot(v).max(0.0), sh) * s_s * m_s
+    crate::math::pow(r.dot(v).max(0.0).min(1.0), sh) * s_s * m_s
 }
 
 /// Ambient term s_a ⊗ m_a: indirect light, the same from every direction.
@@ -310,7 +312,7 @@ pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
 /// Blinn-Phong's specular term: max(n·h, 0)^sh s_s ⊗ m_s.
 #[inline]
 pub fn blinn_specular(n: Vec3, h: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(n.dot(h).max(0.0), sh) * s_s * m_s
+    crate::math::pow(n.dot(h).max(0.0).min(1.0), sh) * s_s * m_s
 }
 
 /// The Phong model: the sum of the selected terms over every light, with m_e
@@ -452,7 +454,7 @@ pub fn phong_lanes_at<const N: usize>(
                 SpecularModel::Phong => (n.scale(F::splat(2.0)).scale(n_dot_l) - l).dot(v),
                 SpecularModel::BlinnPhong => n.dot((l + v).normalize_or_zero()),
             };
-            let highlight = lanes::pow(base.max(zero), F::splat(material.shininess));
+            let highlight = lanes::pow(base.max(zero).min(F::splat(1.0)), material.shininess);
             let term = V::splat(light.specular).scale(highlight) * V::splat(material.specular);
             c = if material.gate_specular {
                 // only where n·l > 0
@@ -521,7 +523,7 @@ fn add_chapter_light<const N: usize>(
     if terms.specular {
         // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
         let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
-        let highlight = lanes::pow(r.dot(v).max(zero), F::splat(material.shininess));
+        let highlight = lanes::pow(r.dot(v).max(zero).min(F::splat(1.0)), material.shininess);
         colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
     }
     if terms.ambient {

@@ -1,10 +1,13 @@
-//! Fast `pow` for the specular term, as shader hardware computes it.
+//! Fast `pow` for the specular term, and the other small functions the
+//! shaders need without a library call.
 //!
 //! GLSL defines `pow(x, y)` as `exp2(y · log2(x))`, and GPUs (and llvmpipe)
 //! evaluate it that way, with polynomial approximations of `log2` and
 //! `exp2`. These are the same idea, accurate to a few parts in 10⁷ of the
 //! result, far below the 1/255 an 8-bit image resolves, and several times
-//! faster than the C library's correctly rounded `powf`.
+//! faster than the C library's correctly rounded `powf`. Shininess is
+//! usually a whole number, and then repeated squaring is faster still (and
+//! more accurate).
 
 /// Rounds to the nearest integer, ties to even, for |x| < 2²²: adding and
 /// subtracting 1.5·2²³ leaves no fraction bits. Baseline x86-64 has no
@@ -106,10 +109,61 @@ pub fn exp2(y: f32) -> f32 {
     p * f32::from_bits(exponent << 23)
 }
 
+/// x^y for x in [0, 1] (the specular term's base): by repeated squaring
+/// where y is a whole number up to [`MAX_SQUARED_EXPONENT`] (shininess
+/// usually is: 32 takes five multiplies), else as `exp2(y · log2 x)`
+/// ([`pow_exp2`]).
+#[inline(always)]
+pub fn pow(x: f32, y: f32) -> f32 {
+    match whole_exponent(y) {
+        Some(n) => pow_whole(x, n, squaring_floor(n)),
+        None => pow_exp2(x, y),
+    }
+}
+
+/// The largest exponent [`pow`] computes by squaring: up to 7 squarings
+/// and 7 multiplies.
+pub const MAX_SQUARED_EXPONENT: u32 = 128;
+
+/// `y` as a whole number in 1 ..= [`MAX_SQUARED_EXPONENT`], if it is one.
+#[inline(always)]
+pub fn whole_exponent(y: f32) -> Option<u32> {
+    (y >= 1.0 && y <= MAX_SQUARED_EXPONENT as f32 && round(y) == y).then_some(y as u32)
+}
+
+/// Bases below this give x^n < 2⁻¹²⁶, which [`pow_whole`] takes as 0: an
+/// invisible difference that keeps every product a normal float (products
+/// in the subnormal range are slow on many CPUs).
+#[inline(always)]
+pub fn squaring_floor(n: u32) -> f32 {
+    exp2(-126.0 / n as f32)
+}
+
+/// x^n by squaring, for x in [0, 1]: the multiplies of n's binary digits,
+/// lowest first (x^32 = ((((x²)²)²)²)², x^24 = x⁸ · x¹⁶), each within half
+/// a unit in the last place, so x^n within about n units. `floor` is
+/// [`squaring_floor`]`(n)`, passed in so lanes compute it once.
+#[inline(always)]
+pub fn pow_whole(x: f32, n: u32, floor: f32) -> f32 {
+    let mut p = if x < floor { 0.0 } else { x };
+    let mut acc = 1.0;
+    let mut k = n;
+    loop {
+        if k & 1 != 0 {
+            acc *= p;
+        }
+        k >>= 1;
+        if k == 0 {
+            return acc;
+        }
+        p *= p;
+    }
+}
+
 /// x^y for x ≥ 0, as `exp2(y · log2 x)`. At x = 0: 0 for y > 0, 1 for
 /// y = 0, +∞ for y < 0, as C's `powf` gives.
 #[inline(always)]
-pub fn pow(x: f32, y: f32) -> f32 {
+pub fn pow_exp2(x: f32, y: f32) -> f32 {
     let p = exp2(y * log2(x));
     let at_zero = if y > 0.0 {
         0.0
@@ -145,6 +199,32 @@ mod tests {
             }
         }
         assert!(worst < 2e-5, "worst relative error {worst}");
+    }
+
+    #[test]
+    fn whole_exponents_square_within_a_few_parts_per_million() {
+        let mut worst = 0.0f64;
+        for i in 0..=4000 {
+            let x = i as f32 / 4000.0;
+            for n in [1u32, 2, 3, 7, 24, 32, 48, 80, 127, 128] {
+                let want = (x as f64).powi(n as i32);
+                let got = pow(x, n as f32) as f64;
+                if want >= 2f64.powi(-120) {
+                    worst = worst.max((got - want).abs() / want);
+                } else {
+                    // at most the floor's tiny values, never subnormal work
+                    assert!(got < 1e-35, "{x}^{n} = {got}, want {want}");
+                }
+            }
+        }
+        assert!(worst < 2e-5, "worst relative error {worst}");
+        assert_eq!(whole_exponent(32.0), Some(32));
+        assert_eq!(whole_exponent(32.5), None);
+        assert_eq!(whole_exponent(0.0), None);
+        assert_eq!(whole_exponent(129.0), None);
+        assert_eq!(whole_exponent(f32::NAN), None);
+        assert_eq!(pow(1.0, 128.0), 1.0);
+        assert_eq!(pow(0.0, 1.0), 0.0);
     }
 
     #[test]

@@ -346,6 +346,28 @@ pub mod avx2 {
     }
 
     #[inline(always)]
+    unsafe fn last_column(w: i32) -> __m256i {
+        _mm256_set1_epi32(w - 1)
+    }
+
+    /// The texels at `index` and `index + 1` of each lane, as two vectors:
+    /// one 8-byte load per lane. Every index + 1 must lie in the image.
+    #[inline(always)]
+    unsafe fn pairs(base: *const i32, index: __m256i) -> (__m256i, __m256i) {
+        let mut at = [0i32; 8];
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, index);
+        let q = |i: usize| _mm_loadl_epi64(base.add(at[i] as usize) as *const __m128i);
+        // lanes 0 1 | 4 5 and 2 3 | 6 7, each (texel, next texel)
+        let a = _mm256_set_m128i(_mm_unpacklo_epi64(q(4), q(5)), _mm_unpacklo_epi64(q(0), q(1)));
+        let b = _mm256_set_m128i(_mm_unpacklo_epi64(q(6), q(7)), _mm_unpacklo_epi64(q(2), q(3)));
+        let (a, b) = (_mm256_castsi256_ps(a), _mm256_castsi256_ps(b));
+        (
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
+        )
+    }
+
+    #[inline(always)]
     unsafe fn lerp(a: __m256, b: __m256, t: __m256) -> __m256 {
         _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), t))
     }
@@ -369,8 +391,20 @@ pub mod avx2 {
         let wv = _mm256_set1_epi32(w);
         let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
         let base = tex.texels.as_ptr() as *const i32;
-        let gather = |row: __m256i, x: __m256i| channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)));
-        let (t00, t10, t01, t11) = (gather(r0, x0), gather(r0, x1), gather(r1, x0), gather(r1, x1));
+        let (t00, t10, t01, t11) =
+            if _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, last_column(w)))) == 0 {
+                // the usual case: x1 = x0 + 1 in every lane, so each row's two
+                // texels are one 8-byte load (AVX2's gather is slow on many
+                // CPUs: 8 plain loads beat it)
+                let (a0, b0) = pairs(base, _mm256_add_epi32(r0, x0));
+                let (a1, b1) = pairs(base, _mm256_add_epi32(r1, x0));
+                (channels(a0), channels(b0), channels(a1), channels(b1))
+            } else {
+                // a lane at the last column wraps to the first
+                let gather =
+                    |row: __m256i, x: __m256i| channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)));
+                (gather(r0, x0), gather(r0, x1), gather(r1, x0), gather(r1, x1))
+            };
         let scale = _mm256_set1_ps(1.0 / 255.0);
         let mut out = [[0.0f32; 8]; 3];
         for c in 0..3 {

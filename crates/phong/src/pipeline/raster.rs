@@ -932,6 +932,10 @@ pub mod avx2 {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet
                 _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
+                // and what interpolation will read of it (two cache lines)
+                let i = triangles.interpolants(ahead) as *const Interpolants as *const i8;
+                _mm_prefetch::<_MM_HINT_T0>(i);
+                _mm_prefetch::<_MM_HINT_T0>(i.add(64));
             }
             let t = triangles.coverage(id);
             let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
