@@ -288,7 +288,7 @@ pub fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
 /// still give a highlight where r happens to point at the viewer.
 #[inline]
 pub fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(r.dot(v).max(0.0).min(1.0), sh) * s_s * m_s
+    crate::math::pow(crate::math::saturate(r.dot(v)), sh) * s_s * m_s
 }
 
 /// Ambient term s_a ⊗ m_a: indirect light, the same from every direction.
@@ -312,7 +312,7 @@ pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
 /// Blinn-Phong's specular term: max(n·h, 0)^sh s_s ⊗ m_s.
 #[inline]
 pub fn blinn_specular(n: Vec3, h: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(n.dot(h).max(0.0).min(1.0), sh) * s_s * m_s
+    crate::math::pow(crate::math::saturate(n.dot(h)), sh) * s_s * m_s
 }
 
 /// The Phong model: the sum of the selected terms over every light, with m_e

@@ -19,6 +19,16 @@ pub fn round(x: f32) -> f32 {
     (x + MAGIC) - MAGIC
 }
 
+/// x clamped to [0, 1], with NaN → 0 (HLSL's `saturate`).
+#[inline(always)]
+pub fn saturate(x: f32) -> f32 {
+    if x > 0.0 {
+        x.min(1.0)
+    } else {
+        0.0
+    }
+}
+
 /// The largest integer ≤ x, for |x| < 2²², without a library call.
 #[inline(always)]
 pub fn floor(x: f32) -> f32 {
