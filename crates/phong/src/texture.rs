@@ -379,9 +379,24 @@ pub mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     pub unsafe fn sample_bilinear(tex: &Texture, s: F8, t: F8) -> V8 {
+        let c = bilinear(tex, _mm256_loadu_ps(s.0.as_ptr()), _mm256_loadu_ps(t.0.as_ptr()));
+        let mut out = [[0.0f32; 8]; 3];
+        for (o, c) in out.iter_mut().zip(c) {
+            _mm256_storeu_ps(o.as_mut_ptr(), c);
+        }
+        V { x: F(out[0]), y: F(out[1]), z: F(out[2]) }
+    }
+
+    /// [`sample_bilinear`] in registers: red, green and blue of the eight
+    /// samples at (s, t).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (the caller is compiled for it).
+    #[inline(always)]
+    pub unsafe fn bilinear(tex: &Texture, s: __m256, t: __m256) -> [__m256; 3] {
         let (w, h) = (tex.width as i32, tex.height as i32);
-        let s = wrap_unit(_mm256_loadu_ps(s.0.as_ptr()));
-        let t = wrap_unit(_mm256_loadu_ps(t.0.as_ptr()));
+        let s = wrap_unit(s);
+        let t = wrap_unit(t);
         let u = _mm256_sub_ps(_mm256_mul_ps(s, _mm256_set1_ps(w as f32)), _mm256_set1_ps(0.5));
         let v = _mm256_sub_ps(_mm256_mul_ps(t, _mm256_set1_ps(h as f32)), _mm256_set1_ps(0.5));
         let (u0, v0) = (floor(u), floor(v));
@@ -406,13 +421,12 @@ pub mod avx2 {
                 (gather(r0, x0), gather(r0, x1), gather(r1, x0), gather(r1, x1))
             };
         let scale = _mm256_set1_ps(1.0 / 255.0);
-        let mut out = [[0.0f32; 8]; 3];
-        for c in 0..3 {
+        let channel = |c: usize| {
             let bottom = lerp(t00[c], t10[c], a);
             let top = lerp(t01[c], t11[c], a);
-            _mm256_storeu_ps(out[c].as_mut_ptr(), _mm256_mul_ps(lerp(bottom, top, b), scale));
-        }
-        V { x: F(out[0]), y: F(out[1]), z: F(out[2]) }
+            _mm256_mul_ps(lerp(bottom, top, b), scale)
+        };
+        [channel(0), channel(1), channel(2)]
     }
 }
 

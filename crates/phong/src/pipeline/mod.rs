@@ -22,6 +22,8 @@
 
 pub mod clip;
 pub mod fragment;
+#[cfg(target_arch = "x86_64")]
+pub mod fused;
 pub mod multisample;
 pub mod output;
 pub mod raster;
@@ -66,6 +68,10 @@ pub struct Renderer {
     /// fresh memory costs a page fault per 4 KiB, which at 1080p is
     /// milliseconds.
     tile_buffers: Mutex<Vec<Box<TileFragments>>>,
+    /// Every tile through the general path, stage by stage (interpolation,
+    /// then the fragment stage), never the fused pass: the same bytes,
+    /// slower; for comparing the two, and for reading one stage's output.
+    pub general_path_only: bool,
 }
 
 /// Renders `scene` into a new framebuffer with a fresh [`Renderer`].
@@ -203,6 +209,11 @@ impl Renderer {
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
+        // the chapter's case, interpolated and shaded in one pass
+        #[cfg(target_arch = "x86_64")]
+        let kernels = if samples == 1 && !self.general_path_only { fused::kernels(&uniforms) } else { None };
+        #[cfg(target_arch = "x86_64")]
+        let kernels = kernels.as_deref();
         // only point and spot lights need the fragments' w
         let want_w = fragment::needs_position(&scene.lights);
         // what a sample no triangle covers holds, for the resolve
@@ -232,9 +243,16 @@ impl Renderer {
                 }
                 fragments.clear();
                 fragments.want_w = want_w;
-                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 let target =
                     fragment::TileTarget { ox, oy, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
+                #[cfg(target_arch = "x86_64")]
+                if let Some(kernels) = kernels {
+                    // SAFETY: there are kernels only on a CPU with AVX2.
+                    unsafe { raster::rasterize_tile_avx2(triangles, ids, ox as i32, oy as i32, &mut fragments) };
+                    fused::shade_tile(kernels, triangles, &mut fragments, target, band);
+                    continue;
+                }
+                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
                 fragment::shade_tile(&uniforms, triangles, &fragments, target, band);
             }
             self.give_back_tile_buffer(fragments);

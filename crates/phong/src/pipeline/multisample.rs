@@ -124,6 +124,7 @@ pub fn render_tile(
     // each pixel's main triangle, at its centre, as one tile of fragments
     let f = &mut buffers.fragments;
     f.clear();
+    f.depth_is_clear = false; // written below
     f.want_w = want_w;
     buffers.edges.clear();
     for ty in 0..target.tile_h {

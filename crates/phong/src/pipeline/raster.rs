@@ -721,6 +721,10 @@ pub struct TileFragments {
     /// Written only when `want_w` is set.
     pub w: [f32; TILE * TILE],
     pub want_w: bool,
+    /// Every depth is 1.0 (no fragment): the fused pass leaves the buffer
+    /// so, which saves clearing it. Whatever writes `depth` other than
+    /// through the rasterizer must set it to false.
+    pub depth_is_clear: bool,
 }
 
 /// Bytes of one tile's working buffers (one per thread).
@@ -740,13 +744,17 @@ impl TileFragments {
             w: [0.0; TILE * TILE],
             want_w: false,
             varyings: [[0.0; TILE * TILE]; VARYINGS],
+            depth_is_clear: true,
         })
     }
 
     /// Clears to depth 1.0 (glClearDepth's default), which is "no
     /// fragment": the other arrays are only read where the depth is below.
     pub fn clear(&mut self) {
-        self.depth.fill(1.0);
+        if !self.depth_is_clear {
+            self.depth.fill(1.0);
+            self.depth_is_clear = true;
+        }
     }
 }
 
@@ -760,6 +768,7 @@ impl TileFragments {
 impl FragmentSink for TileFragments {
     #[inline(always)]
     fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+        self.depth_is_clear = false;
         if super::output::depth_test(z, self.depth[k]) {
             self.depth[k] = z;
             self.triangle[k] = id;
@@ -806,11 +815,24 @@ pub fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { avx2::resolve_tile(triangles, ids, ox, oy, out) };
+        unsafe {
+            avx2::rasterize_tile(triangles, ids, ox, oy, out);
+            avx2::interpolate_tile(triangles, out);
+        }
         return;
     }
     rasterize_tile(triangles, ids, ox, oy, out);
     interpolate_tile(triangles, out);
+}
+
+/// Coverage and the depth test of a whole tile, without the varyings
+/// (for the fused pass, which interpolates as it shades).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+pub unsafe fn rasterize_tile_avx2(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+    avx2::rasterize_tile(triangles, ids, ox, oy, out);
 }
 
 /// The same rasterizer, depth test and interpolation written with AVX2
@@ -880,7 +902,7 @@ pub mod avx2 {
     /// once per distinct triangle among its fragments (mostly one or two),
     /// a = base + λ1·d1 + λ2·d2 in all lanes, kept where it applies, then
     /// each varying times w = 1/a₀, as `Interpolants::interpolate` does.
-    #[inline(always)]
+    #[target_feature(enable = "avx2")]
     pub(super) unsafe fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
         for k in (0..TILE * TILE).step_by(LANES) {
             let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
@@ -921,12 +943,15 @@ pub mod avx2 {
     /// far enough for memory to answer before it is needed.
     const PREFETCH_AHEAD: usize = 8;
 
-    /// [`super::resolve_tile`] on a CPU with AVX2.
+    /// [`super::rasterize_tile`] on a CPU with AVX2.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn resolve_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+    pub unsafe fn rasterize_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+        if !ids.is_empty() {
+            out.depth_is_clear = false;
+        }
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
@@ -982,6 +1007,5 @@ pub mod avx2 {
                 row2 = _mm256_add_epi32(row2, rs[2]);
             }
         }
-        interpolate_tile(triangles, out);
     }
 }

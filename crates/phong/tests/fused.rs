@@ -1,0 +1,108 @@
+//! The fused pass (interpolation, fragment shader and output merge in one
+//! loop, for the chapter's case) against the general path, stage by stage:
+//! the same bytes, for every case the fused pass takes.
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3, Vec3};
+use phong::lighting::Terms;
+use phong::pipeline::{RenderOptions, Renderer};
+use phong::texture::Filter;
+use phong::{demo, Light, Material, Mesh, Scene};
+
+fn both(scene: &Scene, options: &RenderOptions) -> (Vec<u8>, Vec<u8>) {
+    let fused = Renderer::default().render(scene, options).rgb;
+    let mut general = Renderer::default();
+    general.general_path_only = true;
+    let general = general.render(scene, options).rgb;
+    (fused, general)
+}
+
+fn assert_same(scene: &Scene, options: &RenderOptions, what: &str) {
+    let (fused, general) = both(scene, options);
+    let differ = fused.chunks(3).zip(general.chunks(3)).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{what}: {differ} pixels differ");
+    // and something was drawn
+    let background = &general[..3];
+    assert!(general.chunks(3).filter(|p| p != &background).count() > 100, "{what}: nothing drawn");
+}
+
+/// A soup of random triangles of every size, overlapping, some crossing
+/// the image's edges and the near plane.
+fn soup(count: usize, seed: u32) -> Mesh {
+    let mut s = seed;
+    let mut rnd = move || {
+        s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+        (s >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+    };
+    let mut mesh = Mesh::default();
+    for t in 0..count {
+        let centre = Vec3::new(rnd() * 1.6, rnd() * 1.2, rnd() * 1.5);
+        let size = if t % 7 == 0 { 1.5 } else { 0.15 };
+        for _ in 0..3 {
+            mesh.positions.push(centre + Vec3::new(rnd(), rnd(), rnd()) * size);
+            mesh.normals.push(Vec3::new(rnd(), rnd(), rnd() + 1.5));
+            mesh.texcoords.push(glam::Vec2::new(rnd() * 3.0, rnd() * 3.0));
+        }
+        let i = 3 * t as u32;
+        mesh.triangles.push([i, i + 1, i + 2]);
+    }
+    mesh
+}
+
+#[test]
+fn the_demo_renders_the_same_through_both_paths() {
+    for (w, h) in [(320, 240), (203, 117)] {
+        assert_same(&demo::scene(w, h), &RenderOptions::default(), &format!("demo {w}x{h}"));
+    }
+}
+
+#[test]
+fn every_case_the_fused_pass_takes_matches_the_general_path() {
+    let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
+    let lights = [
+        Light::directional(Vec3::new(0.3, 0.8, 0.6), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap(),
+        Light::directional(Vec3::new(-0.7, 0.2, 0.4), Vec3::new(0.3, 0.4, 0.9), Vec3::splat(0.5), Vec3::splat(0.1))
+            .unwrap(),
+    ];
+    for (case, (filter, textured, shininess, light_count)) in [
+        (Filter::Bilinear, true, 32.0, 1),
+        (Filter::Nearest, true, 24.0, 2),
+        (Filter::Bilinear, false, 20.5, 2), // sh not a whole number: exp2 and log2
+        (Filter::Bilinear, true, 200.0, 1), // a whole number past the squarings
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        // two draw calls, so that groups of eight pixels hold both
+        let objects = (0..2)
+            .map(|o| {
+                let material = Material {
+                    diffuse: Vec3::new(0.8, 0.5, 0.3),
+                    specular: Vec3::splat(0.6),
+                    ambient: Vec3::new(0.2, 0.3, 0.4),
+                    emissive: Vec3::new(0.05 * o as f32, 0.0, 0.1),
+                    shininess,
+                    ..Material::default()
+                };
+                let mut ob = common::object(soup(400, 7 + o + case as u32), material);
+                ob.world = DMat4::from_rotation_y(0.3 * o as f64);
+                ob.texture = textured.then(|| texture.clone());
+                ob.options.filter = Some(filter);
+                ob
+            })
+            .collect();
+        let camera = common::camera(DVec3::new(0.2, 0.3, 3.5), DVec3::ZERO, 45.0, 1.5, 8.0);
+        let scene = common::scene(251, 167, camera, objects, lights[..light_count].to_vec());
+        assert_same(&scene, &RenderOptions::default(), &format!("case {case}"));
+        // each term alone, as the per-term pictures draw them
+        for (t, name) in Terms::NAMES.iter().enumerate() {
+            let terms = Terms { diffuse: t == 0, specular: t == 1, ambient: t == 2, emissive: t == 3 };
+            let options = RenderOptions { terms, ..RenderOptions::default() };
+            let (fused, general) = both(&scene, &options);
+            assert!(fused == general, "case {case}, {name} alone");
+        }
+    }
+}
