@@ -345,6 +345,12 @@ pub mod avx2 {
         ]
     }
 
+    /// The channels of the texels at row + x, gathered.
+    #[inline(always)]
+    unsafe fn gather(base: *const i32, row: __m256i, x: __m256i) -> [__m256; 3] {
+        channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)))
+    }
+
     #[inline(always)]
     unsafe fn last_column(w: i32) -> __m256i {
         _mm256_set1_epi32(w - 1)
@@ -356,15 +362,21 @@ pub mod avx2 {
     unsafe fn pairs(base: *const i32, index: __m256i) -> (__m256i, __m256i) {
         let mut at = [0i32; 8];
         _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, index);
-        let q = |i: usize| _mm_loadl_epi64(base.add(at[i] as usize) as *const __m128i);
+        let q = |i: usize| base.add(at[i] as usize) as *const __m128i;
         // lanes 0 1 | 4 5 and 2 3 | 6 7, each (texel, next texel)
-        let a = _mm256_set_m128i(_mm_unpacklo_epi64(q(4), q(5)), _mm_unpacklo_epi64(q(0), q(1)));
-        let b = _mm256_set_m128i(_mm_unpacklo_epi64(q(6), q(7)), _mm_unpacklo_epi64(q(2), q(3)));
+        let a = _mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1)));
+        let b = _mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3)));
         let (a, b) = (_mm256_castsi256_ps(a), _mm256_castsi256_ps(b));
         (
             _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
             _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
         )
+    }
+
+    /// Eight bytes from each of `p` and `q`, side by side.
+    #[inline(always)]
+    unsafe fn two(p: *const __m128i, q: *const __m128i) -> __m128i {
+        _mm_unpacklo_epi64(_mm_loadl_epi64(p), _mm_loadl_epi64(q))
     }
 
     #[inline(always)]
@@ -416,17 +428,23 @@ pub mod avx2 {
                 (channels(a0), channels(b0), channels(a1), channels(b1))
             } else {
                 // a lane at the last column wraps to the first
-                let gather =
-                    |row: __m256i, x: __m256i| channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)));
-                (gather(r0, x0), gather(r0, x1), gather(r1, x0), gather(r1, x1))
+                (gather(base, r0, x0), gather(base, r0, x1), gather(base, r1, x0), gather(base, r1, x1))
             };
-        let scale = _mm256_set1_ps(1.0 / 255.0);
-        let channel = |c: usize| {
-            let bottom = lerp(t00[c], t10[c], a);
-            let top = lerp(t01[c], t11[c], a);
-            _mm256_mul_ps(lerp(bottom, top, b), scale)
-        };
-        [channel(0), channel(1), channel(2)]
+        // (plain functions, not closures: a closure is not compiled for
+        // AVX2 and would be called, its vectors passed through memory)
+        [
+            blend(t00[0], t10[0], t01[0], t11[0], a, b),
+            blend(t00[1], t10[1], t01[1], t11[1], a, b),
+            blend(t00[2], t10[2], t01[2], t11[2], a, b),
+        ]
+    }
+
+    /// One channel of the bilinear blend, scaled to [0, 1].
+    #[inline(always)]
+    unsafe fn blend(t00: __m256, t10: __m256, t01: __m256, t11: __m256, a: __m256, b: __m256) -> __m256 {
+        let bottom = lerp(t00, t10, a);
+        let top = lerp(t01, t11, a);
+        _mm256_mul_ps(lerp(bottom, top, b), _mm256_set1_ps(1.0 / 255.0))
     }
 }
 

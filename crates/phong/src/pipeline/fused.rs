@@ -103,17 +103,30 @@ pub fn kernels<'a>(uniforms: &[FragmentUniforms<'a>]) -> Option<Vec<Kernel<'a>>>
 }
 
 /// Interpolates, shades and writes every fragment of the tile in `f`
-/// (rasterized, not interpolated), eight pixels at a time, and leaves its
-/// depth cleared for the next tile.
+/// (rasterized, not interpolated), eight pixels at a time, `clear` where
+/// there is none, and leaves its depth cleared for the next tile.
 pub fn shade_tile(
     kernels: &[Kernel],
     triangles: &Triangles,
     f: &mut TileFragments,
     target: TileTarget,
+    clear: [u8; 3],
     band: &mut [u8],
 ) {
     // SAFETY: `kernels` only returns kernels on a CPU with AVX2.
-    unsafe { shade_tile_avx2(kernels, triangles, f, target, band) }
+    unsafe { shade_tile_avx2(kernels, triangles, f, target, clear, band) }
+}
+
+/// Writes `clear` to every pixel of a tile no triangle touches.
+pub fn clear_tile(target: TileTarget, clear: [u8; 3], band: &mut [u8]) {
+    let mut pattern = [0u8; TILE * 3];
+    for px in pattern.chunks_exact_mut(3) {
+        px.copy_from_slice(&clear);
+    }
+    let pattern = &pattern[..target.tile_w * 3];
+    for y in 0..target.tile_h {
+        band[(y * target.width + target.ox) * 3..][..pattern.len()].copy_from_slice(pattern);
+    }
 }
 
 #[target_feature(enable = "avx2")]
@@ -122,16 +135,22 @@ unsafe fn shade_tile_avx2(
     triangles: &Triangles,
     f: &mut TileFragments,
     target: TileTarget,
+    clear: [u8; 3],
     band: &mut [u8],
 ) {
     let one = _mm256_set1_ps(1.0);
+    let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
     for y in 0..target.tile_h {
+        // this row of the tile in the band
+        let row = &mut band[(y * target.width + target.ox) * 3..][..target.tile_w * 3];
         for x0 in (0..target.tile_w).step_by(8) {
             let k = y * TILE + x0;
             let lanes = 8.min(target.tile_w - x0);
+            let out = &mut row[3 * x0..3 * (x0 + lanes)];
             let depth = f.depth.as_mut_ptr().add(k);
             let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
             if covered == 0 {
+                write(background, out);
                 continue;
             }
             // the depth buffer left clear for the next tile
@@ -139,49 +158,52 @@ unsafe fn shade_tile_avx2(
             let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
             let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
             let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+            let mut id_at = [0u32; 8];
+            _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
             // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
             let mut a = [one; 9];
-            let mut objects = [0u32; 8];
+            let mut objects = _mm256_setzero_si256();
             let mut left = covered;
             let mut first = true;
             while left != 0 {
-                let id = f.triangle[k + left.trailing_zeros() as usize];
-                let mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32)));
-                let mine_bits = _mm256_movemask_ps(mine) as u32 & covered;
+                let id = id_at[left.trailing_zeros() as usize];
+                let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+                let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
                 left &= !mine_bits;
                 let tri = triangles.interpolants(id);
                 let [base, d1, d2] = &tri.attrs;
                 let whole = first && mine_bits == covered;
+                let mine_ps = _mm256_castsi256_ps(mine);
                 for j in 0..9 {
                     let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
                     let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
-                    a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine) };
+                    a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
                 }
                 first = false;
-                let object = tri.object & !BACK_FACING;
-                for (i, o) in objects.iter_mut().enumerate() {
-                    if mine_bits & (1 << i) != 0 {
-                        *o = object;
-                    }
-                }
+                let object = _mm256_set1_epi32((tri.object & !BACK_FACING) as i32);
+                objects = _mm256_blendv_epi8(objects, object, mine);
             }
             let w = _mm256_div_ps(one, a[0]);
             let v: [__m256; 8] = std::array::from_fn(|j| _mm256_mul_ps(a[j + 1], w));
-            let first = (y * target.width + target.ox + x0) * 3;
-            let out = &mut band[first..first + 3 * lanes];
             // usually one draw call covers all eight; otherwise each in turn
-            let mut left = covered;
+            let mut object_at = [0u32; 8];
+            _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
+            let object = object_at[covered.trailing_zeros() as usize];
+            let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+            let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
+            let mut rgb = pack_rgb8(shade(&kernels[object as usize], &v, mine));
+            let mut left = covered & !mine;
             while left != 0 {
-                let object = objects[left.trailing_zeros() as usize];
-                let mut mine = 0u32;
-                for (i, &o) in objects.iter().enumerate() {
-                    mine |= ((o == object) as u32) << i;
-                }
-                mine &= left;
+                let object = object_at[left.trailing_zeros() as usize];
+                let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
                 left &= !mine;
-                let rgb = pack_rgb8(shade(&kernels[object as usize], &v, mine));
-                write(&rgb, mine, lanes, out);
+                rgb = _mm256_blendv_epi8(rgb, pack_rgb8(shade(&kernels[object as usize], &v, mine)), same);
             }
+            // the clear colour where no fragment is
+            let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+            let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
+            write(_mm256_blendv_epi8(background, rgb, hit), out);
         }
     }
     f.depth_is_clear = true;
@@ -328,23 +350,24 @@ unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
     )
 }
 
-/// The output merge of eight packed pixels: those in `mine` (of the first
-/// `lanes`) to `out` (3 bytes each, from the first).
+/// The output merge of eight packed pixels: to `out`, 3 bytes each, as
+/// many pixels as it holds (eight but at the image's right edge).
 #[inline(always)]
-unsafe fn write(rgb: &__m256i, mine: u32, lanes: usize, out: &mut [u8]) {
-    // each half's four pixels to twelve bytes
+unsafe fn write(rgb: __m256i, out: &mut [u8]) {
+    // each half's four pixels to its first twelve bytes, then the halves
+    // side by side: 24 bytes
     let squeeze = _mm256_setr_epi8(
         0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
     );
-    let packed = _mm256_shuffle_epi8(*rgb, squeeze);
-    let mut bytes = [0u8; 32];
-    _mm_storeu_si128(bytes.as_mut_ptr() as *mut __m128i, _mm256_castsi256_si128(packed));
-    _mm_storeu_si128(bytes.as_mut_ptr().add(12) as *mut __m128i, _mm256_extracti128_si256::<1>(packed));
-    if mine == 0xff && lanes == 8 {
-        out[..24].copy_from_slice(&bytes[..24]);
+    let packed =
+        _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(rgb, squeeze), _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
+    if out.len() == 24 {
+        let p = out.as_mut_ptr();
+        _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(packed));
+        _mm_storel_epi64(p.add(16) as *mut __m128i, _mm256_extracti128_si256::<1>(packed));
     } else {
-        for i in (0..lanes).filter(|i| mine & (1 << i) != 0) {
-            out[3 * i..3 * i + 3].copy_from_slice(&bytes[3 * i..3 * i + 3]);
-        }
+        let mut bytes = [0u8; 32];
+        _mm256_storeu_si256(bytes.as_mut_ptr() as *mut __m256i, packed);
+        out.copy_from_slice(&bytes[..out.len()]);
     }
 }

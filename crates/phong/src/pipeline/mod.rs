@@ -102,7 +102,6 @@ impl Renderer {
         for (id, t) in self.triangles.iter() {
             self.bins.insert(id, t);
         }
-        fb.clear(width, height, to_rgb8(self.background(scene)));
         self.tiles(scene, options, fb);
     }
 
@@ -214,6 +213,15 @@ impl Renderer {
         let kernels = if samples == 1 && !self.general_path_only { fused::kernels(&uniforms) } else { None };
         #[cfg(target_arch = "x86_64")]
         let kernels = kernels.as_deref();
+        #[cfg(not(target_arch = "x86_64"))]
+        let kernels: Option<&[()]> = None;
+        // the fused pass writes every pixel, the clear colour included
+        let clear = to_rgb8(self.background(scene));
+        if kernels.is_some() {
+            fb.resize(scene.output.width, scene.output.height);
+        } else {
+            fb.clear(scene.output.width, scene.output.height, clear);
+        }
         // only point and spot lights need the fragments' w
         let want_w = fragment::needs_position(&scene.lights);
         // what a sample no triangle covers holds, for the resolve
@@ -224,10 +232,21 @@ impl Renderer {
             let mut sample_buffers = (samples > 1).then(|| multisample::SampleBuffers::new(samples));
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty, &mut scratch);
-                if ids.is_empty() {
-                    continue; // already the clear colour
-                }
                 let (ox, oy) = (tx * TILE, ty * TILE);
+                if ids.is_empty() {
+                    #[cfg(target_arch = "x86_64")]
+                    if kernels.is_some() {
+                        let target = fragment::TileTarget {
+                            ox,
+                            oy,
+                            width,
+                            tile_w: TILE.min(width - ox),
+                            tile_h: TILE.min(height - oy),
+                        };
+                        fused::clear_tile(target, clear, band);
+                    }
+                    continue; // otherwise already the clear colour
+                }
                 if let Some(buffers) = sample_buffers.as_mut() {
                     let target = fragment::TileTarget {
                         ox,
@@ -249,7 +268,7 @@ impl Renderer {
                 if let Some(kernels) = kernels {
                     // SAFETY: there are kernels only on a CPU with AVX2.
                     unsafe { raster::rasterize_tile_avx2(triangles, ids, ox as i32, oy as i32, &mut fragments) };
-                    fused::shade_tile(kernels, triangles, &mut fragments, target, band);
+                    fused::shade_tile(kernels, triangles, &mut fragments, target, clear, band);
                     continue;
                 }
                 raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);

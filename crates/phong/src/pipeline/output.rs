@@ -161,6 +161,14 @@ impl Framebuffer {
         (self.width, self.height) = (width, height);
     }
 
+    /// Resizes to `width` × `height` without clearing, for a caller that
+    /// writes every pixel (the fused pass, which writes the clear colour
+    /// where no fragment is: one pass over the memory instead of two).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.rgb.resize(width as usize * height as usize * 3, 0);
+        (self.width, self.height) = (width, height);
+    }
+
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let i = (y as usize * self.width as usize + x as usize) * 3;
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
