@@ -92,10 +92,10 @@ fn stages(c: &mut Criterion) {
     });
     let u =
         [FragmentUniforms::new(&object.material, object.texture.as_deref(), phong::Filter::Bilinear, &scene.lights)];
-    let mut band = vec![0u8; W as usize * TILE * 3];
-    let target = TileTarget { ox: ox as usize, oy: oy as usize, width: W as usize, tile_w: TILE, tile_h: TILE };
+    let mut band = vec![0u8; TILE * TILE * 3];
+    let target = TileTarget { ox: ox as usize, oy: oy as usize, tile_w: TILE, tile_h: TILE };
     c.bench_function("shade one 64x64 tile (textured)", |b| {
-        b.iter(|| shade_tile(&u, &triangles, &fragments, target, &mut band))
+        b.iter(|| shade_tile(&u, &triangles, &fragments, target, &mut TileRows::whole(&mut band, TILE, TILE)))
     });
 }
 

@@ -22,7 +22,7 @@
 
 use glam::Vec3;
 
-use super::output::{ColorSpace, OutputTransform};
+use super::output::{ColorSpace, OutputTransform, TileRows};
 use super::raster::{TileFragments, Triangles, BACK_FACING, TILE};
 use super::vertex::Varyings;
 use crate::lanes::{F, LANES, V};
@@ -310,16 +310,14 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
     lighting::phong(n, v, p, m_d, material, u.lights, u.terms)
 }
 
-/// Where a tile's pixels are in the framebuffer band being written.
+/// Where a tile is in the image.
 #[derive(Clone, Copy, Debug)]
 pub struct TileTarget {
     /// Left pixel column of the tile.
     pub ox: usize,
     /// Top pixel row of the tile.
     pub oy: usize,
-    /// Width of the framebuffer, in pixels.
-    pub width: usize,
-    /// Pixels of the tile inside the framebuffer.
+    /// Pixels of the tile inside the image.
     pub tile_w: usize,
     pub tile_h: usize,
 }
@@ -337,15 +335,15 @@ pub fn shade_tile(
     triangles: &Triangles,
     fragments: &TileFragments,
     target: TileTarget,
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { shade_tile_avx2(uniforms, triangles, fragments, target, band) };
+        unsafe { shade_tile_avx2(uniforms, triangles, fragments, target, rows) };
         return;
     }
-    shade_tile_lanes::<false>(uniforms, triangles, fragments, target, band);
+    shade_tile_lanes::<false>(uniforms, triangles, fragments, target, rows);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -355,9 +353,9 @@ unsafe fn shade_tile_avx2(
     triangles: &Triangles,
     fragments: &TileFragments,
     target: TileTarget,
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
-    shade_tile_lanes::<true>(uniforms, triangles, fragments, target, band);
+    shade_tile_lanes::<true>(uniforms, triangles, fragments, target, rows);
 }
 
 /// `AVX2`: instantiated with `true` only from [`shade_tile_avx2`], on a CPU
@@ -368,7 +366,7 @@ fn shade_tile_lanes<const AVX2: bool>(
     triangles: &Triangles,
     fragments: &TileFragments,
     target: TileTarget,
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
     // sixteen pixels of a row (two of the rasterizer's groups) at a time
     const N: usize = 2 * LANES;
@@ -412,8 +410,7 @@ fn shade_tile_lanes<const AVX2: bool>(
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 let index = (object & !BACK_FACING) as usize;
                 let chapter = in_lanes[index];
-                let first = (y * target.width + target.ox + x0) * 3;
-                let out = &mut band[first..];
+                let out = &mut rows.row(y)[3 * x0..];
                 if chapter && u.output.is_identity() && chapter_lights[index] {
                     // the chapter's own: SIMD lanes straight to 8 bits
                     write_group(shade_lanes::<AVX2, N>(u, varyings, mine, None), mine, lanes, out);
@@ -684,13 +681,14 @@ mod tests {
                 };
                 let u = [base, FragmentUniforms { texture: None, ..base }];
                 let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
-                let target = TileTarget { ox: 0, oy: 0, width: tile_w, tile_w, tile_h };
+                let target = TileTarget { ox: 0, oy: 0, tile_w, tile_h };
                 let mut band = vec![0u8; tile_w * tile_h * 3];
                 let none = Triangles::default();
-                shade_tile(&u, &none, &f, target, &mut band);
+                shade_tile(&u, &none, &f, target, &mut TileRows::whole(&mut band, tile_w, tile_h));
                 // the portable lanes, as a CPU without AVX2 runs them
                 let mut portable = vec![0u8; tile_w * tile_h * 3];
-                shade_tile_lanes::<false>(&u, &none, &f, target, &mut portable);
+                let mut rows = TileRows::whole(&mut portable, tile_w, tile_h);
+                shade_tile_lanes::<false>(&u, &none, &f, target, &mut rows);
                 assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
                 for y in 0..tile_h {
                     for x in 0..tile_w {

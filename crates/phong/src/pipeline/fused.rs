@@ -24,6 +24,7 @@ use std::arch::x86_64::*;
 use glam::Vec3;
 
 use super::fragment::{FragmentUniforms, Shading, TileTarget};
+use super::output::TileRows;
 use super::raster::{TileFragments, Triangles, BACK_FACING, TILE};
 use crate::lighting::{Light, Terms};
 use crate::texture::{Filter, Texture};
@@ -111,21 +112,21 @@ pub fn shade_tile(
     f: &mut TileFragments,
     target: TileTarget,
     clear: [u8; 3],
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
     // SAFETY: `kernels` only returns kernels on a CPU with AVX2.
-    unsafe { shade_tile_avx2(kernels, triangles, f, target, clear, band) }
+    unsafe { shade_tile_avx2(kernels, triangles, f, target, clear, rows) }
 }
 
 /// Writes `clear` to every pixel of a tile no triangle touches.
-pub fn clear_tile(target: TileTarget, clear: [u8; 3], band: &mut [u8]) {
+pub fn clear_tile(target: TileTarget, clear: [u8; 3], rows: &mut TileRows) {
     let mut pattern = [0u8; TILE * 3];
     for px in pattern.chunks_exact_mut(3) {
         px.copy_from_slice(&clear);
     }
     let pattern = &pattern[..target.tile_w * 3];
     for y in 0..target.tile_h {
-        band[(y * target.width + target.ox) * 3..][..pattern.len()].copy_from_slice(pattern);
+        rows.row(y).copy_from_slice(pattern);
     }
 }
 
@@ -136,13 +137,13 @@ unsafe fn shade_tile_avx2(
     f: &mut TileFragments,
     target: TileTarget,
     clear: [u8; 3],
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
     let one = _mm256_set1_ps(1.0);
     let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
     for y in 0..target.tile_h {
         // this row of the tile in the band
-        let row = &mut band[(y * target.width + target.ox) * 3..][..target.tile_w * 3];
+        let row = rows.row(y);
         for x0 in (0..target.tile_w).step_by(8) {
             let k = y * TILE + x0;
             let lanes = 8.min(target.tile_w - x0);

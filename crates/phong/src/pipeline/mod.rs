@@ -226,65 +226,74 @@ impl Renderer {
         let want_w = fragment::needs_position(&scene.lights);
         // what a sample no triangle covers holds, for the resolve
         let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
-        fb.rgb.par_chunks_mut(width * 3 * TILE).enumerate().for_each(|(ty, band)| {
-            let mut fragments = self.take_tile_buffer();
-            let mut scratch = Vec::new();
-            let mut sample_buffers = (samples > 1).then(|| multisample::SampleBuffers::new(samples));
-            for tx in 0..bins.tiles_x {
-                let ids = bins.tile(tx, ty, &mut scratch);
+        fb.par_for_each_tile(
+            TILE,
+            || TileState {
+                fragments: self.take_tile_buffer(),
+                scratch: Vec::new(),
+                sample_buffers: (samples > 1).then(|| multisample::SampleBuffers::new(samples)),
+            },
+            |state, tx, ty, mut rows| {
+                let ids = bins.tile(tx, ty, &mut state.scratch);
                 let (ox, oy) = (tx * TILE, ty * TILE);
+                let target =
+                    fragment::TileTarget { ox, oy, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
                 if ids.is_empty() {
                     #[cfg(target_arch = "x86_64")]
                     if kernels.is_some() {
-                        let target = fragment::TileTarget {
-                            ox,
-                            oy,
-                            width,
-                            tile_w: TILE.min(width - ox),
-                            tile_h: TILE.min(height - oy),
-                        };
-                        fused::clear_tile(target, clear, band);
+                        fused::clear_tile(target, clear, &mut rows);
                     }
-                    continue; // otherwise already the clear colour
+                    return; // otherwise already the clear colour
                 }
-                if let Some(buffers) = sample_buffers.as_mut() {
-                    let target = fragment::TileTarget {
-                        ox,
-                        oy,
-                        width,
-                        tile_w: TILE.min(width - ox),
-                        tile_h: TILE.min(height - oy),
-                    };
+                if let Some(buffers) = state.sample_buffers.as_mut() {
                     multisample::render_tile(
-                        &uniforms, triangles, ids, samples, target, background, want_w, buffers, band,
+                        &uniforms, triangles, ids, samples, target, background, want_w, buffers, &mut rows,
                     );
-                    continue;
+                    return;
                 }
+                let fragments = state.fragments.get();
                 fragments.clear();
                 fragments.want_w = want_w;
-                let target =
-                    fragment::TileTarget { ox, oy, width, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
                 #[cfg(target_arch = "x86_64")]
                 if let Some(kernels) = kernels {
                     // SAFETY: there are kernels only on a CPU with AVX2.
-                    unsafe { raster::rasterize_tile_avx2(triangles, ids, ox as i32, oy as i32, &mut fragments) };
-                    fused::shade_tile(kernels, triangles, &mut fragments, target, clear, band);
-                    continue;
+                    unsafe { raster::rasterize_tile_avx2(triangles, ids, ox as i32, oy as i32, fragments) };
+                    fused::shade_tile(kernels, triangles, fragments, target, clear, &mut rows);
+                    return;
                 }
-                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, &mut fragments);
-                fragment::shade_tile(&uniforms, triangles, &fragments, target, band);
-            }
-            self.give_back_tile_buffer(fragments);
-        });
+                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, fragments);
+                fragment::shade_tile(&uniforms, triangles, fragments, target, &mut rows);
+            },
+        );
     }
 
-    fn take_tile_buffer(&self) -> Box<TileFragments> {
+    fn take_tile_buffer(&self) -> PooledTileBuffer<'_> {
         let spare = self.tile_buffers.lock().ok().and_then(|mut pool| pool.pop());
-        spare.unwrap_or_else(TileFragments::new)
+        PooledTileBuffer(Some(spare.unwrap_or_else(TileFragments::new)), &self.tile_buffers)
     }
+}
 
-    fn give_back_tile_buffer(&self, buffer: Box<TileFragments>) {
-        if let Ok(mut pool) = self.tile_buffers.lock() {
+/// What a thread keeps from one tile to the next.
+struct TileState<'a> {
+    fragments: PooledTileBuffer<'a>,
+    /// Room for a tile's triangle ids where they are merged from two lists.
+    scratch: Vec<u32>,
+    sample_buffers: Option<multisample::SampleBuffers>,
+}
+
+/// A tile buffer that goes back to the renderer's pool when dropped, for
+/// the next frame.
+struct PooledTileBuffer<'a>(Option<Box<TileFragments>>, &'a Mutex<Vec<Box<TileFragments>>>);
+
+impl PooledTileBuffer<'_> {
+    fn get(&mut self) -> &mut TileFragments {
+        self.0.get_or_insert_with(TileFragments::new)
+    }
+}
+
+impl Drop for PooledTileBuffer<'_> {
+    fn drop(&mut self) {
+        if let (Some(buffer), Ok(mut pool)) = (self.0.take(), self.1.lock()) {
             pool.push(buffer);
         }
     }

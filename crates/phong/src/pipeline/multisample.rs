@@ -22,7 +22,7 @@
 use glam::Vec3;
 
 use super::fragment::{self, FragmentUniforms, TileTarget};
-use super::output::{depth_test, to_rgb8};
+use super::output::{depth_test, to_rgb8, TileRows};
 use super::raster::{interpolate, TileFragments, Triangles, BACK_FACING, ONE, TILE};
 use super::vertex::Varyings;
 
@@ -72,7 +72,7 @@ pub fn render_tile(
     background: Vec3,
     want_w: bool,
     buffers: &mut SampleBuffers,
-    band: &mut [u8],
+    rows: &mut TileRows,
 ) {
     let offsets = sample_offsets(samples);
     let s_count = offsets.len();
@@ -163,13 +163,13 @@ pub fn render_tile(
         }
     }
     interpolate(triangles, f);
-    fragment::shade_tile(uniforms, triangles, f, target, band);
+    fragment::shade_tile(uniforms, triangles, f, target, rows);
     // the resolve, where a pixel's samples are not all its main triangle's
     let clear = to_rgb8(background);
     for e in &buffers.edges {
         let (tx, ty) = (e.k % TILE, e.k / TILE);
-        let i = (ty * target.width + target.ox + tx) * 3;
-        let main = [band[i], band[i + 1], band[i + 2]];
+        let (row, i) = (rows.row(ty), tx * 3);
+        let main = [row[i], row[i + 1], row[i + 2]];
         let mut sum = [0u32; 3];
         let mut add = |rgb: [u8; 3], n: u32| sum.iter_mut().zip(rgb).for_each(|(s, c)| *s += c as u32 * n);
         add(main, e.won[0].1);
@@ -179,8 +179,9 @@ pub fn render_tile(
             add(to_rgb8(shade_at_centre(uniforms, triangles, id, x, y)), n);
         }
         let s = s_count as u32;
+        let row = rows.row(ty);
         for c in 0..3 {
-            band[i + c] = ((sum[c] + s / 2) / s) as u8;
+            row[i + c] = ((sum[c] + s / 2) / s) as u8;
         }
     }
 }

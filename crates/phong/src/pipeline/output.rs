@@ -180,6 +180,75 @@ impl Framebuffer {
     }
 }
 
+/// One tile's part of the framebuffer: the rows of its pixels, all a tile
+/// task writes. Tiles do not overlap, so tasks write them in parallel.
+pub struct TileRows<'a> {
+    /// The tile's top-left pixel.
+    first: *mut u8,
+    /// Bytes from one framebuffer row to the next.
+    stride: usize,
+    /// Pixels of the tile inside the image.
+    width: usize,
+    height: usize,
+    _framebuffer: std::marker::PhantomData<&'a mut [u8]>,
+}
+
+impl<'a> TileRows<'a> {
+    /// A whole `width` × `height` RGB image as one tile.
+    pub fn whole(rgb: &'a mut [u8], width: usize, height: usize) -> TileRows<'a> {
+        assert!(rgb.len() >= width * height * 3);
+        TileRows { first: rgb.as_mut_ptr(), stride: width * 3, width, height, _framebuffer: Default::default() }
+    }
+
+    /// Row `y` of the tile (from its top), 3 bytes a pixel.
+    #[inline]
+    pub fn row(&mut self, y: usize) -> &mut [u8] {
+        assert!(y < self.height);
+        // SAFETY: the row lies in the framebuffer (checked when the tile was
+        // made) and in no other tile; `&mut self` keeps it unaliased here.
+        unsafe { std::slice::from_raw_parts_mut(self.first.add(y * self.stride), self.width * 3) }
+    }
+}
+
+impl Framebuffer {
+    /// Runs `task` on every `tile` × `tile` tile (with the tile's column,
+    /// row and rows), in parallel: each tile once, so no two tasks write the
+    /// same pixel. `init` makes the working state a thread reuses from one
+    /// tile to the next.
+    pub fn par_for_each_tile<T, I, F>(&mut self, tile: usize, init: I, task: F)
+    where
+        I: Fn() -> T + Sync + Send,
+        F: Fn(&mut T, usize, usize, TileRows) + Sync + Send,
+    {
+        use rayon::prelude::*;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (tiles_x, tiles_y) = (w.div_ceil(tile), h.div_ceil(tile));
+        let base = SendPtr(self.rgb.as_mut_ptr());
+        assert!(self.rgb.len() >= w * h * 3);
+        (0..tiles_x * tiles_y).into_par_iter().for_each_init(init, |state, t| {
+            let (tx, ty) = (t % tiles_x, t / tiles_x);
+            let (ox, oy) = (tx * tile, ty * tile);
+            let base = &base;
+            let rows = TileRows {
+                // SAFETY: (ox, oy) is a pixel of the image, so inside `rgb`.
+                first: unsafe { base.0.add((oy * w + ox) * 3) },
+                stride: w * 3,
+                width: tile.min(w - ox),
+                height: tile.min(h - oy),
+                _framebuffer: Default::default(),
+            };
+            task(state, tx, ty, rows);
+        });
+    }
+}
+
+/// The framebuffer's pixels, shared by the tile tasks (each writes only
+/// its own tile's rows).
+struct SendPtr(*mut u8);
+// SAFETY: the tasks write disjoint tiles (`par_for_each_tile`).
+unsafe impl Sync for SendPtr {}
+unsafe impl Send for SendPtr {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
