@@ -11,6 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DMat4, DVec3, Vec3};
 use phong::pipeline::clip::ClipPlanes;
 use phong::pipeline::fragment::{shade_tile, FragmentUniforms, TileTarget};
+use phong::pipeline::output::TileRows;
 use phong::pipeline::raster::{self, Bins, Chunk, TileFragments, Triangles, MAX_COORD, TILE};
 use phong::pipeline::vertex::{self, Uniforms};
 use phong::scene::{Camera, Object, Output};
