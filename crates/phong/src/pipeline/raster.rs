@@ -585,34 +585,51 @@ fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
 
 /// A large triangle, in 8×8 blocks aligned to the tile: blocks wholly
 /// outside an edge are skipped, blocks wholly inside take no edge test, and
-/// the blocks an edge crosses are tested pixel by pixel in 64 bits.
+/// the blocks an edge crosses are tested eight pixels at a time (pixel by
+/// pixel in 64 bits where the edge functions are too large for 32-bit
+/// lanes). Blocks are cut to the triangle's box by a column mask.
 #[inline(always)]
 fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
     let bx0 = ox + (r[0] - ox) / BLOCK * BLOCK;
     let by0 = oy + (r[1] - oy) / BLOCK * BLOCK;
+    // edges then fit 32-bit lanes over any block they cross
+    let small_coefficients = t.a.iter().chain(&t.b).map(|c| c.unsigned_abs()).sum::<u32>() < 1 << 19;
+    // how far each edge function rises and falls over a block from its
+    // top-left pixel: whole blocks are tested at their corners by adding
+    // these, and a block cut by the box is tested as the whole block (a
+    // conservative answer; the lanes then test its pixels)
+    let reach = |k: usize, f: fn(i64, i64) -> i64| {
+        f(t.a[k] as i64 * (BLOCK as i64 - 1) * ONE, 0) + f(t.b[k] as i64 * (BLOCK as i64 - 1) * ONE, 0)
+    };
+    let rise: [i64; 3] = std::array::from_fn(|k| reach(k, i64::max));
+    let fall: [i64; 3] = std::array::from_fn(|k| reach(k, i64::min));
+    let step: [i64; 3] = std::array::from_fn(|k| t.a[k] as i64 * BLOCK as i64 * ONE);
     let mut by = by0;
     while by <= r[3] {
+        let mut e = t.edges_at(bx0, by);
         let mut bx = bx0;
+        let mut met = false;
         while bx <= r[2] {
-            let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
-            // the largest and smallest of each edge function over the block
-            let e = t.edges_at(b[0], b[1]);
-            let (dx, dy) = ((b[2] - b[0]) as i64 * ONE, (b[3] - b[1]) as i64 * ONE);
-            let mut outside = false;
-            let mut inside = true;
-            for ((e, a), bb) in e.iter().zip(t.a).zip(t.b) {
-                let (sx, sy) = (a as i64 * dx, bb as i64 * dy);
-                outside |= e + sx.max(0) + sy.max(0) < 0;
-                inside &= e + sx.min(0) + sy.min(0) >= 0;
+            let outside = (0..3).any(|k| e[k] + rise[k] < 0);
+            if outside && met {
+                // a triangle is convex: past its last block in this row
+                break;
             }
-            if inside && b[2] - b[0] == BLOCK - 1 {
-                full_block(t, id, b, ox, oy, sink);
-            } else if !outside {
-                if b[2] - b[0] == BLOCK - 1 && t.a.iter().chain(&t.b).map(|c| c.unsigned_abs()).sum::<u32>() < 1 << 19 {
-                    partial_block(t, id, b, ox, oy, sink);
+            if !outside {
+                met = true;
+                let inside = (0..3).all(|k| e[k] + fall[k] >= 0);
+                let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
+                let columns = column_mask(bx, b[0], b[2]);
+                if inside {
+                    full_block(t, id, bx, b, columns, ox, oy, sink);
+                } else if small_coefficients {
+                    partial_block(t, id, bx, b, columns, ox, oy, sink);
                 } else {
                     span(t, id, b, ox, oy, sink);
                 }
+            }
+            for k in 0..3 {
+                e[k] += step[k];
             }
             bx += BLOCK;
         }
@@ -620,40 +637,78 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
     }
 }
 
-/// A whole 8-pixel-wide block inside the triangle: λ and depth in lanes,
-/// no edge tests.
+/// The lanes of the eight columns from `bx` that lie in `lo..=hi`.
 #[inline(always)]
-fn full_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
+fn column_mask(bx: i32, lo: i32, hi: i32) -> M8 {
+    crate::lanes::M(std::array::from_fn(|i| {
+        let x = bx + i as i32;
+        if x >= lo && x <= hi {
+            u32::MAX
+        } else {
+            0
+        }
+    }))
+}
+
+/// The part `b` of the block at column `bx` that lies inside the triangle
+/// (its columns in `columns`): λ and depth in lanes, no edge tests.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn full_block<S: FragmentSink>(
+    t: &Coverage,
+    id: u32,
+    bx: i32,
+    b: [i32; 4],
+    columns: M8,
+    ox: i32,
+    oy: i32,
+    sink: &mut S,
+) {
     // λ along the row: exact at its first pixel, then a float ramp (the
     // edge values of a large triangle overflow 32-bit lanes)
     let ramp = F([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
+    // the edge values at the block's first column, row by row (exact)
+    let mut e = t.edges_at(bx, b[1]);
     for y in b[1]..=b[3] {
-        let e = t.edges_at(b[0], y);
         let l1 = F8::splat(e[1] as f32 * t.inv_area) + ramp * step1;
         let l2 = F8::splat(e[2] as f32 * t.inv_area) + ramp * step2;
         let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
-        let k = (y - oy) as usize * TILE + (b[0] - ox) as usize;
-        sink.fragments(k, M8::ALL, id, z, l1, l2);
+        let k = (y - oy) as usize * TILE + (bx - ox) as usize;
+        sink.fragments(k, columns, id, z, l1, l2);
+        for (e, b) in e.iter_mut().zip(t.b) {
+            *e += b as i64 * ONE;
+        }
     }
 }
 
-/// An 8-pixel-wide block that an edge crosses: eight pixels of a row at a
-/// time. Only the edges that cross the block are tested, and those are
-/// small there (below (|a| + |b|)·8·256 < 2³¹ for |a| + |b| < 2¹⁹, which the
-/// caller checks), so they fit 32-bit lanes like a small triangle's.
+/// The part `b` of the block at column `bx` (its columns in `columns`)
+/// that an edge crosses: eight pixels of a row at a time. Only the edges
+/// that cross the block are tested, and those are small there (below
+/// (|a| + |b|)·8·256 < 2³¹ for |a| + |b| < 2¹⁹, which the caller checks),
+/// so they fit 32-bit lanes like a small triangle's.
 #[inline(always)]
-fn partial_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, oy: i32, sink: &mut S) {
-    let e = t.edges_at(b[0], b[1]);
+#[allow(clippy::too_many_arguments)]
+fn partial_block<S: FragmentSink>(
+    t: &Coverage,
+    id: u32,
+    bx: i32,
+    b: [i32; 4],
+    columns: M8,
+    ox: i32,
+    oy: i32,
+    sink: &mut S,
+) {
+    let mut ey = t.edges_at(bx, b[1]);
     let (dy, dx) = ((b[3] - b[1]) as i64 * ONE, (LANES as i64 - 1) * ONE);
     // edges positive over the whole block are left out of the test
     let mut row = [I8::splat(0); 3];
     let mut row_step = [I8::splat(0); 3];
     for k in 0..3 {
         let (sx, sy) = (t.a[k] as i64 * dx, t.b[k] as i64 * dy);
-        if e[k] + sx.min(0) + sy.min(0) < 0 {
-            row[k] = I8::splat(e[k] as i32).plus(I8::ramp(t.a[k] * ONE as i32));
+        if ey[k] + sx.min(0) + sy.min(0) < 0 {
+            row[k] = I8::splat(ey[k] as i32).plus(I8::ramp(t.a[k] * ONE as i32));
             row_step[k] = I8::splat(t.b[k] * ONE as i32);
         }
     }
@@ -661,16 +716,16 @@ fn partial_block<S: FragmentSink>(t: &Coverage, id: u32, b: [i32; 4], ox: i32, o
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
     for y in b[1]..=b[3] {
-        let mask = row[0].bits_or(row[1]).bits_or(row[2]).non_negative();
+        let mask = row[0].bits_or(row[1]).bits_or(row[2]).non_negative().and(columns);
         if mask.any() {
-            let ey = t.edges_at(b[0], y);
             let l1 = F8::splat(ey[1] as f32 * t.inv_area) + ramp * step1;
             let l2 = F8::splat(ey[2] as f32 * t.inv_area) + ramp * step2;
             let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
-            sink.fragments((y - oy) as usize * TILE + (b[0] - ox) as usize, mask, id, z, l1, l2);
+            sink.fragments((y - oy) as usize * TILE + (bx - ox) as usize, mask, id, z, l1, l2);
         }
         for k in 0..3 {
             row[k] = row[k].plus(row_step[k]);
+            ey[k] += t.b[k] as i64 * ONE;
         }
     }
 }
