@@ -142,221 +142,123 @@ unsafe fn shade_tile_avx2(
     let one = _mm256_set1_ps(1.0);
     let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
     for y in 0..target.tile_h {
+        // this row of the tile in the band
         let row = rows.row(y);
-        // two groups of eight at a time: their arithmetic interleaves, and
-        // each hides the other's latencies
-        for x0 in (0..target.tile_w).step_by(16) {
-            let mut groups: [Option<Group>; 2] = [None, None];
-            for (g, group) in groups.iter_mut().enumerate() {
-                let x = x0 + 8 * g;
-                if x >= target.tile_w {
-                    break;
-                }
-                let k = y * TILE + x;
-                let depth = f.depth.as_mut_ptr().add(k);
-                let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
-                if covered != 0 {
-                    // the depth buffer left clear for the next tile
-                    _mm256_store_ps(depth, one);
-                    *group = Some(interpolate(triangles, f, k, covered));
-                }
+        for x0 in (0..target.tile_w).step_by(8) {
+            let k = y * TILE + x0;
+            let lanes = 8.min(target.tile_w - x0);
+            let out = &mut row[3 * x0..3 * (x0 + lanes)];
+            let depth = f.depth.as_mut_ptr().add(k);
+            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
+            if covered == 0 {
+                write(background, out);
+                continue;
             }
-            let colours = match &groups {
-                // the usual case: one draw call over all sixteen
-                [Some(a), Some(b)] if a.object.is_some() && a.object == b.object => {
-                    let kernel = &kernels[a.object.unwrap_or(0) as usize];
-                    let [ca, cb] = shade::<2>(kernel, [&a.varyings, &b.varyings], [a.covered, b.covered]);
-                    [Some(pack_rgb8(ca)), Some(pack_rgb8(cb))]
+            // the depth buffer left clear for the next tile
+            _mm256_store_ps(depth, one);
+            let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+            let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
+            let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+            let mut id_at = [0u32; 8];
+            _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
+            // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
+            let mut a = [one; 9];
+            let mut objects = _mm256_setzero_si256();
+            let mut left = covered;
+            let mut first = true;
+            while left != 0 {
+                let id = id_at[left.trailing_zeros() as usize];
+                let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+                let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
+                left &= !mine_bits;
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                let whole = first && mine_bits == covered;
+                let mine_ps = _mm256_castsi256_ps(mine);
+                for j in 0..9 {
+                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+                    let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                    a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
                 }
-                _ => [0, 1].map(|g| groups[g].as_ref().map(|group| shade_each(kernels, group))),
-            };
-            for (g, (group, colour)) in groups.iter().zip(colours).enumerate() {
-                let x = x0 + 8 * g;
-                if x >= target.tile_w {
-                    break;
-                }
-                let out = &mut row[3 * x..3 * (x + 8.min(target.tile_w - x))];
-                match (group, colour) {
-                    (Some(group), Some(rgb)) => {
-                        // the clear colour where no fragment is
-                        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-                        let hit = _mm256_and_si256(_mm256_set1_epi32(group.covered as i32), bit);
-                        write(_mm256_blendv_epi8(background, rgb, _mm256_cmpeq_epi32(hit, bit)), out);
-                    }
-                    _ => write(background, out),
-                }
+                first = false;
+                let object = _mm256_set1_epi32((tri.object & !BACK_FACING) as i32);
+                objects = _mm256_blendv_epi8(objects, object, mine);
             }
+            let w = _mm256_div_ps(one, a[0]);
+            let v: [__m256; 8] = std::array::from_fn(|j| _mm256_mul_ps(a[j + 1], w));
+            // usually one draw call covers all eight; otherwise each in turn
+            let mut object_at = [0u32; 8];
+            _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
+            let object = object_at[covered.trailing_zeros() as usize];
+            let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+            let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
+            let mut rgb = pack_rgb8(shade(&kernels[object as usize], &v, mine));
+            let mut left = covered & !mine;
+            while left != 0 {
+                let object = object_at[left.trailing_zeros() as usize];
+                let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
+                left &= !mine;
+                rgb = _mm256_blendv_epi8(rgb, pack_rgb8(shade(&kernels[object as usize], &v, mine)), same);
+            }
+            // the clear colour where no fragment is
+            let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+            let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
+            write(_mm256_blendv_epi8(background, rgb, hit), out);
         }
     }
     f.depth_is_clear = true;
 }
 
-/// A group of eight pixels with fragments, interpolated.
-struct Group {
-    covered: u32,
-    /// n, v and the texture coordinates.
-    varyings: [__m256; 8],
-    /// The draw call of each lane, and the one of all of them if they
-    /// share it.
-    objects: __m256i,
-    object: Option<u32>,
-}
-
-/// The varyings of the fragments at `k..k + 8` (those in `covered`):
-/// a = base + λ1·d1 + λ2·d2 for each triangle among them, then each
-/// varying times w = 1/a₀, as `Interpolants::interpolate` does.
+/// The fragment shader on eight fragments: `v` holds n, v and the texture
+/// coordinates as interpolated; `mine` marks the fragments that are real.
 #[inline(always)]
-unsafe fn interpolate(triangles: &Triangles, f: &TileFragments, k: usize, covered: u32) -> Group {
-    let one = _mm256_set1_ps(1.0);
-    let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
-    let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
-    let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
-    let mut id_at = [0u32; 8];
-    _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
-    let mut a = [one; 9];
-    let mut objects = _mm256_setzero_si256();
-    let mut left = covered;
-    let mut first = true;
-    let mut object = None;
-    while left != 0 {
-        let id = id_at[left.trailing_zeros() as usize];
-        let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-        let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
-        left &= !mine_bits;
-        let tri = triangles.interpolants(id);
-        let [base, d1, d2] = &tri.attrs;
-        let whole = first && mine_bits == covered;
-        let mine_ps = _mm256_castsi256_ps(mine);
-        for j in 0..9 {
-            let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-            let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
-            a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
-        }
-        let o = tri.object & !BACK_FACING;
-        object = match (first, object) {
-            (true, _) => Some(o),
-            (false, Some(p)) if p == o => Some(o),
-            _ => None,
-        };
-        first = false;
-        objects = _mm256_blendv_epi8(objects, _mm256_set1_epi32(o as i32), mine);
-    }
-    let w = _mm256_div_ps(one, a[0]);
-    let mut varyings = [one; 8];
-    for j in 0..8 {
-        varyings[j] = _mm256_mul_ps(a[j + 1], w);
-    }
-    Group { covered, varyings, objects, object }
-}
-
-/// The packed colours of a group whose fragments come from more than one
-/// draw call (or that has no partner): each draw call's in turn.
-#[inline(always)]
-unsafe fn shade_each(kernels: &[Kernel], g: &Group) -> __m256i {
-    let mut object_at = [0u32; 8];
-    _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, g.objects);
-    let mut rgb = _mm256_setzero_si256();
-    let mut left = g.covered;
-    while left != 0 {
-        let object = object_at[left.trailing_zeros() as usize];
-        let same = _mm256_cmpeq_epi32(g.objects, _mm256_set1_epi32(object as i32));
-        let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
-        left &= !mine;
-        let [c] = shade::<1>(&kernels[object as usize], [&g.varyings], [mine]);
-        rgb = _mm256_blendv_epi8(rgb, pack_rgb8(c), same);
-    }
-    rgb
-}
-
-/// The fragment shader on G groups of eight fragments at once (one draw
-/// call): `v` holds each group's n, v and texture coordinates as
-/// interpolated; `mine` marks the fragments that are real. Each step runs
-/// for all groups before the next, so their chains of arithmetic overlap.
-#[inline(always)]
-unsafe fn shade<const G: usize>(kernel: &Kernel, v: [&[__m256; 8]; G], mine: [u32; G]) -> [[__m256; 3]; G] {
+unsafe fn shade(kernel: &Kernel, v: &[__m256; 8], mine: u32) -> [__m256; 3] {
     let zero = _mm256_setzero_ps();
-    let mut n = [[zero; 3]; G];
-    let mut e = [[zero; 3]; G];
-    let mut m_d = [[zero; 3]; G];
-    for g in 0..G {
-        n[g] = normalize([v[g][0], v[g][1], v[g][2]]);
-    }
-    for g in 0..G {
-        e[g] = normalize([v[g][3], v[g][4], v[g][5]]);
-    }
-    for g in 0..G {
-        m_d[g] = match kernel.texture {
-            None => splat(kernel.diffuse),
-            Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[g][6], v[g][7]),
-            Some((t, _)) => nearest(t, v[g][6], v[g][7], mine[g]),
-        };
-    }
-    // the terms summed in `lighting::phong`'s order (the first is the sum
-    // so far: 0 + x = x)
-    let mut colour = [[zero; 3]; G];
-    let mut started = false;
+    let n = normalize([v[0], v[1], v[2]]);
+    let e = normalize([v[3], v[4], v[5]]);
+    let m_d = match kernel.texture {
+        None => splat(kernel.diffuse),
+        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[6], v[7]),
+        Some((t, _)) => nearest(t, v[6], v[7], mine),
+    };
+    let mut colour: Option<[__m256; 3]> = None;
+    let mut add = |term: [__m256; 3]| {
+        colour = Some(match colour {
+            None => term,
+            Some(c) => std::array::from_fn(|i| _mm256_add_ps(c[i], term[i])),
+        });
+    };
     let terms = kernel.terms;
-    let (two, unit) = (_mm256_set1_ps(2.0), _mm256_set1_ps(1.0));
     for light in &kernel.lights {
         let l = splat(light.direction);
-        let mut n_dot_l = [zero; G];
-        for g in 0..G {
-            n_dot_l[g] = dot(n[g], l);
-        }
+        let n_dot_l = dot(n, l);
         if terms.diffuse {
             // max(n·l, 0) s_d ⊗ m_d
-            let s_d = splat(light.diffuse);
-            for g in 0..G {
-                let d = _mm256_max_ps(n_dot_l[g], zero);
-                let mut term = [zero; 3];
-                for c in 0..3 {
-                    term[c] = _mm256_mul_ps(_mm256_mul_ps(d, s_d[c]), m_d[g][c]);
-                }
-                colour[g] = accumulate(colour[g], term, started);
-            }
-            started = true;
+            let d = _mm256_max_ps(n_dot_l, zero);
+            let s_d = light.diffuse.to_array();
+            add(std::array::from_fn(|i| _mm256_mul_ps(_mm256_mul_ps(d, _mm256_set1_ps(s_d[i])), m_d[i])));
         }
         if terms.specular {
             // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-            let (s_s, m_s) = (splat(light.specular), splat(kernel.specular));
-            for g in 0..G {
-                let mut r = [zero; 3];
-                for c in 0..3 {
-                    r[c] = _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(n[g][c], two), n_dot_l[g]), l[c]);
-                }
-                let base = _mm256_min_ps(_mm256_max_ps(dot(r, e[g]), zero), unit);
-                let h = pow(base, kernel);
-                let mut term = [zero; 3];
-                for c in 0..3 {
-                    term[c] = _mm256_mul_ps(_mm256_mul_ps(h, s_s[c]), m_s[c]);
-                }
-                colour[g] = accumulate(colour[g], term, started);
-            }
-            started = true;
+            let two = _mm256_set1_ps(2.0);
+            let r: [__m256; 3] =
+                std::array::from_fn(|i| _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(n[i], two), n_dot_l), l[i]));
+            let base = _mm256_min_ps(_mm256_max_ps(dot(r, e), zero), _mm256_set1_ps(1.0));
+            let h = pow(base, kernel);
+            let (s_s, m_s) = (light.specular.to_array(), kernel.specular.to_array());
+            add(std::array::from_fn(|i| {
+                _mm256_mul_ps(_mm256_mul_ps(h, _mm256_set1_ps(s_s[i])), _mm256_set1_ps(m_s[i]))
+            }));
         }
         if terms.ambient {
-            for g in 0..G {
-                colour[g] = accumulate(colour[g], splat(light.ambient), started);
-            }
-            started = true;
+            add(splat(light.ambient));
         }
     }
     if terms.emissive {
-        for g in 0..G {
-            colour[g] = accumulate(colour[g], splat(kernel.emissive), started);
-        }
+        add(splat(kernel.emissive));
     }
-    colour
-}
-
-/// `sum + term`, or `term` for the first.
-#[inline(always)]
-unsafe fn accumulate(sum: [__m256; 3], term: [__m256; 3], started: bool) -> [__m256; 3] {
-    if started {
-        [_mm256_add_ps(sum[0], term[0]), _mm256_add_ps(sum[1], term[1]), _mm256_add_ps(sum[2], term[2])]
-    } else {
-        term
-    }
+    colour.unwrap_or([zero; 3])
 }
 
 #[inline(always)]
