@@ -118,16 +118,39 @@ pub fn shade_tile(
     unsafe { shade_tile_avx2(kernels, triangles, f, target, clear, rows) }
 }
 
-/// Writes `clear` to every pixel of a tile no triangle touches.
+/// Writes `clear` to every pixel of a tile no triangle touches: with
+/// streaming stores, which do not read the framebuffer's memory into the
+/// cache first (nothing will read it before the frame is done).
 pub fn clear_tile(target: TileTarget, clear: [u8; 3], rows: &mut TileRows) {
-    let mut pattern = [0u8; TILE * 3];
-    for px in pattern.chunks_exact_mut(3) {
-        px.copy_from_slice(&clear);
+    // the rows' pattern, and 16 bytes more for a store that starts late
+    let mut pattern = [0u8; TILE * 3 + 16];
+    for (i, byte) in pattern.iter_mut().enumerate() {
+        *byte = clear[i % 3];
     }
-    let pattern = &pattern[..target.tile_w * 3];
     for y in 0..target.tile_h {
-        rows.row(y).copy_from_slice(pattern);
+        stream_row(rows.row(y), &pattern);
     }
+    // SAFETY: SSE2. The streamed stores are ordered before whatever the
+    // thread does next (the frame's end, for the reader).
+    unsafe { _mm_sfence() };
+}
+
+/// `row` = `bytes[..row.len()]` (`bytes` 16 longer), the 16-byte-aligned
+/// part with streaming stores.
+#[inline(always)]
+fn stream_row(row: &mut [u8], bytes: &[u8; TILE * 3 + 16]) {
+    let n = row.len();
+    let p = row.as_mut_ptr();
+    // bytes before the first 16-byte boundary, the aligned middle, the rest
+    let head = p.align_offset(16).min(n);
+    let middle = (n - head) / 16 * 16;
+    row[..head].copy_from_slice(&bytes[..head]);
+    for o in (head..head + middle).step_by(16) {
+        // SAFETY: p + o is 16-byte aligned and o + 16 ≤ n ≤ bytes.len();
+        // SSE2 is part of x86-64.
+        unsafe { _mm_stream_si128(p.add(o) as *mut __m128i, _mm_loadu_si128(bytes[o..].as_ptr() as *const __m128i)) };
+    }
+    row[head + middle..].copy_from_slice(&bytes[head + middle..n]);
 }
 
 #[target_feature(enable = "avx2")]
@@ -141,9 +164,10 @@ unsafe fn shade_tile_avx2(
 ) {
     let one = _mm256_set1_ps(1.0);
     let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
+    // each row is shaded into `line`, then streamed to the framebuffer
+    let mut line = [0u8; TILE * 3 + 16];
     for y in 0..target.tile_h {
-        // this row of the tile in the band
-        let row = rows.row(y);
+        let row = &mut line[..target.tile_w * 3];
         for x0 in (0..target.tile_w).step_by(8) {
             let k = y * TILE + x0;
             let lanes = 8.min(target.tile_w - x0);
@@ -206,7 +230,9 @@ unsafe fn shade_tile_avx2(
             let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
             write(_mm256_blendv_epi8(background, rgb, hit), out);
         }
+        stream_row(rows.row(y), &line);
     }
+    _mm_sfence();
     f.depth_is_clear = true;
 }
 
