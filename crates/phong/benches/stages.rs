@@ -52,9 +52,13 @@ fn stages(c: &mut Criterion) {
     let uniforms = Uniforms::new(object.world, view, proj, scene.camera.eye);
     let planes = ClipPlanes::new(2.0 * MAX_COORD / W as f32 - 1.0, 2.0 * MAX_COORD / H as f32 - 1.0);
 
+    // each stage's output is made once outside its bench too, so that the
+    // later stages have their input when a filter skips the earlier benches
     let mut clip = Vec::new();
+    vertex::run(&uniforms, &object.mesh, &mut clip);
     c.bench_function("vertex stage, 103k vertices", |b| b.iter(|| vertex::run(&uniforms, &object.mesh, &mut clip)));
     let mut projected = Vec::new();
+    raster::project_vertices(&clip, &planes, W, H, &mut projected);
     c.bench_function("perspective divide, 103k vertices", |b| {
         b.iter(|| raster::project_vertices(&clip, &planes, W, H, &mut projected))
     });
@@ -69,19 +73,24 @@ fn stages(c: &mut Criterion) {
         }
     };
     let mut triangles = Triangles::default();
+    setup(&mut triangles);
     c.bench_function("triangle setup, 32k triangles", |b| b.iter(|| setup(&mut triangles)));
     let mut bins = Bins::default();
-    c.bench_function("binning", |b| {
-        b.iter(|| {
-            bins.reset(W, H);
-            for (id, t) in triangles.iter() {
-                bins.insert(id, t);
-            }
-        })
-    });
+    let bin = |bins: &mut Bins| {
+        bins.reset(W, H);
+        for (id, t) in triangles.iter() {
+            bins.insert(id, t);
+        }
+    };
+    bin(&mut bins);
+    c.bench_function("binning", |b| b.iter(|| bin(&mut bins)));
 
-    // one tile in the middle of the sphere
-    let (tx, ty) = (bins.tiles_x / 2, bins.tiles_y / 2);
+    // the tile with the most triangles (the set-up ones are the sphere's
+    // first 32k)
+    let (tx, ty) = (0..bins.tiles_y)
+        .flat_map(|ty| (0..bins.tiles_x).map(move |tx| (tx, ty)))
+        .max_by_key(|&(tx, ty)| bins.tile(tx, ty, &mut Vec::new()).len())
+        .unwrap_or((0, 0));
     let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
     let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
     let mut fragments = TileFragments::new();
@@ -91,6 +100,8 @@ fn stages(c: &mut Criterion) {
             raster::resolve_tile(&triangles, &ids, ox, oy, &mut fragments)
         })
     });
+    fragments.clear();
+    raster::resolve_tile(&triangles, &ids, ox, oy, &mut fragments);
     let u =
         [FragmentUniforms::new(&object.material, object.texture.as_deref(), phong::Filter::Bilinear, &scene.lights)];
     let mut band = vec![0u8; TILE * TILE * 3];
@@ -98,6 +109,21 @@ fn stages(c: &mut Criterion) {
     c.bench_function("shade one 64x64 tile (textured)", |b| {
         b.iter(|| shade_tile(&u, &triangles, &fragments, target, &mut TileRows::whole(&mut band, TILE, TILE)))
     });
+    // the chapter's case in one pass: interpolation, shading and output
+    // merge (the pass clears the tile's depth, so each round rasterizes
+    // again; compare with "rasterize one 64x64 tile")
+    #[cfg(target_arch = "x86_64")]
+    if let Some(kernels) = phong::pipeline::fused::kernels(&u) {
+        c.bench_function("rasterize + fused shade one 64x64 tile (textured)", |b| {
+            b.iter(|| {
+                fragments.clear();
+                // SAFETY: there are kernels only on a CPU with AVX2.
+                unsafe { raster::rasterize_tile_avx2(&triangles, &ids, ox, oy, &mut fragments) };
+                let mut rows = TileRows::whole(&mut band, TILE, TILE);
+                phong::pipeline::fused::shade_tile(&kernels, &triangles, &mut fragments, target, [26; 3], &mut rows)
+            })
+        });
+    }
 }
 
 fn frames(c: &mut Criterion) {
