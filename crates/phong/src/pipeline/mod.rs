@@ -18,7 +18,11 @@
 //!
 //! The hot loops work on many pixels at once (`crate::lanes`), with AVX2
 //! where the CPU has it; every such path does the scalar path's operations
-//! in the same order, so the image does not depend on the CPU either.
+//! in the same order, so the image does not depend on the CPU either. For
+//! the chapter's own case, `fused` runs interpolation, the fragment shader
+//! and the output merge of each group of eight pixels in one pass (what
+//! llvmpipe does with its compiled shader); it gives the same bytes as the
+//! stages one by one, which `Renderer::general_path_only` runs instead.
 
 pub mod clip;
 pub mod fragment;
