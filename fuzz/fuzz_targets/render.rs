@@ -1,6 +1,7 @@
 #![no_main]
 //! The renderer on arbitrary triangles: the bytes are read as f32 (NaN,
-//! infinities, huge and tiny values all occur) for a camera and a mesh.
+//! infinities, huge and tiny values all occur) for a camera and a mesh;
+//! the fused pass is held to the general path's bytes.
 
 use std::sync::Arc;
 
@@ -37,5 +38,10 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     if head[6].is_finite() && head[6] > 0.0 {
         scene.camera.near = (head[6] as f64).min(scene.camera.far * 0.5);
     }
-    let _ = phong::render(&scene, &RenderOptions::default());
+    // the fused pass and the stages one by one give the same bytes
+    let fused = phong::render(&scene, &RenderOptions::default());
+    let mut general = phong::Renderer::default();
+    general.general_path_only = true;
+    let general = general.render(&scene, &RenderOptions::default());
+    assert!(fused.rgb == general.rgb, "the fused pass and the general path differ");
 });
