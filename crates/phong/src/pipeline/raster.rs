@@ -604,6 +604,13 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
     let rise: [i64; 3] = std::array::from_fn(|k| reach(k, i64::max));
     let fall: [i64; 3] = std::array::from_fn(|k| reach(k, i64::min));
     let step: [i64; 3] = std::array::from_fn(|k| t.a[k] as i64 * BLOCK as i64 * ONE);
+    // the whole rectangle outside one edge (a long thin triangle's box
+    // covers many tiles it misses): nothing to do
+    let e = t.edges_at(r[0], r[1]);
+    let (w, h) = ((r[2] - r[0]) as i64 * ONE, (r[3] - r[1]) as i64 * ONE);
+    if (0..3).any(|k| e[k] + (t.a[k] as i64 * w).max(0) + (t.b[k] as i64 * h).max(0) < 0) {
+        return;
+    }
     let mut by = by0;
     while by <= r[3] {
         let mut e = t.edges_at(bx0, by);
