@@ -183,6 +183,27 @@ unsafe fn shade_tile_avx2(
             let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
             let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
             let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+            let id = f.triangle[k];
+            let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+            if covered == 0xff && lanes == 8 && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
+                // the most common group inside a large triangle: all eight
+                // pixels, one triangle, no bookkeeping
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                let mut a = [one; 9];
+                for j in 0..9 {
+                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+                    a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                }
+                let w = _mm256_div_ps(one, a[0]);
+                let mut v = [one; 8];
+                for j in 0..8 {
+                    v[j] = _mm256_mul_ps(a[j + 1], w);
+                }
+                let kernel = &kernels[(tri.object & !BACK_FACING) as usize];
+                write(pack_rgb8(shade(kernel, &v, 0xff)), out);
+                continue;
+            }
             let mut id_at = [0u32; 8];
             _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
             // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
