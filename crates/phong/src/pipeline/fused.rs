@@ -359,13 +359,77 @@ unsafe fn pow(x: __m256, kernel: &Kernel) -> __m256 {
                 p = _mm256_mul_ps(p, p);
             }
         }
-        None => {
-            let mut lanes = [0f32; 8];
-            _mm256_storeu_ps(lanes.as_mut_ptr(), x);
-            let lanes = lanes.map(|x| crate::math::pow_exp2(x, kernel.shininess));
-            _mm256_loadu_ps(lanes.as_ptr())
-        }
+        None => pow_exp2(x, kernel.shininess),
     }
+}
+
+/// [`crate::math::pow_exp2`] in lanes, operation for operation:
+/// exp2(y · log2 x), with C's values at x = 0.
+#[inline(always)]
+unsafe fn pow_exp2(x: __m256, y: f32) -> __m256 {
+    let p = exp2(_mm256_mul_ps(_mm256_set1_ps(y), log2(x)));
+    let at_zero = if y > 0.0 {
+        0.0
+    } else if y == 0.0 {
+        1.0
+    } else {
+        f32::INFINITY
+    };
+    _mm256_blendv_ps(_mm256_set1_ps(at_zero), p, _mm256_cmp_ps::<_CMP_GT_OQ>(x, _mm256_setzero_ps()))
+}
+
+/// [`crate::math::log2`] in lanes.
+#[inline(always)]
+unsafe fn log2(x: __m256) -> __m256 {
+    let bits = _mm256_castps_si256(x);
+    let m1 = _mm256_castsi256_ps(_mm256_or_si256(
+        _mm256_and_si256(bits, _mm256_set1_epi32(0x007f_ffff)),
+        _mm256_set1_epi32(0x3f80_0000),
+    ));
+    let big = _mm256_cmp_ps::<_CMP_GT_OQ>(m1, _mm256_set1_ps(std::f32::consts::SQRT_2));
+    let m = _mm256_blendv_ps(m1, _mm256_mul_ps(m1, _mm256_set1_ps(0.5)), big);
+    // the exponent, one more where m was halved (big is all ones: −1)
+    let e = _mm256_sub_epi32(
+        _mm256_sub_epi32(
+            _mm256_and_si256(_mm256_srli_epi32::<23>(bits), _mm256_set1_epi32(0xff)),
+            _mm256_set1_epi32(127),
+        ),
+        _mm256_castps_si256(big),
+    );
+    let one = _mm256_set1_ps(1.0);
+    let t = _mm256_div_ps(_mm256_sub_ps(m, one), _mm256_add_ps(m, one));
+    let t2 = _mm256_mul_ps(t, t);
+    let inner = _mm256_add_ps(_mm256_set1_ps(2.0 / 5.0), _mm256_mul_ps(t2, _mm256_set1_ps(2.0 / 7.0)));
+    let inner = _mm256_add_ps(_mm256_set1_ps(2.0 / 3.0), _mm256_mul_ps(t2, inner));
+    let inner = _mm256_add_ps(_mm256_set1_ps(2.0), _mm256_mul_ps(t2, inner));
+    let series = _mm256_mul_ps(t, inner);
+    _mm256_add_ps(_mm256_cvtepi32_ps(e), _mm256_mul_ps(series, _mm256_set1_ps(std::f32::consts::LOG2_E)))
+}
+
+/// [`crate::math::exp2`] in lanes.
+#[inline(always)]
+unsafe fn exp2(y: __m256) -> __m256 {
+    const C1: f32 = std::f32::consts::LN_2;
+    const C2: f32 = C1 * C1 / 2.0;
+    const C3: f32 = C2 * C1 / 3.0;
+    const C4: f32 = C3 * C1 / 4.0;
+    const C5: f32 = C4 * C1 / 5.0;
+    const C6: f32 = C5 * C1 / 6.0;
+    const MAGIC: f32 = 12_582_912.0;
+    // y is finite here (sh is bounded, log2 of a float is finite)
+    let y = _mm256_min_ps(_mm256_max_ps(y, _mm256_set1_ps(-126.0)), _mm256_set1_ps(127.0));
+    let t = _mm256_add_ps(y, _mm256_set1_ps(MAGIC));
+    let i = _mm256_sub_ps(t, _mm256_set1_ps(MAGIC));
+    let f = _mm256_sub_ps(y, i);
+    let mut p = _mm256_set1_ps(C6);
+    for c in [C5, C4, C3, C2, C1, 1.0] {
+        p = _mm256_add_ps(_mm256_set1_ps(c), _mm256_mul_ps(f, p));
+    }
+    let exponent = _mm256_add_epi32(
+        _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(MAGIC.to_bits() as i32)),
+        _mm256_set1_epi32(127),
+    );
+    _mm256_mul_ps(p, _mm256_castsi256_ps(_mm256_slli_epi32::<23>(exponent)))
 }
 
 /// Nearest texels, lane by lane with the scalar sampler.
