@@ -103,9 +103,7 @@ impl Renderer {
         let (width, height) = (scene.output.width, scene.output.height);
         self.geometry(scene, options);
         self.bins.reset(width, height);
-        for (id, t) in self.triangles.iter() {
-            self.bins.insert(id, t);
-        }
+        self.bins.insert_all(&self.triangles);
         self.tiles(scene, options, fb);
     }
 
