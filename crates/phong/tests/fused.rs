@@ -106,3 +106,46 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
         }
     }
 }
+
+/// The scene the `render` fuzz target builds from its bytes (as f32: a
+/// camera and light, then vertices), here from inputs it found.
+fn fuzz_scene(data: &[u8]) -> Option<Scene> {
+    use glam::Vec2;
+    let floats: Vec<f32> = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    if floats.len() < 8 + 9 {
+        return None;
+    }
+    let (head, rest) = floats.split_at(8);
+    let n = rest.len() / 8;
+    let mut mesh = Mesh::default();
+    for v in rest.chunks_exact(8) {
+        mesh.positions.push(Vec3::new(v[0], v[1], v[2]));
+        mesh.normals.push(Vec3::new(v[3], v[4], v[5]));
+        mesh.texcoords.push(Vec2::new(v[6], v[7]));
+    }
+    mesh.triangles =
+        data.chunks(3).take(64).map(|c| [0, 1, 2].map(|k| c.get(k).copied().unwrap_or(0) as u32 % n as u32)).collect();
+    let material = Material { shininess: head[7], ..Material::default() };
+    let mut object = common::object(mesh, material);
+    object.texture = Some(Arc::new(demo::checker(8, 2, [255, 0, 0], [0, 0, 255])));
+    let mut scene = Scene::framing(vec![object], DVec3::Y, 24, 16);
+    scene.camera.eye = DVec3::new(head[0] as f64, head[1] as f64, head[2] as f64);
+    scene.lights[0].direction = Vec3::new(head[3], head[4], head[5]);
+    if head[6].is_finite() && head[6] > 0.0 {
+        scene.camera.near = (head[6] as f64).min(scene.camera.far * 0.5);
+    }
+    Some(scene)
+}
+
+#[test]
+fn inputs_the_fuzzer_found_render_the_same_through_both_paths() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fused-regressions");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let scene = fuzz_scene(&std::fs::read(&path).unwrap()).unwrap();
+        let (fused, general) = both(&scene, &RenderOptions::default());
+        for (i, (a, b)) in fused.chunks(3).zip(general.chunks(3)).enumerate() {
+            assert_eq!(a, b, "{}: pixel {i}", path.display());
+        }
+    }
+}

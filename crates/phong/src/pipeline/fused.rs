@@ -416,8 +416,10 @@ unsafe fn exp2(y: __m256) -> __m256 {
     const C5: f32 = C4 * C1 / 5.0;
     const C6: f32 = C5 * C1 / 6.0;
     const MAGIC: f32 = 12_582_912.0;
-    // y is finite here (sh is bounded, log2 of a float is finite)
-    let y = _mm256_min_ps(_mm256_max_ps(y, _mm256_set1_ps(-126.0)), _mm256_set1_ps(127.0));
+    // clamp(y, −126, 127) keeping a NaN as f32::clamp does (maxps and
+    // minps return their second operand where either is NaN), so that a
+    // NaN sh gives the scalar path's NaN, and so its black pixel
+    let y = _mm256_min_ps(_mm256_set1_ps(127.0), _mm256_max_ps(_mm256_set1_ps(-126.0), y));
     let t = _mm256_add_ps(y, _mm256_set1_ps(MAGIC));
     let i = _mm256_sub_ps(t, _mm256_set1_ps(MAGIC));
     let f = _mm256_sub_ps(y, i);
