@@ -15,9 +15,23 @@
 /// library call; this is two additions.
 #[inline(always)]
 pub fn round(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0;
-    (x + MAGIC) - MAGIC
+    (x + ROUND_MAGIC) - ROUND_MAGIC
 }
+
+/// 1.5·2²³: a float this size has no fraction bits, so adding and
+/// subtracting it rounds to an integer ([`round`], [`exp2`]).
+pub const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// [`exp2`]'s Taylor coefficients of e^(f ln 2): (ln 2)^k / k! for k = 1..=6.
+pub const EXP2_SERIES: [f32; 6] = {
+    const C1: f32 = std::f32::consts::LN_2;
+    const C2: f32 = C1 * C1 / 2.0;
+    const C3: f32 = C2 * C1 / 3.0;
+    const C4: f32 = C3 * C1 / 4.0;
+    const C5: f32 = C4 * C1 / 5.0;
+    const C6: f32 = C5 * C1 / 6.0;
+    [C1, C2, C3, C4, C5, C6]
+};
 
 /// x clamped to [0, 1], with NaN → 0 (HLSL's `saturate`).
 #[inline(always)]
@@ -100,13 +114,8 @@ pub fn log2(x: f32) -> f32 {
 pub fn exp2(y: f32) -> f32 {
     // 2^y = 2^i · 2^f with i = round(y), f in [−0.5, 0.5]; 2^f = e^(f ln 2)
     // by its Taylor series to degree 6, which is within 2·10⁻⁷ there.
-    const C1: f32 = std::f32::consts::LN_2;
-    const C2: f32 = C1 * C1 / 2.0;
-    const C3: f32 = C2 * C1 / 3.0;
-    const C4: f32 = C3 * C1 / 4.0;
-    const C5: f32 = C4 * C1 / 5.0;
-    const C6: f32 = C5 * C1 / 6.0;
-    const MAGIC: f32 = 12_582_912.0; // 1.5·2²³, as in `round`
+    const MAGIC: f32 = ROUND_MAGIC;
+    let [c1, c2, c3, c4, c5, c6] = EXP2_SERIES;
     let y = y.clamp(-126.0, 127.0);
     // y + MAGIC holds round(y) in its low mantissa bits: both the integer
     // for the exponent field and, less MAGIC, the float, without a
@@ -114,7 +123,7 @@ pub fn exp2(y: f32) -> f32 {
     let t = y + MAGIC;
     let i = t - MAGIC;
     let f = y - i;
-    let p = 1.0 + f * (C1 + f * (C2 + f * (C3 + f * (C4 + f * (C5 + f * C6)))));
+    let p = 1.0 + f * (c1 + f * (c2 + f * (c3 + f * (c4 + f * (c5 + f * c6)))));
     let exponent = t.to_bits().wrapping_sub(MAGIC.to_bits()).wrapping_add(127);
     p * f32::from_bits(exponent << 23)
 }

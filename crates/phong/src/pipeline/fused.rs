@@ -409,13 +409,8 @@ unsafe fn log2(x: __m256) -> __m256 {
 /// [`crate::math::exp2`] in lanes.
 #[inline(always)]
 unsafe fn exp2(y: __m256) -> __m256 {
-    const C1: f32 = std::f32::consts::LN_2;
-    const C2: f32 = C1 * C1 / 2.0;
-    const C3: f32 = C2 * C1 / 3.0;
-    const C4: f32 = C3 * C1 / 4.0;
-    const C5: f32 = C4 * C1 / 5.0;
-    const C6: f32 = C5 * C1 / 6.0;
-    const MAGIC: f32 = 12_582_912.0;
+    use crate::math::{EXP2_SERIES, ROUND_MAGIC as MAGIC};
+    let [c1, c2, c3, c4, c5, c6] = EXP2_SERIES;
     // clamp(y, −126, 127) keeping a NaN as f32::clamp does (maxps and
     // minps return their second operand where either is NaN), so that a
     // NaN sh gives the scalar path's NaN, and so its black pixel
@@ -423,8 +418,8 @@ unsafe fn exp2(y: __m256) -> __m256 {
     let t = _mm256_add_ps(y, _mm256_set1_ps(MAGIC));
     let i = _mm256_sub_ps(t, _mm256_set1_ps(MAGIC));
     let f = _mm256_sub_ps(y, i);
-    let mut p = _mm256_set1_ps(C6);
-    for c in [C5, C4, C3, C2, C1, 1.0] {
+    let mut p = _mm256_set1_ps(c6);
+    for c in [c5, c4, c3, c2, c1, 1.0] {
         p = _mm256_add_ps(_mm256_set1_ps(c), _mm256_mul_ps(f, p));
     }
     let exponent = _mm256_add_epi32(

@@ -585,6 +585,10 @@ pub trait FragmentSink {
     /// wide), `id` the triangle, `z` its window depth, `l` = (λ_1, λ_2).
     fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]);
 
+    /// Called once before a tile's triangles are rasterized into the sink.
+    #[inline(always)]
+    fn begin_tile(&mut self) {}
+
     /// Eight horizontally adjacent pixels from `k`, those in `mask` covered.
     #[inline(always)]
     fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
@@ -600,6 +604,7 @@ pub trait FragmentSink {
 /// top-left pixel is (`ox`, `oy`), handing every covered pixel to `sink`.
 #[inline(always)]
 pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, sink: &mut S) {
+    sink.begin_tile();
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
     for &id in ids {
         let t = triangles.coverage(id);
@@ -895,9 +900,14 @@ impl TileFragments {
 /// once, for the fragment that won: the image is the one shading every
 /// fragment would give.
 impl FragmentSink for TileFragments {
+    /// The depth buffer is about to be written: no longer known clear.
+    #[inline(always)]
+    fn begin_tile(&mut self) {
+        self.depth_is_clear = false;
+    }
+
     #[inline(always)]
     fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
-        self.depth_is_clear = false;
         if super::output::depth_test(z, self.depth[k]) {
             self.depth[k] = z;
             self.triangle[k] = id;
@@ -1078,9 +1088,7 @@ pub mod avx2 {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     pub unsafe fn rasterize_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
-        if !ids.is_empty() {
-            out.depth_is_clear = false;
-        }
+        out.begin_tile();
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
