@@ -356,17 +356,23 @@ pub mod avx2 {
         _mm256_set1_epi32(w - 1)
     }
 
-    /// The texels at `index` and `index + 1` of each lane, as two vectors:
-    /// one 8-byte load per lane. Every index + 1 must lie in the image.
+    /// The texels at `index` and `index + 1` of each lane, as two vectors,
+    /// from `row` and from `next_row`: one 8-byte load per lane and row.
+    /// Every index + 1 must lie in the image, from either base.
     #[inline(always)]
-    unsafe fn pairs(base: *const i32, index: __m256i) -> (__m256i, __m256i) {
+    unsafe fn pairs(row: *const i32, next_row: *const i32, index: __m256i) -> ((__m256i, __m256i), (__m256i, __m256i)) {
         let mut at = [0i32; 8];
         _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, index);
+        (split(row, &at), split(next_row, &at))
+    }
+
+    /// [`pairs`] from one row base.
+    #[inline(always)]
+    unsafe fn split(base: *const i32, at: &[i32; 8]) -> (__m256i, __m256i) {
         let q = |i: usize| base.add(at[i] as usize) as *const __m128i;
         // lanes 0 1 | 4 5 and 2 3 | 6 7, each (texel, next texel)
-        let a = _mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1)));
-        let b = _mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3)));
-        let (a, b) = (_mm256_castsi256_ps(a), _mm256_castsi256_ps(b));
+        let a = _mm256_castsi256_ps(_mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1))));
+        let b = _mm256_castsi256_ps(_mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3))));
         (
             _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
             _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
@@ -418,18 +424,23 @@ pub mod avx2 {
         let wv = _mm256_set1_epi32(w);
         let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
         let base = tex.texels.as_ptr() as *const i32;
-        let (t00, t10, t01, t11) =
-            if _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, last_column(w)))) == 0 {
-                // the usual case: x1 = x0 + 1 in every lane, so each row's two
-                // texels are one 8-byte load (AVX2's gather is slow on many
-                // CPUs: 8 plain loads beat it)
-                let (a0, b0) = pairs(base, _mm256_add_epi32(r0, x0));
-                let (a1, b1) = pairs(base, _mm256_add_epi32(r1, x0));
-                (channels(a0), channels(b0), channels(a1), channels(b1))
-            } else {
-                // a lane at the last column wraps to the first
-                (gather(base, r0, x0), gather(base, r0, x1), gather(base, r1, x0), gather(base, r1, x1))
-            };
+        let at_last = _mm256_or_si256(_mm256_cmpeq_epi32(x0, last_column(w)), _mm256_cmpeq_epi32(y0, last_column(h)));
+        let (t00, t10, t01, t11) = if _mm256_movemask_ps(_mm256_castsi256_ps(at_last)) == 0 {
+            // the usual case: x1 = x0 + 1 and y1 = y0 + 1 in every lane, so
+            // each row's two texels are one 8-byte load (AVX2's gather is
+            // slow on many CPUs: 8 plain loads beat it), the second row's
+            // a row further on from the same index
+            let ((a0, b0), (a1, b1)) = pairs(base, base.add(w as usize), _mm256_add_epi32(r0, x0));
+            (channels(a0), channels(b0), channels(a1), channels(b1))
+        } else if _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, last_column(w)))) == 0 {
+            // a lane at the last row wraps to the first
+            let (a0, b0) = pairs(base, base, _mm256_add_epi32(r0, x0)).0;
+            let (a1, b1) = pairs(base, base, _mm256_add_epi32(r1, x0)).0;
+            (channels(a0), channels(b0), channels(a1), channels(b1))
+        } else {
+            // a lane at the last column wraps to the first
+            (gather(base, r0, x0), gather(base, r0, x1), gather(base, r1, x0), gather(base, r1, x1))
+        };
         // (plain functions, not closures: a closure is not compiled for
         // AVX2 and would be called, its vectors passed through memory)
         [

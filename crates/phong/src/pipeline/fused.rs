@@ -153,6 +153,29 @@ fn stream_row(row: &mut [u8], bytes: &[u8; TILE * 3 + 16]) {
     row[head + middle..].copy_from_slice(&bytes[head + middle..n]);
 }
 
+/// A triangle's interpolants as vectors (each value in all eight lanes),
+/// kept while consecutive groups of a row come from the same triangle, as
+/// most do: the broadcasts then happen once per run, not once per group.
+struct Broadcast {
+    id: u32,
+    attrs: [[__m256; 9]; 3],
+    object: usize,
+}
+
+impl Broadcast {
+    #[inline(always)]
+    unsafe fn load(&mut self, triangles: &Triangles, id: u32) {
+        let tri = triangles.interpolants(id);
+        for (v, a) in self.attrs.iter_mut().zip(&tri.attrs) {
+            for j in 0..9 {
+                v[j] = _mm256_set1_ps(a[j]);
+            }
+        }
+        self.object = (tri.object & !BACK_FACING) as usize;
+        self.id = id;
+    }
+}
+
 #[target_feature(enable = "avx2")]
 unsafe fn shade_tile_avx2(
     kernels: &[Kernel],
@@ -164,15 +187,18 @@ unsafe fn shade_tile_avx2(
 ) {
     let one = _mm256_set1_ps(1.0);
     let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
-    // each row is shaded into `line`, then streamed to the framebuffer
+    // each row is shaded into `line`, then streamed to the framebuffer; a
+    // group's 24 bytes are written as one 32-byte store (the next group's
+    // store, or the end of the buffer, takes the other 8)
     let mut line = [0u8; TILE * 3 + 16];
+    let mut cached = Broadcast { id: u32::MAX, attrs: [[one; 9]; 3], object: 0 };
     for y in 0..target.tile_h {
-        let row = &mut line[..target.tile_w * 3];
         for x0 in (0..target.tile_w).step_by(8) {
             let k = y * TILE + x0;
-            let lanes = 8.min(target.tile_w - x0);
-            let out = &mut row[3 * x0..3 * (x0 + lanes)];
+            // SAFETY: x0 ≤ TILE − 8, so 3·x0 + 32 ≤ line.len()
+            let out = line.as_mut_ptr().add(3 * x0);
             let depth = f.depth.as_mut_ptr().add(k);
+            // (pixels right of the tile are never covered)
             let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
             if covered == 0 {
                 write(background, out);
@@ -185,23 +211,24 @@ unsafe fn shade_tile_avx2(
             let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
             let id = f.triangle[k];
             let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-            if covered == 0xff && lanes == 8 && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
+            if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
                 // the most common group inside a large triangle: all eight
                 // pixels, one triangle, no bookkeeping
-                let tri = triangles.interpolants(id);
-                let [base, d1, d2] = &tri.attrs;
+                if cached.id != id {
+                    cached.load(triangles, id);
+                }
+                let [base, d1, d2] = &cached.attrs;
                 let mut a = [one; 9];
                 for j in 0..9 {
-                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-                    a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                    let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
+                    a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
                 }
                 let w = _mm256_div_ps(one, a[0]);
                 let mut v = [one; 8];
                 for j in 0..8 {
                     v[j] = _mm256_mul_ps(a[j + 1], w);
                 }
-                let kernel = &kernels[(tri.object & !BACK_FACING) as usize];
-                write(pack_rgb8(shade(kernel, &v, 0xff)), out);
+                write(pack_rgb8(shade(&kernels[cached.object], &v, 0xff)), out);
                 continue;
             }
             let mut id_at = [0u32; 8];
@@ -346,6 +373,19 @@ unsafe fn pow(x: __m256, kernel: &Kernel) -> __m256 {
         Some((n, floor)) => {
             // below the floor, 0 (so no product is subnormal)
             let mut p = _mm256_andnot_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(x, _mm256_set1_ps(floor)), x);
+            // a power of two (32, as most scenes use) is squarings alone,
+            // unrolled; the loop below gives the same bits (1·p = p)
+            match n {
+                1 => return p,
+                2 => return squarings::<1>(p),
+                4 => return squarings::<2>(p),
+                8 => return squarings::<3>(p),
+                16 => return squarings::<4>(p),
+                32 => return squarings::<5>(p),
+                64 => return squarings::<6>(p),
+                128 => return squarings::<7>(p),
+                _ => {}
+            }
             let mut acc = _mm256_set1_ps(1.0);
             let mut k = n;
             loop {
@@ -361,6 +401,15 @@ unsafe fn pow(x: __m256, kernel: &Kernel) -> __m256 {
         }
         None => pow_exp2(x, kernel.shininess),
     }
+}
+
+/// p^(2^K), by K squarings.
+#[inline(always)]
+unsafe fn squarings<const K: u32>(mut p: __m256) -> __m256 {
+    for _ in 0..K {
+        p = _mm256_mul_ps(p, p);
+    }
+    p
 }
 
 /// [`crate::math::pow_exp2`] in lanes, operation for operation:
@@ -459,10 +508,11 @@ unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
     )
 }
 
-/// The output merge of eight packed pixels: to `out`, 3 bytes each, as
-/// many pixels as it holds (eight but at the image's right edge).
+/// The output merge of eight packed pixels: their 24 bytes to `out`, in
+/// one 32-byte store (the 8 bytes after them are overwritten later or lie
+/// past the row).
 #[inline(always)]
-unsafe fn write(rgb: __m256i, out: &mut [u8]) {
+unsafe fn write(rgb: __m256i, out: *mut u8) {
     // each half's four pixels to its first twelve bytes, then the halves
     // side by side: 24 bytes
     let squeeze = _mm256_setr_epi8(
@@ -470,13 +520,5 @@ unsafe fn write(rgb: __m256i, out: &mut [u8]) {
     );
     let packed =
         _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(rgb, squeeze), _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
-    if out.len() == 24 {
-        let p = out.as_mut_ptr();
-        _mm_storeu_si128(p as *mut __m128i, _mm256_castsi256_si128(packed));
-        _mm_storel_epi64(p.add(16) as *mut __m128i, _mm256_extracti128_si256::<1>(packed));
-    } else {
-        let mut bytes = [0u8; 32];
-        _mm256_storeu_si256(bytes.as_mut_ptr() as *mut __m256i, packed);
-        out.copy_from_slice(&bytes[..out.len()]);
-    }
+    _mm256_storeu_si256(out as *mut __m256i, packed);
 }
