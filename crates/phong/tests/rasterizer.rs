@@ -273,7 +273,6 @@ fn depth_order_does_not_depend_on_draw_order() {
 
 #[test]
 fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
-    use phong::pipeline::raster::{resolve_tile, TileFragments};
     let (w, h) = (200u32, 130u32);
     let mut rng = Lcg(99);
     let mut chunk = Chunk::default();
@@ -302,7 +301,57 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
             .collect();
         setup_polygon(&poly, Draw { object: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
     }
-    let triangles = Triangles { chunks: vec![chunk] };
+    let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
+    assert!(covered > 5000, "{covered}");
+}
+
+/// The SIMD rasterizer leaves out triangles (and blocks of large ones)
+/// that lie behind what a tile already holds: here a near wall drawn
+/// first, then triangles behind it, in front of it and crossing it, some
+/// within a few ulps of its depth. The result must be what testing every
+/// fragment gives.
+#[test]
+fn triangles_left_out_behind_nearer_ones_change_nothing() {
+    let (w, h) = (200u32, 130u32);
+    let mut rng = Lcg(7);
+    let mut chunk = Chunk::default();
+    let draw = |i: u32| Draw { object: i % 3, cull: Cull::None, multisample: false };
+    let vertex = |x: f32, y: f32, z: f32, wc: f32| ClipVertex {
+        position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, z * wc, wc),
+        varyings: phong::pipeline::vertex::Varyings { normal: Vec3::X, view: Vec3::Y, uv: Vec2::new(x, y) },
+    };
+    // the wall: normalized depth 0.2 everywhere, with perspective
+    let wall = 0.2f32;
+    let corners = [
+        (-1.0, -1.0, 1.0),
+        (w as f32 + 1.0, -1.0, 2.0),
+        (w as f32 + 1.0, h as f32 + 1.0, 3.0),
+        (-1.0, h as f32 + 1.0, 2.0),
+    ];
+    let quad: Vec<ClipVertex> = corners.iter().map(|&(x, y, wc)| vertex(x, y, wall, wc)).collect();
+    setup_polygon(&quad, draw(0), w, h, &mut chunk);
+    for i in 1..400u32 {
+        let size = if i % 25 == 0 { 160.0 } else { 14.0 };
+        let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
+        // behind or in front by a few ulps up to 10⁻³, or crossing the wall
+        let offset = [-1e-3, -2e-5, -1e-6, -1e-7, 0.0, 1e-7, 1e-6, 2e-5, 1e-3][i as usize % 9];
+        let tilt = if i % 7 == 0 { 0.01 } else { 0.0 };
+        let poly: Vec<ClipVertex> = (0..3)
+            .map(|_| {
+                let p = c + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * size;
+                vertex(p.x, p.y, wall + offset + tilt * (rng.next() - 0.5), 1.0 + rng.next() * 3.0)
+            })
+            .collect();
+        setup_polygon(&poly, draw(i), w, h, &mut chunk);
+    }
+    let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
+    assert_eq!(covered, (w * h) as usize);
+}
+
+/// Rasterizes every tile with the SIMD rasterizer and the portable one and
+/// asserts the same bits; returns the covered pixels.
+fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {
+    use phong::pipeline::raster::{resolve_tile, TileFragments};
     let mut bins = Bins::default();
     bins.reset(w, h);
     for (id, t) in triangles.iter() {
@@ -334,5 +383,5 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
             }
         }
     }
-    assert!(covered > 5000, "{covered}");
+    covered
 }

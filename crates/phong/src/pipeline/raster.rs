@@ -37,6 +37,11 @@
 //! **Depth first.** The first pass over a tile keeps, per pixel, only the
 //! depth, triangle and λ of the nearest fragment ([`TileFragments`]); the
 //! second interpolates the varyings of those that won, once per pixel.
+//! The SIMD rasterizer also keeps, per 8×8 block, a bound on the depths
+//! stored there, and leaves out a small triangle (or a large one's block)
+//! whose nearest point lies at or behind it: none of its fragments could
+//! pass GL_LESS, so the result is the same (the back faces of a closed
+//! mesh drawn after its front faces, and whatever else is hidden).
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
@@ -589,6 +594,14 @@ pub trait FragmentSink {
     #[inline(always)]
     fn begin_tile(&mut self) {}
 
+    /// Whether the tile's 8×8 block (`bx`, `by`) (in blocks from the
+    /// tile's corner) already holds only depths at or nearer than `least`,
+    /// so that a triangle no nearer there need not be rasterized in it.
+    #[inline(always)]
+    fn hidden(&mut self, _bx: i32, _by: i32, _least: f32) -> bool {
+        false
+    }
+
     /// Eight horizontally adjacent pixels from `k`, those in `mask` covered.
     #[inline(always)]
     fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
@@ -683,6 +696,11 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
     if (0..3).any(|k| e[k] + (t.a[k] as i64 * w).max(0) + (t.b[k] as i64 * h).max(0) < 0) {
         return;
     }
+    // the least depth over a block, from its top-left pixel's: the plane's
+    // fall over the block (z = z0 + λ1·dz1 + λ2·dz2, λ_i = E_i / area)
+    let [[l1x, l1y], [l2x, l2y]] = t.barycentric_steps();
+    let (zx, zy) = (t.z[1] * l1x + t.z[2] * l2x, t.z[1] * l1y + t.z[2] * l2y);
+    let z_fall = (zx * (BLOCK - 1) as f32).min(0.0) + (zy * (BLOCK - 1) as f32).min(0.0);
     let mut by = by0;
     while by <= r[3] {
         let mut e = t.edges_at(bx0, by);
@@ -696,6 +714,8 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
             }
             if !outside {
                 met = true;
+            }
+            if !outside && !sink.hidden((bx - ox) / BLOCK, (by - oy) / BLOCK, t.depth(t.barycentrics(e)) + z_fall) {
                 let inside = (0..3).all(|k| e[k] + fall[k] >= 0);
                 let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
                 let columns = column_mask(bx, b[0], b[2]);
@@ -986,12 +1006,18 @@ pub mod avx2 {
     use super::*;
 
     /// The depth test of eight pixels at a time.
-    struct Sink<'a>(&'a mut TileFragments);
+    struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest);
 
     impl FragmentSink for Sink<'_> {
         #[inline(always)]
         fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
             self.0.fragment(k, id, z, l);
+        }
+
+        #[inline(always)]
+        fn hidden(&mut self, bx: i32, by: i32, least: f32) -> bool {
+            // SAFETY: only built inside `rasterize_tile`, which runs with AVX2.
+            unsafe { self.1.block_behind(self.0, (by * 8 + bx) as usize, least - DEPTH_SLACK) }
         }
 
         #[inline(always)]
@@ -1078,6 +1104,82 @@ pub mod avx2 {
         }
     }
 
+    /// Slack on a triangle's least depth for the rounding of the depth
+    /// interpolated at its pixels (window depth lies in [0, 1]; the
+    /// rounding is below 10⁻⁶).
+    const DEPTH_SLACK: f32 = 1.0 / 65536.0;
+
+    /// Triangles wholly behind what a tile holds, found before they are
+    /// rasterized: per 8×8 block an upper bound of the depths stored
+    /// there. Depths only ever fall, so a bound once true stays true; the
+    /// blocks a triangle wrote are marked, and their bound is tightened
+    /// (recomputed from the depths) when a later triangle asks.
+    struct HiddenTest {
+        bound: [f32; 64],
+        stale: u64,
+    }
+
+    impl HiddenTest {
+        fn new() -> HiddenTest {
+            // every stored depth is at most 1.0, the clear value
+            HiddenTest { bound: [1.0; 64], stale: 0 }
+        }
+
+        /// The bits of the blocks `b` (x0, y0, x1, y1, inclusive).
+        #[inline(always)]
+        fn bits(b: [i32; 4]) -> u64 {
+            let row = ((1u64 << (b[2] + 1)) - 1) & !((1u64 << b[0]) - 1);
+            let mut bits = 0;
+            for by in b[1]..=b[3] {
+                bits |= row << (by * 8);
+            }
+            bits
+        }
+
+        #[inline(always)]
+        fn written(&mut self, b: [i32; 4]) {
+            self.stale |= Self::bits(b);
+        }
+
+        /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth
+        /// is no nearer than any depth stored there. (Exact: a triangle is
+        /// only left out when none of its fragments would pass.)
+        #[inline(always)]
+        unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
+            // the nearest vertex: z[1], z[2] are differences to vertex 0
+            let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
+            for by in b[1]..=b[3] {
+                for bx in b[0]..=b[2] {
+                    if !self.block_behind(out, (by * 8 + bx) as usize, least) {
+                        return false;
+                    }
+                }
+            }
+            true
+        }
+
+        /// Every depth stored in block `i` is at or nearer than `least`.
+        #[inline(always)]
+        unsafe fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
+            if least >= self.bound[i] {
+                return true;
+            }
+            if self.stale & (1 << i) != 0 {
+                self.stale &= !(1 << i);
+                let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
+                let mut m = _mm256_load_ps(out.depth.as_ptr().add(k));
+                for row in 1..BLOCK as usize {
+                    m = _mm256_max_ps(m, _mm256_load_ps(out.depth.as_ptr().add(k + row * TILE)));
+                }
+                let m = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps::<1>(m));
+                let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+                let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
+                self.bound[i] = _mm_cvtss_f32(m);
+            }
+            least >= self.bound[i]
+        }
+    }
+
     /// How many triangles ahead the rasterizer asks for a triangle's data:
     /// far enough for memory to answer before it is needed.
     const PREFETCH_AHEAD: usize = 8;
@@ -1090,6 +1192,7 @@ pub mod avx2 {
     pub unsafe fn rasterize_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
         out.begin_tile();
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+        let mut hidden = HiddenTest::new();
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet
@@ -1104,10 +1207,16 @@ pub mod avx2 {
             if r[0] > r[2] || r[1] > r[3] {
                 continue;
             }
+            let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
             if !t.small {
-                large_triangle(t, id, r, ox, oy, &mut Sink(out));
+                large_triangle(t, id, r, ox, oy, &mut Sink(out, &mut hidden));
+                hidden.written(blocks);
                 continue;
             }
+            if hidden.behind(out, blocks, t) {
+                continue;
+            }
+            hidden.written(blocks);
             let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
             let e = t.edges_at(gx0, r[1]);
             let ramp = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
