@@ -1233,17 +1233,31 @@ pub mod avx2 {
             let zero = _mm256_setzero_si256();
             let all = _mm256_cmpeq_epi32(zero, zero);
             let groups = (r[2] - gx0) as usize / LANES + 1;
-            for y in r[1]..=r[3] {
+            let group = |g0: __m256i, g1: __m256i, g2: __m256i, k: usize, out: &mut TileFragments| {
+                let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
+                let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
+                let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
+                let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
+                // z0 + λ1·dz1 + λ2·dz2, in the scalar order
+                let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                store8(out, k, cover, idv, depth, l1, l2);
+            };
+            let k0 = (r[1] - oy) as usize * TILE + (gx0 - ox) as usize;
+            if groups == 1 {
+                // one group wide (most small triangles): down the column,
+                // without a loop across it
+                for y in 0..(r[3] - r[1] + 1) as usize {
+                    group(row0, row1, row2, k0 + y * TILE, out);
+                    row0 = _mm256_add_epi32(row0, rs[0]);
+                    row1 = _mm256_add_epi32(row1, rs[1]);
+                    row2 = _mm256_add_epi32(row2, rs[2]);
+                }
+                continue;
+            }
+            for y in 0..(r[3] - r[1] + 1) as usize {
                 let (mut g0, mut g1, mut g2) = (row0, row1, row2);
-                let k0 = (y - oy) as usize * TILE + (gx0 - ox) as usize;
                 for gi in 0..groups {
-                    let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
-                    let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
-                    let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
-                    let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
-                    // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-                    let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
-                    store8(out, k0 + gi * LANES, cover, idv, depth, l1, l2);
+                    group(g0, g1, g2, k0 + y * TILE + gi * LANES, out);
                     g0 = _mm256_add_epi32(g0, gs[0]);
                     g1 = _mm256_add_epi32(g1, gs[1]);
                     g2 = _mm256_add_epi32(g2, gs[2]);
