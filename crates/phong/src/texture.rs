@@ -4,7 +4,10 @@
 //! bottom-left corner of the image, as in OpenGL, so texel rows are kept
 //! bottom row first. Wrap mode is REPEAT. Bilinear filtering follows GL on
 //! level 0: `u = s·W − 0.5`, the four texels around `u`, weighted by its
-//! fraction.
+//! fraction. For a power-of-two size `u` is taken in fixed point with 8
+//! bits below the texel, as llvmpipe does: `U = round(s·W·256) − 128`,
+//! texel `(U >> 8) mod W`, weight `(U mod 256) / 256`; REPEAT is then the
+//! `mod W` of a whole number, a bit mask.
 //!
 //! Beyond the chapter ([`Texture::sample_lod`]): trilinear filtering over
 //! box-filtered mip levels (built once, on first use), the level chosen from
@@ -92,19 +95,17 @@ impl Texture {
     /// Samples the texture at texture coordinate `uv` (s, t).
     #[inline(always)]
     pub fn sample(&self, uv: Vec2, filter: Filter) -> Vec3 {
-        // REPEAT: only the fractional part matters. Taking it first keeps
-        // huge coordinates from overflowing the texel index; a NaN reads
-        // texel 0.
-        let s = wrap_unit(uv.x);
-        let t = wrap_unit(uv.y);
         let (w, h) = (self.width as usize, self.height as usize);
         match filter {
             Filter::Nearest => {
-                let (x, y) = nearest_texel(s, t, w, h);
+                // REPEAT: only the fractional part matters. Taking it first
+                // keeps huge coordinates from overflowing the texel index; a
+                // NaN reads texel 0.
+                let (x, y) = nearest_texel(wrap_unit(uv.x), wrap_unit(uv.y), w, h);
                 self.texel(x, y).to_unorm_rgb()
             }
             Filter::Bilinear => {
-                let ([x0, y0, x1, y1], a, b) = bilinear_taps(s, t, w, h);
+                let ([x0, y0, x1, y1], a, b) = bilinear_taps(uv, w, h);
                 let bottom = self.texel(x0, y0).lerp(self.texel(x1, y0), a);
                 let top = self.texel(x0, y1).lerp(self.texel(x1, y1), a);
                 bottom.lerp(top, b).to_unorm_rgb()
@@ -199,9 +200,15 @@ fn nearest_texel(s: f32, t: f32, w: usize, h: usize) -> (usize, usize) {
 }
 
 /// GL_LINEAR with REPEAT: the texel columns x0, x1 and rows y0, y1 around
-/// wrapped (s, t) in a w × h level, and the weights of x1 and y1.
+/// (s, t) in a w × h level, and the weights of x1 and y1.
 #[inline(always)]
-fn bilinear_taps(s: f32, t: f32, w: usize, h: usize) -> ([usize; 4], f32, f32) {
+fn bilinear_taps(uv: Vec2, w: usize, h: usize) -> ([usize; 4], f32, f32) {
+    if w.is_power_of_two() && h.is_power_of_two() {
+        let (x0, a) = fixed_taps(uv.x, w);
+        let (y0, b) = fixed_taps(uv.y, h);
+        return ([x0, y0, (x0 + 1) & (w - 1), (y0 + 1) & (h - 1)], a, b);
+    }
+    let (s, t) = (wrap_unit(uv.x), wrap_unit(uv.y));
     let u = s * w as f32 - 0.5;
     let v = t * h as f32 - 0.5;
     let (u0, v0) = (crate::math::floor(u), crate::math::floor(v));
@@ -214,11 +221,22 @@ fn bilinear_taps(s: f32, t: f32, w: usize, h: usize) -> ([usize; 4], f32, f32) {
     ([x0, y0, x1, y1], u - u0, v - v0)
 }
 
+/// One axis of [`bilinear_taps`] for a power-of-two size n: the first
+/// texel and the weight of the next, from s in fixed point with 8 bits
+/// below the texel. A coordinate too large for that (|s·n·256| ≥ 2³¹) or
+/// NaN reads texel 0 (as x86's float-to-integer conversion gives i32::MIN
+/// for both).
+#[inline(always)]
+fn fixed_taps(s: f32, n: usize) -> (usize, f32) {
+    let scaled = s * (n * 256) as f32; // exact: n is a power of two
+    let fixed = if scaled.abs() < 2_147_483_648.0 { scaled.round_ties_even() as i32 } else { i32::MIN };
+    let u = fixed.wrapping_sub(128); // the half-texel offset of texel centres
+    (((u >> 8) as usize) & (n - 1), (u & 255) as f32 * (1.0 / 256.0))
+}
+
 /// Nearest or bilinear sampling of one level (w, h, texels) in plain f32,
 /// texels decoded from sRGB first when asked.
 fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: bool, srgb: bool) -> Vec3 {
-    let s = wrap_unit(uv.x);
-    let t = wrap_unit(uv.y);
     let read = |x: usize, y: usize| {
         let [r, g, b, _] = texels[y * w + x];
         let c = Vec3::new(r as f32, g as f32, b as f32) / 255.0;
@@ -230,10 +248,10 @@ fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: 
         }
     };
     if !bilinear {
-        let (x, y) = nearest_texel(s, t, w, h);
+        let (x, y) = nearest_texel(wrap_unit(uv.x), wrap_unit(uv.y), w, h);
         return read(x, y);
     }
-    let ([x0, y0, x1, y1], a, b) = bilinear_taps(s, t, w, h);
+    let ([x0, y0, x1, y1], a, b) = bilinear_taps(uv, w, h);
     let bottom = read(x0, y0).lerp(read(x1, y0), a);
     let top = read(x0, y1).lerp(read(x1, y1), a);
     bottom.lerp(top, b)
@@ -321,6 +339,21 @@ pub mod avx2 {
         let magic = _mm256_set1_ps(12_582_912.0);
         let r = _mm256_sub_ps(_mm256_add_ps(x, magic), magic);
         _mm256_sub_ps(r, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(r, x), _mm256_set1_ps(1.0)))
+    }
+
+    /// [`super::fixed_taps`] in lanes, for a power-of-two size n: the
+    /// first and second texel index along one axis and the second's weight
+    /// (cvtps2dq rounds to even, and gives i32::MIN out of range).
+    #[inline(always)]
+    unsafe fn fixed_taps(s: __m256, n: i32) -> (__m256i, __m256i, __m256) {
+        let mask = _mm256_set1_epi32(n - 1);
+        let fixed = _mm256_cvtps_epi32(_mm256_mul_ps(s, _mm256_set1_ps((n * 256) as f32)));
+        let u = _mm256_sub_epi32(fixed, _mm256_set1_epi32(128));
+        let i0 = _mm256_and_si256(_mm256_srai_epi32::<8>(u), mask);
+        let i1 = _mm256_and_si256(_mm256_add_epi32(i0, _mm256_set1_epi32(1)), mask);
+        let weight =
+            _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(u, _mm256_set1_epi32(255))), _mm256_set1_ps(1.0 / 256.0));
+        (i0, i1, weight)
     }
 
     /// The wrapped first and second texel index along one axis.
@@ -413,16 +446,25 @@ pub mod avx2 {
     #[inline(always)]
     pub unsafe fn bilinear(tex: &Texture, s: __m256, t: __m256) -> [__m256; 3] {
         let (w, h) = (tex.width as i32, tex.height as i32);
-        let s = wrap_unit(s);
-        let t = wrap_unit(t);
-        let u = _mm256_sub_ps(_mm256_mul_ps(s, _mm256_set1_ps(w as f32)), _mm256_set1_ps(0.5));
-        let v = _mm256_sub_ps(_mm256_mul_ps(t, _mm256_set1_ps(h as f32)), _mm256_set1_ps(0.5));
-        let (u0, v0) = (floor(u), floor(v));
-        let (a, b) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
-        let (x0, x1) = indices(u0, w);
-        let (y0, y1) = indices(v0, h);
-        let wv = _mm256_set1_epi32(w);
-        let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
+        let (x0, x1, y0, y1, a, b);
+        let (r0, r1);
+        if (w as u32).is_power_of_two() && (h as u32).is_power_of_two() {
+            (x0, x1, a) = fixed_taps(s, w);
+            (y0, y1, b) = fixed_taps(t, h);
+            let shift = _mm_cvtsi32_si128(w.trailing_zeros() as i32);
+            (r0, r1) = (_mm256_sll_epi32(y0, shift), _mm256_sll_epi32(y1, shift));
+        } else {
+            let s = wrap_unit(s);
+            let t = wrap_unit(t);
+            let u = _mm256_sub_ps(_mm256_mul_ps(s, _mm256_set1_ps(w as f32)), _mm256_set1_ps(0.5));
+            let v = _mm256_sub_ps(_mm256_mul_ps(t, _mm256_set1_ps(h as f32)), _mm256_set1_ps(0.5));
+            let (u0, v0) = (floor(u), floor(v));
+            (a, b) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
+            (x0, x1) = indices(u0, w);
+            (y0, y1) = indices(v0, h);
+            let wv = _mm256_set1_epi32(w);
+            (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
+        }
         let base = tex.texels.as_ptr() as *const i32;
         let at_last = _mm256_or_si256(_mm256_cmpeq_epi32(x0, last_column(w)), _mm256_cmpeq_epi32(y0, last_column(h)));
         let (t00, t10, t01, t11) = if _mm256_movemask_ps(_mm256_castsi256_ps(at_last)) == 0 {
@@ -524,7 +566,14 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx2") {
             return; // nothing to compare on this CPU
         }
-        let (w, h) = (37u32, 23u32);
+        // a size in general, and a power of two (its fixed-point path)
+        for (w, h) in [(37u32, 23u32), (64, 16)] {
+            lanes_match_scalar(w, h);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn lanes_match_scalar(w: u32, h: u32) {
         let rgba: Vec<u8> = (0..w * h * 4).map(|i| (i * 7919 % 251) as u8).collect();
         let t = Texture::from_rgba8_top_down(w, h, &rgba).unwrap();
         let mut seed = 1u32;
@@ -533,12 +582,25 @@ mod tests {
             (seed >> 8) as f32 / (1 << 24) as f32 * 6.0 - 3.0
         };
         let specials = [f32::NAN, f32::INFINITY, -1e30, 1e30, -0.0, 1.0, -1.0, 0.99999994];
+        // ties of the fixed point's rounding, and coordinates at its range
+        let edges = [0.5 / (w * 512) as f32, 1.5 / (w * 512) as f32, -0.5 / (w * 512) as f32, 2.5 / (w * 512) as f32];
+        let big = [2_147_483_648.0 / (w * 256) as f32, -2_147_483_648.0 / (w * 256) as f32, 1e7, -1e7];
         for round in 0..500 {
             let mut s = crate::lanes::F8::default();
             let mut tt = crate::lanes::F8::default();
             for i in 0..8 {
-                s.0[i] = if round == 0 { specials[i] } else { next() };
-                tt.0[i] = if round == 1 { specials[7 - i] } else { next() };
+                s.0[i] = match round {
+                    0 => specials[i],
+                    2 => edges[i % 4],
+                    3 => big[i % 4],
+                    _ => next(),
+                };
+                tt.0[i] = match round {
+                    1 => specials[7 - i],
+                    2 => big[i % 4],
+                    3 => edges[i % 4],
+                    _ => next(),
+                };
             }
             let got = unsafe { avx2::sample_bilinear(&t, s, tt) };
             for i in 0..8 {
