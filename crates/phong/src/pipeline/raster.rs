@@ -888,18 +888,16 @@ pub const TILE_BUFFER_BYTES: usize = std::mem::size_of::<TileFragments>();
 pub const VARYINGS: usize = 8;
 
 impl TileFragments {
+    /// Made in place on the heap: built on the stack first (as
+    /// `Box::new` may), its 224 KiB would make every function it is
+    /// inlined into probe that much stack on each call.
     pub fn new() -> Box<TileFragments> {
-        Box::new(TileFragments {
-            depth: [1.0; TILE * TILE],
-            triangle: [0; TILE * TILE],
-            lambda1: [0.0; TILE * TILE],
-            lambda2: [0.0; TILE * TILE],
-            object: [0; TILE * TILE],
-            w: [0.0; TILE * TILE],
-            want_w: false,
-            varyings: [[0.0; TILE * TILE]; VARYINGS],
-            depth_is_clear: true,
-        })
+        // SAFETY: every field is an array of f32 or u32 or a bool, for
+        // which all-zero bytes are a valid value.
+        let mut f = unsafe { Box::<TileFragments>::new_zeroed().assume_init() };
+        f.depth.fill(1.0);
+        f.depth_is_clear = true;
+        f
     }
 
     /// Clears to depth 1.0 (glClearDepth's default), which is "no
