@@ -172,6 +172,7 @@ impl Renderer {
                     }
                 }
             }
+            out.finish();
         });
     }
 

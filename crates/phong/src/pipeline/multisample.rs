@@ -81,10 +81,11 @@ pub fn render_tile(
     // coverage and depth, sample by sample, triangles in draw order
     for &id in ids {
         let c = triangles.coverage(id);
-        let x0 = (c.bbox[0] as i64).max(ox);
-        let x1 = (c.bbox[2] as i64).min(ox + target.tile_w as i64 - 1);
-        let y0 = (c.bbox[1] as i64).max(oy);
-        let y1 = (c.bbox[3] as i64).min(oy + target.tile_h as i64 - 1);
+        let bbox = c.bbox();
+        let x0 = (bbox[0] as i64).max(ox);
+        let x1 = (bbox[2] as i64).min(ox + target.tile_w as i64 - 1);
+        let y0 = (bbox[1] as i64).max(oy);
+        let y1 = (bbox[3] as i64).min(oy + target.tile_h as i64 - 1);
         if x0 > x1 || y0 > y1 {
             continue;
         }

@@ -73,10 +73,13 @@ const ATTRS: usize = 9;
 
 /// What coverage and depth need of a set-up triangle: read for every pixel
 /// of its bounding box, so kept small (80 bytes) and apart from the rest.
+/// (16-byte aligned for the streaming stores of [`Chunk::push`].)
 #[derive(Clone, Copy, Debug)]
+#[repr(align(16))]
 pub struct Coverage {
-    /// Pixels `x0..=x1`, `y0..=y1`, already clamped to the viewport.
-    pub bbox: [i32; 4],
+    /// Pixels `x0..=x1`, `y0..=y1`, already clamped to the viewport (at
+    /// most 16384 on a side, so 16 bits each: the struct stays 80 bytes).
+    bbox: [u16; 4],
     /// Edge function coefficients at fixed-point sample positions; `c` holds
     /// the fill-rule bias. |a|, |b| < 2²⁵ (the guard band sees to it).
     pub a: [i32; 3],
@@ -94,6 +97,7 @@ pub struct Coverage {
 
 /// What shading needs: read once per pixel the triangle wins.
 #[derive(Clone, Copy, Debug)]
+#[repr(align(16))]
 pub struct Interpolants {
     /// 1/w and the varyings over w at vertex 0, and their differences to
     /// vertices 1 and 2.
@@ -103,6 +107,13 @@ pub struct Interpolants {
 }
 
 impl Coverage {
+    /// Pixels `x0..=x1`, `y0..=y1` the triangle may cover, within the
+    /// viewport.
+    #[inline(always)]
+    pub fn bbox(&self) -> [i32; 4] {
+        self.bbox.map(i32::from)
+    }
+
     /// The edge functions at the centre of pixel (x, y).
     #[inline]
     pub fn edges_at(&self, x: i32, y: i32) -> [i64; 3] {
@@ -152,6 +163,9 @@ impl Interpolants {
         std::array::from_fn(|k| base[k] + l[0] * d1[k] + l[1] * d2[k])
     }
 }
+
+// the sizes the memory estimate (crate::limits) and the cache lines assume
+const _: () = assert!(std::mem::size_of::<Coverage>() == 80 && std::mem::size_of::<Interpolants>() == 112);
 
 /// One triangle's setup: its coverage and its interpolants.
 #[derive(Clone, Copy, Debug)]
@@ -347,7 +361,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     let diff = |k: usize| -> [f32; ATTRS] { std::array::from_fn(|j| v[k].attrs[j] - v[0].attrs[j]) };
     Some(Triangle {
         coverage: Coverage {
-            bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
+            bbox: [x0 as u16, y0 as u16, x1 as u16, y1 as u16],
             a: a.map(|a| a as i32),
             b: b.map(|b| b as i32),
             c,
@@ -382,9 +396,34 @@ pub struct Chunk {
 }
 
 impl Chunk {
+    /// Appends a set-up triangle. On x86-64 its 192 bytes go to memory
+    /// with streaming stores, which do not first read the destination
+    /// into the cache: a large mesh's setup writes megabytes that the
+    /// cache could not keep anyway, and with the reads saved, two threads
+    /// no longer share the memory bandwidth of one. [`Chunk::finish`] must
+    /// follow before other threads read the chunk.
+    #[inline]
     pub fn push(&mut self, t: Triangle) {
-        self.coverage.push(t.coverage);
-        self.interpolants.push(t.interpolants);
+        #[cfg(target_arch = "x86_64")]
+        {
+            stream_push(&mut self.coverage, &t.coverage);
+            stream_push(&mut self.interpolants, &t.interpolants);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.coverage.push(t.coverage);
+            self.interpolants.push(t.interpolants);
+        }
+    }
+
+    /// Orders the streaming stores of [`Chunk::push`] before whatever the
+    /// thread does next (handing the chunk to the rasterizer's threads).
+    pub fn finish(&mut self) {
+        // SAFETY: SSE2 is part of x86-64.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            std::arch::x86_64::_mm_sfence()
+        };
     }
 
     pub fn clear(&mut self) {
@@ -398,6 +437,30 @@ impl Chunk {
 
     pub fn is_empty(&self) -> bool {
         self.coverage.is_empty()
+    }
+}
+
+/// `v.push(*t)` with streaming stores: `T` is 16-byte aligned and a
+/// multiple of 16 bytes long (checked at compile time by the callers'
+/// types).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn stream_push<T: Copy>(v: &mut Vec<T>, t: &T) {
+    use std::arch::x86_64::*;
+    const { assert!(std::mem::align_of::<T>() >= 16 && std::mem::size_of::<T>().is_multiple_of(16)) };
+    v.reserve(1);
+    let n = v.len();
+    // SAFETY: capacity for one more T; the destination is 16-byte aligned
+    // (T's alignment) and T's bytes are read as whole 16-byte blocks; SSE2
+    // is part of x86-64. Every byte of the new element is written before
+    // the length counts it.
+    unsafe {
+        let dst = v.as_mut_ptr().add(n) as *mut __m128i;
+        let src = t as *const T as *const __m128i;
+        for i in 0..std::mem::size_of::<T>() / 16 {
+            _mm_stream_si128(dst.add(i), _mm_loadu_si128(src.add(i)));
+        }
+        v.set_len(n + 1);
     }
 }
 
@@ -476,7 +539,7 @@ impl ChunkBins {
 
     #[inline]
     fn insert(&mut self, id: u32, t: &Coverage, tiles_x: usize) {
-        let [x0, y0, x1, y1] = t.bbox.map(|c| c as usize / TILE);
+        let [x0, y0, x1, y1] = t.bbox().map(|c| c as usize / TILE);
         if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_BINNED_TILES {
             self.large.push((id, [x0, y0, x1, y1].map(|c| c as u16)));
             return;
@@ -621,7 +684,8 @@ pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
     for &id in ids {
         let t = triangles.coverage(id);
-        let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
+        let b = t.bbox();
+        let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
         if r[0] > r[2] || r[1] > r[3] {
             continue;
         }
@@ -1201,7 +1265,8 @@ pub mod avx2 {
                 _mm_prefetch::<_MM_HINT_T0>(i.add(64));
             }
             let t = triangles.coverage(id);
-            let r = [t.bbox[0].max(tile[0]), t.bbox[1].max(tile[1]), t.bbox[2].min(tile[2]), t.bbox[3].min(tile[3])];
+            let b = t.bbox();
+            let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
             if r[0] > r[2] || r[1] > r[3] {
                 continue;
             }
