@@ -225,7 +225,9 @@ impl Framebuffer {
         let (tiles_x, tiles_y) = (w.div_ceil(tile), h.div_ceil(tile));
         let base = SendPtr(self.rgb.as_mut_ptr());
         assert!(self.rgb.len() >= w * h * 3);
-        (0..tiles_x * tiles_y).into_par_iter().for_each_init(init, |state, t| {
+        // at most a few tiles per task: left to split as it likes, rayon
+        // gave one thread 7.4 ms of BoxTextured's tiles and the other 5.2
+        (0..tiles_x * tiles_y).into_par_iter().with_max_len(TILES_PER_TASK).for_each_init(init, |state, t| {
             let (tx, ty) = (t % tiles_x, t / tiles_x);
             let (ox, oy) = (tx * tile, ty * tile);
             let base = &base;
@@ -241,6 +243,11 @@ impl Framebuffer {
         });
     }
 }
+
+/// The most tiles one parallel task takes: few enough that the threads
+/// finish together (tiles differ in cost by orders of magnitude), enough
+/// that a task's start (a tile buffer from the pool) is paid rarely.
+const TILES_PER_TASK: usize = 4;
 
 /// The framebuffer's pixels, shared by the tile tasks (each writes only
 /// its own tile's rows).
