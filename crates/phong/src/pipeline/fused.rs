@@ -192,6 +192,8 @@ unsafe fn shade_tile_avx2(
     // store, or the end of the buffer, takes the other 8)
     let mut line = [0u8; TILE * 3 + 16];
     let mut cached = Broadcast { id: u32::MAX, attrs: [[one; 9]; 3], object: 0 };
+    // one draw call (most scenes): no sorting of fragments by draw call
+    let one_kernel = kernels.len() == 1;
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(8) {
             let k = y * TILE + x0;
@@ -253,11 +255,18 @@ unsafe fn shade_tile_avx2(
                     a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
                 }
                 first = false;
-                let object = _mm256_set1_epi32((tri.object & !BACK_FACING) as i32);
-                objects = _mm256_blendv_epi8(objects, object, mine);
+                if !one_kernel {
+                    let object = _mm256_set1_epi32((tri.object & !BACK_FACING) as i32);
+                    objects = _mm256_blendv_epi8(objects, object, mine);
+                }
             }
             let w = _mm256_div_ps(one, a[0]);
             let v: [__m256; 8] = std::array::from_fn(|j| _mm256_mul_ps(a[j + 1], w));
+            if one_kernel {
+                let rgb = pack_rgb8(shade(&kernels[0], &v, covered));
+                write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
+                continue;
+            }
             // usually one draw call covers all eight; otherwise each in turn
             let mut object_at = [0u32; 8];
             _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
@@ -273,15 +282,20 @@ unsafe fn shade_tile_avx2(
                 left &= !mine;
                 rgb = _mm256_blendv_epi8(rgb, pack_rgb8(shade(&kernels[object as usize], &v, mine)), same);
             }
-            // the clear colour where no fragment is
-            let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-            let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
-            write(_mm256_blendv_epi8(background, rgb, hit), out);
+            write(with_background(rgb, background, covered), out);
         }
         stream_row(rows.row(y), &line);
     }
     _mm_sfence();
     f.depth_is_clear = true;
+}
+
+/// `rgb` where `covered` has a fragment, the clear colour elsewhere.
+#[inline(always)]
+unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __m256i {
+    let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
+    _mm256_blendv_epi8(background, rgb, hit)
 }
 
 /// The fragment shader on eight fragments: `v` holds n, v and the texture
