@@ -200,16 +200,12 @@ pub fn project_vertices(
     height: u32,
     out: &mut Vec<ProjectedVertex>,
 ) {
-    use rayon::prelude::*;
-    out.clear();
-    out.resize(verts.len(), ProjectedVertex::default());
-    out.par_chunks_mut(4096).zip(verts.par_chunks(4096)).for_each(|(out, verts)| {
-        for (o, v) in out.iter_mut().zip(verts) {
-            o.outcode = planes.outcode(v.position);
-            if o.outcode == 0 {
-                o.window = to_window(v, width, height);
-            }
-        }
+    super::vertex::fill_parallel(out, verts.len(), |k| {
+        let v = &verts[k];
+        let outcode = planes.outcode(v.position);
+        // window coordinates only where they exist (inside every plane)
+        let window = if outcode == 0 { to_window(v, width, height) } else { WindowVertex::default() };
+        ProjectedVertex { outcode, window }
     });
 }
 

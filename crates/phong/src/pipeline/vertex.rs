@@ -138,30 +138,36 @@ pub fn run_lit(u: &Uniforms, lit: Option<&VertexLighting>, mesh: &Mesh, out: &mu
     let Some(lit) = lit else {
         return run(u, mesh, out);
     };
-    out.clear();
-    out.resize(mesh.positions.len(), ClipVertex::default());
-    out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
-        for (i, v) in chunk.iter_mut().enumerate() {
-            let k = c * 4096 + i;
-            let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-            *v = shade_vertex_lit(u, lit, mesh.positions[k], mesh.normals[k], uv);
-        }
+    fill_parallel(out, mesh.positions.len(), |k| {
+        let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
+        shade_vertex_lit(u, lit, mesh.positions[k], mesh.normals[k], uv)
     });
 }
 
 /// Runs the vertex stage over every vertex of `mesh`, in parallel, into `out`.
 pub fn run(u: &Uniforms, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
-    out.clear();
-    out.resize(mesh.positions.len(), ClipVertex::default());
+    fill_parallel(out, mesh.positions.len(), |k| {
+        let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
+        shade_vertex(u, mesh.positions[k], mesh.normals[k], uv)
+    });
+}
+
+/// `out` = `f(0), f(1), …, f(n − 1)`, computed in parallel chunks, each
+/// element written once (not first cleared to a default and then
+/// overwritten: at a few nanoseconds per vertex, that doubled the
+/// memory written).
+pub fn fill_parallel<T: Send>(out: &mut Vec<T>, n: usize, f: impl Fn(usize) -> T + Sync) {
     const CHUNK: usize = 4096;
-    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-        let base = c * CHUNK;
+    out.clear();
+    out.reserve(n);
+    out.spare_capacity_mut()[..n].par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
         for (i, v) in chunk.iter_mut().enumerate() {
-            let k = base + i;
-            let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-            *v = shade_vertex(u, mesh.positions[k], mesh.normals[k], uv);
+            v.write(f(c * CHUNK + i));
         }
     });
+    // SAFETY: the loop above wrote each of the first n elements (a panic in
+    // `f` propagates before this line, leaving the length at 0).
+    unsafe { out.set_len(n) };
 }
 
 #[cfg(test)]
