@@ -73,7 +73,7 @@ impl Default for Limits {
 pub const BYTES_PER_VERTEX: u64 = 32 + 48 + 64;
 
 /// Bytes per triangle: the mesh's indices (12 B), and once set up its
-/// coverage and interpolation data (88 + 112 B) and its entries in the
+/// coverage and interpolation data (80 + 112 B) and its entries in the
 /// tile bins (at most [`crate::pipeline::raster::MAX_BINNED_TILES`] × 4 B).
 pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * crate::pipeline::raster::MAX_BINNED_TILES as u64;
 
