@@ -71,6 +71,10 @@ enum Command {
         /// Timed frames, after one warm-up frame
         #[arg(long, default_value_t = 30)]
         frames: u32,
+        /// Also print the median time of each stage (geometry, binning,
+        /// tiles) to stderr
+        #[arg(long)]
+        phases: bool,
         #[command(flatten)]
         common: CommonArgs,
     },
@@ -204,14 +208,14 @@ fn run(cli: Cli) -> Result<()> {
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
-        Command::Bench { input, frames, common } => {
+        Command::Bench { input, frames, phases, common } => {
             if frames == 0 {
                 bail!("--frames 0: expected at least 1 frame");
             }
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
-            let mut times = with_threads(Some(threads), || {
+            let frames_timed = with_threads(Some(threads), || {
                 let mut renderer = Renderer::default();
                 let mut fb = renderer.render(&scene, &options); // warm-up
                 (0..frames)
@@ -219,20 +223,42 @@ fn run(cli: Cli) -> Result<()> {
                         let t = Instant::now();
                         renderer.render_into(&scene, &options, &mut fb);
                         std::hint::black_box(&fb);
-                        t.elapsed().as_secs_f64() * 1e3
+                        (t.elapsed().as_secs_f64() * 1e3, renderer.last_frame)
                     })
-                    .collect::<Vec<f64>>()
+                    .collect::<Vec<_>>()
             })?;
-            times.sort_by(f64::total_cmp);
-            let n = times.len();
-            let median = if n % 2 == 1 { times[n / 2] } else { (times[n / 2 - 1] + times[n / 2]) / 2.0 };
+            let ms = |f: fn(&(f64, phong::pipeline::FrameTimes)) -> f64| {
+                let mut v: Vec<f64> = frames_timed.iter().map(f).collect();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let times = ms(|t| t.0);
             println!(
-                "ms_per_frame median={median:.3} min={:.3} max={:.3} frames={frames} threads={threads}",
+                "ms_per_frame median={:.3} min={:.3} max={:.3} frames={frames} threads={threads}",
+                median(&times),
                 times[0],
-                times[n - 1]
+                times[times.len() - 1]
             );
+            if phases {
+                eprintln!(
+                    "phases_ms median geometry={:.3} binning={:.3} tiles={:.3}",
+                    median(&ms(|t| t.1.geometry.as_secs_f64() * 1e3)),
+                    median(&ms(|t| t.1.binning.as_secs_f64() * 1e3)),
+                    median(&ms(|t| t.1.tiles.as_secs_f64() * 1e3)),
+                );
+            }
             Ok(())
         }
+    }
+}
+
+/// The median of sorted, non-empty `v`.
+fn median(v: &[f64]) -> f64 {
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
     }
 }
 

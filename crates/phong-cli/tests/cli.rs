@@ -174,6 +174,22 @@ fn bench_prints_one_line_like_the_oracle() {
     assert_eq!(line.lines().count(), 1);
     assert!(line.starts_with("ms_per_frame median="), "{line}");
     assert!(line.trim_end().ends_with("frames=3 threads=2"), "{line}");
+    assert!(r.stderr.is_empty(), "nothing on stderr without --phases");
+}
+
+#[test]
+fn bench_phases_go_to_stderr() {
+    let d = scene_dir("bench-phases", "");
+    let r = phong(&["bench", s(&d.join("s.toml")), "--frames", "2", "--phases"]);
+    assert!(r.status.success());
+    assert_eq!(String::from_utf8(r.stdout).unwrap().lines().count(), 1, "stdout stays one line");
+    let err = String::from_utf8(r.stderr).unwrap();
+    let line = err.trim_end();
+    assert!(line.starts_with("phases_ms median geometry="), "{line}");
+    // three numbers, each a time in milliseconds
+    let values: Vec<f64> = line.split(' ').skip(2).map(|kv| kv.split('=').nth(1).unwrap().parse().unwrap()).collect();
+    assert_eq!(values.len(), 3, "{line}");
+    assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0), "{line}");
 }
 
 /// Runs `render` on a bad input: exit status 1, one line on stderr naming

@@ -76,6 +76,21 @@ pub struct Renderer {
     /// then the fragment stage), never the fused pass: the same bytes,
     /// slower; for comparing the two, and for reading one stage's output.
     pub general_path_only: bool,
+    /// How long the last frame's stages took.
+    pub last_frame: FrameTimes,
+}
+
+/// The wall-clock time of a frame's stages (`phong bench --phases`): where
+/// to look first when a frame is slow.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTimes {
+    /// Vertex stage, clipping, perspective divide and triangle setup.
+    pub geometry: std::time::Duration,
+    /// Sorting the set-up triangles into tiles.
+    pub binning: std::time::Duration,
+    /// Rasterization, depth test, interpolation, shading and output, tile
+    /// by tile.
+    pub tiles: std::time::Duration,
 }
 
 /// Renders `scene` into a new framebuffer with a fresh [`Renderer`].
@@ -101,10 +116,14 @@ impl Renderer {
     /// after frame, or `phong bench`, does.
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
+        let start = std::time::Instant::now();
         self.geometry(scene, options);
+        let set_up = std::time::Instant::now();
         self.bins.reset(width, height);
         self.bins.insert_all(&self.triangles);
+        let binned = std::time::Instant::now();
         self.tiles(scene, options, fb);
+        self.last_frame = FrameTimes { geometry: set_up - start, binning: binned - set_up, tiles: binned.elapsed() };
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
