@@ -184,17 +184,22 @@ pub fn pow_whole(x: f32, n: u32, floor: f32) -> f32 {
 #[inline(always)]
 pub fn pow_exp2(x: f32, y: f32) -> f32 {
     let p = exp2(y * log2(x));
-    let at_zero = if y > 0.0 {
+    if x > 0.0 {
+        p
+    } else {
+        pow_at_zero(y)
+    }
+}
+
+/// 0^y as C's `powf` gives it: 0 for y > 0, 1 for y = 0, +∞ for y < 0.
+#[inline(always)]
+pub fn pow_at_zero(y: f32) -> f32 {
+    if y > 0.0 {
         0.0
     } else if y == 0.0 {
         1.0
     } else {
         f32::INFINITY
-    };
-    if x > 0.0 {
-        p
-    } else {
-        at_zero
     }
 }
 

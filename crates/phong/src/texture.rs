@@ -384,24 +384,19 @@ pub mod avx2 {
         channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)))
     }
 
+    /// Each lane's texel index, for the scalar loads of [`pairs`].
     #[inline(always)]
-    unsafe fn last_column(w: i32) -> __m256i {
-        _mm256_set1_epi32(w - 1)
-    }
-
-    /// The texels at `index` and `index + 1` of each lane, as two vectors,
-    /// from `row` and from `next_row`: one 8-byte load per lane and row.
-    /// Every index + 1 must lie in the image, from either base.
-    #[inline(always)]
-    unsafe fn pairs(row: *const i32, next_row: *const i32, index: __m256i) -> ((__m256i, __m256i), (__m256i, __m256i)) {
+    unsafe fn lanes_of(index: __m256i) -> [i32; 8] {
         let mut at = [0i32; 8];
         _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, index);
-        (split(row, &at), split(next_row, &at))
+        at
     }
 
-    /// [`pairs`] from one row base.
+    /// The texels at `base + at[i]` and the one after, for each lane i, as
+    /// two vectors: one 8-byte load per lane. Every `at[i] + 1` must lie in
+    /// the image.
     #[inline(always)]
-    unsafe fn split(base: *const i32, at: &[i32; 8]) -> (__m256i, __m256i) {
+    unsafe fn pairs(base: *const i32, at: &[i32; 8]) -> (__m256i, __m256i) {
         let q = |i: usize| base.add(at[i] as usize) as *const __m128i;
         // lanes 0 1 | 4 5 and 2 3 | 6 7, each (texel, next texel)
         let a = _mm256_castsi256_ps(_mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1))));
@@ -466,18 +461,20 @@ pub mod avx2 {
             (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
         }
         let base = tex.texels.as_ptr() as *const i32;
-        let at_last = _mm256_or_si256(_mm256_cmpeq_epi32(x0, last_column(w)), _mm256_cmpeq_epi32(y0, last_column(h)));
-        let (t00, t10, t01, t11) = if _mm256_movemask_ps(_mm256_castsi256_ps(at_last)) == 0 {
+        let last_column = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, _mm256_set1_epi32(w - 1))));
+        let last_row = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(y0, _mm256_set1_epi32(h - 1))));
+        let (t00, t10, t01, t11) = if last_column | last_row == 0 {
             // the usual case: x1 = x0 + 1 and y1 = y0 + 1 in every lane, so
             // each row's two texels are one 8-byte load (AVX2's gather is
             // slow on many CPUs: 8 plain loads beat it), the second row's
             // a row further on from the same index
-            let ((a0, b0), (a1, b1)) = pairs(base, base.add(w as usize), _mm256_add_epi32(r0, x0));
+            let at = lanes_of(_mm256_add_epi32(r0, x0));
+            let ((a0, b0), (a1, b1)) = (pairs(base, &at), pairs(base.add(w as usize), &at));
             (channels(a0), channels(b0), channels(a1), channels(b1))
-        } else if _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, last_column(w)))) == 0 {
+        } else if last_column == 0 {
             // a lane at the last row wraps to the first
-            let (a0, b0) = pairs(base, base, _mm256_add_epi32(r0, x0)).0;
-            let (a1, b1) = pairs(base, base, _mm256_add_epi32(r1, x0)).0;
+            let (a0, b0) = pairs(base, &lanes_of(_mm256_add_epi32(r0, x0)));
+            let (a1, b1) = pairs(base, &lanes_of(_mm256_add_epi32(r1, x0)));
             (channels(a0), channels(b0), channels(a1), channels(b1))
         } else {
             // a lane at the last column wraps to the first

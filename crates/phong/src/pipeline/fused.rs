@@ -431,14 +431,8 @@ unsafe fn squarings<const K: u32>(mut p: __m256) -> __m256 {
 #[inline(always)]
 unsafe fn pow_exp2(x: __m256, y: f32) -> __m256 {
     let p = exp2(_mm256_mul_ps(_mm256_set1_ps(y), log2(x)));
-    let at_zero = if y > 0.0 {
-        0.0
-    } else if y == 0.0 {
-        1.0
-    } else {
-        f32::INFINITY
-    };
-    _mm256_blendv_ps(_mm256_set1_ps(at_zero), p, _mm256_cmp_ps::<_CMP_GT_OQ>(x, _mm256_setzero_ps()))
+    let at_zero = _mm256_set1_ps(crate::math::pow_at_zero(y));
+    _mm256_blendv_ps(at_zero, p, _mm256_cmp_ps::<_CMP_GT_OQ>(x, _mm256_setzero_ps()))
 }
 
 /// [`crate::math::log2`] in lanes.
