@@ -69,7 +69,7 @@ fn stages(c: &mut Criterion) {
         chunk.clear();
         for tri in object.mesh.triangles.iter().take(Triangles::CHUNK_CAPACITY / 2) {
             let p = tri.map(|i| &projected[i as usize]);
-            raster::setup_projected(p, raster::Draw::default(), W, H, chunk);
+            raster::setup_projected(p, None, raster::Draw::default(), W, H, chunk);
         }
     };
     let mut triangles = Triangles::default();

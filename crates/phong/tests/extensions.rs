@@ -230,6 +230,7 @@ fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
         let mut out = Chunk::default();
         setup_projected(
             tri.map(|i| &projected[i as usize]),
+            None,
             Draw { object: 0, cull, multisample: false },
             w,
             h,

@@ -41,9 +41,11 @@ fn soup(count: usize, seed: u32) -> Mesh {
     for t in 0..count {
         let centre = Vec3::new(rnd() * 1.6, rnd() * 1.2, rnd() * 1.5);
         let size = if t % 7 == 0 { 1.5 } else { 0.15 };
+        // every third triangle flat: one normal at its three vertices
+        let face = Vec3::new(rnd(), rnd(), rnd() + 1.5);
         for _ in 0..3 {
             mesh.positions.push(centre + Vec3::new(rnd(), rnd(), rnd()) * size);
-            mesh.normals.push(Vec3::new(rnd(), rnd(), rnd() + 1.5));
+            mesh.normals.push(if t % 3 == 0 { face } else { Vec3::new(rnd(), rnd(), rnd() + 1.5) });
             mesh.texcoords.push(glam::Vec2::new(rnd() * 3.0, rnd() * 3.0));
         }
         let i = 3 * t as u32;

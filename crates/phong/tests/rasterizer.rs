@@ -25,7 +25,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
             ..Default::default()
         });
-        setup_polygon(&poly, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
+        setup_polygon(&poly, None, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
     }
     let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
@@ -280,6 +280,8 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
         // small triangles and a few large ones, overlapping at random depths
         let size = if i % 40 == 0 { 150.0 } else { 12.0 };
         let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
+        // every other triangle flat: one normal at its three vertices
+        let face = Vec3::new(rng.next(), rng.next(), rng.next());
         let poly: Vec<ClipVertex> = (0..3)
             .map(|_| {
                 let p = c + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * size;
@@ -292,17 +294,76 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
                         wc,
                     ),
                     varyings: phong::pipeline::vertex::Varyings {
-                        normal: Vec3::new(rng.next(), rng.next(), rng.next()),
+                        normal: if i % 2 == 0 { face } else { Vec3::new(rng.next(), rng.next(), rng.next()) },
                         view: Vec3::new(rng.next(), rng.next(), rng.next()),
                         uv: Vec2::new(rng.next(), rng.next()),
                     },
                 }
             })
             .collect();
-        setup_polygon(&poly, Draw { object: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+        let flat = (i % 2 == 0).then_some(face);
+        setup_polygon(&poly, flat, Draw { object: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
     }
     let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
     assert!(covered > 5000, "{covered}");
+}
+
+/// A normal that is the same at a triangle's three vertices is that normal
+/// at each of its pixels, bit for bit, however w varies over it (the
+/// perspective-correct formula gives it exactly; interpolating it in
+/// floating point would not). Others are interpolated as before.
+#[test]
+fn a_flat_normal_reaches_every_pixel_unchanged() {
+    use phong::pipeline::raster::{resolve_tile, TileFragments};
+    let (w, h) = (130u32, 100u32);
+    let face = Vec3::new(0.3, -0.7, 0.1);
+    let vertex = |x: f32, y: f32, wc: f32, normal: Vec3| ClipVertex {
+        position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, 0.3 * wc, wc),
+        varyings: phong::pipeline::vertex::Varyings { normal, view: Vec3::Y, uv: Vec2::new(x, y) },
+    };
+    let mut chunk = Chunk::default();
+    let draw = Draw { object: 0, cull: Cull::None, multisample: false };
+    // a flat triangle over the left of the image, strong perspective
+    let flat = [vertex(-5.0, -5.0, 1.0, face), vertex(70.0, -5.0, 4.0, face), vertex(-5.0, 105.0, 2.5, face)];
+    setup_polygon(&flat, Some(face), draw, w, h, &mut chunk);
+    // and one whose normals differ by an ulp at one vertex: interpolated
+    let nudged = Vec3::new(f32::from_bits(face.x.to_bits() + 1), face.y, face.z);
+    let smooth = [vertex(125.0, 95.0, 1.0, face), vertex(71.0, 95.0, 4.0, face), vertex(125.0, 0.0, 2.5, nudged)];
+    setup_polygon(&smooth, None, draw, w, h, &mut chunk);
+    let triangles = Triangles { chunks: vec![chunk] };
+    let mut bins = Bins::default();
+    bins.reset(w, h);
+    for (id, t) in triangles.iter() {
+        bins.insert(id, t);
+    }
+    let mut f = TileFragments::new();
+    let (mut exact, mut interpolated) = (0, 0);
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            f.clear();
+            resolve_tile(
+                &triangles,
+                bins.tile(tx, ty, &mut Vec::new()),
+                (tx * TILE) as i32,
+                (ty * TILE) as i32,
+                &mut f,
+            );
+            for k in 0..TILE * TILE {
+                if f.depth[k] < 1.0 {
+                    let n = [0, 1, 2].map(|j| f.varyings[j][k].to_bits());
+                    if f.triangle[k] == 0 {
+                        assert_eq!(n, face.to_array().map(f32::to_bits), "pixel {k} of tile {tx},{ty}");
+                        exact += 1;
+                    } else if n != face.to_array().map(f32::to_bits) {
+                        interpolated += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(exact > 2000, "{exact}");
+    // interpolation in floating point rounds: most pixels are not exact
+    assert!(interpolated > 1000, "{interpolated}");
 }
 
 /// The SIMD rasterizer leaves out triangles (and blocks of large ones)
@@ -329,7 +390,7 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
         (-1.0, h as f32 + 1.0, 2.0),
     ];
     let quad: Vec<ClipVertex> = corners.iter().map(|&(x, y, wc)| vertex(x, y, wall, wc)).collect();
-    setup_polygon(&quad, draw(0), w, h, &mut chunk);
+    setup_polygon(&quad, None, draw(0), w, h, &mut chunk);
     for i in 1..400u32 {
         let size = if i % 25 == 0 { 160.0 } else { 14.0 };
         let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
@@ -342,7 +403,7 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
                 vertex(p.x, p.y, wall + offset + tilt * (rng.next() - 0.5), 1.0 + rng.next() * 3.0)
             })
             .collect();
-        setup_polygon(&poly, draw(i), w, h, &mut chunk);
+        setup_polygon(&poly, None, draw(i), w, h, &mut chunk);
     }
     let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
     assert_eq!(covered, (w * h) as usize);

@@ -25,7 +25,7 @@ use glam::Vec3;
 
 use super::fragment::{FragmentUniforms, Shading, TileTarget};
 use super::output::TileRows;
-use super::raster::{TileFragments, Triangles, BACK_FACING, TILE};
+use super::raster::{TileFragments, Triangles, TILE};
 use crate::lighting::{Light, Terms};
 use crate::texture::{Filter, Texture};
 
@@ -115,7 +115,15 @@ pub fn shade_tile(
     rows: &mut TileRows,
 ) {
     // SAFETY: `kernels` only returns kernels on a CPU with AVX2.
-    unsafe { shade_tile_avx2(kernels, triangles, f, target, clear, rows) }
+    // (the flat normals' path only where there are any: compiled without
+    // it, the loop is as compact as it was before for smooth meshes)
+    unsafe {
+        if triangles.any_flat() {
+            shade_tile_avx2::<true>(kernels, triangles, f, target, clear, rows)
+        } else {
+            shade_tile_avx2::<false>(kernels, triangles, f, target, clear, rows)
+        }
+    }
 }
 
 /// Writes `clear` to every pixel of a tile no triangle touches: with
@@ -156,28 +164,60 @@ fn stream_row(row: &mut [u8], bytes: &[u8; TILE * 3 + 16]) {
 /// A triangle's interpolants as vectors (each value in all eight lanes),
 /// kept while consecutive groups of a row come from the same triangle, as
 /// most do: the broadcasts then happen once per run, not once per group.
+/// A flat normal is normalised here, once for the triangle, and what the
+/// lights need of it found (the same bits as in every lane).
 struct Broadcast {
     id: u32,
     attrs: [[__m256; 9]; 3],
     object: usize,
+    /// Whether the triangle's normal is flat (kept as it is, not over w).
+    flat: bool,
+    /// With a flat normal and at most [`FACES`] lights (`lit`): n,
+    /// normalised, and each light's [`Facing`].
+    normal: [__m256; 3],
+    faces: [Facing; FACES],
+    lit: bool,
 }
+
+/// The most lights whose [`Facing`] a flat triangle keeps.
+const FACES: usize = 4;
 
 impl Broadcast {
     #[inline(always)]
-    unsafe fn load(&mut self, triangles: &Triangles, id: u32) {
+    unsafe fn load<const FLAT: bool>(&mut self, kernels: &[Kernel], triangles: &Triangles, id: u32) {
         let tri = triangles.interpolants(id);
         for (v, a) in self.attrs.iter_mut().zip(&tri.attrs) {
             for j in 0..9 {
                 v[j] = _mm256_set1_ps(a[j]);
             }
         }
-        self.object = (tri.object & !BACK_FACING) as usize;
+        self.object = tri.draw_call() as usize;
+        self.flat = FLAT && tri.flat_normal();
+        self.lit = false;
+        if self.flat {
+            self.light_flat(&kernels[self.object]);
+        }
         self.id = id;
+    }
+
+    /// A flat triangle's n, normalised, and what each light needs of it
+    /// (out of line: once per run of groups, and only for flat triangles).
+    #[inline(never)]
+    #[target_feature(enable = "avx2")]
+    unsafe fn light_flat(&mut self, kernel: &Kernel) {
+        let a = &self.attrs[0];
+        self.normal = normalize([a[1], a[2], a[3]]);
+        self.lit = kernel.lights.len() <= FACES;
+        if self.lit {
+            for (face, light) in self.faces.iter_mut().zip(&kernel.lights) {
+                *face = facing(self.normal, light);
+            }
+        }
     }
 }
 
 #[target_feature(enable = "avx2")]
-unsafe fn shade_tile_avx2(
+unsafe fn shade_tile_avx2<const FLAT: bool>(
     kernels: &[Kernel],
     triangles: &Triangles,
     f: &mut TileFragments,
@@ -191,14 +231,25 @@ unsafe fn shade_tile_avx2(
     // group's 24 bytes are written as one 32-byte store (the next group's
     // store, or the end of the buffer, takes the other 8)
     let mut line = [0u8; TILE * 3 + 16];
-    let mut cached = Broadcast { id: u32::MAX, attrs: [[one; 9]; 3], object: 0 };
+    let unlit = Facing { diffuse: [one; 3], r: [one; 3] };
+    let mut cached = Broadcast {
+        id: u32::MAX,
+        attrs: [[one; 9]; 3],
+        object: 0,
+        flat: false,
+        normal: [one; 3],
+        faces: [unlit; FACES],
+        lit: false,
+    };
     // one draw call (most scenes): no sorting of fragments by draw call
     let one_kernel = kernels.len() == 1;
     for y in 0..target.tile_h {
-        for x0 in (0..target.tile_w).step_by(8) {
+        let mut x0 = 0;
+        while x0 < target.tile_w {
             let k = y * TILE + x0;
-            // SAFETY: x0 ≤ TILE − 8, so 3·x0 + 32 ≤ line.len()
-            let out = line.as_mut_ptr().add(3 * x0);
+            x0 += 8;
+            // SAFETY: x0 − 8 ≤ TILE − 8, so 3·(x0 − 8) + 32 ≤ line.len()
+            let out = line.as_mut_ptr().add(3 * (x0 - 8));
             let depth = f.depth.as_mut_ptr().add(k);
             // (pixels right of the tile are never covered)
             let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
@@ -217,20 +268,38 @@ unsafe fn shade_tile_avx2(
                 // the most common group inside a large triangle: all eight
                 // pixels, one triangle, no bookkeeping
                 if cached.id != id {
-                    cached.load(triangles, id);
+                    cached.load::<FLAT>(kernels, triangles, id);
                 }
                 let [base, d1, d2] = &cached.attrs;
+                let kernel = &kernels[cached.object];
+                if FLAT && cached.lit {
+                    // this group and those after it in the row that the
+                    // same flat triangle covers wholly (its depth is
+                    // cleared already)
+                    let mut a = [one; 6];
+                    for (a, j) in a.iter_mut().zip([0, 4, 5, 6, 7, 8]) {
+                        let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
+                        *a = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
+                    }
+                    let w = _mm256_div_ps(one, a[0]);
+                    let v = [1, 2, 3, 4, 5].map(|j| _mm256_mul_ps(a[j], w));
+                    write(pack_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff)), out);
+                    continue;
+                }
                 let mut a = [one; 9];
                 for j in 0..9 {
                     let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
                     a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
                 }
                 let w = _mm256_div_ps(one, a[0]);
+                // (a flat normal as it is)
+                let normal_w = if FLAT && cached.flat { one } else { w };
                 let mut v = [one; 8];
                 for j in 0..8 {
-                    v[j] = _mm256_mul_ps(a[j + 1], w);
+                    v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
                 }
-                write(pack_rgb8(shade(&kernels[cached.object], &v, 0xff)), out);
+                let n = normalize([v[0], v[1], v[2]]);
+                write(pack_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff)), out);
                 continue;
             }
             let mut id_at = [0u32; 8];
@@ -238,6 +307,8 @@ unsafe fn shade_tile_avx2(
             // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
             let mut a = [one; 9];
             let mut objects = _mm256_setzero_si256();
+            // the lanes of flat normals (kept as they are, not times w)
+            let mut flat = _mm256_setzero_ps();
             let mut left = covered;
             let mut first = true;
             while left != 0 {
@@ -255,15 +326,24 @@ unsafe fn shade_tile_avx2(
                     a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
                 }
                 first = false;
+                if FLAT && tri.flat_normal() {
+                    flat = _mm256_or_ps(flat, mine_ps);
+                }
                 if !one_kernel {
-                    let object = _mm256_set1_epi32((tri.object & !BACK_FACING) as i32);
+                    let object = _mm256_set1_epi32(tri.draw_call() as i32);
                     objects = _mm256_blendv_epi8(objects, object, mine);
                 }
             }
             let w = _mm256_div_ps(one, a[0]);
-            let v: [__m256; 8] = std::array::from_fn(|j| _mm256_mul_ps(a[j + 1], w));
+            let normal_w = if FLAT { _mm256_blendv_ps(w, one, flat) } else { w };
+            let mut u = [one; 8];
+            for j in 0..8 {
+                u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
+            }
+            let n = normalize([u[0], u[1], u[2]]);
+            let v = [u[3], u[4], u[5], u[6], u[7]];
             if one_kernel {
-                let rgb = pack_rgb8(shade(&kernels[0], &v, covered));
+                let rgb = pack_rgb8(shade::<false>(&kernels[0], n, &cached.faces, &v, covered));
                 write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
                 continue;
             }
@@ -273,14 +353,18 @@ unsafe fn shade_tile_avx2(
             let object = object_at[covered.trailing_zeros() as usize];
             let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
             let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-            let mut rgb = pack_rgb8(shade(&kernels[object as usize], &v, mine));
+            let mut rgb = pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine));
             let mut left = covered & !mine;
             while left != 0 {
                 let object = object_at[left.trailing_zeros() as usize];
                 let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
                 let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
                 left &= !mine;
-                rgb = _mm256_blendv_epi8(rgb, pack_rgb8(shade(&kernels[object as usize], &v, mine)), same);
+                rgb = _mm256_blendv_epi8(
+                    rgb,
+                    pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine)),
+                    same,
+                );
             }
             write(with_background(rgb, background, covered), out);
         }
@@ -298,17 +382,23 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
     _mm256_blendv_epi8(background, rgb, hit)
 }
 
-/// The fragment shader on eight fragments: `v` holds n, v and the texture
-/// coordinates as interpolated; `mine` marks the fragments that are real.
+/// The fragment shader on eight fragments: `n` is the normal, normalised;
+/// `v` holds v and the texture coordinates as interpolated; `mine` marks
+/// the fragments that are real.
 #[inline(always)]
-unsafe fn shade(kernel: &Kernel, v: &[__m256; 8], mine: u32) -> [__m256; 3] {
+unsafe fn shade<const LIT: bool>(
+    kernel: &Kernel,
+    n: [__m256; 3],
+    faces: &[Facing; FACES],
+    v: &[__m256; 5],
+    mine: u32,
+) -> [__m256; 3] {
     let zero = _mm256_setzero_ps();
-    let n = normalize([v[0], v[1], v[2]]);
-    let e = normalize([v[3], v[4], v[5]]);
+    let e = normalize([v[0], v[1], v[2]]);
     let m_d = match kernel.texture {
         None => splat(kernel.diffuse),
-        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[6], v[7]),
-        Some((t, _)) => nearest(t, v[6], v[7], mine),
+        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[3], v[4]),
+        Some((t, _)) => nearest(t, v[3], v[4], mine),
     };
     let mut colour: Option<[__m256; 3]> = None;
     let mut add = |term: [__m256; 3]| {
@@ -318,20 +408,17 @@ unsafe fn shade(kernel: &Kernel, v: &[__m256; 8], mine: u32) -> [__m256; 3] {
         });
     };
     let terms = kernel.terms;
-    for light in &kernel.lights {
+    for (i, light) in kernel.lights.iter().enumerate() {
         let l = splat(light.direction);
-        let n_dot_l = dot(n, l);
+        let n_dot_l = if LIT { zero } else { dot(n, l) };
         if terms.diffuse {
             // max(n·l, 0) s_d ⊗ m_d
-            let d = _mm256_max_ps(n_dot_l, zero);
-            let s_d = light.diffuse.to_array();
-            add(std::array::from_fn(|i| _mm256_mul_ps(_mm256_mul_ps(d, _mm256_set1_ps(s_d[i])), m_d[i])));
+            let d = if LIT { faces[i].diffuse } else { diffuse_factor(n_dot_l, light) };
+            add(std::array::from_fn(|i| _mm256_mul_ps(d[i], m_d[i])));
         }
         if terms.specular {
-            // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-            let two = _mm256_set1_ps(2.0);
-            let r: [__m256; 3] =
-                std::array::from_fn(|i| _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(n[i], two), n_dot_l), l[i]));
+            // max(r·v, 0)^sh s_s ⊗ m_s
+            let r = if LIT { faces[i].r } else { reflect(n, l, n_dot_l) };
             let base = _mm256_min_ps(_mm256_max_ps(dot(r, e), zero), _mm256_set1_ps(1.0));
             let h = pow(base, kernel);
             let (s_s, m_s) = (light.specular.to_array(), kernel.specular.to_array());
@@ -347,6 +434,37 @@ unsafe fn shade(kernel: &Kernel, v: &[__m256; 8], mine: u32) -> [__m256; 3] {
         add(splat(kernel.emissive));
     }
     colour.unwrap_or([zero; 3])
+}
+
+/// What the lighting needs of n, per light: max(n·l, 0) s_d, and
+/// r = 2n(n·l) − l. The same for every pixel of a flat triangle, where it is
+/// found once ([`Broadcast`]).
+#[derive(Clone, Copy)]
+struct Facing {
+    diffuse: [__m256; 3],
+    r: [__m256; 3],
+}
+
+#[inline(always)]
+unsafe fn facing(n: [__m256; 3], light: &KernelLight) -> Facing {
+    let l = splat(light.direction);
+    let n_dot_l = dot(n, l);
+    Facing { diffuse: diffuse_factor(n_dot_l, light), r: reflect(n, l, n_dot_l) }
+}
+
+/// max(n·l, 0) s_d
+#[inline(always)]
+unsafe fn diffuse_factor(n_dot_l: __m256, light: &KernelLight) -> [__m256; 3] {
+    let d = _mm256_max_ps(n_dot_l, _mm256_setzero_ps());
+    let s_d = light.diffuse.to_array();
+    std::array::from_fn(|i| _mm256_mul_ps(d, _mm256_set1_ps(s_d[i])))
+}
+
+/// r = 2n(n·l) − l
+#[inline(always)]
+unsafe fn reflect(n: [__m256; 3], l: [__m256; 3], n_dot_l: __m256) -> [__m256; 3] {
+    let two = _mm256_set1_ps(2.0);
+    std::array::from_fn(|i| _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(n[i], two), n_dot_l), l[i]))
 }
 
 #[inline(always)]

@@ -165,6 +165,11 @@ impl Renderer {
             let mesh = &object.mesh;
             let draw = Draw { object: o as u32, cull: object.options.cull, multisample: scene.output.samples > 1 };
             let flat = shading(object) == Shading::Flat;
+            // A face's own normal needs corners of its own, so a mesh with
+            // fewer vertices than triangles shares its corners between
+            // faces: smooth (or nearly all smooth). Only other meshes are
+            // looked at for faces with one normal.
+            let maybe_flat = mesh.positions.len() >= mesh.triangles.len();
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
@@ -174,20 +179,27 @@ impl Renderer {
                 if codes[0] & codes[1] & codes[2] != 0 {
                     continue; // wholly outside one plane
                 }
-                let face = flat.then(|| face_normal(mesh, tri, normal_matrices[o], verts));
+                // one normal over the face: flat shading's, or the one its
+                // vertices share
+                let face = if flat {
+                    Some(face_normal(mesh, tri, normal_matrices[o], verts))
+                } else if maybe_flat {
+                    // (the mesh's normals, the same bit for bit, give the
+                    // same world normals; they are denser in memory)
+                    flat_in(mesh, tri).then(|| verts[tri[0] as usize].varyings.normal)
+                } else {
+                    None
+                };
                 if codes[0] | codes[1] | codes[2] == 0 {
                     // inside every plane: the common case, no clipping
-                    match face {
-                        None => raster::setup_projected(p, draw, width, height, out),
-                        Some(n) => raster::setup_projected_flat(p, n, draw, width, height, out),
-                    }
+                    raster::setup_projected(p, face, draw, width, height, out);
                 } else {
                     let mut corners = tri.map(|i| verts[i as usize]);
                     if let Some(n) = face {
                         corners.iter_mut().for_each(|c| c.varyings.normal = n);
                     }
                     if clip::clip_triangle(&corners, codes, &planes, &mut poly) {
-                        raster::setup_polygon(poly.vertices(), draw, width, height, out);
+                        raster::setup_polygon(poly.vertices(), face, draw, width, height, out);
                     }
                 }
             }
@@ -325,6 +337,15 @@ impl Drop for PooledTileBuffer<'_> {
 /// normal, the cross product of two edges taken through the normal matrix
 /// (for a linear map M, Ma × Mb = det(M) M⁻ᵀ (a × b)), turned to the side
 /// its vertex normals face so that the mesh's winding does not matter.
+/// Whether the mesh's normals at the triangle's three vertices are the
+/// same, bit for bit.
+#[inline]
+fn flat_in(mesh: &crate::Mesh, tri: &[u32; 3]) -> bool {
+    let bits = |i: u32| mesh.normals.get(i as usize).map(|n| n.to_array().map(f32::to_bits));
+    let n = bits(tri[0]);
+    n.is_some() && n == bits(tri[1]) && n == bits(tri[2])
+}
+
 fn face_normal(
     mesh: &crate::Mesh,
     tri: &[u32; 3],

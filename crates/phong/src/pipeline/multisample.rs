@@ -23,7 +23,7 @@ use glam::Vec3;
 
 use super::fragment::{self, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8, TileRows};
-use super::raster::{interpolate, TileFragments, Triangles, BACK_FACING, ONE, TILE};
+use super::raster::{interpolate, TileFragments, Triangles, ONE, TILE};
 use super::vertex::Varyings;
 
 /// Sample offsets from the pixel centre, in 1/16 pixel, y down.
@@ -193,7 +193,7 @@ fn shade_at_centre(uniforms: &[FragmentUniforms], triangles: &Triangles, id: u32
     let (c, tri) = (triangles.coverage(id), triangles.interpolants(id));
     let e = c.edges_at(x as i32, y as i32);
     let l = c.barycentrics(e);
-    let u = &uniforms[(tri.object & !BACK_FACING) as usize];
+    let u = &uniforms[tri.draw_call() as usize];
     let v: Varyings = tri.interpolate(l);
     let w = 1.0 / tri.at(l)[0];
     let at = fragment::at_fragment(u, triangles, id, l, (x as usize, y as usize), w, v.normal);

@@ -24,7 +24,11 @@
 //! ```
 //!
 //! Both are kept as vertex 0's value plus λ_1 and λ_2 times the differences
-//! to vertices 1 and 2, so a pixel costs two multiply-adds per value.
+//! to vertices 1 and 2, so a pixel costs two multiply-adds per value. A
+//! normal that is the same at all three vertices (a flat face: a cube's,
+//! an STL file's, flat shading) is that normal at every pixel, as the
+//! formula gives it in exact arithmetic: it is kept as it is, not
+//! interpolated ([`FLAT_NORMAL`]).
 //!
 //! **Tiles.** Set-up triangles are binned to the 64×64 tiles their bounding
 //! boxes touch, in draw order, so that tiles can be rasterized
@@ -102,7 +106,8 @@ pub struct Interpolants {
     /// 1/w and the varyings over w at vertex 0, and their differences to
     /// vertices 1 and 2.
     pub attrs: [[f32; ATTRS]; 3],
-    /// Which draw call (object) the triangle came from.
+    /// Which draw call (object) the triangle came from, with the
+    /// [`BACK_FACING`] and [`FLAT_NORMAL`] bits.
     pub object: u32,
 }
 
@@ -144,13 +149,27 @@ impl Coverage {
 }
 
 impl Interpolants {
+    /// The draw call the triangle came from.
+    #[inline(always)]
+    pub fn draw_call(&self) -> u32 {
+        self.object & !(BACK_FACING | FLAT_NORMAL)
+    }
+
+    /// Whether the normal is the same at the three vertices, and so held
+    /// in `attrs` as it is (not over w), with no differences.
+    #[inline(always)]
+    pub fn flat_normal(&self) -> bool {
+        self.object & FLAT_NORMAL != 0
+    }
+
     /// The perspective-correct varyings at (λ_1, λ_2).
     #[inline]
     pub fn interpolate(&self, l: [f32; 2]) -> Varyings {
         let a = self.at(l);
         let w = 1.0 / a[0];
+        let normal = glam::Vec3::new(a[1], a[2], a[3]);
         Varyings {
-            normal: glam::Vec3::new(a[1], a[2], a[3]) * w,
+            normal: if self.flat_normal() { normal } else { normal * w },
             view: glam::Vec3::new(a[4], a[5], a[6]) * w,
             uv: glam::Vec2::new(a[7], a[8]) * w,
         }
@@ -180,6 +199,7 @@ pub struct WindowVertex {
     x: i64,
     y: i64,
     z: f32,
+    /// 1/w and the varyings over w.
     attrs: [f32; ATTRS],
 }
 
@@ -234,32 +254,32 @@ pub struct Draw {
 /// viewer (for two-sided lighting).
 pub const BACK_FACING: u32 = 1 << 31;
 
-/// Setup of a triangle whose three vertices are inside every clip plane.
-#[inline]
-pub fn setup_projected(v: [&ProjectedVertex; 3], draw: Draw, width: u32, height: u32, out: &mut Chunk) {
-    if let Some(t) = setup_triangle([v[0].window, v[1].window, v[2].window], draw, width, height) {
-        out.push(t);
-    }
-}
+/// Set in a triangle's object id when its normal is the same at its three
+/// vertices (set up with `flat`: flat shading's face normal, or a mesh's
+/// normals equal bit for bit): the interpolants then hold that normal, not
+/// the normal over w, and shading need not interpolate or normalise it per
+/// pixel. (Draw calls are far fewer than 2³⁰.)
+pub const FLAT_NORMAL: u32 = 1 << 30;
 
-/// [`setup_projected`] with the normal replaced by `normal` at all three
-/// vertices (flat shading: one face normal per triangle).
+/// Setup of a triangle whose three vertices are inside every clip plane.
+/// `flat`: the normal, where it is the same at the three vertices (or
+/// flat shading gives the face one normal): see [`FLAT_NORMAL`].
 #[inline]
-pub fn setup_projected_flat(
+pub fn setup_projected(
     v: [&ProjectedVertex; 3],
-    normal: glam::Vec3,
+    flat: Option<glam::Vec3>,
     draw: Draw,
     width: u32,
     height: u32,
     out: &mut Chunk,
 ) {
-    let w = [v[0].window, v[1].window, v[2].window].map(|mut w| {
-        // attrs hold the varyings over w; attrs[0] is 1/w
-        let q = w.attrs[0];
-        w.attrs[1..4].copy_from_slice(&[normal.x * q, normal.y * q, normal.z * q]);
-        w
-    });
-    if let Some(t) = setup_triangle(w, draw, width, height) {
+    let v = [v[0].window, v[1].window, v[2].window];
+    let t = match flat {
+        None => setup_triangle(v, draw, width, height),
+        Some(n) => setup_flat(v, n, draw, width, height),
+    };
+    if let Some(t) = t {
+        out.flat |= flat.is_some();
         out.push(t);
     }
 }
@@ -290,7 +310,15 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
 /// Triangle setup for the polygon `poly` (a triangle, or what clipping left
 /// of one) of draw call `object`: fans it into triangles and appends those
 /// that have area and a pixel centre in their bounding box to `out`.
-pub fn setup_polygon(poly: &[ClipVertex], draw: Draw, width: u32, height: u32, out: &mut Chunk) {
+/// `flat`: the normal, where the triangle it was cut from has one normal.
+pub fn setup_polygon(
+    poly: &[ClipVertex],
+    flat: Option<glam::Vec3>,
+    draw: Draw,
+    width: u32,
+    height: u32,
+    out: &mut Chunk,
+) {
     if poly.len() < 3 {
         return;
     }
@@ -298,11 +326,33 @@ pub fn setup_polygon(poly: &[ClipVertex], draw: Draw, width: u32, height: u32, o
     let mut prev = to_window(&poly[1], width, height);
     for v in &poly[2..] {
         let next = to_window(v, width, height);
-        if let Some(t) = setup_triangle([first, prev, next], draw, width, height) {
+        let v = [first, prev, next];
+        let t = match flat {
+            None => setup_triangle(v, draw, width, height),
+            Some(n) => setup_flat(v, n, draw, width, height),
+        };
+        if let Some(t) = t {
+            out.flat |= flat.is_some();
             out.push(t);
         }
         prev = next;
     }
+}
+
+/// [`setup_triangle`] for a triangle whose normal is `n` at all three
+/// vertices: `n` is kept as it is (not over w), with no differences, and
+/// the triangle marked [`FLAT_NORMAL`].
+fn setup_flat(mut v: [WindowVertex; 3], n: glam::Vec3, draw: Draw, width: u32, height: u32) -> Option<Triangle> {
+    for w in &mut v {
+        w.attrs[1..4].copy_from_slice(&n.to_array());
+    }
+    let mut t = setup_triangle(v, draw, width, height)?;
+    let i = &mut t.interpolants;
+    i.object |= FLAT_NORMAL;
+    // exactly 0, even for infinities
+    i.attrs[1][1..4].fill(0.0);
+    i.attrs[2][1..4].fill(0.0);
+    Some(t)
 }
 
 fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32) -> Option<Triangle> {
@@ -389,6 +439,8 @@ fn owns_samples_on_it(a: i64, b: i64) -> bool {
 pub struct Chunk {
     pub coverage: Vec<Coverage>,
     pub interpolants: Vec<Interpolants>,
+    /// Whether some triangle has a [`FLAT_NORMAL`].
+    pub flat: bool,
 }
 
 impl Chunk {
@@ -425,6 +477,7 @@ impl Chunk {
     pub fn clear(&mut self) {
         self.coverage.clear();
         self.interpolants.clear();
+        self.flat = false;
     }
 
     pub fn len(&self) -> usize {
@@ -474,6 +527,12 @@ impl Triangles {
     #[inline]
     pub fn coverage(&self, id: u32) -> &Coverage {
         &self.chunks[(id >> 16) as usize].coverage[(id & 0xffff) as usize]
+    }
+
+    /// Whether some triangle has a [`FLAT_NORMAL`].
+    #[inline]
+    pub fn any_flat(&self) -> bool {
+        self.chunks.iter().any(|c| c.flat)
     }
 
     #[inline]
@@ -1001,7 +1060,7 @@ pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
     for k in 0..TILE * TILE {
         if f.depth[k] < 1.0 {
             let tri = triangles.interpolants(f.triangle[k]);
-            f.object[k] = tri.object;
+            f.object[k] = tri.object & !FLAT_NORMAL;
             let v = tri.interpolate([f.lambda1[k], f.lambda2[k]]);
             if f.want_w {
                 f.w[k] = 1.0 / tri.at([f.lambda1[k], f.lambda2[k]])[0];
@@ -1138,6 +1197,8 @@ pub mod avx2 {
             let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
             let mut a = [_mm256_set1_ps(1.0); 9];
             let mut object = _mm256_setzero_ps();
+            // w, or 1 in the lanes of flat normals (kept as they are)
+            let mut normal_w = _mm256_setzero_ps();
             while left != 0 {
                 let id = f.triangle[k + left.trailing_zeros() as usize];
                 let mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32)));
@@ -1149,14 +1210,20 @@ pub mod avx2 {
                     let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
                     a[j] = _mm256_blendv_ps(a[j], v, mine);
                 }
-                object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(tri.object as i32)), mine);
+                let id_bits = (tri.object & !FLAT_NORMAL) as i32;
+                object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(id_bits)), mine);
+                if tri.flat_normal() {
+                    normal_w = _mm256_or_ps(normal_w, mine);
+                }
             }
             let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
+            let normal_w = _mm256_blendv_ps(w, _mm256_set1_ps(1.0), normal_w);
             if f.want_w {
                 _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
             }
             _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
             for j in 0..VARYINGS {
+                let w = if j < 3 { normal_w } else { w };
                 _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
             }
         }
