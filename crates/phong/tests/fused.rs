@@ -66,8 +66,9 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
     let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
     let lights = [
         Light::directional(Vec3::new(0.3, 0.8, 0.6), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap(),
-        Light::directional(Vec3::new(-0.7, 0.2, 0.4), Vec3::new(0.3, 0.4, 0.9), Vec3::splat(0.5), Vec3::splat(0.1))
-            .unwrap(),
+        // coloured, and no ambient (the fused pass leaves out a zero term
+        // and factors of 1)
+        Light::directional(Vec3::new(-0.7, 0.2, 0.4), Vec3::new(0.3, 0.4, 0.9), Vec3::splat(0.5), Vec3::ZERO).unwrap(),
     ];
     for (case, (filter, textured, shininess, light_count)) in [
         (Filter::Bilinear, true, 32.0, 1),

@@ -41,18 +41,64 @@ pub struct Kernel<'a> {
     /// sh, and for a whole-number sh its digits and squaring floor.
     shininess: f32,
     whole: Option<(u32, f32)>,
-    specular: Vec3,
-    emissive: Vec3,
+    /// m_e, as [`crate::lighting::emissive`] gives it, unless zero (see
+    /// [`KernelLight::ambient`]).
+    emissive: Option<Vec3>,
 }
 
 #[derive(Clone, Copy, Debug)]
 struct KernelLight {
     /// l, toward the light, unit length.
     direction: Vec3,
-    diffuse: Vec3,
-    specular: Vec3,
-    /// s_a ⊗ m_a, as [`crate::lighting::ambient`] gives it.
-    ambient: Vec3,
+    /// max(n·l, 0) times s_d.
+    diffuse: Scale,
+    /// max(r·v, 0)^sh times s_s, then m_s.
+    specular: Scale,
+    /// s_a ⊗ m_a, as [`crate::lighting::ambient`] gives it, unless zero
+    /// (adding zero changes no byte: x + 0 = x but for the sign of a zero,
+    /// and the output merge takes both zeros to 0).
+    ambient: Option<Vec3>,
+}
+
+/// Per-channel factors that one value is multiplied by, in the shader's
+/// order (x·a, then ·b), with each factor that is exactly 1 left out
+/// (x·1 = x, bit for bit) and, where every kept factor is the same in the
+/// three channels, one product for all three: the same bits as the full
+/// products, fewer multiplications (white lights, grey materials).
+#[derive(Clone, Copy, Debug)]
+struct Scale {
+    factors: [[f32; 3]; 2],
+    count: usize,
+    grey: bool,
+}
+
+impl Scale {
+    fn new(factors: &[Vec3]) -> Scale {
+        let mut scale = Scale { factors: [[1.0; 3]; 2], count: 0, grey: true };
+        for f in factors.iter().map(|f| f.to_array()).filter(|f| f.map(f32::to_bits) != [1.0f32.to_bits(); 3]) {
+            scale.factors[scale.count] = f;
+            scale.count += 1;
+            scale.grey &= f[0].to_bits() == f[1].to_bits() && f[1].to_bits() == f[2].to_bits();
+        }
+        scale
+    }
+
+    /// x times the factors, per channel.
+    #[inline(always)]
+    unsafe fn of(&self, x: __m256) -> [__m256; 3] {
+        let [a, b] = &self.factors;
+        let channel = |i: usize| match self.count {
+            0 => x,
+            1 => _mm256_mul_ps(x, _mm256_set1_ps(a[i])),
+            _ => _mm256_mul_ps(_mm256_mul_ps(x, _mm256_set1_ps(a[i])), _mm256_set1_ps(b[i])),
+        };
+        if self.grey {
+            let p = channel(0);
+            [p, p, p]
+        } else {
+            [channel(0), channel(1), channel(2)]
+        }
+    }
 }
 
 impl<'a> Kernel<'a> {
@@ -80,16 +126,15 @@ impl<'a> Kernel<'a> {
                 .iter()
                 .map(|l: &Light| KernelLight {
                     direction: l.direction,
-                    diffuse: l.diffuse,
-                    specular: l.specular,
-                    ambient: crate::lighting::ambient(l.ambient, m.ambient),
+                    diffuse: Scale::new(&[l.diffuse]),
+                    specular: Scale::new(&[l.specular, m.specular]),
+                    ambient: Some(crate::lighting::ambient(l.ambient, m.ambient)).filter(|a| *a != Vec3::ZERO),
                 })
                 .collect(),
             terms: u.terms,
             shininess: m.shininess,
             whole: crate::math::whole_exponent(m.shininess).map(|n| (n, crate::math::squaring_floor(n))),
-            specular: m.specular,
-            emissive: crate::lighting::emissive(m.emissive),
+            emissive: Some(crate::lighting::emissive(m.emissive)).filter(|e| *e != Vec3::ZERO),
         })
     }
 }
@@ -421,17 +466,14 @@ unsafe fn shade<const LIT: bool>(
             let r = if LIT { faces[i].r } else { reflect(n, l, n_dot_l) };
             let base = _mm256_min_ps(_mm256_max_ps(dot(r, e), zero), _mm256_set1_ps(1.0));
             let h = pow(base, kernel);
-            let (s_s, m_s) = (light.specular.to_array(), kernel.specular.to_array());
-            add(std::array::from_fn(|i| {
-                _mm256_mul_ps(_mm256_mul_ps(h, _mm256_set1_ps(s_s[i])), _mm256_set1_ps(m_s[i]))
-            }));
+            add(light.specular.of(h));
         }
-        if terms.ambient {
-            add(splat(light.ambient));
+        if let (true, Some(ambient)) = (terms.ambient, light.ambient) {
+            add(splat(ambient));
         }
     }
-    if terms.emissive {
-        add(splat(kernel.emissive));
+    if let (true, Some(emissive)) = (terms.emissive, kernel.emissive) {
+        add(splat(emissive));
     }
     colour.unwrap_or([zero; 3])
 }
@@ -455,9 +497,7 @@ unsafe fn facing(n: [__m256; 3], light: &KernelLight) -> Facing {
 /// max(n·l, 0) s_d
 #[inline(always)]
 unsafe fn diffuse_factor(n_dot_l: __m256, light: &KernelLight) -> [__m256; 3] {
-    let d = _mm256_max_ps(n_dot_l, _mm256_setzero_ps());
-    let s_d = light.diffuse.to_array();
-    std::array::from_fn(|i| _mm256_mul_ps(d, _mm256_set1_ps(s_d[i])))
+    light.diffuse.of(_mm256_max_ps(n_dot_l, _mm256_setzero_ps()))
 }
 
 /// r = 2n(n·l) − l
