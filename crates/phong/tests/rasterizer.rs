@@ -155,6 +155,30 @@ fn a_fan_around_a_pixel_centre_covers_each_pixel_once() {
     assert_eq!(count[(61 * w + 60) as usize], 1, "the shared vertex's pixel is drawn once");
 }
 
+/// Large triangles, each edge short enough for the 32-bit lanes of the
+/// blocks it crosses but all three together not (the coefficients of a
+/// screen-sized triangle): a fan of four over a 1400×800 image, from a
+/// centre off the pixel grid, covers every pixel exactly once.
+#[test]
+fn screen_sized_triangles_cover_each_pixel_once() {
+    let (w, h) = (1400u32, 800u32);
+    let centre = Vec2::new(701.37, 398.81);
+    let near = [Vec2::new(-2.3, -1.7), Vec2::new(1402.6, -2.1), Vec2::new(1401.9, 802.4), Vec2::new(-1.2, 801.8)];
+    // and corners far out in the guard band: edges too long for the lanes
+    let far = [
+        Vec2::new(-9000.3, -7000.7),
+        Vec2::new(10000.6, -6000.1),
+        Vec2::new(9001.9, 8002.4),
+        Vec2::new(-8001.2, 9001.8),
+    ];
+    for corners in [near, far] {
+        let tris: Vec<[Vec2; 3]> = (0..4).map(|i| [centre, corners[i], corners[(i + 1) % 4]]).collect();
+        let count = coverage(&tris, w, h);
+        let wrong = count.iter().filter(|&&c| c != 1).count();
+        assert_eq!(wrong, 0, "{wrong} pixels not covered exactly once");
+    }
+}
+
 /// A 256² texture whose red channel is the texel column and green the row
 /// from the bottom: bilinear sampling then gives red = s·256 − 0.5 exactly.
 fn gradient() -> Arc<Texture> {

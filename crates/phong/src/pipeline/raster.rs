@@ -797,7 +797,8 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
     let bx0 = ox + (r[0] - ox) / BLOCK * BLOCK;
     let by0 = oy + (r[1] - oy) / BLOCK * BLOCK;
     // edges then fit 32-bit lanes over any block they cross
-    let small_coefficients = t.a.iter().chain(&t.b).map(|c| c.unsigned_abs()).sum::<u32>() < 1 << 19;
+    // (each edge alone: only the edges crossing a block are tested there)
+    let small_coefficients = (0..3).all(|k| t.a[k].unsigned_abs() + t.b[k].unsigned_abs() < 1 << 19);
     // how far each edge function rises and falls over a block from its
     // top-left pixel: whole blocks are tested at their corners by adding
     // these, and a block cut by the box is tested as the whole block (a
@@ -904,8 +905,9 @@ fn full_block<S: FragmentSink>(
 /// The part `b` of the block at column `bx` (its columns in `columns`)
 /// that an edge crosses: eight pixels of a row at a time. Only the edges
 /// that cross the block are tested, and those are small there (below
-/// (|a| + |b|)·8·256 < 2³¹ for |a| + |b| < 2¹⁹, which the caller checks),
-/// so they fit 32-bit lanes like a small triangle's.
+/// (|a| + |b|)·8·256 < 2³¹ where each edge's |a| + |b| < 2¹⁹, which the
+/// caller checks: any triangle within the screen), so they fit 32-bit
+/// lanes like a small triangle's.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn partial_block<S: FragmentSink>(
