@@ -378,10 +378,10 @@ pub mod avx2 {
         ]
     }
 
-    /// The channels of the texels at row + x, gathered.
+    /// The texels at row + x, gathered.
     #[inline(always)]
-    unsafe fn gather(base: *const i32, row: __m256i, x: __m256i) -> [__m256; 3] {
-        channels(_mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x)))
+    unsafe fn gather(base: *const i32, row: __m256i, x: __m256i) -> __m256i {
+        _mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x))
     }
 
     /// Each lane's texel index, for the scalar loads of [`pairs`].
@@ -440,52 +440,97 @@ pub mod avx2 {
     /// The CPU must support AVX2 (the caller is compiled for it).
     #[inline(always)]
     pub unsafe fn bilinear(tex: &Texture, s: __m256, t: __m256) -> [__m256; 3] {
+        let taps = taps(tex, s, t);
+        mix(fetch(tex, &taps), &taps)
+    }
+
+    /// [`bilinear`] for two groups of eight, each step done for both before
+    /// the next: two independent chains of dependent operations side by
+    /// side, which the processor overlaps (the same bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (the caller is compiled for it).
+    #[inline(always)]
+    pub unsafe fn bilinear_pair(tex: &Texture, st: [(__m256, __m256); 2]) -> [[__m256; 3]; 2] {
+        let taps = [taps(tex, st[0].0, st[0].1), taps(tex, st[1].0, st[1].1)];
+        let texels = [fetch(tex, &taps[0]), fetch(tex, &taps[1])];
+        [mix(texels[0], &taps[0]), mix(texels[1], &taps[1])]
+    }
+
+    /// Where eight bilinear samples read: each lane's first and second
+    /// column and row, the rows' first texels, and the weights of the
+    /// second column and row.
+    struct Taps {
+        x0: __m256i,
+        x1: __m256i,
+        y0: __m256i,
+        r0: __m256i,
+        r1: __m256i,
+        a: __m256,
+        b: __m256,
+    }
+
+    #[inline(always)]
+    unsafe fn taps(tex: &Texture, s: __m256, t: __m256) -> Taps {
         let (w, h) = (tex.width as i32, tex.height as i32);
-        let (x0, x1, y0, y1, a, b);
-        let (r0, r1);
         if (w as u32).is_power_of_two() && (h as u32).is_power_of_two() {
-            (x0, x1, a) = fixed_taps(s, w);
-            (y0, y1, b) = fixed_taps(t, h);
+            let (x0, x1, a) = fixed_taps(s, w);
+            let (y0, y1, b) = fixed_taps(t, h);
             let shift = _mm_cvtsi32_si128(w.trailing_zeros() as i32);
-            (r0, r1) = (_mm256_sll_epi32(y0, shift), _mm256_sll_epi32(y1, shift));
+            let (r0, r1) = (_mm256_sll_epi32(y0, shift), _mm256_sll_epi32(y1, shift));
+            Taps { x0, x1, y0, r0, r1, a, b }
         } else {
             let s = wrap_unit(s);
             let t = wrap_unit(t);
             let u = _mm256_sub_ps(_mm256_mul_ps(s, _mm256_set1_ps(w as f32)), _mm256_set1_ps(0.5));
             let v = _mm256_sub_ps(_mm256_mul_ps(t, _mm256_set1_ps(h as f32)), _mm256_set1_ps(0.5));
             let (u0, v0) = (floor(u), floor(v));
-            (a, b) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
-            (x0, x1) = indices(u0, w);
-            (y0, y1) = indices(v0, h);
+            let (a, b) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
+            let (x0, x1) = indices(u0, w);
+            let (y0, y1) = indices(v0, h);
             let wv = _mm256_set1_epi32(w);
-            (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
+            let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
+            Taps { x0, x1, y0, r0, r1, a, b }
         }
+    }
+
+    /// The four texels of each lane, packed RGBA: (x0, y0), (x1, y0),
+    /// (x0, y1), (x1, y1).
+    #[inline(always)]
+    unsafe fn fetch(tex: &Texture, p: &Taps) -> [__m256i; 4] {
+        let (w, h) = (tex.width as i32, tex.height as i32);
         let base = tex.texels.as_ptr() as *const i32;
-        let last_column = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(x0, _mm256_set1_epi32(w - 1))));
-        let last_row = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(y0, _mm256_set1_epi32(h - 1))));
-        let (t00, t10, t01, t11) = if last_column | last_row == 0 {
+        let last_column = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(p.x0, _mm256_set1_epi32(w - 1))));
+        let last_row = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(p.y0, _mm256_set1_epi32(h - 1))));
+        if last_column | last_row == 0 {
             // the usual case: x1 = x0 + 1 and y1 = y0 + 1 in every lane, so
             // each row's two texels are one 8-byte load (AVX2's gather is
             // slow on many CPUs: 8 plain loads beat it), the second row's
             // a row further on from the same index
-            let at = lanes_of(_mm256_add_epi32(r0, x0));
+            let at = lanes_of(_mm256_add_epi32(p.r0, p.x0));
             let ((a0, b0), (a1, b1)) = (pairs(base, &at), pairs(base.add(w as usize), &at));
-            (channels(a0), channels(b0), channels(a1), channels(b1))
+            [a0, b0, a1, b1]
         } else if last_column == 0 {
             // a lane at the last row wraps to the first
-            let (a0, b0) = pairs(base, &lanes_of(_mm256_add_epi32(r0, x0)));
-            let (a1, b1) = pairs(base, &lanes_of(_mm256_add_epi32(r1, x0)));
-            (channels(a0), channels(b0), channels(a1), channels(b1))
+            let (a0, b0) = pairs(base, &lanes_of(_mm256_add_epi32(p.r0, p.x0)));
+            let (a1, b1) = pairs(base, &lanes_of(_mm256_add_epi32(p.r1, p.x0)));
+            [a0, b0, a1, b1]
         } else {
             // a lane at the last column wraps to the first
-            (gather(base, r0, x0), gather(base, r0, x1), gather(base, r1, x0), gather(base, r1, x1))
-        };
+            [gather(base, p.r0, p.x0), gather(base, p.r0, p.x1), gather(base, p.r1, p.x0), gather(base, p.r1, p.x1)]
+        }
+    }
+
+    /// The blend of [`fetch`]'s texels by the taps' weights.
+    #[inline(always)]
+    unsafe fn mix(texels: [__m256i; 4], p: &Taps) -> [__m256; 3] {
+        let [t00, t10, t01, t11] = [channels(texels[0]), channels(texels[1]), channels(texels[2]), channels(texels[3])];
         // (plain functions, not closures: a closure is not compiled for
         // AVX2 and would be called, its vectors passed through memory)
         [
-            blend(t00[0], t10[0], t01[0], t11[0], a, b),
-            blend(t00[1], t10[1], t01[1], t11[1], a, b),
-            blend(t00[2], t10[2], t01[2], t11[2], a, b),
+            blend(t00[0], t10[0], t01[0], t11[0], p.a, p.b),
+            blend(t00[1], t10[1], t01[1], t11[1], p.a, p.b),
+            blend(t00[2], t10[2], t01[2], t11[2], p.a, p.b),
         ]
     }
 

@@ -110,6 +110,38 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
     }
 }
 
+/// A cube with one normal per face (each corner repeated per face, as a
+/// flat-shaded mesh or an STL file has it), seen at an angle, textured:
+/// large flat triangles, whose groups the fused pass shades in pairs.
+#[test]
+fn a_cube_with_flat_faces_renders_the_same_through_both_paths() {
+    use glam::Vec2;
+    let mut mesh = Mesh::default();
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let mut n = Vec3::ZERO;
+            n[axis] = sign;
+            let (u, v) = (Vec3::new(n.y, n.z, n.x), Vec3::new(n.z, n.x, n.y));
+            let first = mesh.positions.len() as u32;
+            for (i, (a, b)) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].into_iter().enumerate() {
+                mesh.positions.push(n + u * a + v * b);
+                mesh.normals.push(n);
+                mesh.texcoords.push(Vec2::new(i as f32 * 0.37, (i % 2) as f32 * 0.61));
+            }
+            mesh.triangles.push([first, first + 1, first + 2]);
+            mesh.triangles.push([first, first + 2, first + 3]);
+        }
+    }
+    let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
+    let material = Material { specular: Vec3::splat(0.4), shininess: 32.0, ..Material::default() };
+    let mut cube = common::object(mesh, material);
+    cube.texture = Some(texture);
+    let camera = common::camera(DVec3::new(2.1, 1.7, 3.2), DVec3::ZERO, 45.0, 1.0, 10.0);
+    let light = Light::directional(Vec3::new(0.5, 0.8, 0.3), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap();
+    let scene = common::scene(300, 200, camera, vec![cube], vec![light]);
+    assert_same(&scene, &RenderOptions::default(), "cube");
+}
+
 /// The scene the `render` fuzz target builds from its bytes (as f32: a
 /// camera and light, then vertices), here from inputs it found.
 fn fuzz_scene(data: &[u8]) -> Option<Scene> {

@@ -318,16 +318,36 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 let [base, d1, d2] = &cached.attrs;
                 let kernel = &kernels[cached.object];
                 if FLAT && cached.lit {
-                    // this group and those after it in the row that the
-                    // same flat triangle covers wholly (its depth is
-                    // cleared already)
-                    let mut a = [one; 6];
-                    for (a, j) in a.iter_mut().zip([0, 4, 5, 6, 7, 8]) {
-                        let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
-                        *a = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
+                    // a flat normal, normalised once with what the lights
+                    // need of it: the other values (flat_values); and the
+                    // next group too, where the same triangle covers it
+                    // wholly: two groups' chains of dependent operations
+                    // side by side
+                    if x0 < target.tile_w {
+                        let next = depth.add(8);
+                        let full = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(next), one)) == 0xff;
+                        let ids = _mm256_load_si256(f.triangle.as_ptr().add(k + 8) as *const __m256i);
+                        let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(
+                            ids,
+                            _mm256_set1_epi32(id as i32),
+                        )));
+                        if full && same == 0xff {
+                            _mm256_store_ps(next, one);
+                            let v0 = flat_values(&cached.attrs, l1, l2);
+                            let v1 = flat_values(
+                                &cached.attrs,
+                                _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
+                                _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
+                            );
+                            let n = cached.normal;
+                            let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
+                            write(pack_rgb8(c0), out);
+                            write(pack_rgb8(c1), out.add(24));
+                            x0 += 8;
+                            continue;
+                        }
                     }
-                    let w = _mm256_div_ps(one, a[0]);
-                    let v = [1, 2, 3, 4, 5].map(|j| _mm256_mul_ps(a[j], w));
+                    let v = flat_values(&cached.attrs, l1, l2);
                     write(pack_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff)), out);
                     continue;
                 }
@@ -438,13 +458,64 @@ unsafe fn shade<const LIT: bool>(
     v: &[__m256; 5],
     mine: u32,
 ) -> [__m256; 3] {
-    let zero = _mm256_setzero_ps();
+    light::<LIT>(kernel, n, faces, prepare(kernel, v, mine))
+}
+
+/// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
+/// the texture coordinates: a flat triangle's values.
+#[inline(always)]
+unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256) -> [__m256; 5] {
+    let at = |j: usize| _mm256_add_ps(_mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j])), _mm256_mul_ps(l2, d2[j]));
+    let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
+    [
+        _mm256_mul_ps(at(4), w),
+        _mm256_mul_ps(at(5), w),
+        _mm256_mul_ps(at(6), w),
+        _mm256_mul_ps(at(7), w),
+        _mm256_mul_ps(at(8), w),
+    ]
+}
+
+/// [`shade`] on two groups of eight (all their fragments real), each step
+/// for both before the next, so that the processor overlaps their two
+/// chains of dependent operations: the same bits as two calls.
+#[inline(always)]
+unsafe fn shade_pair<const LIT: bool>(
+    kernel: &Kernel,
+    n: [[__m256; 3]; 2],
+    faces: &[Facing; FACES],
+    v: [&[__m256; 5]; 2],
+) -> [[__m256; 3]; 2] {
+    let e = [normalize([v[0][0], v[0][1], v[0][2]]), normalize([v[1][0], v[1][1], v[1][2]])];
+    let m_d = match kernel.texture {
+        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
+        _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
+    };
+    [light::<LIT>(kernel, n[0], faces, [e[0], m_d[0]]), light::<LIT>(kernel, n[1], faces, [e[1], m_d[1]])]
+}
+
+/// The shader's first half: v normalised, and m_d.
+#[inline(always)]
+unsafe fn prepare(kernel: &Kernel, v: &[__m256; 5], mine: u32) -> [[__m256; 3]; 2] {
     let e = normalize([v[0], v[1], v[2]]);
     let m_d = match kernel.texture {
         None => splat(kernel.diffuse),
         Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[3], v[4]),
         Some((t, _)) => nearest(t, v[3], v[4], mine),
     };
+    [e, m_d]
+}
+
+/// The shader's second half: the lights, given n, and [`prepare`]'s v and
+/// m_d.
+#[inline(always)]
+unsafe fn light<const LIT: bool>(
+    kernel: &Kernel,
+    n: [__m256; 3],
+    faces: &[Facing; FACES],
+    [e, m_d]: [[__m256; 3]; 2],
+) -> [__m256; 3] {
+    let zero = _mm256_setzero_ps();
     let mut colour: Option<[__m256; 3]> = None;
     let mut add = |term: [__m256; 3]| {
         colour = Some(match colour {
