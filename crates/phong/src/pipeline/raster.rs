@@ -1385,7 +1385,12 @@ pub mod avx2 {
             for y in 0..(r[3] - r[1] + 1) as usize {
                 let (mut g0, mut g1, mut g2) = (row0, row1, row2);
                 for gi in 0..groups {
-                    group(g0, g1, g2, k0 + y * TILE + gi * LANES, out);
+                    // (a wider triangle's row misses some of its groups:
+                    // those with no pixel inside are left out)
+                    let outside = _mm256_or_si256(_mm256_or_si256(g0, g1), g2);
+                    if _mm256_movemask_ps(_mm256_castsi256_ps(outside)) != 0xff {
+                        group(g0, g1, g2, k0 + y * TILE + gi * LANES, out);
+                    }
                     g0 = _mm256_add_epi32(g0, gs[0]);
                     g1 = _mm256_add_epi32(g1, gs[1]);
                     g2 = _mm256_add_epi32(g2, gs[2]);
