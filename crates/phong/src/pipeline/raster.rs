@@ -435,7 +435,15 @@ fn owns_samples_on_it(a: i64, b: i64) -> bool {
 
 /// The triangles one setup task produced, coverage and interpolants in
 /// separate arrays (the rasterizer reads only the first).
+///
+/// Aligned to 128 bytes: the chunks lie side by side in
+/// [`Triangles::chunks`], and tasks on different threads push to
+/// neighbouring ones, updating their lengths with every triangle; sharing a
+/// cache line (or the pair the processor fetches together), the line went
+/// back and forth between the cores, and two threads set up the
+/// DamagedHelmet's 15k triangles in 1.5 ms where one took 0.86.
 #[derive(Clone, Debug, Default)]
+#[repr(align(128))]
 pub struct Chunk {
     pub coverage: Vec<Coverage>,
     pub interpolants: Vec<Interpolants>,
@@ -568,8 +576,10 @@ pub struct Bins {
     chunks: Vec<ChunkBins>,
 }
 
-/// One setup chunk's bins.
+/// One setup chunk's bins (128-byte aligned, as [`Chunk`] is: chunks are
+/// binned in parallel, side by side).
 #[derive(Clone, Debug, Default)]
+#[repr(align(128))]
 struct ChunkBins {
     /// Per tile, the chunk's triangles touching it.
     tiles: Vec<Vec<u32>>,
