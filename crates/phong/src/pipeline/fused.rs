@@ -289,12 +289,14 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
     // one draw call (most scenes): no sorting of fragments by draw call
     let one_kernel = kernels.len() == 1;
     for y in 0..target.tile_h {
+        // the group at column x; x0 the next one (a pair of groups takes two)
         let mut x0 = 0;
         while x0 < target.tile_w {
-            let k = y * TILE + x0;
+            let x = x0;
             x0 += 8;
-            // SAFETY: x0 − 8 ≤ TILE − 8, so 3·(x0 − 8) + 32 ≤ line.len()
-            let out = line.as_mut_ptr().add(3 * (x0 - 8));
+            let k = y * TILE + x;
+            // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
+            let out = line.as_mut_ptr().add(3 * x);
             let depth = f.depth.as_mut_ptr().add(k);
             // (pixels right of the tile are never covered)
             let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
@@ -323,29 +325,21 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     // next group too, where the same triangle covers it
                     // wholly: two groups' chains of dependent operations
                     // side by side
-                    if x0 < target.tile_w {
-                        let next = depth.add(8);
-                        let full = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(next), one)) == 0xff;
-                        let ids = _mm256_load_si256(f.triangle.as_ptr().add(k + 8) as *const __m256i);
-                        let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(
-                            ids,
-                            _mm256_set1_epi32(id as i32),
-                        )));
-                        if full && same == 0xff {
-                            _mm256_store_ps(next, one);
-                            let v0 = flat_values(&cached.attrs, l1, l2);
-                            let v1 = flat_values(
-                                &cached.attrs,
-                                _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
-                                _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
-                            );
-                            let n = cached.normal;
-                            let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
-                            write(pack_rgb8(c0), out);
-                            write(pack_rgb8(c1), out.add(24));
-                            x0 += 8;
-                            continue;
-                        }
+                    if x0 < target.tile_w && wholly(f, k + 8, id) {
+                        // (its depth, too, left clear for the next tile)
+                        _mm256_store_ps(depth.add(8), one);
+                        let v0 = flat_values(&cached.attrs, l1, l2);
+                        let v1 = flat_values(
+                            &cached.attrs,
+                            _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
+                            _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
+                        );
+                        let n = cached.normal;
+                        let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
+                        write(pack_rgb8(c0), out);
+                        write(pack_rgb8(c1), out.add(24));
+                        x0 += 8;
+                        continue;
                     }
                     let v = flat_values(&cached.attrs, l1, l2);
                     write(pack_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff)), out);
@@ -437,6 +431,17 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
     }
     _mm_sfence();
     f.depth_is_clear = true;
+}
+
+/// Whether triangle `id` holds all eight pixels of the group at tile index
+/// `k`.
+#[inline(always)]
+unsafe fn wholly(f: &TileFragments, k: usize, id: u32) -> bool {
+    let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
+    let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
+    let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+    let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
+    covered == 0xff && same == 0xff
 }
 
 /// `rgb` where `covered` has a fragment, the clear colour elsewhere.
