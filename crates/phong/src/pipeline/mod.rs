@@ -333,10 +333,6 @@ impl Drop for PooledTileBuffer<'_> {
     }
 }
 
-/// Flat shading's one normal for triangle `tri`: the world-space face
-/// normal, the cross product of two edges taken through the normal matrix
-/// (for a linear map M, Ma × Mb = det(M) M⁻ᵀ (a × b)), turned to the side
-/// its vertex normals face so that the mesh's winding does not matter.
 /// Whether the mesh's normals at the triangle's three vertices are the
 /// same, bit for bit.
 #[inline]
@@ -346,6 +342,10 @@ fn flat_in(mesh: &crate::Mesh, tri: &[u32; 3]) -> bool {
     n.is_some() && n == bits(tri[1]) && n == bits(tri[2])
 }
 
+/// Flat shading's one normal for triangle `tri`: the world-space face
+/// normal, the cross product of two edges taken through the normal matrix
+/// (for a linear map M, Ma × Mb = det(M) M⁻ᵀ (a × b)), turned to the side
+/// its vertex normals face so that the mesh's winding does not matter.
 fn face_normal(
     mesh: &crate::Mesh,
     tri: &[u32; 3],
