@@ -343,17 +343,15 @@ pub mod avx2 {
 
     /// [`super::fixed_taps`] in lanes, for a power-of-two size n: the
     /// first and second texel index along one axis and the second's weight
-    /// (cvtps2dq rounds to even, and gives i32::MIN out of range).
+    /// in 256ths (cvtps2dq rounds to even, and gives i32::MIN out of range).
     #[inline(always)]
-    unsafe fn fixed_taps(s: __m256, n: i32) -> (__m256i, __m256i, __m256) {
+    unsafe fn fixed_taps(s: __m256, n: i32) -> (__m256i, __m256i, __m256i) {
         let mask = _mm256_set1_epi32(n - 1);
         let fixed = _mm256_cvtps_epi32(_mm256_mul_ps(s, _mm256_set1_ps((n * 256) as f32)));
         let u = _mm256_sub_epi32(fixed, _mm256_set1_epi32(128));
         let i0 = _mm256_and_si256(_mm256_srai_epi32::<8>(u), mask);
         let i1 = _mm256_and_si256(_mm256_add_epi32(i0, _mm256_set1_epi32(1)), mask);
-        let weight =
-            _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(u, _mm256_set1_epi32(255))), _mm256_set1_ps(1.0 / 256.0));
-        (i0, i1, weight)
+        (i0, i1, _mm256_and_si256(u, _mm256_set1_epi32(255)))
     }
 
     /// The wrapped first and second texel index along one axis.
@@ -466,8 +464,20 @@ pub mod avx2 {
         y0: __m256i,
         r0: __m256i,
         r1: __m256i,
-        a: __m256,
-        b: __m256,
+        weights: Weights,
+    }
+
+    enum Weights {
+        /// A power-of-two texture's, in 256ths: the columns' as 16-bit
+        /// pairs (256 − a, a) for pmaddwd, the rows' as floats a/256.
+        Fixed {
+            a: __m256i,
+            b: __m256,
+        },
+        Float {
+            a: __m256,
+            b: __m256,
+        },
     }
 
     #[inline(always)]
@@ -478,7 +488,9 @@ pub mod avx2 {
             let (y0, y1, b) = fixed_taps(t, h);
             let shift = _mm_cvtsi32_si128(w.trailing_zeros() as i32);
             let (r0, r1) = (_mm256_sll_epi32(y0, shift), _mm256_sll_epi32(y1, shift));
-            Taps { x0, x1, y0, r0, r1, a, b }
+            let a = _mm256_or_si256(_mm256_sub_epi32(_mm256_set1_epi32(256), a), _mm256_slli_epi32::<16>(a));
+            let b = _mm256_mul_ps(_mm256_cvtepi32_ps(b), _mm256_set1_ps(1.0 / 256.0));
+            Taps { x0, x1, y0, r0, r1, weights: Weights::Fixed { a, b } }
         } else {
             let s = wrap_unit(s);
             let t = wrap_unit(t);
@@ -490,7 +502,7 @@ pub mod avx2 {
             let (y0, y1) = indices(v0, h);
             let wv = _mm256_set1_epi32(w);
             let (r0, r1) = (_mm256_mullo_epi32(y0, wv), _mm256_mullo_epi32(y1, wv));
-            Taps { x0, x1, y0, r0, r1, a, b }
+            Taps { x0, x1, y0, r0, r1, weights: Weights::Float { a, b } }
         }
     }
 
@@ -524,14 +536,57 @@ pub mod avx2 {
     /// The blend of [`fetch`]'s texels by the taps' weights.
     #[inline(always)]
     unsafe fn mix(texels: [__m256i; 4], p: &Taps) -> [__m256; 3] {
-        let [t00, t10, t01, t11] = [channels(texels[0]), channels(texels[1]), channels(texels[2]), channels(texels[3])];
-        // (plain functions, not closures: a closure is not compiled for
-        // AVX2 and would be called, its vectors passed through memory)
-        [
-            blend(t00[0], t10[0], t01[0], t11[0], p.a, p.b),
-            blend(t00[1], t10[1], t01[1], t11[1], p.a, p.b),
-            blend(t00[2], t10[2], t01[2], t11[2], p.a, p.b),
-        ]
+        match p.weights {
+            Weights::Fixed { a, b } => mix_fixed(texels, a, b),
+            Weights::Float { a, b } => {
+                let [t00, t10, t01, t11] =
+                    [channels(texels[0]), channels(texels[1]), channels(texels[2]), channels(texels[3])];
+                // (plain functions, not closures: a closure is not compiled for
+                // AVX2 and would be called, its vectors passed through memory)
+                [
+                    blend(t00[0], t10[0], t01[0], t11[0], a, b),
+                    blend(t00[1], t10[1], t01[1], t11[1], a, b),
+                    blend(t00[2], t10[2], t01[2], t11[2], a, b),
+                ]
+            }
+        }
+    }
+
+    /// [`mix`] with weights in 256ths, in integers where the float blend is
+    /// exact anyway: a row's blend t₀ + (t₁ − t₀)·k/256 of bytes is
+    /// (t₀(256 − k) + t₁k)/256 exactly, one pmaddwd of the two texels'
+    /// channels side by side as 16-bit pairs; the blend of the two rows
+    /// (multiples of 1/256 below 256, with a weight in 256ths: below 2²⁴
+    /// 65536ths) is exact in floats too. So the bits are those of the float
+    /// blend, with one instruction where it took nine.
+    #[inline(always)]
+    unsafe fn mix_fixed(texels: [__m256i; 4], a: __m256i, b: __m256) -> [__m256; 3] {
+        let bottom = row_fixed(texels[0], texels[1], a);
+        let top = row_fixed(texels[2], texels[3], a);
+        [rows_fixed(bottom[0], top[0], b), rows_fixed(bottom[1], top[1], b), rows_fixed(bottom[2], top[2], b)]
+    }
+
+    /// The blend of two rows in 256ths by b, scaled to [0, 1] (the rows are
+    /// 256 times the float blend's: the scale makes up for it).
+    #[inline(always)]
+    unsafe fn rows_fixed(bottom: __m256i, top: __m256i, b: __m256) -> __m256 {
+        let blended = lerp(_mm256_cvtepi32_ps(bottom), _mm256_cvtepi32_ps(top), b);
+        _mm256_mul_ps(blended, _mm256_set1_ps(1.0 / 255.0 / 256.0))
+    }
+
+    /// One row's blend of texels t₀ and t₁ (packed RGBA) by 16-bit weight
+    /// pairs (256 − k, k): red, green and blue in 256ths, as integers.
+    #[inline(always)]
+    unsafe fn row_fixed(t0: __m256i, t1: __m256i, a: __m256i) -> [__m256i; 3] {
+        let bytes = _mm256_set1_epi32(0x00ff_00ff);
+        // red and green of t₀ in each lane's low half, of t₁ in its high
+        let rg = _mm256_blend_epi16::<0b1010_1010>(t0, _mm256_slli_epi32::<16>(t1));
+        // blue and alpha likewise
+        let ba = _mm256_blend_epi16::<0b1010_1010>(_mm256_srli_epi32::<16>(t0), t1);
+        let r = _mm256_and_si256(rg, bytes);
+        let g = _mm256_srli_epi16::<8>(rg);
+        let b = _mm256_and_si256(ba, bytes);
+        [_mm256_madd_epi16(r, a), _mm256_madd_epi16(g, a), _mm256_madd_epi16(b, a)]
     }
 
     /// One channel of the bilinear blend, scaled to [0, 1].
