@@ -336,13 +336,13 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         );
                         let n = cached.normal;
                         let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
-                        write(pack_rgb8(c0), out);
-                        write(pack_rgb8(c1), out.add(24));
+                        write_rgb8(c0, out);
+                        write_rgb8(c1, out.add(24));
                         x0 += 8;
                         continue;
                     }
                     let v = flat_values(&cached.attrs, l1, l2);
-                    write(pack_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff)), out);
+                    write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
                     continue;
                 }
                 let mut a = [one; 9];
@@ -358,7 +358,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
                 }
                 let n = normalize([v[0], v[1], v[2]]);
-                write(pack_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff)), out);
+                write_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff), out);
                 continue;
             }
             let mut id_at = [0u32; 8];
@@ -738,16 +738,44 @@ unsafe fn nearest(t: &Texture, s: __m256, tt: __m256, mine: u32) -> [__m256; 3] 
 /// as r | g << 8 | b << 16.
 #[inline(always)]
 unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
+    let order = _mm256_setr_epi8(
+        0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1, 0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1,
+    );
+    _mm256_shuffle_epi8(unorm8_bytes(c), order)
+}
+
+/// [`crate::pipeline::output::to_unorm8`] of each channel, as bytes: each
+/// half's four lanes' red, then green, then blue (and blue again).
+///
+/// The clamp to 1 is the packs' saturation: c·255/256 + 32768 is
+/// 32768 + k/256 for the scalar code's k where c ≤ 1 (its bits
+/// 0x4700_0000 + k), larger for any larger c (or infinity), so k saturated
+/// to 255 is the scalar code's byte; max(c, 0) first takes NaN to 0.
+#[inline(always)]
+unsafe fn unorm8_bytes(c: [__m256; 3]) -> __m256i {
     let unorm = |v: __m256| {
-        // max(c, 0) with NaN → 0, then min(c, 1), as the scalar code
-        let v = _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(1.0));
+        let v = _mm256_max_ps(v, _mm256_setzero_ps());
         let t = _mm256_add_ps(_mm256_mul_ps(v, _mm256_set1_ps(255.0 / 256.0)), _mm256_set1_ps(32768.0));
-        _mm256_and_si256(_mm256_castps_si256(t), _mm256_set1_epi32(0xff))
+        _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(0x4700_0000))
     };
-    _mm256_or_si256(
-        _mm256_or_si256(unorm(c[0]), _mm256_slli_epi32::<8>(unorm(c[1]))),
-        _mm256_slli_epi32::<16>(unorm(c[2])),
-    )
+    // (signed saturation to 16 bits first: values of 2¹⁵ and more stay
+    // positive for the unsigned saturation to bytes)
+    let rg = _mm256_packs_epi32(unorm(c[0]), unorm(c[1]));
+    let b = unorm(c[2]);
+    _mm256_packus_epi16(rg, _mm256_packs_epi32(b, b))
+}
+
+/// [`write`] of [`pack_rgb8`]`(c)`, with one byte shuffle instead of two.
+#[inline(always)]
+unsafe fn write_rgb8(c: [__m256; 3], out: *mut u8) {
+    let squeeze = _mm256_setr_epi8(
+        0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
+    );
+    let packed = _mm256_permutevar8x32_epi32(
+        _mm256_shuffle_epi8(unorm8_bytes(c), squeeze),
+        _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7),
+    );
+    _mm256_storeu_si256(out as *mut __m256i, packed);
 }
 
 /// The output merge of eight packed pixels: their 24 bytes to `out`, in
@@ -763,4 +791,65 @@ unsafe fn write(rgb: __m256i, out: *mut u8) {
     let packed =
         _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(rgb, squeeze), _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
     _mm256_storeu_si256(out as *mut __m256i, packed);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed bytes are `to_unorm8`'s for any float, the clamp to 1
+    /// being the packs' saturation: NaN of either sign, infinities, values
+    /// just above 1 and far above, negatives, subnormals.
+    #[test]
+    fn packed_bytes_are_the_scalar_conversion() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return; // nothing to compare on this CPU
+        }
+        let mut values = vec![
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1.0,
+            1.0 + f32::EPSILON,
+            1.002,
+            1.01,
+            2.0,
+            255.0,
+            65536.0,
+            1e30,
+            f32::MAX,
+            0.0,
+            -0.0,
+            -1.0,
+            -1e30,
+            f32::MIN_POSITIVE / 2.0,
+            0.5 / 255.0,
+            1.5 / 255.0,
+            254.5 / 255.0,
+        ];
+        values.extend((0..=2000).map(|i| i as f32 / 1700.0));
+        for chunk in values.chunks(8) {
+            let mut lanes = [0.25f32; 8];
+            lanes[..chunk.len()].copy_from_slice(chunk);
+            let mut rotated = lanes;
+            rotated.rotate_left(3);
+            let mut twice = lanes;
+            twice.reverse();
+            // SAFETY: AVX2 is present (checked above).
+            let packed: [u32; 8] = unsafe { packed(lanes, rotated, twice) };
+            for i in 0..8 {
+                let expected = [lanes[i], rotated[i], twice[i]].map(crate::pipeline::output::to_unorm8);
+                assert_eq!(packed[i].to_le_bytes(), [expected[0], expected[1], expected[2], 0], "{:?}", lanes[i]);
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    unsafe fn packed(r: [f32; 8], g: [f32; 8], b: [f32; 8]) -> [u32; 8] {
+        let c = [r, g, b].map(|c| _mm256_loadu_ps(c.as_ptr()));
+        let mut out = [0u32; 8];
+        _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, pack_rgb8(c));
+        out
+    }
 }
