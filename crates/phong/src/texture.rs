@@ -391,18 +391,36 @@ pub mod avx2 {
     }
 
     /// The texels at `base + at[i]` and the one after, for each lane i, as
-    /// two vectors: one 8-byte load per lane. Every `at[i] + 1` must lie in
-    /// the image.
+    /// [`Row`] vectors: one 8-byte load per lane. Every `at[i] + 1` must
+    /// lie in the image.
     #[inline(always)]
-    unsafe fn pairs(base: *const i32, at: &[i32; 8]) -> (__m256i, __m256i) {
+    unsafe fn pairs(base: *const i32, at: &[i32; 8]) -> Row {
         let q = |i: usize| base.add(at[i] as usize) as *const __m128i;
-        // lanes 0 1 | 4 5 and 2 3 | 6 7, each (texel, next texel)
-        let a = _mm256_castsi256_ps(_mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1))));
-        let b = _mm256_castsi256_ps(_mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3))));
-        (
-            _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
-            _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
-        )
+        Row(_mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1))), _mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3))))
+    }
+
+    /// One texel row of eight bilinear samples: each lane's texel and the
+    /// next one (packed RGBA) side by side, lanes 0 1 | 4 5 in the first
+    /// vector, 2 3 | 6 7 in the second, as the 8-byte loads give them.
+    #[derive(Clone, Copy)]
+    struct Row(__m256i, __m256i);
+
+    impl Row {
+        /// The row from vectors of first and second texels.
+        #[inline(always)]
+        unsafe fn of(t0: __m256i, t1: __m256i) -> Row {
+            Row(_mm256_unpacklo_epi32(t0, t1), _mm256_unpackhi_epi32(t0, t1))
+        }
+
+        /// The first and the second texels, lane by lane.
+        #[inline(always)]
+        unsafe fn texels(self) -> (__m256i, __m256i) {
+            let (a, b) = (_mm256_castsi256_ps(self.0), _mm256_castsi256_ps(self.1));
+            (
+                _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
+                _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
+            )
+        }
     }
 
     /// Eight bytes from each of `p` and `q`, side by side.
@@ -451,8 +469,8 @@ pub mod avx2 {
     #[inline(always)]
     pub unsafe fn bilinear_pair(tex: &Texture, st: [(__m256, __m256); 2]) -> [[__m256; 3]; 2] {
         let taps = [taps(tex, st[0].0, st[0].1), taps(tex, st[1].0, st[1].1)];
-        let texels = [fetch(tex, &taps[0]), fetch(tex, &taps[1])];
-        [mix(texels[0], &taps[0]), mix(texels[1], &taps[1])]
+        let rows = [fetch(tex, &taps[0]), fetch(tex, &taps[1])];
+        [mix(rows[0], &taps[0]), mix(rows[1], &taps[1])]
     }
 
     /// Where eight bilinear samples read: each lane's first and second
@@ -506,10 +524,10 @@ pub mod avx2 {
         }
     }
 
-    /// The four texels of each lane, packed RGBA: (x0, y0), (x1, y0),
-    /// (x0, y1), (x1, y1).
+    /// The two texel rows of each lane: (x0, y0) and (x1, y0), then (x0, y1)
+    /// and (x1, y1).
     #[inline(always)]
-    unsafe fn fetch(tex: &Texture, p: &Taps) -> [__m256i; 4] {
+    unsafe fn fetch(tex: &Texture, p: &Taps) -> [Row; 2] {
         let (w, h) = (tex.width as i32, tex.height as i32);
         let base = tex.texels.as_ptr() as *const i32;
         let last_column = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(p.x0, _mm256_set1_epi32(w - 1))));
@@ -520,27 +538,27 @@ pub mod avx2 {
             // slow on many CPUs: 8 plain loads beat it), the second row's
             // a row further on from the same index
             let at = lanes_of(_mm256_add_epi32(p.r0, p.x0));
-            let ((a0, b0), (a1, b1)) = (pairs(base, &at), pairs(base.add(w as usize), &at));
-            [a0, b0, a1, b1]
+            [pairs(base, &at), pairs(base.add(w as usize), &at)]
         } else if last_column == 0 {
             // a lane at the last row wraps to the first
-            let (a0, b0) = pairs(base, &lanes_of(_mm256_add_epi32(p.r0, p.x0)));
-            let (a1, b1) = pairs(base, &lanes_of(_mm256_add_epi32(p.r1, p.x0)));
-            [a0, b0, a1, b1]
+            [pairs(base, &lanes_of(_mm256_add_epi32(p.r0, p.x0))), pairs(base, &lanes_of(_mm256_add_epi32(p.r1, p.x0)))]
         } else {
             // a lane at the last column wraps to the first
-            [gather(base, p.r0, p.x0), gather(base, p.r0, p.x1), gather(base, p.r1, p.x0), gather(base, p.r1, p.x1)]
+            [
+                Row::of(gather(base, p.r0, p.x0), gather(base, p.r0, p.x1)),
+                Row::of(gather(base, p.r1, p.x0), gather(base, p.r1, p.x1)),
+            ]
         }
     }
 
     /// The blend of [`fetch`]'s texels by the taps' weights.
     #[inline(always)]
-    unsafe fn mix(texels: [__m256i; 4], p: &Taps) -> [__m256; 3] {
+    unsafe fn mix(rows: [Row; 2], p: &Taps) -> [__m256; 3] {
         match p.weights {
-            Weights::Fixed { a, b } => mix_fixed(texels, a, b),
+            Weights::Fixed { a, b } => mix_fixed(rows, a, b),
             Weights::Float { a, b } => {
-                let [t00, t10, t01, t11] =
-                    [channels(texels[0]), channels(texels[1]), channels(texels[2]), channels(texels[3])];
+                let ((t00, t10), (t01, t11)) = (rows[0].texels(), rows[1].texels());
+                let [t00, t10, t01, t11] = [channels(t00), channels(t10), channels(t01), channels(t11)];
                 // (plain functions, not closures: a closure is not compiled for
                 // AVX2 and would be called, its vectors passed through memory)
                 [
@@ -560,9 +578,9 @@ pub mod avx2 {
     /// 65536ths) is exact in floats too. So the bits are those of the float
     /// blend, with one instruction where it took nine.
     #[inline(always)]
-    unsafe fn mix_fixed(texels: [__m256i; 4], a: __m256i, b: __m256) -> [__m256; 3] {
-        let bottom = row_fixed(texels[0], texels[1], a);
-        let top = row_fixed(texels[2], texels[3], a);
+    unsafe fn mix_fixed(rows: [Row; 2], a: __m256i, b: __m256) -> [__m256; 3] {
+        let bottom = row_fixed(rows[0], a);
+        let top = row_fixed(rows[1], a);
         [rows_fixed(bottom[0], top[0], b), rows_fixed(bottom[1], top[1], b), rows_fixed(bottom[2], top[2], b)]
     }
 
@@ -574,18 +592,28 @@ pub mod avx2 {
         _mm256_mul_ps(blended, _mm256_set1_ps(1.0 / 255.0 / 256.0))
     }
 
-    /// One row's blend of texels t₀ and t₁ (packed RGBA) by 16-bit weight
-    /// pairs (256 − k, k): red, green and blue in 256ths, as integers.
+    /// One row's blend of its texel pairs by 16-bit weight pairs
+    /// (256 − k, k): red, green and blue in 256ths, as integers. Byte
+    /// shuffles put each lane's two texels' channel side by side as 16-bit
+    /// values, straight from the 8-byte loads.
     #[inline(always)]
-    unsafe fn row_fixed(t0: __m256i, t1: __m256i, a: __m256i) -> [__m256i; 3] {
-        let bytes = _mm256_set1_epi32(0x00ff_00ff);
-        // red and green of t₀ in each lane's low half, of t₁ in its high
-        let rg = _mm256_blend_epi16::<0b1010_1010>(t0, _mm256_slli_epi32::<16>(t1));
-        // blue and alpha likewise
-        let ba = _mm256_blend_epi16::<0b1010_1010>(_mm256_srli_epi32::<16>(t0), t1);
-        let r = _mm256_and_si256(rg, bytes);
-        let g = _mm256_srli_epi16::<8>(rg);
-        let b = _mm256_and_si256(ba, bytes);
+    unsafe fn row_fixed(row: Row, a: __m256i) -> [__m256i; 3] {
+        // per 16-byte half (two lanes' pairs): red of both lanes, then green;
+        // blue of both (twice)
+        let rg = _mm256_setr_epi8(
+            0, -1, 4, -1, 8, -1, 12, -1, 1, -1, 5, -1, 9, -1, 13, -1, 0, -1, 4, -1, 8, -1, 12, -1, 1, -1, 5, -1, 9, -1,
+            13, -1,
+        );
+        let bb = _mm256_setr_epi8(
+            2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10,
+            -1, 14, -1,
+        );
+        let (rg0, rg1) = (_mm256_shuffle_epi8(row.0, rg), _mm256_shuffle_epi8(row.1, rg));
+        let (b0, b1) = (_mm256_shuffle_epi8(row.0, bb), _mm256_shuffle_epi8(row.1, bb));
+        // lanes 0 1 and 2 3 (4 5 and 6 7) together
+        let r = _mm256_unpacklo_epi64(rg0, rg1);
+        let g = _mm256_unpackhi_epi64(rg0, rg1);
+        let b = _mm256_unpacklo_epi64(b0, b1);
         [_mm256_madd_epi16(r, a), _mm256_madd_epi16(g, a), _mm256_madd_epi16(b, a)]
     }
 
