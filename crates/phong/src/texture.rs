@@ -29,13 +29,16 @@ pub enum Filter {
     Trilinear,
 }
 
-/// An RGBA8 image, bottom row first.
+/// An RGB8 image, bottom row first (the shader reads no alpha, so none is
+/// kept: a quarter fewer bytes for the sampler to wait for, where a large
+/// texture's texels come from memory).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     width: u32,
     height: u32,
-    /// Rows from the bottom of the image up, each `width` texels.
-    texels: Vec<[u8; 4]>,
+    /// Rows from the bottom of the image up, each `width` texels, then
+    /// [`PADDING`] texels more: the AVX2 sampler reads 8 bytes at a texel.
+    texels: Vec<[u8; 3]>,
     /// Mip levels 1, 2, … (each half the one before, down to 1×1), built
     /// the first time trilinear filtering asks for them.
     mips: std::sync::OnceLock<Vec<Level>>,
@@ -43,26 +46,32 @@ pub struct Texture {
     srgb_mips: std::sync::OnceLock<Vec<Level>>,
 }
 
+/// Texels after the last row, so that an 8-byte load at any texel stays in
+/// the buffer.
+const PADDING: usize = 3;
+
 /// One mip level, bottom row first.
 #[derive(Clone, Debug, PartialEq)]
 struct Level {
     width: usize,
     height: usize,
-    texels: Vec<[u8; 4]>,
+    texels: Vec<[u8; 3]>,
 }
 
 impl Texture {
     /// From RGBA8 rows in file order (top row first, as image files store
-    /// them). `None` if the buffer does not match the size or the size is 0.
+    /// them; the alpha is dropped). `None` if the buffer does not match the
+    /// size or the size is 0.
     pub fn from_rgba8_top_down(width: u32, height: u32, rgba: &[u8]) -> Option<Texture> {
         let (w, h) = (width as usize, height as usize);
         if w == 0 || h == 0 || rgba.len() != w.checked_mul(h)?.checked_mul(4)? {
             return None;
         }
-        let mut texels = Vec::with_capacity(w * h);
+        let mut texels = Vec::with_capacity(w * h + PADDING);
         for row in rgba.chunks_exact(w * 4).rev() {
-            texels.extend(row.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]));
+            texels.extend(row.chunks_exact(4).map(|p| [p[0], p[1], p[2]]));
         }
+        texels.extend([[0; 3]; PADDING]);
         Some(Texture { width, height, texels, mips: Default::default(), srgb_mips: Default::default() })
     }
 
@@ -71,7 +80,7 @@ impl Texture {
         Texture {
             width: 1,
             height: 1,
-            texels: vec![[rgb[0], rgb[1], rgb[2], 255]],
+            texels: [rgb, [0; 3], [0; 3], [0; 3]].to_vec(),
             mips: Default::default(),
             srgb_mips: Default::default(),
         }
@@ -85,7 +94,7 @@ impl Texture {
         self.height
     }
 
-    /// The texel in column `x`, row `y` counted from the bottom, as RGBA in
+    /// The texel in column `x`, row `y` counted from the bottom, as RGB in
     /// 0 ..= 255.
     #[inline(always)]
     fn texel(&self, x: usize, y: usize) -> Rgba {
@@ -129,8 +138,8 @@ impl Texture {
         let lock = if srgb { &self.srgb_mips } else { &self.mips };
         lock.get_or_init(|| {
             use crate::pipeline::output::{srgb_decode, srgb_encode, to_unorm8};
-            let mean = |four: [[u8; 4]; 4], c: usize| -> u8 {
-                if srgb && c < 3 {
+            let mean = |four: [[u8; 3]; 4], c: usize| -> u8 {
+                if srgb {
                     let sum: f32 = four.iter().map(|t| srgb_decode(t[c] as f32 / 255.0)).sum();
                     to_unorm8(srgb_encode(sum / 4.0))
                 } else {
@@ -168,7 +177,7 @@ impl Texture {
         match filter {
             Filter::Trilinear if lod > 0.0 => {
                 let mips = self.mips(srgb);
-                let level = |i: usize| -> (usize, usize, &[[u8; 4]]) {
+                let level = |i: usize| -> (usize, usize, &[[u8; 3]]) {
                     match i {
                         0 => base,
                         _ => {
@@ -236,9 +245,9 @@ fn fixed_taps(s: f32, n: usize) -> (usize, f32) {
 
 /// Nearest or bilinear sampling of one level (w, h, texels) in plain f32,
 /// texels decoded from sRGB first when asked.
-fn sample_level((w, h, texels): (usize, usize, &[[u8; 4]]), uv: Vec2, bilinear: bool, srgb: bool) -> Vec3 {
+fn sample_level((w, h, texels): (usize, usize, &[[u8; 3]]), uv: Vec2, bilinear: bool, srgb: bool) -> Vec3 {
     let read = |x: usize, y: usize| {
-        let [r, g, b, _] = texels[y * w + x];
+        let [r, g, b] = texels[y * w + x];
         let c = Vec3::new(r as f32, g as f32, b as f32) / 255.0;
         if srgb {
             use crate::pipeline::output::srgb_decode;
@@ -265,17 +274,17 @@ struct Rgba(#[cfg(target_arch = "x86_64")] std::arch::x86_64::__m128, #[cfg(not(
 
 impl Rgba {
     #[inline(always)]
-    fn from_bytes(b: [u8; 4]) -> Rgba {
+    fn from_bytes([r, g, b]: [u8; 3]) -> Rgba {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: SSE2 is part of x86-64.
         unsafe {
             use std::arch::x86_64::*;
             let z = _mm_setzero_si128();
-            let v = _mm_cvtsi32_si128(i32::from_le_bytes(b));
+            let v = _mm_cvtsi32_si128(i32::from_le_bytes([r, g, b, 0]));
             Rgba(_mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, z), z)))
         }
         #[cfg(not(target_arch = "x86_64"))]
-        Rgba(b.map(f32::from))
+        Rgba([r, g, b, 0].map(f32::from))
     }
 
     /// self + (o − self)·t
@@ -376,17 +385,21 @@ pub mod avx2 {
         ]
     }
 
-    /// The texels at row + x, gathered.
+    /// The texels at row + x, gathered: four bytes from each, its RGB and
+    /// the next texel's red.
     #[inline(always)]
-    unsafe fn gather(base: *const i32, row: __m256i, x: __m256i) -> __m256i {
-        _mm256_i32gather_epi32::<4>(base, _mm256_add_epi32(row, x))
+    unsafe fn gather(base: *const u8, row: __m256i, x: __m256i) -> __m256i {
+        let i = _mm256_add_epi32(row, x);
+        _mm256_i32gather_epi32::<1>(base as *const i32, _mm256_add_epi32(_mm256_add_epi32(i, i), i))
     }
 
-    /// Each lane's texel index, for the scalar loads of [`pairs`].
+    /// Each lane's texel offset in bytes, for the scalar loads of
+    /// [`pairs`], from its texel index.
     #[inline(always)]
-    unsafe fn lanes_of(index: __m256i) -> [i32; 8] {
-        let mut at = [0i32; 8];
-        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, index);
+    unsafe fn lanes_of(index: __m256i) -> [u32; 8] {
+        let mut at = [0u32; 8];
+        let bytes = _mm256_add_epi32(_mm256_add_epi32(index, index), index);
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, bytes);
         at
     }
 
@@ -394,32 +407,46 @@ pub mod avx2 {
     /// [`Row`] vectors: one 8-byte load per lane. Every `at[i] + 1` must
     /// lie in the image.
     #[inline(always)]
-    unsafe fn pairs(base: *const i32, at: &[i32; 8]) -> Row {
+    unsafe fn pairs(base: *const u8, at: &[u32; 8]) -> Row {
         let q = |i: usize| base.add(at[i] as usize) as *const __m128i;
         Row(_mm256_set_m128i(two(q(4), q(5)), two(q(0), q(1))), _mm256_set_m128i(two(q(6), q(7)), two(q(2), q(3))))
     }
 
     /// One texel row of eight bilinear samples: each lane's texel and the
-    /// next one (packed RGBA) side by side, lanes 0 1 | 4 5 in the first
-    /// vector, 2 3 | 6 7 in the second, as the 8-byte loads give them.
+    /// next one side by side in 8 bytes (RGB, RGB, two bytes more), lanes
+    /// 0 1 | 4 5 in the first vector, 2 3 | 6 7 in the second, as the
+    /// 8-byte loads give them.
     #[derive(Clone, Copy)]
     struct Row(__m256i, __m256i);
 
     impl Row {
-        /// The row from vectors of first and second texels.
+        /// The row from vectors of first and second texels (four bytes
+        /// each, RGB first): each lane's two side by side, the second moved
+        /// down a byte, against the first's RGB.
         #[inline(always)]
         unsafe fn of(t0: __m256i, t1: __m256i) -> Row {
-            Row(_mm256_unpacklo_epi32(t0, t1), _mm256_unpackhi_epi32(t0, t1))
+            #[rustfmt::skip]
+            let close = _mm256_setr_epi8(
+                0, 1, 2, 4, 5, 6, -1, -1, 8, 9, 10, 12, 13, 14, -1, -1,
+                0, 1, 2, 4, 5, 6, -1, -1, 8, 9, 10, 12, 13, 14, -1, -1,
+            );
+            let (a, b) = (_mm256_unpacklo_epi32(t0, t1), _mm256_unpackhi_epi32(t0, t1));
+            Row(_mm256_shuffle_epi8(a, close), _mm256_shuffle_epi8(b, close))
         }
 
-        /// The first and the second texels, lane by lane.
+        /// The first and the second texels, lane by lane (four bytes each,
+        /// RGB first).
         #[inline(always)]
         unsafe fn texels(self) -> (__m256i, __m256i) {
+            let second = Row(_mm256_srli_epi64::<24>(self.0), _mm256_srli_epi64::<24>(self.1));
+            (self.low_halves(), second.low_halves())
+        }
+
+        /// The first four bytes of each lane's eight.
+        #[inline(always)]
+        unsafe fn low_halves(self) -> __m256i {
             let (a, b) = (_mm256_castsi256_ps(self.0), _mm256_castsi256_ps(self.1));
-            (
-                _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
-                _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
-            )
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b))
         }
     }
 
@@ -529,7 +556,7 @@ pub mod avx2 {
     #[inline(always)]
     unsafe fn fetch(tex: &Texture, p: &Taps) -> [Row; 2] {
         let (w, h) = (tex.width as i32, tex.height as i32);
-        let base = tex.texels.as_ptr() as *const i32;
+        let base = tex.texels.as_ptr() as *const u8;
         let last_column = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(p.x0, _mm256_set1_epi32(w - 1))));
         let last_row = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(p.y0, _mm256_set1_epi32(h - 1))));
         if last_column | last_row == 0 {
@@ -538,7 +565,7 @@ pub mod avx2 {
             // slow on many CPUs: 8 plain loads beat it), the second row's
             // a row further on from the same index
             let at = lanes_of(_mm256_add_epi32(p.r0, p.x0));
-            [pairs(base, &at), pairs(base.add(w as usize), &at)]
+            [pairs(base, &at), pairs(base.add(w as usize * 3), &at)]
         } else if last_column == 0 {
             // a lane at the last row wraps to the first
             [pairs(base, &lanes_of(_mm256_add_epi32(p.r0, p.x0))), pairs(base, &lanes_of(_mm256_add_epi32(p.r1, p.x0)))]
@@ -600,13 +627,15 @@ pub mod avx2 {
     unsafe fn row_fixed(row: Row, a: __m256i) -> [__m256i; 3] {
         // per 16-byte half (two lanes' pairs): red of both lanes, then green;
         // blue of both (twice)
+        #[rustfmt::skip]
         let rg = _mm256_setr_epi8(
-            0, -1, 4, -1, 8, -1, 12, -1, 1, -1, 5, -1, 9, -1, 13, -1, 0, -1, 4, -1, 8, -1, 12, -1, 1, -1, 5, -1, 9, -1,
-            13, -1,
+            0, -1, 3, -1, 8, -1, 11, -1, 1, -1, 4, -1, 9, -1, 12, -1,
+            0, -1, 3, -1, 8, -1, 11, -1, 1, -1, 4, -1, 9, -1, 12, -1,
         );
+        #[rustfmt::skip]
         let bb = _mm256_setr_epi8(
-            2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10, -1, 14, -1, 2, -1, 6, -1, 10,
-            -1, 14, -1,
+            2, -1, 5, -1, 10, -1, 13, -1, 2, -1, 5, -1, 10, -1, 13, -1,
+            2, -1, 5, -1, 10, -1, 13, -1, 2, -1, 5, -1, 10, -1, 13, -1,
         );
         let (rg0, rg1) = (_mm256_shuffle_epi8(row.0, rg), _mm256_shuffle_epi8(row.1, rg));
         let (b0, b1) = (_mm256_shuffle_epi8(row.0, bb), _mm256_shuffle_epi8(row.1, bb));
@@ -649,13 +678,13 @@ mod tests {
     fn mip_levels_average_stored_values_or_linear_light() {
         let t = two_by_one();
         // black and white: 128 as stored values, 188 (sRGB of 0.5) in light
-        assert_eq!(t.mips(false)[0].texels[0], [128, 128, 128, 255]);
-        assert_eq!(t.mips(true)[0].texels[0], [188, 188, 188, 255]);
+        assert_eq!(t.mips(false)[0].texels[0], [128, 128, 128]);
+        assert_eq!(t.mips(true)[0].texels[0], [188, 188, 188]);
         // a 5 × 3 texture goes down to 1 × 1 in 2 levels: 2 × 1, then 1 × 1
         let odd = Texture::from_rgba8_top_down(5, 3, &[7; 5 * 3 * 4]).unwrap();
         let sizes: Vec<_> = odd.mips(false).iter().map(|l| (l.width, l.height)).collect();
         assert_eq!(sizes, [(2, 1), (1, 1)]);
-        assert!(odd.mips(false).iter().all(|l| l.texels.iter().all(|&t| t == [7; 4])));
+        assert!(odd.mips(false).iter().all(|l| l.texels.iter().all(|&t| t == [7; 3])));
     }
 
     fn two_by_one() -> Texture {
