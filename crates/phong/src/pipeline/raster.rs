@@ -848,7 +848,7 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
             if !outside && !sink.hidden((bx - ox) / BLOCK, (by - oy) / BLOCK, t.depth(t.barycentrics(e)) + z_fall) {
                 let inside = (0..3).all(|k| e[k] + fall[k] >= 0);
                 let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
-                let columns = column_mask(bx, b[0], b[2]);
+                let columns = std::hint::black_box(column_mask(bx, b[0], b[2]));
                 if inside {
                     full_block(t, id, bx, b, columns, ox, oy, sink);
                 } else if small_coefficients {
@@ -869,13 +869,11 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
 /// The lanes of the eight columns from `bx` that lie in `lo..=hi`.
 #[inline(always)]
 fn column_mask(bx: i32, lo: i32, hi: i32) -> M8 {
+    // (x − lo) | (hi − x) is negative exactly outside: its sign, spread
+    // over the lane and inverted
     crate::lanes::M(std::array::from_fn(|i| {
         let x = bx + i as i32;
-        if x >= lo && x <= hi {
-            u32::MAX
-        } else {
-            0
-        }
+        !((((x - lo) | (hi - x)) >> 31) as u32)
     }))
 }
 
@@ -898,16 +896,19 @@ fn full_block<S: FragmentSink>(
     let ramp = F([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
+    // (the triangle's values in locals: the sink's stores could otherwise
+    // be taken to change them, and they would be read again every row)
+    let (z, inv_area, down) = (t.z.map(F8::splat), t.inv_area, t.b.map(|b| b as i64 * ONE));
     // the edge values at the block's first column, row by row (exact)
     let mut e = t.edges_at(bx, b[1]);
     for y in b[1]..=b[3] {
-        let l1 = F8::splat(e[1] as f32 * t.inv_area) + ramp * step1;
-        let l2 = F8::splat(e[2] as f32 * t.inv_area) + ramp * step2;
-        let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
+        let l1 = F8::splat(e[1] as f32 * inv_area) + ramp * step1;
+        let l2 = F8::splat(e[2] as f32 * inv_area) + ramp * step2;
+        let depth = z[0] + l1 * z[1] + l2 * z[2];
         let k = (y - oy) as usize * TILE + (bx - ox) as usize;
-        sink.fragments(k, columns, id, z, l1, l2);
-        for (e, b) in e.iter_mut().zip(t.b) {
-            *e += b as i64 * ONE;
+        sink.fragments(k, columns, id, depth, l1, l2);
+        for (e, d) in e.iter_mut().zip(down) {
+            *e += d;
         }
     }
 }
@@ -945,17 +946,19 @@ fn partial_block<S: FragmentSink>(
     let ramp = F([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
     let step1 = F8::splat((t.a[1] as i64 * ONE) as f32 * t.inv_area);
     let step2 = F8::splat((t.a[2] as i64 * ONE) as f32 * t.inv_area);
+    // (in locals, as in full_block)
+    let (z, inv_area, down) = (t.z.map(F8::splat), t.inv_area, t.b.map(|b| b as i64 * ONE));
     for y in b[1]..=b[3] {
         let mask = row[0].bits_or(row[1]).bits_or(row[2]).non_negative().and(columns);
         if mask.any() {
-            let l1 = F8::splat(ey[1] as f32 * t.inv_area) + ramp * step1;
-            let l2 = F8::splat(ey[2] as f32 * t.inv_area) + ramp * step2;
-            let z = F8::splat(t.z[0]) + l1 * F8::splat(t.z[1]) + l2 * F8::splat(t.z[2]);
-            sink.fragments((y - oy) as usize * TILE + (bx - ox) as usize, mask, id, z, l1, l2);
+            let l1 = F8::splat(ey[1] as f32 * inv_area) + ramp * step1;
+            let l2 = F8::splat(ey[2] as f32 * inv_area) + ramp * step2;
+            let depth = z[0] + l1 * z[1] + l2 * z[2];
+            sink.fragments((y - oy) as usize * TILE + (bx - ox) as usize, mask, id, depth, l1, l2);
         }
         for k in 0..3 {
             row[k] = row[k].plus(row_step[k]);
-            ey[k] += t.b[k] as i64 * ONE;
+            ey[k] += down[k];
         }
     }
 }
