@@ -848,6 +848,9 @@ fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32, 
             if !outside && !sink.hidden((bx - ox) / BLOCK, (by - oy) / BLOCK, t.depth(t.barycentrics(e)) + z_fall) {
                 let inside = (0..3).all(|k| e[k] + fall[k] >= 0);
                 let b = [bx.max(r[0]), by.max(r[1]), (bx + BLOCK - 1).min(r[2]), (by + BLOCK - 1).min(r[3])];
+                // (through memory, opaque to the optimiser: knowing each lane
+                // all ones or zeros, LLVM otherwise narrows the block's masks
+                // to 16-bit booleans and widens them back in every row)
                 let columns = std::hint::black_box(column_mask(bx, b[0], b[2]));
                 if inside {
                     full_block(t, id, bx, b, columns, ox, oy, sink);
