@@ -433,6 +433,92 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
     assert_eq!(covered, (w * h) as usize);
 }
 
+/// The rasterizer takes a tile's front faces before its back faces; the
+/// pixels are still GL's, drawn in order: of fragments at the same depth,
+/// the first drawn's, whichever way each triangle faces. Here every
+/// triangle lies at one depth (exactly: constant depth interpolates to
+/// itself), overlapping, half of them facing away, in shuffled order,
+/// but for some on the far plane, whose fragments (at depth 1.0) no pixel
+/// keeps, whatever id a pixel's buffer was left with.
+#[test]
+fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
+    use phong::pipeline::raster::{resolve_tile, TileFragments};
+    let (w, h) = (190u32, 140u32);
+    let mut rng = Lcg(21);
+    let mut chunk = Chunk::default();
+    for i in 0..300u32 {
+        let size = if i % 30 == 0 { 170.0 } else { 20.0 };
+        let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
+        let poly: Vec<ClipVertex> = (0..3)
+            .map(|_| {
+                let p = c + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * size;
+                // (w a power of two: z/w is then 0.3 exactly)
+                let wc = [1.0, 2.0, 4.0][(rng.next() * 3.0) as usize];
+                ClipVertex {
+                    position: Vec4::new(
+                        (2.0 * p.x / w as f32 - 1.0) * wc,
+                        (1.0 - 2.0 * p.y / h as f32) * wc,
+                        // (and some on the far plane: depth 1.0, never kept)
+                        if i % 10 == 5 { wc } else { 0.3 * wc },
+                        wc,
+                    ),
+                    ..Default::default()
+                }
+            })
+            .collect();
+        setup_polygon(&poly, None, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+    }
+    let triangles = Triangles { chunks: vec![chunk] };
+    let backs = triangles.iter().filter(|(_, t)| t.back).count();
+    assert!(backs > 100 && backs < triangles.len() - 100, "{backs} of {} face away", triangles.len());
+    let mut bins = Bins::default();
+    bins.reset(w, h);
+    for (id, t) in triangles.iter() {
+        bins.insert(id, t);
+    }
+    /// The least id among each pixel's fragments nearer than the clear
+    /// depth: the first drawn.
+    struct First([u32; TILE * TILE]);
+    impl FragmentSink for First {
+        fn fragment(&mut self, k: usize, id: u32, z: f32, _: [f32; 2]) {
+            if z < 1.0 {
+                self.0[k] = self.0[k].min(id);
+            }
+        }
+    }
+    let (mut fast, mut portable) = (TileFragments::new(), TileFragments::new());
+    let mut ties = 0;
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
+            let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
+            let mut first = First([u32::MAX; TILE * TILE]);
+            rasterize_tile(&triangles, &ids, ox, oy, &mut first);
+            fast.clear();
+            portable.clear();
+            // (where no fragment is, the id is whatever was left: here the
+            // largest, which any fragment at depth 1.0 would precede)
+            fast.triangle.fill(u32::MAX);
+            portable.triangle.fill(u32::MAX);
+            resolve_tile(&triangles, &ids, ox, oy, &mut fast);
+            rasterize_tile(&triangles, &ids, ox, oy, portable.as_mut());
+            for k in 0..TILE * TILE {
+                let expected = (first.0[k] != u32::MAX).then_some(first.0[k]);
+                for (name, f) in [("SIMD", &fast), ("portable", &portable)] {
+                    let got = (f.depth[k] < 1.0).then_some(f.triangle[k]);
+                    assert_eq!(got, expected, "{name}, tile {tx},{ty}, pixel {k}");
+                }
+                // a pixel where the winner faces away and a later front
+                // face ties it
+                if let Some(id) = expected {
+                    ties += triangles.coverage(id).back as usize;
+                }
+            }
+        }
+    }
+    assert!(ties > 1000, "{ties}");
+}
+
 /// Rasterizes every tile with the SIMD rasterizer and the portable one and
 /// asserts the same bits; returns the covered pixels.
 fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {

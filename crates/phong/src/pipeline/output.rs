@@ -2,7 +2,8 @@
 //! framebuffer.
 //!
 //! ```text
-//! depth test:  pass when z < depth[pixel]   (GL_LESS, depth cleared to 1.0)
+//! depth test:  pass when z < depth[pixel]   (GL_LESS, depth cleared to 1.0;
+//!              out of draw order: or z = depth[pixel] and drawn earlier)
 //! colour:      round(clamp(c, 0, 1) · 255)  per channel
 //! ```
 //!
@@ -17,6 +18,19 @@ use glam::Vec3;
 #[inline]
 pub fn depth_test(z: f32, stored: f32) -> bool {
     z < stored
+}
+
+/// GL_LESS for fragments that may arrive out of draw order: the fragment of
+/// triangle `id` replaces the stored one (of triangle `stored_id`) when
+/// nearer, or as near and drawn earlier (triangle ids count in draw order).
+/// Drawn in order, GL_LESS keeps, of each pixel's fragments, the nearest
+/// and of those the first drawn: the least (depth, id); this keeps the
+/// same in any order. (Where nothing is stored, the depth is 1.0 and the id
+/// whatever was left there: a fragment at depth 1.0 may then replace it,
+/// and the depth, still 1.0, still says there is no fragment.)
+#[inline]
+pub fn depth_test_in_any_order(z: f32, id: u32, stored: f32, stored_id: u32) -> bool {
+    z < stored || (z == stored && id < stored_id)
 }
 
 /// A float colour channel to unorm8: clamped to [0, 1], rounded to nearest
@@ -307,5 +321,10 @@ mod tests {
         assert!(depth_test(0.5, 1.0));
         assert!(!depth_test(0.5, 0.5));
         assert!(!depth_test(1.0, 1.0));
+        // out of order: the earlier of equally near fragments wins
+        assert!(depth_test_in_any_order(0.5, 3, 0.5, 7));
+        assert!(!depth_test_in_any_order(0.5, 7, 0.5, 3));
+        assert!(depth_test_in_any_order(0.25, 7, 0.5, 3));
+        assert!(!depth_test_in_any_order(f32::NAN, 3, 0.5, 7));
     }
 }

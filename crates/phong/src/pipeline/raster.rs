@@ -97,6 +97,9 @@ pub struct Coverage {
     /// inside the bounding box then fits 32 bits, and eight pixels are tested
     /// at once.
     pub small: bool,
+    /// The triangle faces away from the eye: it is rasterized after its
+    /// tile's front faces (see [`rasterize_tile`]).
+    pub back: bool,
 }
 
 /// What shading needs: read once per pixel the triangle wins.
@@ -414,6 +417,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
             inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
             z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
             small,
+            back,
         },
         interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], object },
     })
@@ -741,24 +745,49 @@ pub trait FragmentSink {
     }
 }
 
-/// Rasterizes the triangles `ids` (in that order) over the tile whose
+/// Rasterizes the triangles `ids` (in draw order) over the tile whose
 /// top-left pixel is (`ox`, `oy`), handing every covered pixel to `sink`.
+///
+/// The front faces go first, then the back faces: of a closed mesh, these
+/// lie behind the front faces, and, with the front faces' depths stored,
+/// most are found hidden a block at a time ([`FragmentSink::hidden`]) and
+/// never rasterized. The sink's depth test then takes fragments in any
+/// order ([`super::output::depth_test_in_any_order`]), so the pixels are
+/// those of GL's draw order, ties included.
 #[inline(always)]
 pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, sink: &mut S) {
     sink.begin_tile();
-    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+    let mut backs = false;
     for &id in ids {
-        let t = triangles.coverage(id);
-        let b = t.bbox();
-        let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
-        if r[0] > r[2] || r[1] > r[3] {
-            continue;
+        let back = triangles.coverage(id).back;
+        backs |= back;
+        if !back {
+            rasterize_triangle(triangles, id, ox, oy, sink);
         }
-        if t.small {
-            small_triangle(t, id, r, ox, oy, sink);
-        } else {
-            large_triangle(t, id, r, ox, oy, sink);
+    }
+    if backs {
+        for &id in ids {
+            if triangles.coverage(id).back {
+                rasterize_triangle(triangles, id, ox, oy, sink);
+            }
         }
+    }
+}
+
+/// One triangle of [`rasterize_tile`].
+#[inline(always)]
+fn rasterize_triangle<S: FragmentSink>(triangles: &Triangles, id: u32, ox: i32, oy: i32, sink: &mut S) {
+    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+    let t = triangles.coverage(id);
+    let b = t.bbox();
+    let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+    if r[0] > r[2] || r[1] > r[3] {
+        return;
+    }
+    if t.small {
+        small_triangle(t, id, r, ox, oy, sink);
+    } else {
+        large_triangle(t, id, r, ox, oy, sink);
     }
 }
 
@@ -1063,7 +1092,7 @@ impl FragmentSink for TileFragments {
 
     #[inline(always)]
     fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
-        if super::output::depth_test(z, self.depth[k]) {
+        if super::output::depth_test_in_any_order(z, id, self.depth[k], self.triangle[k]) {
             self.depth[k] = z;
             self.triangle[k] = id;
             self.lambda1[k] = l[0];
@@ -1140,8 +1169,9 @@ pub mod avx2 {
 
     use super::*;
 
-    /// The depth test of eight pixels at a time.
-    struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest);
+    /// The depth test of eight pixels at a time; in draw order (plain
+    /// GL_LESS) or not (`.2`: the back faces' pass).
+    struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest, bool);
 
     impl FragmentSink for Sink<'_> {
         #[inline(always)]
@@ -1168,6 +1198,7 @@ pub mod avx2 {
                     _mm256_loadu_ps(z.0.as_ptr()),
                     _mm256_loadu_ps(l1.0.as_ptr()),
                     _mm256_loadu_ps(l2.0.as_ptr()),
+                    self.2,
                 );
             }
         }
@@ -1183,13 +1214,35 @@ pub mod avx2 {
     }
 
     /// GL_LESS on eight pixels from `k` (a multiple of 8), and the write of
-    /// those that pass.
+    /// those that pass; `any_order`: as
+    /// [`super::super::output::depth_test_in_any_order`], for fragments
+    /// that may come before others drawn earlier.
     #[inline(always)]
-    unsafe fn store8(out: &mut TileFragments, k: usize, cover: __m256, id: __m256i, z: __m256, l1: __m256, l2: __m256) {
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn store8(
+        out: &mut TileFragments,
+        k: usize,
+        cover: __m256,
+        id: __m256i,
+        z: __m256,
+        l1: __m256,
+        l2: __m256,
+        any_order: bool,
+    ) {
         assert!(k.is_multiple_of(LANES) && k + LANES <= TILE * TILE);
         let depth = out.depth.as_mut_ptr().add(k);
         let stored = _mm256_load_ps(depth);
-        let pass = _mm256_and_ps(cover, _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored));
+        let mut nearer = _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored);
+        if any_order {
+            // as near and drawn earlier (ids compared unsigned: both with
+            // the sign bit flipped)
+            let flip = _mm256_set1_epi32(i32::MIN);
+            let stored_id = _mm256_load_si256(out.triangle.as_ptr().add(k) as *const __m256i);
+            let earlier = _mm256_cmpgt_epi32(_mm256_xor_si256(stored_id, flip), _mm256_xor_si256(id, flip));
+            let tie = _mm256_cmp_ps::<_CMP_EQ_OQ>(z, stored);
+            nearer = _mm256_or_ps(nearer, _mm256_and_ps(tie, _mm256_castsi256_ps(earlier)));
+        }
+        let pass = _mm256_and_ps(cover, nearer);
         // (no early exit when nothing passes: that branch is unpredictable
         // and costs more than the four blends)
         std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
@@ -1334,8 +1387,43 @@ pub mod avx2 {
     #[target_feature(enable = "avx2")]
     pub unsafe fn rasterize_tile(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
         out.begin_tile();
-        let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         let mut hidden = HiddenTest::new();
+        // the front faces, then the back faces (see super::rasterize_tile),
+        // whose ids the first pass lists (or, past BACKS of them, counts:
+        // the second pass then looks through them all again)
+        let mut backs = Backs { ids: [0; BACKS], count: 0 };
+        rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+        if backs.count > BACKS {
+            rasterize_faces::<true, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+        } else if backs.count > 0 {
+            let listed = &backs.ids[..backs.count];
+            rasterize_faces::<true, 0>(triangles, listed, ox, oy, out, &mut hidden, &mut Backs { ids: [], count: 0 });
+        }
+    }
+
+    /// How many back faces of a tile [`rasterize_tile`] lists.
+    const BACKS: usize = 1024;
+
+    /// Back faces met in the front faces' pass.
+    struct Backs<const N: usize> {
+        ids: [u32; N],
+        count: usize,
+    }
+
+    /// [`rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
+    /// back faces among `ids` in `backs`, or its back faces.
+    #[target_feature(enable = "avx2")]
+    unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
+        triangles: &Triangles,
+        ids: &[u32],
+        ox: i32,
+        oy: i32,
+        out: &mut TileFragments,
+        hidden: &mut HiddenTest,
+        backs: &mut Backs<N>,
+    ) {
+        let any_order = ANY_ORDER;
+        let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet
@@ -1346,6 +1434,13 @@ pub mod avx2 {
                 _mm_prefetch::<_MM_HINT_T0>(i.add(64));
             }
             let t = triangles.coverage(id);
+            if t.back != any_order {
+                if let Some(slot) = backs.ids.get_mut(backs.count) {
+                    *slot = id;
+                }
+                backs.count += 1;
+                continue;
+            }
             let b = t.bbox();
             let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
             if r[0] > r[2] || r[1] > r[3] {
@@ -1353,7 +1448,7 @@ pub mod avx2 {
             }
             let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
             if !t.small {
-                large_triangle(t, id, r, ox, oy, &mut Sink(out, &mut hidden));
+                large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, any_order));
                 hidden.written(blocks);
                 continue;
             }
@@ -1384,7 +1479,7 @@ pub mod avx2 {
                 let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
                 // z0 + λ1·dz1 + λ2·dz2, in the scalar order
                 let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
-                store8(out, k, cover, idv, depth, l1, l2);
+                store8(out, k, cover, idv, depth, l1, l2, any_order);
             };
             let k0 = (r[1] - oy) as usize * TILE + (gx0 - ox) as usize;
             if groups == 1 {
