@@ -288,6 +288,9 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
     };
     // one draw call (most scenes): no sorting of fragments by draw call
     let one_kernel = kernels.len() == 1;
+    // the varyings read: the texture coordinates (the last two) only where
+    // a draw call has a texture
+    let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
     for y in 0..target.tile_h {
         // the group at column x; x0 the next one (a pair of groups takes two)
         let mut x0 = 0;
@@ -328,11 +331,12 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     if x0 < target.tile_w && wholly(f, k + 8, id) {
                         // (its depth, too, left clear for the next tile)
                         _mm256_store_ps(depth.add(8), one);
-                        let v0 = flat_values(&cached.attrs, l1, l2);
+                        let v0 = flat_values(&cached.attrs, l1, l2, varyings);
                         let v1 = flat_values(
                             &cached.attrs,
                             _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
                             _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
+                            varyings,
                         );
                         let n = cached.normal;
                         let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
@@ -341,12 +345,12 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         x0 += 8;
                         continue;
                     }
-                    let v = flat_values(&cached.attrs, l1, l2);
+                    let v = flat_values(&cached.attrs, l1, l2, varyings);
                     write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
                     continue;
                 }
                 let mut a = [one; 9];
-                for j in 0..9 {
+                for j in 0..varyings {
                     let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
                     a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
                 }
@@ -379,7 +383,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 let [base, d1, d2] = &tri.attrs;
                 let whole = first && mine_bits == covered;
                 let mine_ps = _mm256_castsi256_ps(mine);
-                for j in 0..9 {
+                for j in 0..varyings {
                     let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
                     let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
                     a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
@@ -467,18 +471,14 @@ unsafe fn shade<const LIT: bool>(
 }
 
 /// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
-/// the texture coordinates: a flat triangle's values.
+/// the texture coordinates: a flat triangle's values (of the first
+/// `varyings`: the texture coordinates only where they are read).
 #[inline(always)]
-unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256) -> [__m256; 5] {
+unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256, varyings: usize) -> [__m256; 5] {
     let at = |j: usize| _mm256_add_ps(_mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j])), _mm256_mul_ps(l2, d2[j]));
     let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
-    [
-        _mm256_mul_ps(at(4), w),
-        _mm256_mul_ps(at(5), w),
-        _mm256_mul_ps(at(6), w),
-        _mm256_mul_ps(at(7), w),
-        _mm256_mul_ps(at(8), w),
-    ]
+    let uv = |j: usize| if j < varyings { _mm256_mul_ps(at(j), w) } else { w };
+    [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
 }
 
 /// [`shade`] on two groups of eight (all their fragments real), each step
