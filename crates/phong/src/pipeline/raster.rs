@@ -1244,7 +1244,11 @@ pub mod avx2 {
         }
         let pass = _mm256_and_ps(cover, nearer);
         // (no early exit when nothing passes: that branch is unpredictable
-        // and costs more than the four blends)
+        // and costs more than the four blends; but for the back faces,
+        // which mostly lie behind the front faces, it is predictable)
+        if any_order && _mm256_testz_ps(pass, pass) != 0 {
+            return;
+        }
         std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
         blend_store(out.triangle.as_mut_ptr().add(k) as *mut f32, _mm256_castsi256_ps(id), pass);
         blend_store(out.lambda1.as_mut_ptr().add(k), l1, pass);
