@@ -45,7 +45,10 @@
 //! stored there, and leaves out a small triangle (or a large one's block)
 //! whose nearest point lies at or behind it: none of its fragments could
 //! pass GL_LESS, so the result is the same (the back faces of a closed
-//! mesh drawn after its front faces, and whatever else is hidden).
+//! mesh drawn after its front faces, and whatever else is hidden). A
+//! tile's front faces go first and its back faces after them, wherever
+//! they come in the mesh, with a depth test that gives draw order's
+//! result in any order: the least (depth, triangle id) wins.
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
