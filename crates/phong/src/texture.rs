@@ -318,7 +318,8 @@ impl Rgba {
 /// Bilinear sampling of eight texture coordinates at once with AVX2: the
 /// four texels of each lane are gathered, and the address arithmetic and
 /// the blends run in 8-wide vectors. Same operations as
-/// [`Texture::sample`], so the same bits (tested below).
+/// [`Texture::sample`], so the same bits (tested below); for a power-of-two
+/// texture the blend's rows in integers, which give those bits exactly.
 #[cfg(target_arch = "x86_64")]
 pub mod avx2 {
     use std::arch::x86_64::*;
