@@ -390,8 +390,13 @@ pub mod avx2 {
     /// the next texel's red.
     #[inline(always)]
     unsafe fn gather(base: *const u8, row: __m256i, x: __m256i) -> __m256i {
-        let i = _mm256_add_epi32(row, x);
-        _mm256_i32gather_epi32::<1>(base as *const i32, _mm256_add_epi32(_mm256_add_epi32(i, i), i))
+        _mm256_i32gather_epi32::<1>(base as *const i32, byte_offsets(_mm256_add_epi32(row, x)))
+    }
+
+    /// Texel indices as byte offsets (3 bytes a texel).
+    #[inline(always)]
+    unsafe fn byte_offsets(index: __m256i) -> __m256i {
+        _mm256_add_epi32(_mm256_add_epi32(index, index), index)
     }
 
     /// Each lane's texel offset in bytes, for the scalar loads of
@@ -399,8 +404,7 @@ pub mod avx2 {
     #[inline(always)]
     unsafe fn lanes_of(index: __m256i) -> [u32; 8] {
         let mut at = [0u32; 8];
-        let bytes = _mm256_add_epi32(_mm256_add_epi32(index, index), index);
-        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, bytes);
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, byte_offsets(index));
         at
     }
 
@@ -566,7 +570,8 @@ pub mod avx2 {
             // slow on many CPUs: 8 plain loads beat it), the second row's
             // a row further on from the same index
             let at = lanes_of(_mm256_add_epi32(p.r0, p.x0));
-            [pairs(base, &at), pairs(base.add(w as usize * 3), &at)]
+            let next_row = tex.texels.as_ptr().add(w as usize) as *const u8;
+            [pairs(base, &at), pairs(next_row, &at)]
         } else if last_column == 0 {
             // a lane at the last row wraps to the first
             [pairs(base, &lanes_of(_mm256_add_epi32(p.r0, p.x0))), pairs(base, &lanes_of(_mm256_add_epi32(p.r1, p.x0)))]

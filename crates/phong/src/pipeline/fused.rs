@@ -339,7 +339,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                             varyings,
                         );
                         let n = cached.normal;
-                        let [c0, c1] = shade_pair::<true>(kernel, [n, n], &cached.faces, [&v0, &v1]);
+                        let [c0, c1] = shade_pair(kernel, n, &cached.faces, [&v0, &v1]);
                         write_rgb8(c0, out);
                         write_rgb8(c1, out.add(24));
                         x0 += 8;
@@ -481,13 +481,14 @@ unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256,
     [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
 }
 
-/// [`shade`] on two groups of eight (all their fragments real), each step
-/// for both before the next, so that the processor overlaps their two
-/// chains of dependent operations: the same bits as two calls.
+/// [`shade`]`::<true>` on two groups of eight of one flat triangle (all
+/// their fragments real; `n` its normal), each step for both before the
+/// next, so that the processor overlaps their two chains of dependent
+/// operations: the same bits as two calls.
 #[inline(always)]
-unsafe fn shade_pair<const LIT: bool>(
+unsafe fn shade_pair(
     kernel: &Kernel,
-    n: [[__m256; 3]; 2],
+    n: [__m256; 3],
     faces: &[Facing; FACES],
     v: [&[__m256; 5]; 2],
 ) -> [[__m256; 3]; 2] {
@@ -496,7 +497,7 @@ unsafe fn shade_pair<const LIT: bool>(
         Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
         _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
     };
-    [light::<LIT>(kernel, n[0], faces, [e[0], m_d[0]]), light::<LIT>(kernel, n[1], faces, [e[1], m_d[1]])]
+    [light::<true>(kernel, n, faces, [e[0], m_d[0]]), light::<true>(kernel, n, faces, [e[1], m_d[1]])]
 }
 
 /// The shader's first half: v normalised, and m_d.
@@ -771,11 +772,7 @@ unsafe fn write_rgb8(c: [__m256; 3], out: *mut u8) {
     let squeeze = _mm256_setr_epi8(
         0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
     );
-    let packed = _mm256_permutevar8x32_epi32(
-        _mm256_shuffle_epi8(unorm8_bytes(c), squeeze),
-        _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7),
-    );
-    _mm256_storeu_si256(out as *mut __m256i, packed);
+    store24(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
 }
 
 /// The output merge of eight packed pixels: their 24 bytes to `out`, in
@@ -788,8 +785,14 @@ unsafe fn write(rgb: __m256i, out: *mut u8) {
     let squeeze = _mm256_setr_epi8(
         0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
     );
-    let packed =
-        _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(rgb, squeeze), _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
+    store24(_mm256_shuffle_epi8(rgb, squeeze), out);
+}
+
+/// Each half's first twelve bytes side by side, to `out`: one 32-byte store
+/// of 24 bytes (the 8 after them are overwritten later or lie past the row).
+#[inline(always)]
+unsafe fn store24(halves: __m256i, out: *mut u8) {
+    let packed = _mm256_permutevar8x32_epi32(halves, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
     _mm256_storeu_si256(out as *mut __m256i, packed);
 }
 
@@ -834,12 +837,12 @@ mod tests {
             lanes[..chunk.len()].copy_from_slice(chunk);
             let mut rotated = lanes;
             rotated.rotate_left(3);
-            let mut twice = lanes;
-            twice.reverse();
+            let mut reversed = lanes;
+            reversed.reverse();
             // SAFETY: AVX2 is present (checked above).
-            let packed: [u32; 8] = unsafe { packed(lanes, rotated, twice) };
+            let packed: [u32; 8] = unsafe { packed(lanes, rotated, reversed) };
             for i in 0..8 {
-                let expected = [lanes[i], rotated[i], twice[i]].map(crate::pipeline::output::to_unorm8);
+                let expected = [lanes[i], rotated[i], reversed[i]].map(crate::pipeline::output::to_unorm8);
                 assert_eq!(packed[i].to_le_bytes(), [expected[0], expected[1], expected[2], 0], "{:?}", lanes[i]);
             }
         }

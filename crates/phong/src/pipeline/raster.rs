@@ -1442,10 +1442,12 @@ pub mod avx2 {
             }
             let t = triangles.coverage(id);
             if t.back != any_order {
-                if let Some(slot) = backs.ids.get_mut(backs.count) {
-                    *slot = id;
+                if !ANY_ORDER {
+                    if let Some(slot) = backs.ids.get_mut(backs.count) {
+                        *slot = id;
+                    }
+                    backs.count += 1;
                 }
-                backs.count += 1;
                 continue;
             }
             let b = t.bbox();
