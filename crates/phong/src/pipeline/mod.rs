@@ -194,10 +194,8 @@ impl Renderer {
                     // inside every plane: the common case, no clipping
                     raster::setup_projected(p, face, draw, width, height, out);
                 } else {
-                    let mut corners = tri.map(|i| verts[i as usize]);
-                    if let Some(n) = face {
-                        corners.iter_mut().for_each(|c| c.varyings.normal = n);
-                    }
+                    // (a face normal replaces the corners' in setup)
+                    let corners = tri.map(|i| verts[i as usize]);
                     if clip::clip_triangle(&corners, codes, &planes, &mut poly) {
                         raster::setup_polygon(poly.vertices(), face, draw, width, height, out);
                     }

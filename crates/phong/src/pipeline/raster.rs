@@ -279,7 +279,13 @@ pub fn setup_projected(
     height: u32,
     out: &mut Chunk,
 ) {
-    let v = [v[0].window, v[1].window, v[2].window];
+    set_up([v[0].window, v[1].window, v[2].window], flat, draw, width, height, out);
+}
+
+/// [`setup_triangle`], or [`setup_flat`] with a `flat` normal, appended to
+/// `out`.
+#[inline(always)]
+fn set_up(v: [WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32, height: u32, out: &mut Chunk) {
     let t = match flat {
         None => setup_triangle(v, draw, width, height),
         Some(n) => setup_flat(v, n, draw, width, height),
@@ -332,15 +338,7 @@ pub fn setup_polygon(
     let mut prev = to_window(&poly[1], width, height);
     for v in &poly[2..] {
         let next = to_window(v, width, height);
-        let v = [first, prev, next];
-        let t = match flat {
-            None => setup_triangle(v, draw, width, height),
-            Some(n) => setup_flat(v, n, draw, width, height),
-        };
-        if let Some(t) = t {
-            out.flat |= flat.is_some();
-            out.push(t);
-        }
+        set_up([first, prev, next], flat, draw, width, height, out);
         prev = next;
     }
 }
