@@ -77,13 +77,9 @@ impl Texture {
 
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
-        Texture {
-            width: 1,
-            height: 1,
-            texels: [rgb, [0; 3], [0; 3], [0; 3]].to_vec(),
-            mips: Default::default(),
-            srgb_mips: Default::default(),
-        }
+        let mut texels = vec![rgb];
+        texels.extend([[0; 3]; PADDING]);
+        Texture { width: 1, height: 1, texels, mips: Default::default(), srgb_mips: Default::default() }
     }
 
     pub fn width(&self) -> u32 {
