@@ -9,10 +9,12 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DMat4, DVec3, Vec3};
+use phong::pipeline::bins::Bins;
 use phong::pipeline::clip::ClipPlanes;
 use phong::pipeline::fragment::{shade_tile, FragmentUniforms, TileTarget};
 use phong::pipeline::output::TileRows;
-use phong::pipeline::raster::{self, Bins, Chunk, TileFragments, Triangles, MAX_COORD, TILE};
+use phong::pipeline::raster::{self, TileFragments};
+use phong::pipeline::setup::{Chunk, Triangles, MAX_COORD, TILE};
 use phong::pipeline::vertex::{self, Uniforms};
 use phong::scene::{Camera, Object, Output};
 use phong::{demo, Light, Material, RenderOptions, Renderer, Scene};
@@ -58,9 +60,9 @@ fn stages(c: &mut Criterion) {
     vertex::run(&uniforms, &object.mesh, &mut clip);
     c.bench_function("vertex stage, 103k vertices", |b| b.iter(|| vertex::run(&uniforms, &object.mesh, &mut clip)));
     let mut projected = Vec::new();
-    raster::project_vertices(&clip, &planes, W, H, &mut projected);
+    phong::pipeline::setup::project_vertices(&clip, &planes, W, H, &mut projected);
     c.bench_function("perspective divide, 103k vertices", |b| {
-        b.iter(|| raster::project_vertices(&clip, &planes, W, H, &mut projected))
+        b.iter(|| phong::pipeline::setup::project_vertices(&clip, &planes, W, H, &mut projected))
     });
 
     let setup = |out: &mut Triangles| {
@@ -69,7 +71,7 @@ fn stages(c: &mut Criterion) {
         chunk.clear();
         for tri in object.mesh.triangles.iter().take(Triangles::CHUNK_CAPACITY / 2) {
             let p = tri.map(|i| &projected[i as usize]);
-            raster::setup_projected(p, None, raster::Draw::default(), W, H, chunk);
+            phong::pipeline::setup::setup_projected(p, None, phong::pipeline::setup::Draw::default(), W, H, chunk);
         }
     };
     let mut triangles = Triangles::default();
@@ -94,33 +96,33 @@ fn stages(c: &mut Criterion) {
     let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
     let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
     let mut fragments = TileFragments::new();
+    let isa = phong::simd::Isa::detect();
     c.bench_function("rasterize one 64x64 tile", |b| {
         b.iter(|| {
             fragments.clear();
-            raster::resolve_tile(&triangles, &ids, ox, oy, &mut fragments)
+            raster::resolve_tile(isa, &triangles, &ids, ox, oy, &mut fragments)
         })
     });
     fragments.clear();
-    raster::resolve_tile(&triangles, &ids, ox, oy, &mut fragments);
+    raster::resolve_tile(isa, &triangles, &ids, ox, oy, &mut fragments);
     let u =
         [FragmentUniforms::new(&object.material, object.texture.as_deref(), phong::Filter::Bilinear, &scene.lights)];
     let mut band = vec![0u8; TILE * TILE * 3];
     let target = TileTarget { ox: ox as usize, oy: oy as usize, tile_w: TILE, tile_h: TILE };
     c.bench_function("shade one 64x64 tile (textured)", |b| {
-        b.iter(|| shade_tile(&u, &triangles, &fragments, target, &mut TileRows::whole(&mut band, TILE, TILE)))
+        b.iter(|| shade_tile(isa, &u, &triangles, &fragments, target, &mut TileRows::whole(&mut band, TILE, TILE)))
     });
     // the chapter's case in one pass: interpolation, shading and output
     // merge (the pass clears the tile's depth, so each round rasterizes
     // again; compare with "rasterize one 64x64 tile")
     #[cfg(target_arch = "x86_64")]
-    if let Some(kernels) = phong::pipeline::fused::kernels(&u) {
+    if let Some(kernels) = isa.avx2().and_then(|avx2| phong::simd::x86_64::fused::kernels(avx2, &u)) {
         c.bench_function("rasterize + fused shade one 64x64 tile (textured)", |b| {
             b.iter(|| {
                 fragments.clear();
-                // SAFETY: there are kernels only on a CPU with AVX2.
-                unsafe { raster::rasterize_tile_avx2(&triangles, &ids, ox, oy, &mut fragments) };
+                raster::rasterize(isa, &triangles, &ids, ox, oy, &mut fragments);
                 let mut rows = TileRows::whole(&mut band, TILE, TILE);
-                phong::pipeline::fused::shade_tile(&kernels, &triangles, &mut fragments, target, [26; 3], &mut rows)
+                phong::simd::x86_64::fused::shade_tile(&kernels, &triangles, &mut fragments, target, [26; 3], &mut rows)
             })
         });
     }

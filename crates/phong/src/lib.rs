@@ -28,7 +28,6 @@
 pub mod camera;
 pub mod demo;
 pub mod error;
-pub mod lanes;
 pub mod lighting;
 pub mod limits;
 pub mod load;
@@ -37,6 +36,7 @@ pub mod mesh;
 pub mod pipeline;
 pub mod scene;
 pub mod sheet;
+pub mod simd;
 pub mod texture;
 
 pub use error::{Error, Result};

@@ -6,9 +6,16 @@
 //! r = 2n(n·l) − l
 //! ```
 //!
-//! `⊗` is the component-wise product (glam's `Vec3 * Vec3`). Every vector is
-//! in world space and unit length: the fragment stage normalises `n` and `v`,
-//! the scene normalises `l` once.
+//! `⊗` is the component-wise product. Every vector is in world space and
+//! unit length: the fragment stage normalises `n` and `v`, the scene
+//! normalises `l` once.
+//!
+//! This file is the only place the model is written. It is generic over a
+//! [`Simd`] token, so that one fragment ([`Scalar`], `f32`), the portable
+//! lanes and the fused AVX2 pass all run this source: a change to a term
+//! here changes every path, and the tests that hold the paths to the same
+//! bytes fail or pass together. The constants of a draw call (each light's
+//! colours times the material's) are found once, in [`Model::new`].
 //!
 //! Beyond the chapter (each off by default, so the chapter's scenes compute
 //! exactly the formula above): point and spot lights, whose l is
@@ -19,7 +26,8 @@
 
 use glam::Vec3;
 
-use crate::lanes::{self, F, V};
+use crate::math::{self, Exponent};
+use crate::simd::{Real, Scalar, Simd, V3};
 
 /// The material of a surface: the `m_*` of the chapter, the `mat*` uniforms of
 /// its fragment shader.
@@ -164,42 +172,45 @@ impl Light {
         })
     }
 
-    /// l at the world point `p` and the factor the light's terms are
-    /// scaled by there (1 for a directional light).
-    #[inline]
-    pub fn toward(&self, p: Vec3) -> (Vec3, f32) {
+    /// l at the points `p` and the factor the light's terms are scaled
+    /// by there: `None` for a directional light (l the same everywhere, no
+    /// factor), else 1 / (constant + linear·d + quadratic·d²), times the
+    /// spot's cone.
+    #[inline(always)]
+    pub fn toward<S: Simd>(&self, s: S, p: V3<S::F>) -> (V3<S::F>, Option<S::F>) {
         if self.kind == LightKind::Directional {
-            return (self.direction, 1.0);
+            return (V3::splat(s, self.direction), None);
         }
-        let to_light = self.position - p;
-        let d = to_light.length();
+        let zero = s.splat(0.0);
+        let to_light = V3::splat(s, self.position) - p;
+        let d = to_light.dot(to_light).sqrt();
         // at the light itself there is no direction: l = 0, so only the
         // ambient term remains (attenuated at distance 0)
-        let l = if d > 0.0 && d.is_finite() { to_light / d } else { Vec3::ZERO };
-        let d = if d.is_finite() { d } else { f32::MAX };
+        let l = V3::select(math::is_positive_finite(s, d), to_light.over(d), V3::splat(s, Vec3::ZERO));
+        let d = S::F::select(math::is_finite(s, d), d, s.splat(f32::MAX));
         let a = self.attenuation;
         // at least 1e-6, so that no light is infinitely bright
-        let factor = 1.0 / (a.x + a.y * d + a.z * d * d).max(1e-6);
-        let factor = if factor.is_finite() { factor } else { 0.0 };
+        let falloff = s.splat(a.x) + s.splat(a.y) * d + s.splat(a.z) * d * d;
+        let factor = s.splat(1.0) / falloff.max(s.splat(1e-6));
+        let factor = S::F::select(math::is_finite(s, factor), factor, zero);
         if self.kind == LightKind::Point {
-            return (l, factor);
+            return (l, Some(factor));
         }
-        (l, factor * self.cone(-l.dot(self.direction)))
+        (l, Some(factor * self.cone(s, -l.dot(V3::splat(s, self.direction)))))
     }
 
-    /// The spot's falloff at cos θ from its axis: 0 outside the outer cone,
-    /// 1 inside the inner, smoothstep between.
-    #[inline]
-    pub fn cone(&self, cos_theta: f32) -> f32 {
+    /// The spot's falloff at cos θ from its axis: 0 outside the outer cone
+    /// (or for NaN), 1 inside the inner, smoothstep between.
+    #[inline(always)]
+    pub fn cone<S: Simd>(&self, s: S, cos_theta: S::F) -> S::F {
         let (lo, hi) = (self.cos_outer, self.cos_inner);
-        if cos_theta.is_nan() || cos_theta < lo {
-            return 0.0;
+        if hi <= lo {
+            return S::F::select(cos_theta.ge(s.splat(lo)), s.splat(1.0), s.splat(0.0));
         }
-        if cos_theta >= hi || hi <= lo {
-            return 1.0;
-        }
-        let t = (cos_theta - lo) / (hi - lo);
-        t * t * (3.0 - 2.0 * t)
+        let t = (cos_theta - s.splat(lo)) / s.splat(hi - lo);
+        let smooth = t * t * (s.splat(3.0) - s.splat(2.0) * t);
+        let smooth = S::F::select(cos_theta.ge(s.splat(hi)), s.splat(1.0), smooth);
+        S::F::select(cos_theta.ge(s.splat(lo)), smooth, s.splat(0.0))
     }
 
     /// Whether l and the factor are the same everywhere (no need for p).
@@ -266,268 +277,436 @@ impl Default for Terms {
     }
 }
 
+/// Per-channel factors that one value is multiplied by, in the shader's
+/// order, with a factor of exactly 1 left out (x·1 = x, bit for bit) and,
+/// where the three channels' factors are equal, one product for all three:
+/// the same bits as the full products, fewer multiplications (white
+/// lights, grey materials).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale {
+    factor: [f32; 3],
+    one: bool,
+    grey: bool,
+}
+
+impl Scale {
+    /// Multiplication by `factor`, channel by channel.
+    pub fn new(factor: Vec3) -> Scale {
+        let bits = factor.to_array().map(f32::to_bits);
+        Scale {
+            factor: factor.to_array(),
+            one: bits == [1.0f32.to_bits(); 3],
+            grey: bits[0] == bits[1] && bits[1] == bits[2],
+        }
+    }
+
+    /// The factors.
+    pub fn factor(&self) -> Vec3 {
+        Vec3::from_array(self.factor)
+    }
+
+    /// x times the factors: (x·f_r, x·f_g, x·f_b).
+    #[inline(always)]
+    pub fn of<S: Simd>(&self, s: S, x: S::F) -> V3<S::F> {
+        if self.one {
+            return V3 { x, y: x, z: x };
+        }
+        if self.grey {
+            let p = x * s.splat(self.factor[0]);
+            return V3 { x: p, y: p, z: p };
+        }
+        let [r, g, b] = self.factor;
+        V3 { x: x * s.splat(r), y: x * s.splat(g), z: x * s.splat(b) }
+    }
+
+    /// x times these factors, then `then`'s: one product per channel per
+    /// factor that is not 1, and one for all three channels where every
+    /// such factor is grey (the specular term's s_s, then m_s).
+    #[inline(always)]
+    pub fn of_then<S: Simd>(&self, then: &Scale, s: S, x: S::F) -> V3<S::F> {
+        if then.one {
+            return self.of(s, x);
+        }
+        if self.one {
+            return then.of(s, x);
+        }
+        if self.grey && then.grey {
+            let p = x * s.splat(self.factor[0]) * s.splat(then.factor[0]);
+            return V3 { x: p, y: p, z: p };
+        }
+        then.times(s, self.of(s, x))
+    }
+
+    /// c ⊗ the factors.
+    #[inline(always)]
+    pub fn times<S: Simd>(&self, s: S, c: V3<S::F>) -> V3<S::F> {
+        if self.one {
+            return c;
+        }
+        c * V3::splat(s, self.factor())
+    }
+}
+
+/// What the model needs of one light for one material, found once per draw
+/// call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightTerms {
+    /// The light itself (its kind, l or position, attenuation, cone).
+    pub light: Light,
+    /// s_d, the factors of max(n·l, 0).
+    pub s_d: Scale,
+    /// s_s, the factors of max(r·v, 0)^sh (before m_s).
+    pub s_s: Scale,
+    /// s_a ⊗ m_a, `None` where zero (adding zero changes no byte: x + 0 = x
+    /// but for the sign of a zero, and the output merge takes both zeros
+    /// to 0).
+    pub ambient: Option<Vec3>,
+}
+
+/// The model's constants for one draw call: the material, every light,
+/// and which terms are summed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Each light, in the scene's order.
+    pub lights: Vec<LightTerms>,
+    /// m_s, the factors of s_s's product.
+    pub m_s: Scale,
+    /// m_e, `None` where zero (see [`LightTerms::ambient`]).
+    pub m_e: Option<Vec3>,
+    /// sh, prepared for [`math::pow`].
+    pub sh: Exponent,
+    /// The specular term's form.
+    pub specular_model: SpecularModel,
+    /// No specular term where n·l ≤ 0.
+    pub gate_specular: bool,
+    /// Which terms are summed.
+    pub terms: Terms,
+}
+
+impl Model {
+    /// The constants of `material` lit by `lights`.
+    pub fn new(material: &Material, lights: &[Light], terms: Terms) -> Model {
+        Model {
+            lights: lights
+                .iter()
+                .map(|l| LightTerms {
+                    light: *l,
+                    s_d: Scale::new(l.diffuse),
+                    s_s: Scale::new(l.specular),
+                    ambient: Some(ambient(l.ambient, material.ambient)).filter(|a| *a != Vec3::ZERO),
+                })
+                .collect(),
+            m_s: Scale::new(material.specular),
+            m_e: Some(emissive(material.emissive)).filter(|e| *e != Vec3::ZERO),
+            sh: Exponent::new(material.shininess),
+            specular_model: material.specular_model,
+            gate_specular: material.gate_specular,
+            terms,
+        }
+    }
+
+    /// The chapter's own case: every light directional, the r·v specular,
+    /// not gated. The paths that compute only this case
+    /// ([`phong`]`::<_, true>`) need nothing else.
+    pub fn is_chapter(&self) -> bool {
+        self.specular_model == SpecularModel::Phong && !self.gate_specular && self.directional()
+    }
+
+    /// Whether every light is directional (no fragment position needed).
+    pub fn directional(&self) -> bool {
+        self.lights.iter().all(|l| l.light.is_directional())
+    }
+}
+
+/// One surface point (or one per lane), as the fragment shader has it.
+#[derive(Clone, Copy, Debug)]
+pub struct Surface<T> {
+    /// n, unit length (or zero).
+    pub n: V3<T>,
+    /// v, toward the eye, unit length (or zero).
+    pub v: V3<T>,
+    /// The point in world space (point and spot lights only).
+    pub p: Option<V3<T>>,
+    /// m_d, from the texture or the material.
+    pub m_d: V3<T>,
+    /// m_s and m_e where maps change them at this point.
+    pub maps: Option<Maps>,
+}
+
+/// m_s and m_e as a specular and an emissive map give them at one point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Maps {
+    /// m_s ⊗ the map's grey level.
+    pub m_s: Scale,
+    /// m_e ⊗ the map's colour, `None` where zero.
+    pub m_e: Option<Vec3>,
+}
+
+/// What a light needs of n alone: n·l, max(n·l, 0) s_d and r. The same at
+/// every point of a flat triangle under a directional light, where it is
+/// found once.
+#[derive(Clone, Copy, Debug)]
+pub struct Facing<T> {
+    /// n·l.
+    pub n_dot_l: T,
+    /// max(n·l, 0) s_d.
+    pub diffuse_light: V3<T>,
+    /// r = 2n(n·l) − l.
+    pub r: V3<T>,
+}
+
+/// [`Facing`] of `n` toward `l` for `light`.
+#[inline(always)]
+pub fn facing<S: Simd>(s: S, light: &LightTerms, n: V3<S::F>, l: V3<S::F>) -> Facing<S::F> {
+    let n_dot_l = n.dot(l);
+    Facing { n_dot_l, diffuse_light: light.s_d.of(s, n_dot_l.max(s.splat(0.0))), r: reflect(s, n, l, n_dot_l) }
+}
+
 /// The reflection vector r = 2n(n·l) − l: l mirrored about n.
-#[inline]
-pub fn reflect(n: Vec3, l: Vec3) -> Vec3 {
-    2.0 * n * n.dot(l) - l
+#[inline(always)]
+pub fn reflect<S: Simd>(s: S, n: V3<S::F>, l: V3<S::F>, n_dot_l: S::F) -> V3<S::F> {
+    n.scale(s.splat(2.0)).scale(n_dot_l) - l
 }
 
-/// Diffuse term, Lambert's law: max(n·l, 0) s_d ⊗ m_d. Independent of the viewer.
-#[inline]
-pub fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
-    n.dot(l).max(0.0) * s_d * m_d
+/// The halfway vector h = normalize(l + v) of Blinn-Phong.
+#[inline(always)]
+pub fn halfway<S: Simd>(s: S, l: V3<S::F>, v: V3<S::F>) -> V3<S::F> {
+    math::normalize(s, l + v)
 }
 
-/// Specular term: max(r·v, 0)^sh s_s ⊗ m_s.
-///
-/// `pow` is [`crate::math::pow`]: repeated squaring for a whole-number
-/// sh, else GLSL's exp2(sh · log2 x). The base is at most 1 for unit
-/// vectors; it is capped there against the last bit of rounding.
+/// Diffuse term, Lambert's law: max(n·l, 0) s_d ⊗ m_d, from the diffuse
+/// light max(n·l, 0) s_d. Independent of the viewer.
+#[inline(always)]
+pub fn diffuse<T: Real>(diffuse_light: V3<T>, m_d: V3<T>) -> V3<T> {
+    diffuse_light * m_d
+}
+
+/// Specular term: max(base, 0)^sh s_s ⊗ m_s, base = r·v (the chapter's) or
+/// n·h (Blinn-Phong's). The base is at most 1 for unit vectors; it is
+/// capped there against the last bit of rounding.
 ///
 /// As in the chapter, it is not gated by n·l: a light behind the surface can
 /// still give a highlight where r happens to point at the viewer.
-#[inline]
-pub fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(crate::math::saturate(r.dot(v)), sh) * s_s * m_s
+#[inline(always)]
+pub fn specular<S: Simd>(s: S, base: S::F, sh: Exponent, s_s: &Scale, m_s: &Scale) -> V3<S::F> {
+    s_s.of_then(m_s, s, math::pow(s, math::clamp01(s, base), sh))
 }
 
 /// Ambient term s_a ⊗ m_a: indirect light, the same from every direction.
-#[inline]
+#[inline(always)]
 pub fn ambient(s_a: Vec3, m_a: Vec3) -> Vec3 {
     s_a * m_a
 }
 
 /// Emissive term m_e: the light the surface emits itself.
-#[inline]
+#[inline(always)]
 pub fn emissive(m_e: Vec3) -> Vec3 {
     m_e
 }
 
-/// The halfway vector h = normalize(l + v) of Blinn-Phong.
-#[inline]
-pub fn halfway(l: Vec3, v: Vec3) -> Vec3 {
-    crate::math::normalize(l + v)
+/// One light at a surface point: its vectors, and its three terms as
+/// summed (`None` where not summed), before the light's factor.
+#[derive(Clone, Copy, Debug)]
+pub struct LightAt<T> {
+    /// l, toward the light.
+    pub l: V3<T>,
+    /// The attenuation (times the cone), `None` for a directional light.
+    pub factor: Option<T>,
+    /// n·l.
+    pub n_dot_l: T,
+    /// r (the chapter's specular) or h (Blinn-Phong's).
+    pub r: V3<T>,
+    /// r·v or n·h: the specular term's base.
+    pub base: T,
+    /// max(n·l, 0) s_d ⊗ m_d.
+    pub diffuse: Option<V3<T>>,
+    /// max(r·v, 0)^sh s_s ⊗ m_s (zero where gated off).
+    pub specular: Option<V3<T>>,
+    /// s_a ⊗ m_a.
+    pub ambient: Option<V3<T>>,
 }
 
-/// Blinn-Phong's specular term: max(n·h, 0)^sh s_s ⊗ m_s.
-#[inline]
-pub fn blinn_specular(n: Vec3, h: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    crate::math::pow(crate::math::saturate(n.dot(h)), sh) * s_s * m_s
+/// The light `light` at the surface point `at`; `face`, where given, is its
+/// [`Facing`] (a flat triangle's, found once). `CHAPTER`: the caller knows
+/// the model [`Model::is_chapter`], so the branches for the extensions
+/// fold away.
+#[inline(always)]
+pub fn light_at<S: Simd, const CHAPTER: bool>(
+    s: S,
+    model: &Model,
+    light: &LightTerms,
+    at: &Surface<S::F>,
+    face: Option<&Facing<S::F>>,
+) -> LightAt<S::F> {
+    let zero = s.splat(0.0);
+    let (l, factor) = if CHAPTER {
+        (V3::splat(s, light.light.direction), None)
+    } else {
+        light.light.toward(s, at.p.unwrap_or(V3 { x: zero, y: zero, z: zero }))
+    };
+    let f = match face {
+        Some(f) => *f,
+        None => facing(s, light, at.n, l),
+    };
+    let blinn = !CHAPTER && model.specular_model == SpecularModel::BlinnPhong;
+    let r = if blinn { halfway(s, l, at.v) } else { f.r };
+    let base = if blinn { at.n.dot(r) } else { r.dot(at.v) };
+    let terms = model.terms;
+    // (ifs and matches, not closures: closures are not always inlined, and
+    // an AVX2 operation outside an AVX2 function is a call)
+    let specular = if terms.specular {
+        let m_s = match &at.maps {
+            Some(m) => &m.m_s,
+            None => &model.m_s,
+        };
+        let term = specular(s, base, model.sh, &light.s_s, m_s);
+        if !CHAPTER && model.gate_specular {
+            // only where n·l > 0 (a NaN n·l counts as not lit)
+            Some(V3::select(f.n_dot_l.gt(zero), term, V3::splat(s, Vec3::ZERO)))
+        } else {
+            Some(term)
+        }
+    } else {
+        None
+    };
+    let ambient = match light.ambient {
+        Some(a) if terms.ambient => Some(V3::splat(s, a)),
+        _ => None,
+    };
+    let diffuse = if terms.diffuse { Some(diffuse(f.diffuse_light, at.m_d)) } else { None };
+    LightAt { l, factor, n_dot_l: f.n_dot_l, r, base, diffuse, specular, ambient }
 }
 
-/// The Phong model: the sum of the selected terms over every light, with m_e
-/// once. `n` and `v` must be unit vectors; `m_d` comes from the texture or the
-/// material; `p` is the point in world space (used by point and spot lights
-/// only).
-#[inline]
-pub fn phong(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: &[Light], terms: Terms) -> Vec3 {
-    let chapter = material.specular_model == SpecularModel::Phong && !material.gate_specular;
-    let mut colour = Vec3::ZERO;
-    for light in lights {
-        if chapter && light.is_directional() {
-            // the chapter's own: exactly its shader's operations
-            let l = light.direction;
-            if terms.diffuse {
-                colour += diffuse(n, l, light.diffuse, m_d);
-            }
-            if terms.specular {
-                colour += specular(reflect(n, l), v, material.shininess, light.specular, material.specular);
-            }
-            if terms.ambient {
-                colour += ambient(light.ambient, material.ambient);
-            }
+/// A running sum of colours that starts with its first term (0 + x = x
+/// but for the sign of a zero, which no byte shows).
+#[derive(Clone, Copy, Debug)]
+pub struct Sum<T>(Option<V3<T>>);
+
+impl<T: Real> Sum<T> {
+    /// Nothing summed yet.
+    #[inline(always)]
+    pub fn new() -> Sum<T> {
+        Sum(None)
+    }
+
+    /// Adds `term` where there is one.
+    #[inline(always)]
+    pub fn add(&mut self, term: Option<V3<T>>) {
+        if let Some(t) = term {
+            self.0 = Some(match self.0 {
+                None => t,
+                Some(c) => c + t,
+            });
+        }
+    }
+
+    /// The sum, `None` if nothing was added.
+    #[inline(always)]
+    pub fn get(self) -> Option<V3<T>> {
+        self.0
+    }
+
+    /// The sum, zero if nothing was added.
+    #[inline(always)]
+    pub fn or_zero<S: Simd<F = T>>(self, s: S) -> V3<T> {
+        self.0.unwrap_or(V3::splat(s, Vec3::ZERO))
+    }
+}
+
+impl<T: Real> Default for Sum<T> {
+    fn default() -> Self {
+        Sum::new()
+    }
+}
+
+/// The Phong model: the selected terms of every light, summed, and m_e
+/// once.
+///
+/// ```text
+/// colour = Σ_lights [ max(n·l, 0) s_d ⊗ m_d + max(r·v, 0)^sh s_s ⊗ m_s + s_a ⊗ m_a ] + m_e
+/// ```
+///
+/// The chapter's directional lights add each term to the colour, as its
+/// shader does; a light beyond the chapter (attenuated, or with another
+/// specular term) sums its three terms, then scales them by its factor.
+/// `faces`: each light's [`Facing`], where the caller found them once.
+#[inline(always)]
+pub fn phong<S: Simd, const CHAPTER: bool>(
+    s: S,
+    model: &Model,
+    at: &Surface<S::F>,
+    faces: Option<&[Facing<S::F>]>,
+) -> V3<S::F> {
+    let mut colour = Sum::new();
+    let chapter_sum = CHAPTER || (model.specular_model == SpecularModel::Phong && !model.gate_specular);
+    for (i, light) in model.lights.iter().enumerate() {
+        // (a match, not Option::map's closure: see light_at)
+        #[allow(clippy::manual_map)]
+        let face = match faces {
+            Some(f) => Some(&f[i]),
+            None => None,
+        };
+        let t = light_at::<S, CHAPTER>(s, model, light, at, face);
+        if chapter_sum && t.factor.is_none() {
+            colour.add(t.diffuse);
+            colour.add(t.specular);
+            colour.add(t.ambient);
             continue;
         }
-        let (l, factor) = light.toward(p);
-        let mut c = Vec3::ZERO;
-        if terms.diffuse {
-            c += diffuse(n, l, light.diffuse, m_d);
-        }
-        if let Some(term) = specular_term(terms, material, light, n, l, v) {
-            c += term;
-        }
-        if terms.ambient {
-            c += ambient(light.ambient, material.ambient);
-        }
-        colour += c * factor;
+        let mut c = Sum::new();
+        c.add(t.diffuse);
+        c.add(t.specular);
+        c.add(t.ambient);
+        colour.add(scaled(c.get(), t.factor));
     }
-    if terms.emissive {
-        colour += emissive(material.emissive);
+    if model.terms.emissive {
+        let m_e = match &at.maps {
+            Some(m) => m.m_e,
+            None => model.m_e,
+        };
+        if let Some(e) = m_e {
+            colour.add(Some(V3::splat(s, e)));
+        }
     }
-    colour
+    colour.or_zero(s)
 }
 
-/// The specular term of `light` with `l` its direction at the point, in
-/// the material's model; `None` where it is not summed (not selected, or
-/// gated off by n·l ≤ 0).
-#[inline]
-fn specular_term(terms: Terms, material: &Material, light: &Light, n: Vec3, l: Vec3, v: Vec3) -> Option<Vec3> {
-    // (a NaN n·l counts as not lit)
-    let lit = n.dot(l) > 0.0;
-    if !terms.specular || (material.gate_specular && !lit) {
-        return None;
+/// `c` times the light's factor, where it has one.
+#[inline(always)]
+fn scaled<T: Real>(c: Option<V3<T>>, factor: Option<T>) -> Option<V3<T>> {
+    match (c, factor) {
+        (Some(c), Some(f)) => Some(c.scale(f)),
+        (c, _) => c,
     }
-    Some(match material.specular_model {
-        SpecularModel::Phong => specular(reflect(n, l), v, material.shininess, light.specular, material.specular),
-        SpecularModel::BlinnPhong => {
-            blinn_specular(n, halfway(l, v), material.shininess, light.specular, material.specular)
-        }
-    })
 }
 
 /// [`phong`] split around m_d, for Gouraud shading: (D, S) with
 /// colour = D ⊗ m_d + S, D the diffuse light Σ max(n·l, 0) s_d and S the
 /// specular and ambient terms and m_e. Evaluated at the vertices, D and S
 /// are interpolated and the texture (m_d) still sampled per fragment.
-pub fn phong_split(n: Vec3, v: Vec3, p: Vec3, material: &Material, lights: &[Light], terms: Terms) -> (Vec3, Vec3) {
-    let (mut d, mut s) = (Vec3::ZERO, Vec3::ZERO);
-    for light in lights {
-        let (l, factor) = light.toward(p);
-        if terms.diffuse {
-            d += n.dot(l).max(0.0) * light.diffuse * factor;
-        }
-        let mut c = Vec3::ZERO;
-        if let Some(term) = specular_term(terms, material, light, n, l, v) {
-            c += term;
-        }
-        if terms.ambient {
-            c += ambient(light.ambient, material.ambient);
-        }
-        s += c * factor;
-    }
-    if terms.emissive {
-        s += emissive(material.emissive);
-    }
-    (d, s)
-}
-
-/// Whether [`phong_lanes`] computes `lights` for `material` (the chapter's
-/// case: directional lights, the Phong specular, ungated); otherwise the
-/// fragment stage runs [`phong`] lane by lane.
-pub fn lanes_cover(material: &Material, lights: &[Light]) -> bool {
-    material.specular_model == SpecularModel::Phong
-        && !material.gate_specular
-        && lights.iter().all(Light::is_directional)
-}
-
-/// [`phong`] for N fragments at once, with every kind of light and
-/// specular model (beyond the chapter; [`phong_lanes`] is the chapter's
-/// case): `p` holds the fragments' world positions (used by point and spot
-/// lights only). The same operations in the same order as [`phong`], lane by
-/// lane (a light's direction and factor come from [`Light::toward`] itself).
 #[inline(always)]
-pub fn phong_lanes_at<const N: usize>(
-    n: V<N>,
-    v: V<N>,
-    p: &V<N>,
-    m_d: V<N>,
-    material: &Material,
-    lights: &[Light],
-    terms: Terms,
-) -> V<N> {
-    let chapter = material.specular_model == SpecularModel::Phong && !material.gate_specular;
-    let mut colour = V::splat(Vec3::ZERO);
-    let zero = F::splat(0.0);
-    for light in lights {
-        if chapter && light.is_directional() {
-            // the chapter's own, accumulated as `phong` does
-            colour = add_chapter_light(colour, n, v, m_d, material, light, terms);
-            continue;
-        }
-        let (l, factor) = if light.is_directional() {
-            (V::splat(light.direction), F::splat(1.0))
-        } else {
-            let (mut l, mut f) = (V::<N>::default(), F::<N>::default());
-            for i in 0..N {
-                let (li, fi) = light.toward(Vec3::new(p.x.0[i], p.y.0[i], p.z.0[i]));
-                (l.x.0[i], l.y.0[i], l.z.0[i], f.0[i]) = (li.x, li.y, li.z, fi);
-            }
-            (l, f)
-        };
-        let n_dot_l = n.dot(l);
-        let mut c = V::splat(Vec3::ZERO);
-        if terms.diffuse {
-            c = c + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
-        }
-        if terms.specular {
-            let base = match material.specular_model {
-                SpecularModel::Phong => (n.scale(F::splat(2.0)).scale(n_dot_l) - l).dot(v),
-                SpecularModel::BlinnPhong => n.dot((l + v).normalize_or_zero()),
-            };
-            let highlight = lanes::pow(base.max(zero).min(F::splat(1.0)), material.shininess);
-            let term = V::splat(light.specular).scale(highlight) * V::splat(material.specular);
-            c = if material.gate_specular {
-                // only where n·l > 0
-                let mut lit = crate::lanes::M::<N>::default();
-                for i in 0..N {
-                    lit.0[i] = if n_dot_l.0[i] > 0.0 { u32::MAX } else { 0 };
-                }
-                let added = c + term;
-                V { x: lit.select(added.x, c.x), y: lit.select(added.y, c.y), z: lit.select(added.z, c.z) }
-            } else {
-                c + term
-            };
-        }
-        if terms.ambient {
-            c = c + V::splat(ambient(light.ambient, material.ambient));
-        }
-        colour = colour + c.scale(factor);
+pub fn phong_split<S: Simd>(s: S, model: &Model, at: &Surface<S::F>) -> (V3<S::F>, V3<S::F>) {
+    let (mut d, mut rest) = (Sum::new(), Sum::new());
+    let one = V3::splat(s, Vec3::ONE);
+    for light in &model.lights {
+        // m_d = 1: the diffuse term is the diffuse light
+        let t = light_at::<S, false>(s, model, light, &Surface { m_d: one, ..*at }, None);
+        d.add(scaled(t.diffuse, t.factor));
+        let mut c = Sum::new();
+        c.add(t.specular);
+        c.add(t.ambient);
+        rest.add(scaled(c.get(), t.factor));
     }
-    if terms.emissive {
-        colour = colour + V::splat(emissive(material.emissive));
+    if let (true, Some(e)) = (model.terms.emissive, model.m_e) {
+        rest.add(Some(V3::splat(s, e)));
     }
-    colour
+    (d.or_zero(s), rest.or_zero(s))
 }
 
-/// [`phong`] for N fragments at once (the fragment stage's SIMD path):
-/// the same operations in the same order, lane by lane, so each lane's
-/// result is bit for bit the scalar one.
-#[inline(always)]
-pub fn phong_lanes<const N: usize>(
-    n: V<N>,
-    v: V<N>,
-    m_d: V<N>,
-    material: &Material,
-    lights: &[Light],
-    terms: Terms,
-) -> V<N> {
-    let mut colour = V::splat(Vec3::ZERO);
-    for light in lights {
-        colour = add_chapter_light(colour, n, v, m_d, material, light, terms);
-    }
-    if terms.emissive {
-        colour = colour + V::splat(emissive(material.emissive));
-    }
-    colour
-}
-
-/// One directional light's diffuse, specular and ambient terms, the
-/// chapter's way, added to `colour` term by term (in `phong`'s order).
-#[inline(always)]
-fn add_chapter_light<const N: usize>(
-    mut colour: V<N>,
-    n: V<N>,
-    v: V<N>,
-    m_d: V<N>,
-    material: &Material,
-    light: &Light,
-    terms: Terms,
-) -> V<N> {
-    let zero = F::splat(0.0);
-    let l = V::splat(light.direction);
-    let n_dot_l = n.dot(l);
-    if terms.diffuse {
-        // max(n·l, 0) s_d ⊗ m_d
-        colour = colour + V::splat(light.diffuse).scale(n_dot_l.max(zero)) * m_d;
-    }
-    if terms.specular {
-        // r = 2n(n·l) − l;  max(r·v, 0)^sh s_s ⊗ m_s
-        let r = n.scale(F::splat(2.0)).scale(n_dot_l) - l;
-        let highlight = lanes::pow(r.dot(v).max(zero).min(F::splat(1.0)), material.shininess);
-        colour = colour + V::splat(light.specular).scale(highlight) * V::splat(material.specular);
-    }
-    if terms.ambient {
-        colour = colour + V::splat(ambient(light.ambient, material.ambient));
-    }
-    colour
+/// [`phong`] of one point, with the constants found here: for tests and
+/// one-off uses (the pipeline finds the [`Model`] once per draw call).
+pub fn phong_one(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: &[Light], terms: Terms) -> Vec3 {
+    let model = Model::new(material, lights, terms);
+    let at = Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps: None };
+    phong::<_, false>(Scalar, &model, &at, None).into()
 }

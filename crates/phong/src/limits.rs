@@ -74,8 +74,8 @@ pub const BYTES_PER_VERTEX: u64 = 32 + 48 + 64;
 
 /// Bytes per triangle: the mesh's indices (12 B), and once set up its
 /// coverage and interpolation data (80 + 112 B) and its entries in the
-/// tile bins (at most [`crate::pipeline::raster::MAX_BINNED_TILES`] × 4 B).
-pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * crate::pipeline::raster::MAX_BINNED_TILES as u64;
+/// tile bins (at most [`crate::pipeline::bins::MAX_BINNED_TILES`] × 4 B).
+pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * crate::pipeline::bins::MAX_BINNED_TILES as u64;
 
 /// Bytes per output pixel: the framebuffer (RGB8) and the PNG encoder's copy.
 pub const BYTES_PER_PIXEL: u64 = 3 + 3;

@@ -1,5 +1,6 @@
 //! Fast `pow` for the specular term, and the other small functions the
-//! shaders need without a library call.
+//! shaders need without a library call, each written once for any
+//! [`Simd`] token: one fragment or many, the same operations.
 //!
 //! GLSL defines `pow(x, y)` as `exp2(y · log2(x))`, and GPUs (and llvmpipe)
 //! evaluate it that way, with polynomial approximations of `log2` and
@@ -8,6 +9,8 @@
 //! faster than the C library's correctly rounded `powf`. Shininess is
 //! usually a whole number, and then repeated squaring is faster still (and
 //! more accurate).
+
+use crate::simd::{LaneBits, Mask, Real, Scalar, Simd, V3};
 
 /// Rounds to the nearest integer, ties to even, for |x| < 2²²: adding and
 /// subtracting 1.5·2²³ leaves no fraction bits. Baseline x86-64 has no
@@ -33,16 +36,6 @@ pub const EXP2_SERIES: [f32; 6] = {
     [C1, C2, C3, C4, C5, C6]
 };
 
-/// x clamped to [0, 1], with NaN → 0 (HLSL's `saturate`).
-#[inline(always)]
-pub fn saturate(x: f32) -> f32 {
-    if x > 0.0 {
-        x.min(1.0)
-    } else {
-        0.0
-    }
-}
-
 /// The largest integer ≤ x, for |x| < 2²², without a library call.
 #[inline(always)]
 pub fn floor(x: f32) -> f32 {
@@ -54,29 +47,42 @@ pub fn floor(x: f32) -> f32 {
     }
 }
 
+/// x clamped to [0, 1] in every lane, with NaN → 0: max first (NaN
+/// gives its second operand, 0), then min.
+#[inline(always)]
+pub fn clamp01<S: Simd>(s: S, x: S::F) -> S::F {
+    x.max(s.splat(0.0)).min(s.splat(1.0))
+}
+
 /// 1/√x for finite x > 0, without a square root or a division: the
 /// classic bit-level first guess, then two Newton steps, within 5·10⁻⁶ of
 /// the true value (the 8-bit colour needs 2·10⁻³). Square roots and
 /// divisions are the slowest vector instructions; this is six multiplies.
-/// The same operations in scalar and SIMD code, so the same bits.
 #[inline(always)]
-pub fn rsqrt(x: f32) -> f32 {
-    let half = 0.5 * x;
-    let y = f32::from_bits(0x5f37_5a86u32.wrapping_sub(x.to_bits() >> 1));
-    let y = y * (1.5 - half * y * y);
-    y * (1.5 - half * y * y)
+pub fn rsqrt<S: Simd>(s: S, x: S::F) -> S::F {
+    let half = s.splat(0.5) * x;
+    let guess = s.splat_bits(0x5f37_5a86) - x.to_bits().shr::<1>();
+    let mut y = guess.to_float_bits();
+    for _ in 0..2 {
+        y = y * (s.splat(1.5) - half * y * y);
+    }
+    y
 }
 
 /// `v` scaled to unit length with [`rsqrt`], or zero where |v|² is zero,
 /// infinite or NaN (where GLSL's `normalize` is undefined).
 #[inline(always)]
-pub fn normalize(v: glam::Vec3) -> glam::Vec3 {
-    let d = v.x * v.x + v.y * v.y + v.z * v.z;
-    if is_positive_finite(d) {
-        v * rsqrt(d)
-    } else {
-        glam::Vec3::ZERO
-    }
+pub fn normalize<S: Simd>(s: S, v: V3<S::F>) -> V3<S::F> {
+    let d = v.dot(v);
+    let ok = is_positive_finite(s, d);
+    let u = v.scale(rsqrt(s, d));
+    V3 { x: u.x.and(ok), y: u.y.and(ok), z: u.z.and(ok) }
+}
+
+/// [`normalize`] of one glam vector.
+#[inline(always)]
+pub fn normalize_vec3(v: glam::Vec3) -> glam::Vec3 {
+    normalize(Scalar, v.into()).into()
 }
 
 /// 0 < x < ∞ (false for NaN), tested on the bits: as an integer, a positive
@@ -84,60 +90,101 @@ pub fn normalize(v: glam::Vec3) -> glam::Vec3 {
 /// lane loops, where the compiler would turn float class tests into scalar
 /// code.
 #[inline(always)]
-pub fn is_positive_finite(x: f32) -> bool {
-    let bits = x.to_bits() as i32;
-    bits > 0 && bits < 0x7f80_0000
+pub fn is_positive_finite<S: Simd>(s: S, x: S::F) -> Mask<S> {
+    let bits = x.to_bits();
+    bits.gt(s.splat_bits(0)) & s.splat_bits(0x7f80_0000).gt(bits)
+}
+
+/// Whether x is finite (not ±∞, not NaN), on the bits as above.
+#[inline(always)]
+pub fn is_finite<S: Simd>(s: S, x: S::F) -> Mask<S> {
+    let magnitude = x.to_bits() & s.splat_bits(0x7fff_ffff);
+    s.splat_bits(0x7f80_0000).gt(magnitude)
 }
 
 /// log2(x) for finite x > 0 (other inputs give a finite but meaningless
 /// value; callers handle x ≤ 0 themselves).
 #[inline(always)]
-pub fn log2(x: f32) -> f32 {
+pub fn log2<S: Simd>(s: S, x: S::F) -> S::F {
     let bits = x.to_bits();
     // x = m · 2^e with m in [√½, √2): the series below converges fastest
-    // around 1
-    // (written without branches, so that eight lanes run it as SIMD)
-    let m1 = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    let big = m1 > std::f32::consts::SQRT_2;
-    let m = if big { m1 * 0.5 } else { m1 };
-    let e = ((bits >> 23) & 0xff) as i32 - 127 + big as i32;
+    // around 1 (written without branches, so that lanes run it as SIMD)
+    let m1 = ((bits & s.splat_bits(0x007f_ffff)) | s.splat_bits(0x3f80_0000)).to_float_bits();
+    let big = m1.gt(s.splat(std::f32::consts::SQRT_2));
+    let m = S::F::select(big, m1 * s.splat(0.5), m1);
+    let e = (bits.shr::<23>() & s.splat_bits(0xff)) - s.splat_bits(127);
+    let e = S::F::select(big, (e + s.splat_bits(1)).to_float(), e.to_float());
     // log2(m) = 2/ln 2 · atanh(t), t = (m − 1)/(m + 1), |t| ≤ 0.1716
-    let t = (m - 1.0) / (m + 1.0);
+    let one = s.splat(1.0);
+    let t = (m - one) / (m + one);
     let t2 = t * t;
-    let series = t * (2.0 + t2 * (2.0 / 3.0 + t2 * (2.0 / 5.0 + t2 * (2.0 / 7.0))));
-    e as f32 + series * std::f32::consts::LOG2_E
+    let (c1, c3, c5, c7) = (s.splat(2.0), s.splat(2.0 / 3.0), s.splat(2.0 / 5.0), s.splat(2.0 / 7.0));
+    let series = t * (c1 + t2 * (c3 + t2 * (c5 + t2 * c7)));
+    e + series * s.splat(std::f32::consts::LOG2_E)
 }
 
 /// 2^y, for y clamped to [−126, 127] (so the result is always finite and
-/// normal or zero-ish, never NaN for finite y).
+/// normal or zero-ish, never NaN for finite y; a NaN y stays NaN).
 #[inline(always)]
-pub fn exp2(y: f32) -> f32 {
+pub fn exp2<S: Simd>(s: S, y: S::F) -> S::F {
     // 2^y = 2^i · 2^f with i = round(y), f in [−0.5, 0.5]; 2^f = e^(f ln 2)
     // by its Taylor series to degree 6, which is within 2·10⁻⁷ there.
-    const MAGIC: f32 = ROUND_MAGIC;
     let [c1, c2, c3, c4, c5, c6] = EXP2_SERIES;
-    let y = y.clamp(-126.0, 127.0);
+    let [c1, c2, c3, c4, c5, c6] = [s.splat(c1), s.splat(c2), s.splat(c3), s.splat(c4), s.splat(c5), s.splat(c6)];
+    let y = s.splat(127.0).min(s.splat(-126.0).max(y));
     // y + MAGIC holds round(y) in its low mantissa bits: both the integer
     // for the exponent field and, less MAGIC, the float, without a
-    // float-to-int conversion (which would not stay SIMD)
-    let t = y + MAGIC;
-    let i = t - MAGIC;
+    // float-to-int conversion
+    let magic = s.splat(ROUND_MAGIC);
+    let t = y + magic;
+    let i = t - magic;
     let f = y - i;
-    let p = 1.0 + f * (c1 + f * (c2 + f * (c3 + f * (c4 + f * (c5 + f * c6)))));
-    let exponent = t.to_bits().wrapping_sub(MAGIC.to_bits()).wrapping_add(127);
-    p * f32::from_bits(exponent << 23)
+    let p = s.splat(1.0) + f * (c1 + f * (c2 + f * (c3 + f * (c4 + f * (c5 + f * c6)))));
+    let exponent = t.to_bits() - s.splat_bits(ROUND_MAGIC.to_bits() as i32) + s.splat_bits(127);
+    p * exponent.shl::<23>().to_float_bits()
+}
+
+/// An exponent prepared once for [`pow`]: sh, and where it is a whole
+/// number up to [`MAX_SQUARED_EXPONENT`] (shininess usually is), its
+/// digits for repeated squaring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exponent {
+    /// x^n by squaring; bases below `floor` ([`squaring_floor`]) give 0.
+    Whole {
+        /// n.
+        n: u32,
+        /// [`squaring_floor`]`(n)`.
+        floor: f32,
+    },
+    /// x^y as exp2(y · log2 x).
+    Real(f32),
+}
+
+impl Exponent {
+    /// sh, prepared.
+    pub fn new(y: f32) -> Exponent {
+        match whole_exponent(y) {
+            Some(n) => Exponent::Whole { n, floor: squaring_floor(n) },
+            None => Exponent::Real(y),
+        }
+    }
 }
 
 /// x^y for x in [0, 1] (the specular term's base): by repeated squaring
-/// where y is a whole number up to [`MAX_SQUARED_EXPONENT`] (shininess
-/// usually is: 32 takes five multiplies), else as `exp2(y · log2 x)`
-/// ([`pow_exp2`]).
+/// where y is a whole number up to [`MAX_SQUARED_EXPONENT`] (32 takes five
+/// multiplies), else as `exp2(y · log2 x)` ([`pow_exp2`]).
 #[inline(always)]
-pub fn pow(x: f32, y: f32) -> f32 {
-    match whole_exponent(y) {
-        Some(n) => pow_whole(x, n, squaring_floor(n)),
-        None => pow_exp2(x, y),
+pub fn pow<S: Simd>(s: S, x: S::F, y: Exponent) -> S::F {
+    match y {
+        Exponent::Whole { n, floor } => pow_whole(s, x, n, floor),
+        Exponent::Real(y) => pow_exp2(s, x, y),
     }
+}
+
+/// [`pow`] of one number.
+#[inline(always)]
+pub fn pow_f32(x: f32, y: f32) -> f32 {
+    pow(Scalar, x, Exponent::new(y))
 }
 
 /// The largest exponent [`pow`] computes by squaring: up to 7 squarings
@@ -155,40 +202,58 @@ pub fn whole_exponent(y: f32) -> Option<u32> {
 /// in the subnormal range are slow on many CPUs).
 #[inline(always)]
 pub fn squaring_floor(n: u32) -> f32 {
-    exp2(-126.0 / n as f32)
+    exp2(Scalar, -126.0 / n as f32)
 }
 
 /// x^n by squaring, for x in [0, 1]: the multiplies of n's binary digits,
 /// lowest first (x^32 = ((((x²)²)²)²)², x^24 = x⁸ · x¹⁶), each within half
 /// a unit in the last place, so x^n within about n units. `floor` is
-/// [`squaring_floor`]`(n)`, passed in so lanes compute it once.
+/// [`squaring_floor`]`(n)`.
 #[inline(always)]
-pub fn pow_whole(x: f32, n: u32, floor: f32) -> f32 {
-    let mut p = if x < floor { 0.0 } else { x };
-    let mut acc = 1.0;
+pub fn pow_whole<S: Simd>(s: S, x: S::F, n: u32, floor: f32) -> S::F {
+    let mut p = x.and(!x.lt(s.splat(floor)));
+    // a power of two (32, as most scenes use) is squarings alone, unrolled;
+    // the loop below gives the same bits (1·p = p)
+    match n {
+        1 => return p,
+        2 => return squarings::<_, 1>(p),
+        4 => return squarings::<_, 2>(p),
+        8 => return squarings::<_, 3>(p),
+        16 => return squarings::<_, 4>(p),
+        32 => return squarings::<_, 5>(p),
+        64 => return squarings::<_, 6>(p),
+        128 => return squarings::<_, 7>(p),
+        _ => {}
+    }
+    let mut acc = s.splat(1.0);
     let mut k = n;
     loop {
         if k & 1 != 0 {
-            acc *= p;
+            acc = acc * p;
         }
         k >>= 1;
         if k == 0 {
             return acc;
         }
-        p *= p;
+        p = p * p;
     }
+}
+
+/// p^(2^K), by K squarings.
+#[inline(always)]
+fn squarings<T: Real, const K: u32>(mut p: T) -> T {
+    for _ in 0..K {
+        p = p * p;
+    }
+    p
 }
 
 /// x^y for x ≥ 0, as `exp2(y · log2 x)`. At x = 0: 0 for y > 0, 1 for
 /// y = 0, +∞ for y < 0, as C's `powf` gives.
 #[inline(always)]
-pub fn pow_exp2(x: f32, y: f32) -> f32 {
-    let p = exp2(y * log2(x));
-    if x > 0.0 {
-        p
-    } else {
-        pow_at_zero(y)
-    }
+pub fn pow_exp2<S: Simd>(s: S, x: S::F, y: f32) -> S::F {
+    let p = exp2(s, s.splat(y) * log2(s, x));
+    S::F::select(x.gt(s.splat(0.0)), p, s.splat(pow_at_zero(y)))
 }
 
 /// 0^y as C's `powf` gives it: 0 for y > 0, 1 for y = 0, +∞ for y < 0.
@@ -214,7 +279,7 @@ mod tests {
             let x = i as f32 / 2000.0;
             for y in [0.5f32, 1.0, 2.0, 8.0, 32.0, 40.0, 128.0, 1000.0] {
                 let want = (x as f64).powf(y as f64);
-                let got = pow(x, y) as f64;
+                let got = pow_f32(x, y) as f64;
                 if want > 1e-30 {
                     worst = worst.max((got - want).abs() / want);
                 } else {
@@ -232,7 +297,7 @@ mod tests {
             let x = i as f32 / 4000.0;
             for n in [1u32, 2, 3, 7, 24, 32, 48, 80, 127, 128] {
                 let want = (x as f64).powi(n as i32);
-                let got = pow(x, n as f32) as f64;
+                let got = pow_f32(x, n as f32) as f64;
                 if want >= 2f64.powi(-120) {
                     worst = worst.max((got - want).abs() / want);
                 } else {
@@ -247,8 +312,8 @@ mod tests {
         assert_eq!(whole_exponent(0.0), None);
         assert_eq!(whole_exponent(129.0), None);
         assert_eq!(whole_exponent(f32::NAN), None);
-        assert_eq!(pow(1.0, 128.0), 1.0);
-        assert_eq!(pow(0.0, 1.0), 0.0);
+        assert_eq!(pow_f32(1.0, 128.0), 1.0);
+        assert_eq!(pow_f32(0.0, 1.0), 0.0);
     }
 
     #[test]
@@ -257,12 +322,12 @@ mod tests {
         for k in 0..20000 {
             let x = 1e-6f32 * 1.0013f32.powi(k);
             let want = 1.0 / (x as f64).sqrt();
-            worst = worst.max(((rsqrt(x) as f64) - want).abs() / want);
+            worst = worst.max(((rsqrt(Scalar, x) as f64) - want).abs() / want);
         }
         assert!(worst < 5e-6, "{worst}");
-        assert_eq!(normalize(glam::Vec3::ZERO), glam::Vec3::ZERO);
-        assert_eq!(normalize(glam::Vec3::new(f32::NAN, 0.0, 1.0)), glam::Vec3::ZERO);
-        assert!((normalize(glam::Vec3::new(3.0, 0.0, 4.0)) - glam::Vec3::new(0.6, 0.0, 0.8)).length() < 1e-5);
+        assert_eq!(normalize_vec3(glam::Vec3::ZERO), glam::Vec3::ZERO);
+        assert_eq!(normalize_vec3(glam::Vec3::new(f32::NAN, 0.0, 1.0)), glam::Vec3::ZERO);
+        assert!((normalize_vec3(glam::Vec3::new(3.0, 0.0, 4.0)) - glam::Vec3::new(0.6, 0.0, 0.8)).length() < 1e-5);
     }
 
     #[test]
@@ -279,11 +344,11 @@ mod tests {
 
     #[test]
     fn pow_edge_cases_are_defined() {
-        assert_eq!(pow(0.0, 32.0), 0.0);
-        assert_eq!(pow(0.0, 0.0), 1.0);
-        assert_eq!(pow(0.0, -1.0), f32::INFINITY);
-        assert_eq!(pow(1.0, 1e9), 1.0);
-        assert!(pow(0.5, 1e9) >= 0.0 && pow(0.5, 1e9) < 1e-37);
-        assert!(pow(1e-30, 0.5).is_finite());
+        assert_eq!(pow_f32(0.0, 32.0), 0.0);
+        assert_eq!(pow_f32(0.0, 0.0), 1.0);
+        assert_eq!(pow_f32(0.0, -1.0), f32::INFINITY);
+        assert_eq!(pow_f32(1.0, 1e9), 1.0);
+        assert!(pow_f32(0.5, 1e9) >= 0.0 && pow_f32(0.5, 1e9) < 1e-37);
+        assert!(pow_f32(1e-30, 0.5).is_finite());
     }
 }

@@ -8,7 +8,7 @@ use common::*;
 use glam::{DVec3, Vec3};
 use phong::lighting::{self, SpecularModel};
 use phong::pipeline::fragment::Shading;
-use phong::pipeline::raster::Cull;
+use phong::pipeline::setup::Cull;
 use phong::{render, Light, Material, Mesh, RenderOptions, Scene, Terms};
 
 /// A square of side 2 in the plane y = 0, normal +y, in a grid of
@@ -130,7 +130,7 @@ fn blinn_phong_specular_matches_f64() {
     let m = Material { specular: Vec3::new(0.9, 0.6, 0.3), specular_model: SpecularModel::BlinnPhong, ..matte() };
     let light = Light::directional(l.as_vec3(), Vec3::ZERO, Vec3::new(1.0, 0.8, 0.5), Vec3::ZERO).unwrap();
     let m = Material { shininess: sh as f32, diffuse: Vec3::ZERO, ..m };
-    let got = lighting::phong(n.as_vec3(), v.as_vec3(), Vec3::ZERO, Vec3::ZERO, &m, &[light], Terms::ALL);
+    let got = lighting::phong_one(n.as_vec3(), v.as_vec3(), Vec3::ZERO, Vec3::ZERO, &m, &[light], Terms::ALL);
     let h = (l + v).normalize();
     let k = n.dot(h).max(0.0).powf(sh);
     let want = DVec3::new(0.9, 0.48, 0.15) * k;
@@ -147,19 +147,20 @@ fn the_gate_drops_highlights_of_lights_behind_the_surface_only() {
     // chapter's formula gives a highlight, the gate removes it
     let n = Vec3::Z;
     let l = Vec3::new(0.0, 0.6, -0.8);
-    let r = lighting::reflect(n, l);
+    let r: Vec3 = lighting::reflect(phong::simd::Scalar, n.into(), l.into(), n.dot(l)).into();
     let light = Light::directional(l, Vec3::ONE, Vec3::ONE, Vec3::ZERO).unwrap();
     let m = Material { ambient: Vec3::ZERO, specular: Vec3::ONE, shininess: 8.0, ..Material::default() };
-    let open = lighting::phong(n, r, Vec3::ZERO, m.diffuse, &m, &[light], Terms::ALL);
+    let open = lighting::phong_one(n, r, Vec3::ZERO, m.diffuse, &m, &[light], Terms::ALL);
     assert!(open.x > 0.9, "{open}");
     let gated = Material { gate_specular: true, ..m };
-    assert_eq!(lighting::phong(n, r, Vec3::ZERO, m.diffuse, &gated, &[light], Terms::ALL), Vec3::ZERO);
+    assert_eq!(lighting::phong_one(n, r, Vec3::ZERO, m.diffuse, &gated, &[light], Terms::ALL), Vec3::ZERO);
     // a light in front is gated through
     let front = Light::directional(Vec3::new(0.0, 0.6, 0.8), Vec3::ONE, Vec3::ONE, Vec3::ZERO).unwrap();
-    let r = lighting::reflect(n, front.direction);
+    let r: Vec3 =
+        lighting::reflect(phong::simd::Scalar, n.into(), front.direction.into(), n.dot(front.direction)).into();
     assert_eq!(
-        lighting::phong(n, r, Vec3::ZERO, m.diffuse, &gated, &[front], Terms::ALL),
-        lighting::phong(n, r, Vec3::ZERO, m.diffuse, &m, &[front], Terms::ALL)
+        lighting::phong_one(n, r, Vec3::ZERO, m.diffuse, &gated, &[front], Terms::ALL),
+        lighting::phong_one(n, r, Vec3::ZERO, m.diffuse, &m, &[front], Terms::ALL)
     );
 }
 
@@ -215,7 +216,7 @@ fn flat_shading_gives_each_triangle_one_colour_under_a_directional_light() {
 
 #[test]
 fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
-    use phong::pipeline::raster::{project_vertices, setup_projected, Chunk, Draw};
+    use phong::pipeline::setup::{project_vertices, setup_projected, Chunk, Draw};
     use phong::pipeline::vertex::{run, Uniforms};
     let c = camera(DVec3::new(0.5, 0.8, 3.0), DVec3::ZERO, 40.0, 0.5, 10.0);
     let (w, h) = (200u32, 150u32);

@@ -1,7 +1,28 @@
 //! The Phong model's functions against values worked out by hand.
 
 use glam::Vec3;
-use phong::lighting::{ambient, diffuse, emissive, phong, reflect, specular, Light, Material, Terms};
+use phong::lighting::{self, ambient, emissive, phong_one as phong, Light, Material, Scale, Terms};
+use phong::math::Exponent;
+use phong::simd::Scalar;
+
+// the model's generic functions, for one vector (`Scalar`)
+fn reflect(n: Vec3, l: Vec3) -> Vec3 {
+    lighting::reflect(Scalar, n.into(), l.into(), n.dot(l)).into()
+}
+
+fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
+    let f = lighting::facing(Scalar, &light_terms(s_d, Vec3::ONE), n.into(), l.into());
+    lighting::diffuse(f.diffuse_light, m_d.into()).into()
+}
+
+fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
+    lighting::specular(Scalar, r.dot(v), Exponent::new(sh), &Scale::new(s_s), &Scale::new(m_s)).into()
+}
+
+fn light_terms(s_d: Vec3, s_s: Vec3) -> lighting::LightTerms {
+    let light = Light { diffuse: s_d, specular: s_s, ..Light::default() };
+    lighting::Model::new(&Material::default(), &[light], Terms::ALL).lights[0]
+}
 
 fn close(a: Vec3, b: Vec3) -> bool {
     (a - b).abs().max_element() < 1e-6
@@ -103,13 +124,10 @@ fn term_lists_parse() {
 
 #[test]
 fn eight_lanes_give_the_scalar_bits() {
-    use phong::lanes::V8;
-    use phong::lighting::phong_lanes;
+    use phong::simd::portable::{Portable, V8};
+    let model = lighting::Model::new(&material(), &lights_of_the_test(), Terms::ALL);
     let m = material();
-    let lights = [
-        Light::directional(Vec3::new(0.3, 1.0, 0.8), Vec3::new(1.0, 0.9, 0.8), Vec3::ONE, Vec3::splat(0.2)).unwrap(),
-        Light::directional(Vec3::new(-1.0, 0.2, 0.1), Vec3::splat(0.5), Vec3::splat(0.7), Vec3::ZERO).unwrap(),
-    ];
+    let lights = lights_of_the_test();
     let mut seed = 12345u32;
     let mut rnd = || {
         seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
@@ -127,12 +145,19 @@ fn eight_lanes_give_the_scalar_bits() {
             (n8.x.0[i], n8.y.0[i], n8.z.0[i]) = (ns[i].x, ns[i].y, ns[i].z);
             (v8.x.0[i], v8.y.0[i], v8.z.0[i]) = (vs[i].x, vs[i].y, vs[i].z);
         }
-        let got =
-            phong_lanes(n8.normalize_or_zero(), v8.normalize_or_zero(), V8::splat(m.diffuse), &m, &lights, Terms::ALL);
+        let s = Portable::<8>;
+        let at = lighting::Surface {
+            n: phong::math::normalize(s, n8),
+            v: phong::math::normalize(s, v8),
+            p: None,
+            m_d: phong::simd::V3::splat(s, m.diffuse),
+            maps: None,
+        };
+        let got = lighting::phong::<_, true>(s, &model, &at, None);
         for i in 0..8 {
             let want = phong(
-                phong::math::normalize(ns[i]),
-                phong::math::normalize(vs[i]),
+                phong::math::normalize_vec3(ns[i]),
+                phong::math::normalize_vec3(vs[i]),
                 Vec3::ZERO,
                 m.diffuse,
                 &m,
@@ -147,4 +172,11 @@ fn eight_lanes_give_the_scalar_bits() {
             );
         }
     }
+}
+
+fn lights_of_the_test() -> [Light; 2] {
+    [
+        Light::directional(Vec3::new(0.3, 1.0, 0.8), Vec3::new(1.0, 0.9, 0.8), Vec3::ONE, Vec3::splat(0.2)).unwrap(),
+        Light::directional(Vec3::new(-1.0, 0.2, 0.1), Vec3::splat(0.5), Vec3::splat(0.7), Vec3::ZERO).unwrap(),
+    ]
 }

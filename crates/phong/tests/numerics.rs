@@ -190,9 +190,16 @@ proptest! {
             };
             // with Gouraud shading, the varyings are the vertex's D and S
             let (normal, view) = if gouraud {
-                phong::lighting::phong_split(
-                    phong::math::normalize(normal), phong::math::normalize(view), p, &material, &lights, Terms::ALL,
-                )
+                let model = phong::lighting::Model::new(&material, &lights, Terms::ALL);
+                let at = phong::lighting::Surface {
+                    n: phong::math::normalize_vec3(normal).into(),
+                    v: phong::math::normalize_vec3(view).into(),
+                    p: Some(p.into()),
+                    m_d: Vec3::ONE.into(),
+                    maps: None,
+                };
+                let (d, s) = phong::lighting::phong_split(phong::simd::Scalar, &model, &at);
+                (d.into(), s.into())
             } else {
                 (normal, view)
             };

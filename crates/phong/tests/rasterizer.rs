@@ -9,9 +9,9 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
-use phong::pipeline::raster::{
-    interpolate_tile, rasterize_tile, setup_polygon, Bins, Chunk, Cull, Draw, FragmentSink, Triangles, TILE,
-};
+use phong::pipeline::bins::Bins;
+use phong::pipeline::raster::{interpolate_tile, rasterize_tile, FragmentSink};
+use phong::pipeline::setup::{setup_polygon, Chunk, Cull, Draw, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 
@@ -366,6 +366,7 @@ fn a_flat_normal_reaches_every_pixel_unchanged() {
         for tx in 0..bins.tiles_x {
             f.clear();
             resolve_tile(
+                simd_isa(),
                 &triangles,
                 bins.tile(tx, ty, &mut Vec::new()),
                 (tx * TILE) as i32,
@@ -500,7 +501,7 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
             // largest, which any fragment at depth 1.0 would precede)
             fast.triangle.fill(u32::MAX);
             portable.triangle.fill(u32::MAX);
-            resolve_tile(&triangles, &ids, ox, oy, &mut fast);
+            resolve_tile(simd_isa(), &triangles, &ids, ox, oy, &mut fast);
             rasterize_tile(&triangles, &ids, ox, oy, portable.as_mut());
             for k in 0..TILE * TILE {
                 let expected = (first.0[k] != u32::MAX).then_some(first.0[k]);
@@ -535,7 +536,7 @@ fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {
             let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
             fast.clear();
             portable.clear();
-            resolve_tile(&triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, &mut fast);
+            resolve_tile(simd_isa(), &triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, &mut fast);
             rasterize_tile(&triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, portable.as_mut());
             interpolate_tile(&triangles, &mut portable);
             assert_eq!(fast.depth.map(f32::to_bits), portable.depth.map(f32::to_bits), "depth, tile {tx},{ty}");
@@ -555,4 +556,15 @@ fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {
         }
     }
     covered
+}
+
+/// The instruction set the SIMD side of a comparison runs on: AVX2 where
+/// the CPU has it; elsewhere the portable lanes, said on stderr (the
+/// comparison then holds the portable rasterizer to itself).
+fn simd_isa() -> phong::simd::Isa {
+    let isa = phong::simd::Isa::detect();
+    if matches!(isa, phong::simd::Isa::Portable) {
+        eprintln!("skip: no AVX2 on this CPU: the SIMD side of this comparison is the portable code");
+    }
+    isa
 }

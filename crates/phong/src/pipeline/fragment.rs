@@ -23,17 +23,21 @@
 use glam::Vec3;
 
 use super::output::{ColorSpace, OutputTransform, TileRows};
-use super::raster::{TileFragments, Triangles, BACK_FACING, TILE};
+use super::raster::TileFragments;
+use super::setup::{Triangles, BACK_FACING, TILE};
 use super::vertex::Varyings;
-use crate::lanes::{F, LANES, V};
-use crate::lighting::{self, Light, Material, Terms};
+use crate::lighting::{self, Light, Maps, Material, Model, Scale, Surface, Terms};
+use crate::simd::portable::{Portable, F, LANES, V};
+use crate::simd::{Isa, Scalar, V3};
 use crate::texture::{Filter, Texture};
 
 /// What one draw call's fragments are shaded with: the fragment shader's
 /// uniforms and sampler.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct FragmentUniforms<'a> {
     pub material: &'a Material,
+    /// The model's constants for this material and these lights.
+    pub model: Model,
     /// `s_tex0`; `None` uses `material.diffuse` as m_d.
     pub texture: Option<&'a Texture>,
     pub filter: Filter,
@@ -61,6 +65,7 @@ impl<'a> FragmentUniforms<'a> {
     pub fn new(material: &'a Material, texture: Option<&'a Texture>, filter: Filter, lights: &'a [Light]) -> Self {
         FragmentUniforms {
             material,
+            model: Model::new(material, lights, Terms::ALL),
             texture,
             filter,
             lights,
@@ -75,17 +80,48 @@ impl<'a> FragmentUniforms<'a> {
         }
     }
 
-    /// Whether the SIMD fragment path computes this draw call: Phong or
-    /// flat shading (setup gave flat its face normal), any lights and
-    /// specular models, one- or two-sided, any texture filter and colour
-    /// space (trilinear and sRGB textures sampled lane by lane), no maps.
-    /// Gouraud shading and maps run [`shade_fragment`] lane by lane.
-    pub fn runs_in_lanes(&self) -> bool {
-        self.shading != Shading::Gouraud
-            && self.specular_map.is_none()
-            && self.emissive_map.is_none()
-            && self.normal_map.is_none()
+    /// Which path computes this draw call's fragments: the one place
+    /// that decides.
+    pub fn path(&self) -> Path {
+        if self.shading == Shading::Gouraud
+            || self.specular_map.is_some()
+            || self.emissive_map.is_some()
+            || self.normal_map.is_some()
+        {
+            // per-vertex colours and maps: the scalar shader, lane by lane
+            return Path::Scalar;
+        }
+        let sampled_in_lanes = match self.texture {
+            None => true,
+            Some(_) => self.filter != Filter::Trilinear && self.output.color == ColorSpace::Linear,
+        };
+        if self.model.is_chapter() && !self.two_sided && sampled_in_lanes && self.output.is_identity() {
+            if self.shading == Shading::Phong {
+                return Path::Fused;
+            }
+            return Path::Chapter;
+        }
+        Path::Lanes
     }
+}
+
+/// The ways a draw call's fragments are shaded, all giving the same bytes
+/// (the tests hold them to it): what [`FragmentUniforms::path`] chooses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Path {
+    /// The chapter's case (directional lights, its specular, one-sided,
+    /// nearest or bilinear textures in linear colour, no output transform)
+    /// with Phong shading: interpolation, shading and output in one AVX2
+    /// pass (`simd::x86_64::fused`), where the CPU has AVX2 and every draw
+    /// call of the frame takes it; else as [`Path::Chapter`].
+    Fused,
+    /// The chapter's case in lanes, straight to 8 bits.
+    Chapter,
+    /// Any lights and specular models in lanes, with the fragments'
+    /// positions, facing, and m_d sampled lane by lane where needed.
+    Lanes,
+    /// Gouraud shading and texture maps: [`shade_fragment`], lane by lane.
+    Scalar,
 }
 
 /// What a fragment's shading needs besides its varyings, beyond the
@@ -216,7 +252,7 @@ pub fn cotangent_frame(
     let (py, uvy) = at(0.0, 1.0);
     // dFdx and dFdy as GL has them: GL's window y goes up, ours down
     let (dp1, dp2, duv1, duv2) = (px - p0, p0 - py, uvx - uv0, uv0 - uvy);
-    let n = crate::math::normalize(n);
+    let n = crate::math::normalize_vec3(n);
     let dp2perp = dp2.cross(n);
     let dp1perp = n.cross(dp1);
     let t = dp2perp * duv1.x + dp1perp * duv2.x;
@@ -274,9 +310,8 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
         None => u.material.diffuse,
     };
     let (p, back) = (at.position, at.back_facing);
-    let mapped;
-    let material = if u.specular_map.is_none() && u.emissive_map.is_none() {
-        u.material
+    let maps = if u.specular_map.is_none() && u.emissive_map.is_none() {
+        None
     } else {
         let mut m = *u.material;
         if let Some(t) = u.specular_map {
@@ -287,8 +322,10 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
         if let Some(t) = u.emissive_map {
             m.emissive *= t.sample_lod(f.uv, u.filter, at.lod, srgb);
         }
-        mapped = m;
-        &mapped
+        Some(Maps {
+            m_s: Scale::new(m.specular),
+            m_e: Some(lighting::emissive(m.emissive)).filter(|e| *e != Vec3::ZERO),
+        })
     };
     if u.shading == Shading::Gouraud {
         // the vertex stage's D and S, interpolated (maps of m_s and m_e,
@@ -297,17 +334,18 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
     }
     // A zero vector has no direction; GLSL's normalize would give NaN, and
     // zero is the defined answer here (no diffuse, no specular).
-    let n = crate::math::normalize(f.normal);
+    let n = crate::math::normalize_vec3(f.normal);
     let n = match (u.normal_map, at.tangents) {
         (Some(t), Some([tangent, bitangent])) => {
             let m = decode_normal(t.sample_lod(f.uv, u.filter, at.lod, false));
-            crate::math::normalize(tangent * m.x + bitangent * m.y + n * m.z)
+            crate::math::normalize_vec3(tangent * m.x + bitangent * m.y + n * m.z)
         }
         _ => n,
     };
     let n = if u.two_sided && back { -n } else { n };
-    let v = crate::math::normalize(f.view);
-    lighting::phong(n, v, p, m_d, material, u.lights, u.terms)
+    let v = crate::math::normalize_vec3(f.view);
+    let at = Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps };
+    lighting::phong::<_, false>(Scalar, &u.model, &at, None).into()
 }
 
 /// Where a tile is in the image.
@@ -326,11 +364,11 @@ pub struct TileTarget {
 /// shaded, eight at a time, and written as 8-bit RGB to `band` (the
 /// framebuffer rows of this row of tiles).
 ///
-/// The lanes run as AVX2 where the CPU has it, checked once per call.
-/// `triangles` gives trilinear filtering its texture-coordinate
-/// derivatives (the set-up triangles' planes, as GL's derivatives come from
-/// the rasterizer's).
+/// The lanes run as AVX2 where `isa` has it. `triangles` gives trilinear
+/// filtering its texture-coordinate derivatives (the set-up triangles'
+/// planes, as GL's derivatives come from the rasterizer's).
 pub fn shade_tile(
+    isa: Isa,
     uniforms: &[FragmentUniforms],
     triangles: &Triangles,
     fragments: &TileFragments,
@@ -338,30 +376,18 @@ pub fn shade_tile(
     rows: &mut TileRows,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { shade_tile_avx2(uniforms, triangles, fragments, target, rows) };
+    if let Some(avx2) = isa.avx2() {
+        crate::simd::x86_64::fragment::shade_tile(avx2, uniforms, triangles, fragments, target, rows);
         return;
     }
-    shade_tile_lanes::<false>(uniforms, triangles, fragments, target, rows);
+    shade_tile_lanes(isa, uniforms, triangles, fragments, target, rows);
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn shade_tile_avx2(
-    uniforms: &[FragmentUniforms],
-    triangles: &Triangles,
-    fragments: &TileFragments,
-    target: TileTarget,
-    rows: &mut TileRows,
-) {
-    shade_tile_lanes::<true>(uniforms, triangles, fragments, target, rows);
-}
-
-/// `AVX2`: instantiated with `true` only from [`shade_tile_avx2`], on a CPU
-/// that has it.
+/// [`shade_tile`] in portable lanes (compiled for AVX2 too, by
+/// `simd::x86_64::fragment`, with `isa` its token for the gathers).
 #[inline(always)]
-fn shade_tile_lanes<const AVX2: bool>(
+pub fn shade_tile_lanes(
+    isa: Isa,
     uniforms: &[FragmentUniforms],
     triangles: &Triangles,
     fragments: &TileFragments,
@@ -370,18 +396,7 @@ fn shade_tile_lanes<const AVX2: bool>(
 ) {
     // sixteen pixels of a row (two of the rasterizer's groups) at a time
     const N: usize = 2 * LANES;
-    // the chapter's case runs in SIMD lanes; anything beyond it runs the
-    // scalar shader lane by lane
-    let in_lanes: Vec<bool> = uniforms.iter().map(FragmentUniforms::runs_in_lanes).collect();
-    // and of those, the chapter's very case: directional lights, its specular
-    let chapter_lights: Vec<bool> = uniforms
-        .iter()
-        .map(|u| {
-            !u.two_sided
-                && lighting::lanes_cover(u.material, u.lights)
-                && !(u.filter == Filter::Trilinear && u.texture.is_some())
-        })
-        .collect();
+    let paths: Vec<Path> = uniforms.iter().map(FragmentUniforms::path).collect();
     for y in 0..target.tile_h {
         for x0 in (0..target.tile_w).step_by(N) {
             let k = y * TILE + x0;
@@ -406,27 +421,27 @@ fn shade_tile_lanes<const AVX2: bool>(
                 mine &= left;
                 left &= !mine;
                 let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
-                let u = &uniforms[(object & !BACK_FACING) as usize];
-                let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 let index = (object & !BACK_FACING) as usize;
-                let chapter = in_lanes[index];
+                let u = &uniforms[index];
+                let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 let out = &mut rows.row(y)[3 * x0..];
-                if chapter && u.output.is_identity() && chapter_lights[index] {
-                    // the chapter's own: SIMD lanes straight to 8 bits
-                    write_group(shade_lanes::<AVX2, N>(u, varyings, mine, None), mine, lanes, out);
-                } else {
-                    let mut colour = if chapter {
+                let colour = match paths[index] {
+                    // the chapter's own: lanes straight to 8 bits
+                    Path::Fused | Path::Chapter => shade_lanes::<N>(isa, u, varyings, mine, None),
+                    Path::Lanes => {
                         let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, object, mine);
-                        shade_lanes::<AVX2, N>(u, varyings, mine, Some(&at))
-                    } else {
+                        shade_lanes::<N>(isa, u, varyings, mine, Some(&at))
+                    }
+                    Path::Scalar => {
                         let at = Group { triangles, fragments, k, x: target.ox + x0, y: target.oy + y, lanes };
                         shade_lanes_scalar(u, &at, varyings, mine)
-                    };
-                    if !u.output.is_identity() {
-                        apply_output(&u.output, &mut colour);
                     }
-                    write_group(colour, mine, lanes, out);
+                };
+                let mut colour = colour;
+                if !u.output.is_identity() {
+                    apply_output(&u.output, &mut colour);
                 }
+                write_group(colour, mine, lanes, out);
             }
         }
     }
@@ -436,7 +451,7 @@ fn shade_tile_lanes<const AVX2: bool>(
 /// in `mine` (of the first `lanes`) into `out`, which starts at the first.
 #[inline(always)]
 fn write_group<const N: usize>(colour: V<N>, mine: u32, lanes: usize, out: &mut [u8]) {
-    let rgb = crate::lanes::pack_rgb8(colour.x, colour.y, colour.z);
+    let rgb = crate::simd::portable::pack_rgb8(colour.x, colour.y, colour.z);
     if mine == (1 << N) - 1 {
         // all sixteen: one 48-byte write
         let mut bytes = [0u8; 48];
@@ -540,49 +555,55 @@ fn apply_output<const N: usize>(t: &OutputTransform, colour: &mut V<N>) {
 
 /// The fragment shader on N fragments (`v`: the components of
 /// `v_normal`, `v_view` and `v_texCoord`); `lanes` marks the real ones (the
-/// texture is sampled only for those).
+/// texture is sampled only for those). Without `at`, the chapter's case.
 #[inline(always)]
-fn shade_lanes<const AVX2: bool, const N: usize>(
+fn shade_lanes<const N: usize>(
+    isa: Isa,
     u: &FragmentUniforms,
     v: [F<N>; 8],
     lanes: u32,
     at: Option<&LanesAt<N>>,
 ) -> V<N> {
-    let normal = V { x: v[0], y: v[1], z: v[2] };
-    let view = V { x: v[3], y: v[4], z: v[5] };
+    let s = Portable::<N>;
+    let normal = V3 { x: v[0], y: v[1], z: v[2] };
+    let view = V3 { x: v[3], y: v[4], z: v[5] };
     let m_d = match (u.texture, at.and_then(|a| a.m_d)) {
         (_, Some(m)) => m,
-        (None, None) => V::splat(u.material.diffuse),
-        (Some(t), None) => sample_lanes::<AVX2, N>(u, t, v, lanes),
+        (None, None) => V3::splat(s, u.material.diffuse),
+        (Some(t), None) => sample_lanes::<N>(isa, u, t, v, lanes),
     };
-    let (n, v) = (normal.normalize_or_zero(), view.normalize_or_zero());
+    let (n, v) = (crate::math::normalize(s, normal), crate::math::normalize(s, view));
     match at {
-        None => lighting::phong_lanes(n, v, m_d, u.material, u.lights, u.terms),
+        None => {
+            let at = Surface { n, v, p: None, m_d, maps: None };
+            lighting::phong::<_, true>(s, &u.model, &at, None)
+        }
         Some(at) => {
             // beyond the chapter: n flipped on back faces, lights of every kind
-            let n = if u.two_sided && at.back_facing { n.scale(F::splat(-1.0)) } else { n };
-            lighting::phong_lanes_at(n, v, &at.position, m_d, u.material, u.lights, u.terms)
+            let n = if u.two_sided && at.back_facing { -n } else { n };
+            let at = Surface { n, v, p: Some(at.position), m_d, maps: None };
+            lighting::phong::<_, false>(s, &u.model, &at, None)
         }
     }
 }
 
 /// m_d of N fragments from a bilinear or nearest texture in linear colour
-/// (the AVX2 gather where the CPU has it); `lanes` marks the real ones.
+/// (the AVX2 gather where `isa` has it); `lanes` marks the real ones.
 #[inline(always)]
-fn sample_lanes<const AVX2: bool, const N: usize>(u: &FragmentUniforms, t: &Texture, v: [F<N>; 8], lanes: u32) -> V<N> {
+fn sample_lanes<const N: usize>(isa: Isa, u: &FragmentUniforms, t: &Texture, v: [F<N>; 8], lanes: u32) -> V<N> {
     let mut m = V::<N>::default();
     #[cfg(target_arch = "x86_64")]
-    if AVX2 && u.filter == Filter::Bilinear {
+    if let (Some(avx2), Filter::Bilinear) = (isa.avx2(), u.filter) {
         // eight at a time, the gather's width
         for half in (0..N).step_by(LANES) {
-            // SAFETY: AVX2 is true only in the instantiation behind the CPU check.
-            let c = unsafe { crate::texture::avx2::sample_bilinear(t, v[6].part(half), v[7].part(half)) };
+            let c = crate::simd::x86_64::texture::sample_bilinear(avx2, t, v[6].part(half), v[7].part(half));
             m.x.0[half..half + LANES].copy_from_slice(&c.x.0);
             m.y.0[half..half + LANES].copy_from_slice(&c.y.0);
             m.z.0[half..half + LANES].copy_from_slice(&c.z.0);
         }
         return m;
     }
+    let _ = isa;
     for i in 0..N {
         if lanes & (1 << i) != 0 {
             let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
@@ -679,16 +700,20 @@ mod tests {
                     rays,
                     ..FragmentUniforms::new(material, Some(&texture), filter, lights)
                 };
-                let u = [base, FragmentUniforms { texture: None, ..base }];
+                let u = [base.clone(), FragmentUniforms { texture: None, ..base }];
                 let (tile_w, tile_h) = (TILE - 3, TILE - 1); // a tile cut by the image's edge
                 let target = TileTarget { ox: 0, oy: 0, tile_w, tile_h };
                 let mut band = vec![0u8; tile_w * tile_h * 3];
                 let none = Triangles::default();
-                shade_tile(&u, &none, &f, target, &mut TileRows::whole(&mut band, tile_w, tile_h));
+                let isa = Isa::detect();
+                if matches!(isa, Isa::Portable) && filter == Filter::Bilinear && two_sided {
+                    eprintln!("skip: no AVX2 on this CPU: the SIMD side is the portable lanes");
+                }
+                shade_tile(isa, &u, &none, &f, target, &mut TileRows::whole(&mut band, tile_w, tile_h));
                 // the portable lanes, as a CPU without AVX2 runs them
                 let mut portable = vec![0u8; tile_w * tile_h * 3];
                 let mut rows = TileRows::whole(&mut portable, tile_w, tile_h);
-                shade_tile_lanes::<false>(&u, &none, &f, target, &mut rows);
+                shade_tile_lanes(Isa::Portable, &u, &none, &f, target, &mut rows);
                 assert!(band == portable, "{filter:?}: the AVX2 and portable paths differ");
                 for y in 0..tile_h {
                     for x in 0..tile_w {

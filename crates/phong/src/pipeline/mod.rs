@@ -24,27 +24,33 @@
 //! llvmpipe does with its compiled shader); it gives the same bytes as the
 //! stages one by one, which `Renderer::general_path_only` runs instead.
 
+pub mod bins;
 pub mod clip;
 pub mod fragment;
-#[cfg(target_arch = "x86_64")]
-pub mod fused;
 pub mod multisample;
 pub mod output;
 pub mod raster;
+pub mod setup;
 pub mod vertex;
 
 use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use crate::lighting::Terms;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::x86_64::fused;
+
+use crate::lighting::{Model, Terms};
 use crate::scene::Scene;
+use crate::simd::Isa;
 use crate::texture::Filter;
+use bins::Bins;
 use clip::{ClipPlanes, Polygon};
 use fragment::{FragmentUniforms, PixelRays, Shading};
 use output::{to_rgb8, Framebuffer};
-use raster::{Bins, Draw, ProjectedVertex, TileFragments, Triangles, TILE};
-use vertex::{ClipVertex, VertexLighting};
+use raster::TileFragments;
+use setup::{Draw, ProjectedVertex, Triangles, TILE};
+use vertex::ClipVertex;
 
 /// Choices the scene file does not make.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -133,8 +139,8 @@ impl Renderer {
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(width as f64 / height as f64);
         // Guard band: window coordinates stay within ±MAX_COORD pixels.
-        let gx = 2.0 * raster::MAX_COORD / width as f32 - 1.0;
-        let gy = 2.0 * raster::MAX_COORD / height as f32 - 1.0;
+        let gx = 2.0 * setup::MAX_COORD / width as f32 - 1.0;
+        let gy = 2.0 * setup::MAX_COORD / height as f32 - 1.0;
         let planes = ClipPlanes::new(gx, gy);
         self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
         self.projected.resize_with(scene.objects.len(), Vec::new);
@@ -142,10 +148,10 @@ impl Renderer {
         let mut normal_matrices = Vec::with_capacity(scene.objects.len());
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
             let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
-            let lit = VertexLighting { material: &object.material, lights: &scene.lights, terms: options.terms };
             let gouraud = shading(object) == Shading::Gouraud;
-            vertex::run_lit(&uniforms, gouraud.then_some(&lit), &object.mesh, out);
-            raster::project_vertices(out, &planes, width, height, projected);
+            let lit = gouraud.then(|| Model::new(&object.material, &scene.lights, options.terms));
+            vertex::run_lit(&uniforms, lit.as_ref(), &object.mesh, out);
+            setup::project_vertices(out, &planes, width, height, projected);
             normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
         // (object, first triangle) of every setup task, in draw order
@@ -192,12 +198,12 @@ impl Renderer {
                 };
                 if codes[0] | codes[1] | codes[2] == 0 {
                     // inside every plane: the common case, no clipping
-                    raster::setup_projected(p, face, draw, width, height, out);
+                    setup::setup_projected(p, face, draw, width, height, out);
                 } else {
                     // (a face normal replaces the corners' in setup)
                     let corners = tri.map(|i| verts[i as usize]);
                     if clip::clip_triangle(&corners, codes, &planes, &mut poly) {
-                        raster::setup_polygon(poly.vertices(), face, draw, width, height, out);
+                        setup::setup_polygon(poly.vertices(), face, draw, width, height, out);
                     }
                 }
             }
@@ -224,6 +230,7 @@ impl Renderer {
             .iter()
             .map(|o| FragmentUniforms {
                 material: &o.material,
+                model: Model::new(&o.material, &scene.lights, options.terms),
                 texture: o.texture.as_deref(),
                 filter: o.options.filter.unwrap_or(options.filter),
                 lights: &scene.lights,
@@ -240,9 +247,13 @@ impl Renderer {
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
+        let isa = Isa::detect();
         // the chapter's case, interpolated and shaded in one pass
         #[cfg(target_arch = "x86_64")]
-        let kernels = if samples == 1 && !self.general_path_only { fused::kernels(&uniforms) } else { None };
+        let kernels = match isa.avx2() {
+            Some(avx2) if samples == 1 && !self.general_path_only => fused::kernels(avx2, &uniforms),
+            _ => None,
+        };
         #[cfg(target_arch = "x86_64")]
         let kernels = kernels.as_deref();
         #[cfg(not(target_arch = "x86_64"))]
@@ -279,7 +290,7 @@ impl Renderer {
                 }
                 if let Some(buffers) = state.sample_buffers.as_mut() {
                     multisample::render_tile(
-                        &uniforms, triangles, ids, samples, target, background, want_w, buffers, &mut rows,
+                        isa, &uniforms, triangles, ids, samples, target, background, want_w, buffers, &mut rows,
                     );
                     return;
                 }
@@ -288,13 +299,12 @@ impl Renderer {
                 fragments.want_w = want_w;
                 #[cfg(target_arch = "x86_64")]
                 if let Some(kernels) = kernels {
-                    // SAFETY: there are kernels only on a CPU with AVX2.
-                    unsafe { raster::rasterize_tile_avx2(triangles, ids, ox as i32, oy as i32, fragments) };
+                    raster::rasterize(isa, triangles, ids, ox as i32, oy as i32, fragments);
                     fused::shade_tile(kernels, triangles, fragments, target, clear, &mut rows);
                     return;
                 }
-                raster::resolve_tile(triangles, ids, ox as i32, oy as i32, fragments);
-                fragment::shade_tile(&uniforms, triangles, fragments, target, &mut rows);
+                raster::resolve_tile(isa, triangles, ids, ox as i32, oy as i32, fragments);
+                fragment::shade_tile(isa, &uniforms, triangles, fragments, target, &mut rows);
             },
         );
     }

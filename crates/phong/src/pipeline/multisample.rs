@@ -23,8 +23,10 @@ use glam::Vec3;
 
 use super::fragment::{self, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8, TileRows};
-use super::raster::{interpolate, TileFragments, Triangles, ONE, TILE};
+use super::raster::{interpolate, TileFragments};
+use super::setup::{Triangles, ONE, TILE};
 use super::vertex::Varyings;
+use crate::simd::Isa;
 
 /// Sample offsets from the pixel centre, in 1/16 pixel, y down.
 pub fn sample_offsets(samples: u32) -> &'static [(i64, i64)] {
@@ -64,6 +66,7 @@ impl SampleBuffers {
 /// Rasterizes, shades and resolves one tile with `samples` samples a pixel.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile(
+    isa: Isa,
     uniforms: &[FragmentUniforms],
     triangles: &Triangles,
     ids: &[u32],
@@ -163,8 +166,8 @@ pub fn render_tile(
             }
         }
     }
-    interpolate(triangles, f);
-    fragment::shade_tile(uniforms, triangles, f, target, rows);
+    interpolate(isa, triangles, f);
+    fragment::shade_tile(isa, uniforms, triangles, f, target, rows);
     // the resolve, where a pixel's samples are not all its main triangle's
     let clear = to_rgb8(background);
     for e in &buffers.edges {

@@ -21,8 +21,9 @@ use std::ops::{Add, Mul};
 use glam::{DMat3, DMat4, DVec3, Mat3, Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
-use crate::lighting::{self, Light, Material, Terms};
+use crate::lighting::{self, Model, Surface};
 use crate::mesh::Mesh;
+use crate::simd::Scalar;
 
 /// The vertex shader's outputs that the rasterizer interpolates (`out` in
 /// GLSL, `in` in the fragment shader).
@@ -112,29 +113,24 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
     }
 }
 
-/// What Gouraud shading lights each vertex with.
-#[derive(Clone, Copy, Debug)]
-pub struct VertexLighting<'a> {
-    pub material: &'a Material,
-    pub lights: &'a [Light],
-    pub terms: Terms,
-}
-
 /// The vertex shader of Gouraud shading: the chapter's outputs, then the
 /// lighting at the vertex, its D and S in place of the normal and view.
 #[inline]
-pub fn shade_vertex_lit(u: &Uniforms, lit: &VertexLighting, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
+pub fn shade_vertex_lit(u: &Uniforms, lit: &Model, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
     let mut v = shade_vertex(u, position, normal, uv);
     let p = (u.world * position.extend(1.0)).truncate();
-    let (d, s) = lighting::phong_split(v.varyings.normal, v.varyings.view, p, lit.material, lit.lights, lit.terms);
-    v.varyings.normal = d;
-    v.varyings.view = s;
+    let one = glam::Vec3::ONE.into();
+    let at =
+        Surface { n: v.varyings.normal.into(), v: v.varyings.view.into(), p: Some(p.into()), m_d: one, maps: None };
+    let (d, s) = lighting::phong_split(Scalar, lit, &at);
+    v.varyings.normal = d.into();
+    v.varyings.view = s.into();
     v
 }
 
 /// Runs the vertex stage over every vertex of `mesh`, in parallel, into
 /// `out`; lit per vertex when `lit` is given (Gouraud shading).
-pub fn run_lit(u: &Uniforms, lit: Option<&VertexLighting>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+pub fn run_lit(u: &Uniforms, lit: Option<&Model>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
     let Some(lit) = lit else {
         return run(u, mesh, out);
     };

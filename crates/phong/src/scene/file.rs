@@ -14,7 +14,7 @@ use crate::lighting::{Light, Material, SpecularModel};
 use crate::limits::{over, Limits};
 use crate::pipeline::fragment::Shading;
 use crate::pipeline::output::{ColorSpace, OutputTransform, ToneMap};
-use crate::pipeline::raster::Cull;
+use crate::pipeline::setup::Cull;
 use crate::texture::Filter;
 
 /// The largest width or height the format allows.

@@ -12,7 +12,7 @@ use crate::lighting::{Light, Material};
 use crate::mesh::Mesh;
 use crate::pipeline::fragment::Shading;
 use crate::pipeline::output::OutputTransform;
-use crate::pipeline::raster::Cull;
+use crate::pipeline::setup::Cull;
 use crate::texture::{Filter, Texture};
 
 /// The `[output]` table.

@@ -1,8 +1,9 @@
-//! Many fragments at once: `F<N>` holds one value for each of N lanes.
+//! Many fragments at once, portably: `F<N>` holds one value for each of N
+//! lanes.
 //!
 //! Every operation is a plain loop over the lanes, which the compiler turns
-//! into SIMD instructions: AVX2 where the CPU has it (the stages check at
-//! run time), SSE2 otherwise. The rasterizer works on groups of eight
+//! into SIMD instructions: AVX2 where a stage is compiled for it (behind
+//! the [`super::Isa`] token), SSE2 otherwise, SIMD128 on wasm32. The rasterizer works on groups of eight
 //! (`F8`, one AVX2 register); the fragment stage shades sixteen (`F16`) so
 //! that two independent chains of arithmetic interleave and hide each
 //! other's latency. The lanes do exactly what the scalar code does,
@@ -10,7 +11,25 @@
 
 #![allow(clippy::needless_range_loop)] // lane loops are the point here
 
-use std::ops::{Add, Div, Mul, Sub};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+use super::{LaneBits, LaneMask, Real, Simd, V3};
+
+/// N lanes, portably: the token of plain lane loops (always available).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Portable<const N: usize>;
+
+impl<const N: usize> Simd for Portable<N> {
+    type F = F<N>;
+    #[inline(always)]
+    fn splat(self, x: f32) -> F<N> {
+        F([x; N])
+    }
+    #[inline(always)]
+    fn splat_bits(self, x: i32) -> I<N> {
+        I([x; N])
+    }
+}
 
 /// Lanes of the rasterizer's groups.
 pub const LANES: usize = 8;
@@ -80,6 +99,70 @@ impl<const N: usize> F<N> {
     #[inline(always)]
     pub fn part<const K: usize>(self, from: usize) -> F<K> {
         F(std::array::from_fn(|i| self.0[from + i]))
+    }
+}
+
+impl<const N: usize> Neg for F<N> {
+    type Output = F<N>;
+    #[inline(always)]
+    fn neg(self) -> F<N> {
+        F(self.0.map(|x| -x))
+    }
+}
+
+impl<const N: usize> F<N> {
+    #[inline(always)]
+    fn compare(self, o: F<N>, f: impl Fn(f32, f32) -> bool) -> M<N> {
+        let mut r = [0; N];
+        for i in 0..N {
+            r[i] = if f(self.0[i], o.0[i]) { u32::MAX } else { 0 };
+        }
+        M(r)
+    }
+}
+
+impl<const N: usize> Real for F<N> {
+    type Mask = M<N>;
+    type Bits = I<N>;
+    #[inline(always)]
+    fn max(self, o: F<N>) -> F<N> {
+        F::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: F<N>) -> F<N> {
+        F::min(self, o)
+    }
+    #[inline(always)]
+    fn gt(self, o: F<N>) -> M<N> {
+        self.compare(o, |a, b| a > b)
+    }
+    #[inline(always)]
+    fn lt(self, o: F<N>) -> M<N> {
+        self.compare(o, |a, b| a < b)
+    }
+    #[inline(always)]
+    fn ge(self, o: F<N>) -> M<N> {
+        self.compare(o, |a, b| a >= b)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F<N> {
+        F(self.0.map(f32::sqrt))
+    }
+    #[inline(always)]
+    fn to_bits(self) -> I<N> {
+        I(self.0.map(|x| x.to_bits() as i32))
+    }
+    #[inline(always)]
+    fn select(m: M<N>, t: F<N>, f: F<N>) -> F<N> {
+        m.select(t, f)
+    }
+    #[inline(always)]
+    fn and(self, m: M<N>) -> F<N> {
+        let mut r = [0.0; N];
+        for i in 0..N {
+            r[i] = f32::from_bits(self.0[i].to_bits() & m.0[i]);
+        }
+        F(r)
     }
 }
 
@@ -180,6 +263,36 @@ impl<const N: usize> M<N> {
     }
 }
 
+impl<const N: usize> BitAnd for M<N> {
+    type Output = M<N>;
+    #[inline(always)]
+    fn bitand(self, o: M<N>) -> M<N> {
+        self.and(o)
+    }
+}
+
+impl<const N: usize> BitOr for M<N> {
+    type Output = M<N>;
+    #[inline(always)]
+    fn bitor(self, o: M<N>) -> M<N> {
+        let mut r = [0; N];
+        for i in 0..N {
+            r[i] = self.0[i] | o.0[i];
+        }
+        M(r)
+    }
+}
+
+impl<const N: usize> Not for M<N> {
+    type Output = M<N>;
+    #[inline(always)]
+    fn not(self) -> M<N> {
+        M(self.0.map(|m| !m))
+    }
+}
+
+impl<const N: usize> LaneMask for M<N> {}
+
 /// N 32-bit integer lanes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(32))]
@@ -242,98 +355,56 @@ impl<const N: usize> I<N> {
     }
 }
 
-/// Vectors in N lanes: x, y, z each an `F<N>`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct V<const N: usize> {
-    pub x: F<N>,
-    pub y: F<N>,
-    pub z: F<N>,
-}
-pub type V8 = V<8>;
-pub type V16 = V<16>;
-
-impl<const N: usize> V<N> {
-    #[inline(always)]
-    pub fn splat(v: glam::Vec3) -> V<N> {
-        V { x: F::splat(v.x), y: F::splat(v.y), z: F::splat(v.z) }
-    }
-
-    #[inline(always)]
-    pub fn dot(self, o: V<N>) -> F<N> {
-        self.x * o.x + self.y * o.y + self.z * o.z
-    }
-
-    #[inline(always)]
-    pub fn scale(self, k: F<N>) -> V<N> {
-        V { x: self.x * k, y: self.y * k, z: self.z * k }
-    }
-
-    /// [`crate::math::normalize`] lane by lane: unit length by a fast
-    /// reciprocal square root, or zero where |v|² is zero, infinite or NaN.
-    #[inline(always)]
-    pub fn normalize_or_zero(self) -> V<N> {
-        let d = self.x * self.x + self.y * self.y + self.z * self.z;
-        let mut r = F::<N>::default();
-        let mut ok = M::<N>::default();
-        for i in 0..N {
-            r.0[i] = crate::math::rsqrt(d.0[i]);
-            ok.0[i] = crate::math::is_positive_finite(d.0[i]) as u32 * u32::MAX;
-        }
-        let zero = F::splat(0.0);
-        V { x: ok.select(self.x * r, zero), y: ok.select(self.y * r, zero), z: ok.select(self.z * r, zero) }
-    }
-}
-
-macro_rules! componentwise {
-    ($trait:ident, $f:ident, $op:tt) => {
-        impl<const N: usize> $trait for V<N> {
-            type Output = V<N>;
+macro_rules! integer_lanewise {
+    ($trait:ident, $f:ident, $op:ident) => {
+        impl<const N: usize> $trait for I<N> {
+            type Output = I<N>;
             #[inline(always)]
-            fn $f(self, o: V<N>) -> V<N> {
-                V {
-                    x: self.x $op o.x,
-                    y: self.y $op o.y,
-                    z: self.z $op o.z,
+            fn $f(self, o: I<N>) -> I<N> {
+                let mut r = [0; N];
+                for i in 0..N {
+                    r[i] = self.0[i].$op(o.0[i]);
                 }
+                I(r)
             }
         }
     };
 }
-componentwise!(Add, add, +);
-componentwise!(Sub, sub, -);
-// the component-wise product ⊗
-componentwise!(Mul, mul, *);
+integer_lanewise!(Add, add, wrapping_add);
+integer_lanewise!(Sub, sub, wrapping_sub);
+integer_lanewise!(BitAnd, bitand, bitand);
+integer_lanewise!(BitOr, bitor, bitor);
 
-/// [`crate::math::pow`]`(x, y)` in every lane, one exponent for all, the
-/// same operations in the same order.
-#[inline(always)]
-pub fn pow<const N: usize>(x: F<N>, y: f32) -> F<N> {
-    let mut r = [0.0; N];
-    match crate::math::whole_exponent(y) {
-        Some(n) => {
-            // the squarings in lanes: the loop over n's digits is the same
-            // for all of them
-            let floor = crate::math::squaring_floor(n);
-            for i in 0..N {
-                r[i] = if x.0[i] < floor { 0.0 } else { x.0[i] };
-            }
-            let (mut p, mut acc, mut k) = (F(r), F::splat(1.0), n);
-            loop {
-                if k & 1 != 0 {
-                    acc = acc * p;
-                }
-                k >>= 1;
-                if k == 0 {
-                    return acc;
-                }
-                p = p * p;
-            }
+impl<const N: usize> LaneBits for I<N> {
+    type Mask = M<N>;
+    type Float = F<N>;
+    #[inline(always)]
+    fn to_float_bits(self) -> F<N> {
+        F(self.0.map(|b| f32::from_bits(b as u32)))
+    }
+    #[inline(always)]
+    fn to_float(self) -> F<N> {
+        self.to_f32()
+    }
+    #[inline(always)]
+    fn shr<const K: i32>(self) -> I<N> {
+        I(self.0.map(|b| ((b as u32) >> K) as i32))
+    }
+    #[inline(always)]
+    fn shl<const K: i32>(self) -> I<N> {
+        I(self.0.map(|b| ((b as u32) << K) as i32))
+    }
+    #[inline(always)]
+    fn gt(self, o: I<N>) -> M<N> {
+        let mut r = [0; N];
+        for i in 0..N {
+            r[i] = if self.0[i] > o.0[i] { u32::MAX } else { 0 };
         }
-        None => {
-            for i in 0..N {
-                r[i] = crate::math::pow_exp2(x.0[i], y);
-            }
-            F(r)
-        }
+        M(r)
     }
 }
+
+/// Vectors in N lanes: x, y, z each an `F<N>`.
+pub type V<const N: usize> = V3<F<N>>;
+pub type V8 = V<8>;
+pub type V16 = V<16>;

@@ -23,129 +23,45 @@ use std::arch::x86_64::*;
 
 use glam::Vec3;
 
-use super::fragment::{FragmentUniforms, Shading, TileTarget};
-use super::output::TileRows;
-use super::raster::{TileFragments, Triangles, TILE};
-use crate::lighting::{Light, Terms};
+use super::{Avx2, F8};
+use crate::lighting::{self, Facing, Model, Surface};
+use crate::pipeline::fragment::{FragmentUniforms, Path, TileTarget};
+use crate::pipeline::output::TileRows;
+use crate::pipeline::raster::TileFragments;
+use crate::pipeline::setup::{Triangles, TILE};
+use crate::simd::V3;
 use crate::texture::{Filter, Texture};
 
-/// What the fused pass needs of one draw call, or `None` where the draw
-/// call needs the general path.
+/// What the fused pass needs of one draw call: its texture and the model's
+/// constants ([`lighting::Model`], the chapter's case).
 #[derive(Clone, Debug)]
 pub struct Kernel<'a> {
+    avx2: Avx2,
     texture: Option<(&'a Texture, Filter)>,
     /// m_d without a texture.
     diffuse: Vec3,
-    lights: Vec<KernelLight>,
-    terms: Terms,
-    /// sh, and for a whole-number sh its digits and squaring floor.
-    shininess: f32,
-    whole: Option<(u32, f32)>,
-    /// m_e, as [`crate::lighting::emissive`] gives it, unless zero (see
-    /// [`KernelLight::ambient`]).
-    emissive: Option<Vec3>,
-}
-
-#[derive(Clone, Copy, Debug)]
-struct KernelLight {
-    /// l, toward the light, unit length.
-    direction: Vec3,
-    /// max(n·l, 0) times s_d.
-    diffuse: Scale,
-    /// max(r·v, 0)^sh times s_s, then m_s.
-    specular: Scale,
-    /// s_a ⊗ m_a, as [`crate::lighting::ambient`] gives it, unless zero
-    /// (adding zero changes no byte: x + 0 = x but for the sign of a zero,
-    /// and the output merge takes both zeros to 0).
-    ambient: Option<Vec3>,
-}
-
-/// Per-channel factors that one value is multiplied by, in the shader's
-/// order (x·a, then ·b), with each factor that is exactly 1 left out
-/// (x·1 = x, bit for bit) and, where every kept factor is the same in the
-/// three channels, one product for all three: the same bits as the full
-/// products, fewer multiplications (white lights, grey materials).
-#[derive(Clone, Copy, Debug)]
-struct Scale {
-    factors: [[f32; 3]; 2],
-    count: usize,
-    grey: bool,
-}
-
-impl Scale {
-    fn new(factors: &[Vec3]) -> Scale {
-        let mut scale = Scale { factors: [[1.0; 3]; 2], count: 0, grey: true };
-        for f in factors.iter().map(|f| f.to_array()).filter(|f| f.map(f32::to_bits) != [1.0f32.to_bits(); 3]) {
-            scale.factors[scale.count] = f;
-            scale.count += 1;
-            scale.grey &= f[0].to_bits() == f[1].to_bits() && f[1].to_bits() == f[2].to_bits();
-        }
-        scale
-    }
-
-    /// x times the factors, per channel.
-    #[inline(always)]
-    unsafe fn of(&self, x: __m256) -> [__m256; 3] {
-        let [a, b] = &self.factors;
-        let channel = |i: usize| match self.count {
-            0 => x,
-            1 => _mm256_mul_ps(x, _mm256_set1_ps(a[i])),
-            _ => _mm256_mul_ps(_mm256_mul_ps(x, _mm256_set1_ps(a[i])), _mm256_set1_ps(b[i])),
-        };
-        if self.grey {
-            let p = channel(0);
-            [p, p, p]
-        } else {
-            [channel(0), channel(1), channel(2)]
-        }
-    }
+    model: Model,
 }
 
 impl<'a> Kernel<'a> {
-    /// The kernel for draw call `u`, if the fused pass computes it.
-    pub fn new(u: &FragmentUniforms<'a>) -> Option<Kernel<'a>> {
-        let texture = match (u.texture, u.filter) {
-            (None, _) => None,
-            (Some(t), Filter::Nearest | Filter::Bilinear) => Some((t, u.filter)),
-            (Some(_), Filter::Trilinear) => return None,
-        };
-        let fits = u.runs_in_lanes()
-            && u.shading == Shading::Phong
-            && !u.two_sided
-            && u.output.is_identity()
-            && crate::lighting::lanes_cover(u.material, u.lights);
-        if !fits {
+    /// The kernel for draw call `u`, if the fused pass computes it
+    /// ([`Path::Fused`]).
+    pub fn new(avx2: Avx2, u: &'a FragmentUniforms<'a>) -> Option<Kernel<'a>> {
+        if u.path() != Path::Fused {
             return None;
         }
-        let m = u.material;
         Some(Kernel {
-            texture,
-            diffuse: m.diffuse,
-            lights: u
-                .lights
-                .iter()
-                .map(|l: &Light| KernelLight {
-                    direction: l.direction,
-                    diffuse: Scale::new(&[l.diffuse]),
-                    specular: Scale::new(&[l.specular, m.specular]),
-                    ambient: Some(crate::lighting::ambient(l.ambient, m.ambient)).filter(|a| *a != Vec3::ZERO),
-                })
-                .collect(),
-            terms: u.terms,
-            shininess: m.shininess,
-            whole: crate::math::whole_exponent(m.shininess).map(|n| (n, crate::math::squaring_floor(n))),
-            emissive: Some(crate::lighting::emissive(m.emissive)).filter(|e| *e != Vec3::ZERO),
+            avx2,
+            texture: u.texture.map(|t| (t, u.filter)),
+            diffuse: u.material.diffuse,
+            model: u.model.clone(),
         })
     }
 }
 
-/// The kernels of every draw call, if the CPU has AVX2 and the fused pass
-/// computes them all.
-pub fn kernels<'a>(uniforms: &[FragmentUniforms<'a>]) -> Option<Vec<Kernel<'a>>> {
-    if !std::arch::is_x86_feature_detected!("avx2") {
-        return None;
-    }
-    uniforms.iter().map(Kernel::new).collect()
+/// The kernels of every draw call, if the fused pass computes them all.
+pub fn kernels<'a>(avx2: Avx2, uniforms: &'a [FragmentUniforms<'a>]) -> Option<Vec<Kernel<'a>>> {
+    uniforms.iter().map(|u| Kernel::new(avx2, u)).collect()
 }
 
 /// Interpolates, shades and writes every fragment of the tile in `f`
@@ -159,9 +75,13 @@ pub fn shade_tile(
     clear: [u8; 3],
     rows: &mut TileRows,
 ) {
-    // SAFETY: `kernels` only returns kernels on a CPU with AVX2.
+    // SAFETY: a kernel holds an AVX2 token, made only on a CPU with AVX2
+    // (an empty list has no tile to shade).
     // (the flat normals' path only where there are any: compiled without
     // it, the loop is as compact as it was before for smooth meshes)
+    if kernels.is_empty() {
+        return;
+    }
     unsafe {
         if triangles.any_flat() {
             shade_tile_avx2::<true>(kernels, triangles, f, target, clear, rows)
@@ -220,7 +140,7 @@ struct Broadcast {
     /// With a flat normal and at most [`FACES`] lights (`lit`): n,
     /// normalised, and each light's [`Facing`].
     normal: [__m256; 3],
-    faces: [Facing; FACES],
+    faces: [Facing<F8>; FACES],
     lit: bool,
 }
 
@@ -251,11 +171,12 @@ impl Broadcast {
     #[target_feature(enable = "avx2")]
     unsafe fn light_flat(&mut self, kernel: &Kernel) {
         let a = &self.attrs[0];
-        self.normal = normalize([a[1], a[2], a[3]]);
-        self.lit = kernel.lights.len() <= FACES;
+        let t = kernel.avx2;
+        self.normal = normalize(t, [a[1], a[2], a[3]]);
+        self.lit = kernel.model.lights.len() <= FACES;
         if self.lit {
-            for (face, light) in self.faces.iter_mut().zip(&kernel.lights) {
-                *face = facing(self.normal, light);
+            for (face, light) in self.faces.iter_mut().zip(&kernel.model.lights) {
+                *face = lighting::facing(t, light, lanes(t, self.normal), V3::splat(t, light.light.direction));
             }
         }
     }
@@ -276,7 +197,9 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
     // group's 24 bytes are written as one 32-byte store (the next group's
     // store, or the end of the buffer, takes the other 8)
     let mut line = [0u8; TILE * 3 + 16];
-    let unlit = Facing { diffuse: [one; 3], r: [one; 3] };
+    let avx2 = kernels[0].avx2;
+    let ones = lanes(avx2, [one; 3]);
+    let unlit = Facing { n_dot_l: avx2.f8(one), diffuse_light: ones, r: ones };
     let mut cached = Broadcast {
         id: u32::MAX,
         attrs: [[one; 9]; 3],
@@ -361,7 +284,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 for j in 0..8 {
                     v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
                 }
-                let n = normalize([v[0], v[1], v[2]]);
+                let n = normalize(avx2, [v[0], v[1], v[2]]);
                 write_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff), out);
                 continue;
             }
@@ -403,7 +326,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
             for j in 0..8 {
                 u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
             }
-            let n = normalize([u[0], u[1], u[2]]);
+            let n = normalize(avx2, [u[0], u[1], u[2]]);
             let v = [u[3], u[4], u[5], u[6], u[7]];
             if one_kernel {
                 let rgb = pack_rgb8(shade::<false>(&kernels[0], n, &cached.faces, &v, covered));
@@ -463,7 +386,7 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
 unsafe fn shade<const LIT: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
-    faces: &[Facing; FACES],
+    faces: &[Facing<F8>; FACES],
     v: &[__m256; 5],
     mine: u32,
 ) -> [__m256; 3] {
@@ -489,12 +412,13 @@ unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256,
 unsafe fn shade_pair(
     kernel: &Kernel,
     n: [__m256; 3],
-    faces: &[Facing; FACES],
+    faces: &[Facing<F8>; FACES],
     v: [&[__m256; 5]; 2],
 ) -> [[__m256; 3]; 2] {
-    let e = [normalize([v[0][0], v[0][1], v[0][2]]), normalize([v[1][0], v[1][1], v[1][2]])];
+    let t = kernel.avx2;
+    let e = [normalize(t, [v[0][0], v[0][1], v[0][2]]), normalize(t, [v[1][0], v[1][1], v[1][2]])];
     let m_d = match kernel.texture {
-        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
+        Some((t, Filter::Bilinear)) => super::texture::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
         _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
     };
     [light::<true>(kernel, n, faces, [e[0], m_d[0]]), light::<true>(kernel, n, faces, [e[1], m_d[1]])]
@@ -503,222 +427,52 @@ unsafe fn shade_pair(
 /// The shader's first half: v normalised, and m_d.
 #[inline(always)]
 unsafe fn prepare(kernel: &Kernel, v: &[__m256; 5], mine: u32) -> [[__m256; 3]; 2] {
-    let e = normalize([v[0], v[1], v[2]]);
+    let e = normalize(kernel.avx2, [v[0], v[1], v[2]]);
     let m_d = match kernel.texture {
         None => splat(kernel.diffuse),
-        Some((t, Filter::Bilinear)) => crate::texture::avx2::bilinear(t, v[3], v[4]),
+        Some((t, Filter::Bilinear)) => super::texture::bilinear(t, v[3], v[4]),
         Some((t, _)) => nearest(t, v[3], v[4], mine),
     };
     [e, m_d]
 }
 
-/// The shader's second half: the lights, given n, and [`prepare`]'s v and
-/// m_d.
+/// The shader's second half: the model ([`lighting::phong`], the chapter's
+/// case) given n, and [`prepare`]'s v and m_d; with `LIT`, each light's
+/// [`Facing`] found once for a flat triangle.
 #[inline(always)]
 unsafe fn light<const LIT: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
-    faces: &[Facing; FACES],
+    faces: &[Facing<F8>; FACES],
     [e, m_d]: [[__m256; 3]; 2],
 ) -> [__m256; 3] {
-    let zero = _mm256_setzero_ps();
-    let mut colour: Option<[__m256; 3]> = None;
-    let mut add = |term: [__m256; 3]| {
-        colour = Some(match colour {
-            None => term,
-            Some(c) => std::array::from_fn(|i| _mm256_add_ps(c[i], term[i])),
-        });
-    };
-    let terms = kernel.terms;
-    for (i, light) in kernel.lights.iter().enumerate() {
-        let l = splat(light.direction);
-        let n_dot_l = if LIT { zero } else { dot(n, l) };
-        if terms.diffuse {
-            // max(n·l, 0) s_d ⊗ m_d
-            let d = if LIT { faces[i].diffuse } else { diffuse_factor(n_dot_l, light) };
-            add(std::array::from_fn(|i| _mm256_mul_ps(d[i], m_d[i])));
-        }
-        if terms.specular {
-            // max(r·v, 0)^sh s_s ⊗ m_s
-            let r = if LIT { faces[i].r } else { reflect(n, l, n_dot_l) };
-            let base = _mm256_min_ps(_mm256_max_ps(dot(r, e), zero), _mm256_set1_ps(1.0));
-            let h = pow(base, kernel);
-            add(light.specular.of(h));
-        }
-        if let (true, Some(ambient)) = (terms.ambient, light.ambient) {
-            add(splat(ambient));
-        }
-    }
-    if let (true, Some(emissive)) = (terms.emissive, kernel.emissive) {
-        add(splat(emissive));
-    }
-    colour.unwrap_or([zero; 3])
+    let t = kernel.avx2;
+    let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None };
+    let faces = LIT.then(|| &faces[..kernel.model.lights.len()]);
+    registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
 }
 
-/// What the lighting needs of n, per light: max(n·l, 0) s_d, and
-/// r = 2n(n·l) − l. The same for every pixel of a flat triangle, where it is
-/// found once ([`Broadcast`]).
-#[derive(Clone, Copy)]
-struct Facing {
-    diffuse: [__m256; 3],
-    r: [__m256; 3],
-}
-
+/// Three registers as a vector of lanes.
 #[inline(always)]
-unsafe fn facing(n: [__m256; 3], light: &KernelLight) -> Facing {
-    let l = splat(light.direction);
-    let n_dot_l = dot(n, l);
-    Facing { diffuse: diffuse_factor(n_dot_l, light), r: reflect(n, l, n_dot_l) }
+fn lanes(t: Avx2, v: [__m256; 3]) -> V3<F8> {
+    V3 { x: t.f8(v[0]), y: t.f8(v[1]), z: t.f8(v[2]) }
 }
 
-/// max(n·l, 0) s_d
+/// A vector of lanes as three registers.
 #[inline(always)]
-unsafe fn diffuse_factor(n_dot_l: __m256, light: &KernelLight) -> [__m256; 3] {
-    light.diffuse.of(_mm256_max_ps(n_dot_l, _mm256_setzero_ps()))
+fn registers(v: V3<F8>) -> [__m256; 3] {
+    [v.x.0, v.y.0, v.z.0]
 }
 
-/// r = 2n(n·l) − l
+/// [`crate::math::normalize`] of three registers.
 #[inline(always)]
-unsafe fn reflect(n: [__m256; 3], l: [__m256; 3], n_dot_l: __m256) -> [__m256; 3] {
-    let two = _mm256_set1_ps(2.0);
-    std::array::from_fn(|i| _mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(n[i], two), n_dot_l), l[i]))
+fn normalize(t: Avx2, v: [__m256; 3]) -> [__m256; 3] {
+    registers(crate::math::normalize(t, lanes(t, v)))
 }
 
 #[inline(always)]
 unsafe fn splat(c: Vec3) -> [__m256; 3] {
     [_mm256_set1_ps(c.x), _mm256_set1_ps(c.y), _mm256_set1_ps(c.z)]
-}
-
-#[inline(always)]
-unsafe fn dot(a: [__m256; 3], b: [__m256; 3]) -> __m256 {
-    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])), _mm256_mul_ps(a[2], b[2]))
-}
-
-/// [`crate::math::normalize`]: a bit-level first guess at 1/√(v·v) and two
-/// Newton steps; zero where v·v is not positive and finite.
-#[inline(always)]
-unsafe fn normalize(v: [__m256; 3]) -> [__m256; 3] {
-    let d = dot(v, v);
-    let half = _mm256_mul_ps(_mm256_set1_ps(0.5), d);
-    let bits = _mm256_castps_si256(d);
-    let mut y = _mm256_castsi256_ps(_mm256_sub_epi32(_mm256_set1_epi32(0x5f37_5a86), _mm256_srli_epi32::<1>(bits)));
-    for _ in 0..2 {
-        let hyy = _mm256_mul_ps(_mm256_mul_ps(half, y), y);
-        y = _mm256_mul_ps(y, _mm256_sub_ps(_mm256_set1_ps(1.5), hyy));
-    }
-    // 0 < bits < 0x7f80_0000 as integers: positive and finite
-    let ok = _mm256_and_si256(
-        _mm256_cmpgt_epi32(bits, _mm256_setzero_si256()),
-        _mm256_cmpgt_epi32(_mm256_set1_epi32(0x7f80_0000), bits),
-    );
-    let ok = _mm256_castsi256_ps(ok);
-    v.map(|c| _mm256_and_ps(_mm256_mul_ps(c, y), ok))
-}
-
-/// [`crate::math::pow`]`(x, sh)` for x in [0, 1].
-#[inline(always)]
-unsafe fn pow(x: __m256, kernel: &Kernel) -> __m256 {
-    match kernel.whole {
-        Some((n, floor)) => {
-            // below the floor, 0 (so no product is subnormal)
-            let mut p = _mm256_andnot_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(x, _mm256_set1_ps(floor)), x);
-            // a power of two (32, as most scenes use) is squarings alone,
-            // unrolled; the loop below gives the same bits (1·p = p)
-            match n {
-                1 => return p,
-                2 => return squarings::<1>(p),
-                4 => return squarings::<2>(p),
-                8 => return squarings::<3>(p),
-                16 => return squarings::<4>(p),
-                32 => return squarings::<5>(p),
-                64 => return squarings::<6>(p),
-                128 => return squarings::<7>(p),
-                _ => {}
-            }
-            let mut acc = _mm256_set1_ps(1.0);
-            let mut k = n;
-            loop {
-                if k & 1 != 0 {
-                    acc = _mm256_mul_ps(acc, p);
-                }
-                k >>= 1;
-                if k == 0 {
-                    return acc;
-                }
-                p = _mm256_mul_ps(p, p);
-            }
-        }
-        None => pow_exp2(x, kernel.shininess),
-    }
-}
-
-/// p^(2^K), by K squarings.
-#[inline(always)]
-unsafe fn squarings<const K: u32>(mut p: __m256) -> __m256 {
-    for _ in 0..K {
-        p = _mm256_mul_ps(p, p);
-    }
-    p
-}
-
-/// [`crate::math::pow_exp2`] in lanes, operation for operation:
-/// exp2(y · log2 x), with C's values at x = 0.
-#[inline(always)]
-unsafe fn pow_exp2(x: __m256, y: f32) -> __m256 {
-    let p = exp2(_mm256_mul_ps(_mm256_set1_ps(y), log2(x)));
-    let at_zero = _mm256_set1_ps(crate::math::pow_at_zero(y));
-    _mm256_blendv_ps(at_zero, p, _mm256_cmp_ps::<_CMP_GT_OQ>(x, _mm256_setzero_ps()))
-}
-
-/// [`crate::math::log2`] in lanes.
-#[inline(always)]
-unsafe fn log2(x: __m256) -> __m256 {
-    let bits = _mm256_castps_si256(x);
-    let m1 = _mm256_castsi256_ps(_mm256_or_si256(
-        _mm256_and_si256(bits, _mm256_set1_epi32(0x007f_ffff)),
-        _mm256_set1_epi32(0x3f80_0000),
-    ));
-    let big = _mm256_cmp_ps::<_CMP_GT_OQ>(m1, _mm256_set1_ps(std::f32::consts::SQRT_2));
-    let m = _mm256_blendv_ps(m1, _mm256_mul_ps(m1, _mm256_set1_ps(0.5)), big);
-    // the exponent, one more where m was halved (big is all ones: −1)
-    let e = _mm256_sub_epi32(
-        _mm256_sub_epi32(
-            _mm256_and_si256(_mm256_srli_epi32::<23>(bits), _mm256_set1_epi32(0xff)),
-            _mm256_set1_epi32(127),
-        ),
-        _mm256_castps_si256(big),
-    );
-    let one = _mm256_set1_ps(1.0);
-    let t = _mm256_div_ps(_mm256_sub_ps(m, one), _mm256_add_ps(m, one));
-    let t2 = _mm256_mul_ps(t, t);
-    let inner = _mm256_add_ps(_mm256_set1_ps(2.0 / 5.0), _mm256_mul_ps(t2, _mm256_set1_ps(2.0 / 7.0)));
-    let inner = _mm256_add_ps(_mm256_set1_ps(2.0 / 3.0), _mm256_mul_ps(t2, inner));
-    let inner = _mm256_add_ps(_mm256_set1_ps(2.0), _mm256_mul_ps(t2, inner));
-    let series = _mm256_mul_ps(t, inner);
-    _mm256_add_ps(_mm256_cvtepi32_ps(e), _mm256_mul_ps(series, _mm256_set1_ps(std::f32::consts::LOG2_E)))
-}
-
-/// [`crate::math::exp2`] in lanes.
-#[inline(always)]
-unsafe fn exp2(y: __m256) -> __m256 {
-    use crate::math::{EXP2_SERIES, ROUND_MAGIC as MAGIC};
-    let [c1, c2, c3, c4, c5, c6] = EXP2_SERIES;
-    // clamp(y, −126, 127) keeping a NaN as f32::clamp does (maxps and
-    // minps return their second operand where either is NaN), so that a
-    // NaN sh gives the scalar path's NaN, and so its black pixel
-    let y = _mm256_min_ps(_mm256_set1_ps(127.0), _mm256_max_ps(_mm256_set1_ps(-126.0), y));
-    let t = _mm256_add_ps(y, _mm256_set1_ps(MAGIC));
-    let i = _mm256_sub_ps(t, _mm256_set1_ps(MAGIC));
-    let f = _mm256_sub_ps(y, i);
-    let mut p = _mm256_set1_ps(c6);
-    for c in [c5, c4, c3, c2, c1, 1.0] {
-        p = _mm256_add_ps(_mm256_set1_ps(c), _mm256_mul_ps(f, p));
-    }
-    let exponent = _mm256_add_epi32(
-        _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(MAGIC.to_bits() as i32)),
-        _mm256_set1_epi32(127),
-    );
-    _mm256_mul_ps(p, _mm256_castsi256_ps(_mm256_slli_epi32::<23>(exponent)))
 }
 
 /// Nearest texels, lane by lane with the scalar sampler.
