@@ -9,11 +9,14 @@
 //!
 //! The crate reads like the chapter:
 //!
-//! - [`lighting`]: the model itself, as pure functions;
+//! - [`lighting`]: the model itself, written once, generic over [`simd`]'s
+//!   number types (one fragment, or many in SIMD lanes);
 //! - [`pipeline`]: the stages, one file each: [`pipeline::vertex`] (the
-//!   vertex shader), [`pipeline::clip`], [`pipeline::raster`] (setup, tiles,
+//!   vertex shader), [`pipeline::clip`], [`pipeline::setup`],
+//!   [`pipeline::bins`], [`pipeline::raster`] (coverage, depth,
 //!   interpolation), [`pipeline::fragment`] (the fragment shader) and
 //!   [`pipeline::output`] (depth test, 8-bit colour);
+//! - [`simd`]: the lanes, and the AVX2 fast paths under `simd::x86_64`;
 //! - [`texture`]: the sampler behind `texture(s_tex0, v_texCoord)`;
 //! - [`scene`] and [`load`]: the scene file format and the mesh and image
 //!   files, kept outside the renderer's core.

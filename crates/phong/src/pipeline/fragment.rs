@@ -196,7 +196,7 @@ fn level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: 
     level_of_detail_at(triangles, f.triangle[k], l, k % TILE, k / TILE, texture)
 }
 
-/// [`level_of_detail`] for triangle `id` at pixel (x, y) (any origin with
+/// GL's level of detail for triangle `id` at pixel (x, y) (any origin with
 /// even coordinates: only the quad matters), λ_1, λ_2 = `l` there.
 pub fn level_of_detail_at(triangles: &Triangles, id: u32, l: [f32; 2], x: usize, y: usize, texture: &Texture) -> f32 {
     let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));

@@ -1,9 +1,9 @@
 //! The pipeline of the chapter, stage by stage, one file each:
 //!
 //! ```text
-//! scene objects ─▶ vertex ─▶ clip ─▶ raster (setup, bins, tiles) ─▶ fragment ─▶ output
-//!   meshes,        vertex     near/far    coverage, depth,          Phong       depth test,
-//!   textures       shader     guard band  perspective-correct       shader      8-bit colour
+//! scene objects ─▶ vertex ─▶ clip ─▶ setup ─▶ bins ─▶ raster ─▶ fragment ─▶ output
+//!   meshes,        vertex     near/far  edges,   tiles   coverage,  Phong      depth test,
+//!   textures       shader     guard     planes           depth      shader     8-bit colour
 //! ```
 //!
 //! Data flows one way. The vertex stage runs over every vertex, and the
@@ -16,13 +16,12 @@
 //! Because every tile sees its triangles in draw order, the image does not
 //! depend on the number of threads.
 //!
-//! The hot loops work on many pixels at once (`crate::lanes`), with AVX2
-//! where the CPU has it; every such path does the scalar path's operations
-//! in the same order, so the image does not depend on the CPU either. For
-//! the chapter's own case, `fused` runs interpolation, the fragment shader
-//! and the output merge of each group of eight pixels in one pass (what
-//! llvmpipe does with its compiled shader); it gives the same bytes as the
-//! stages one by one, which `Renderer::general_path_only` runs instead.
+//! The hot loops run many pixels at once (`crate::simd`), with AVX2 where
+//! the CPU has it; the lighting model is one generic source
+//! ([`crate::lighting`]) for every path, so the image does not depend on
+//! the CPU either. docs/ARCHITECTURE.md says which path a draw call takes
+//! ([`fragment::FragmentUniforms::path`]) and how the paths are held to
+//! the same bytes.
 
 pub mod bins;
 pub mod clip;

@@ -78,7 +78,7 @@ pub struct Coverage {
     /// at once.
     pub small: bool,
     /// The triangle faces away from the eye: it is rasterized after its
-    /// tile's front faces (see [`rasterize_tile`]).
+    /// tile's front faces (see [`super::raster::rasterize_tile`]).
     pub back: bool,
 }
 

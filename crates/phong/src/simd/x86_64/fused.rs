@@ -13,9 +13,9 @@
 //! It covers what the chapter's scenes need: Phong shading, directional
 //! lights, the chapter's specular term, nearest or bilinear textures (or
 //! none), linear colour, one-sided lighting, any selection of terms. Every
-//! other case takes the general path ([`super::raster::interpolate`], then
-//! [`super::fragment::shade_tile`]). The operations are those of
-//! [`super::raster::Interpolants::interpolate`], [`super::fragment::shade_fragment`]
+//! other case takes the general path ([`crate::pipeline::raster::interpolate`], then
+//! [`crate::pipeline::fragment::shade_tile`]). The operations are those of
+//! [`crate::pipeline::setup::Interpolants::interpolate`], [`crate::pipeline::fragment::shade_fragment`]
 //! and [`crate::lighting::phong`] in the same order, so the bytes are the
 //! same as the general path's (a test compares them).
 

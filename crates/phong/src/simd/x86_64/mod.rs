@@ -8,7 +8,7 @@
 //! - [`raster`]: the rasterizer's coverage and depth test in 8-pixel rows;
 //! - [`texture`]: the bilinear sampler with gathers.
 //!
-//! A value of [`Avx2`] exists only where [`Avx2::new`] found AVX2 (and FMA
+//! A value of [`Avx2`] exists only where `Avx2::new` found AVX2 (and FMA
 //! is not used: every operation is the scalar one), so each operation on
 //! [`F8`], [`M8`] and [`I8`], which only an `Avx2` can make, is sound.
 
@@ -24,7 +24,7 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 use super::{LaneBits, LaneMask, Real, Simd};
 
-/// Proof that this CPU has AVX2: made only by [`Avx2::new`], after asking.
+/// Proof that this CPU has AVX2: made only by `Avx2::new`, after asking.
 #[derive(Clone, Copy, Debug)]
 pub struct Avx2(());
 

@@ -233,7 +233,7 @@ impl HiddenTest {
 /// far enough for memory to answer before it is needed.
 const PREFETCH_AHEAD: usize = 8;
 
-/// [`super::rasterize_tile`] on a CPU with AVX2.
+/// [`crate::pipeline::raster::rasterize_tile`] on a CPU with AVX2.
 ///
 #[inline]
 pub fn rasterize_tile(_: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
@@ -258,7 +258,7 @@ unsafe fn rasterize_tile_avx2(triangles: &Triangles, ids: &[u32], ox: i32, oy: i
     }
 }
 
-/// How many back faces of a tile [`rasterize_tile`] lists.
+/// How many back faces of a tile [`crate::pipeline::raster::rasterize_tile`] lists.
 const BACKS: usize = 1024;
 
 /// Back faces met in the front faces' pass.
@@ -267,7 +267,7 @@ struct Backs<const N: usize> {
     count: usize,
 }
 
-/// [`rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
+/// [`crate::pipeline::raster::rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
 /// back faces among `ids` in `backs`, or its back faces.
 #[target_feature(enable = "avx2")]
 unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
