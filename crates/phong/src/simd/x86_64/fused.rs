@@ -448,7 +448,7 @@ unsafe fn light<const LIT: bool>(
 ) -> [__m256; 3] {
     let t = kernel.avx2;
     let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None };
-    let faces = LIT.then(|| &faces[..kernel.model.lights.len()]);
+    let faces = if LIT { Some(&faces[..kernel.model.lights.len()]) } else { None };
     registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
 }
 
