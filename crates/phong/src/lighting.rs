@@ -577,45 +577,34 @@ pub fn light_at<S: Simd, const CHAPTER: bool>(
     LightAt { l, factor, n_dot_l: f.n_dot_l, r, base, diffuse, specular, ambient }
 }
 
-/// A running sum of colours that starts with its first term (0 + x = x
-/// but for the sign of a zero, which no byte shows).
+/// A running sum of colours. It starts at −0, the exact identity of
+/// addition (−0 + x = x for every x, a zero of either sign included), so
+/// the compiler drops the first addition and the sum has the bits of its
+/// terms added one after another. (Not an `Option` that starts with the
+/// first term: an enum around vector registers, merged across branches,
+/// goes through the stack.)
 #[derive(Clone, Copy, Debug)]
-pub struct Sum<T>(Option<V3<T>>);
+pub struct Sum<T>(V3<T>);
 
 impl<T: Real> Sum<T> {
     /// Nothing summed yet.
     #[inline(always)]
-    pub fn new() -> Sum<T> {
-        Sum(None)
+    pub fn new<S: Simd<F = T>>(s: S) -> Sum<T> {
+        Sum(V3::splat(s, Vec3::splat(-0.0)))
     }
 
     /// Adds `term` where there is one.
     #[inline(always)]
     pub fn add(&mut self, term: Option<V3<T>>) {
         if let Some(t) = term {
-            self.0 = Some(match self.0 {
-                None => t,
-                Some(c) => c + t,
-            });
+            self.0 = self.0 + t;
         }
     }
 
-    /// The sum, `None` if nothing was added.
+    /// The sum (−0 if nothing was added).
     #[inline(always)]
-    pub fn get(self) -> Option<V3<T>> {
+    pub fn get(self) -> V3<T> {
         self.0
-    }
-
-    /// The sum, zero if nothing was added.
-    #[inline(always)]
-    pub fn or_zero<S: Simd<F = T>>(self, s: S) -> V3<T> {
-        self.0.unwrap_or(V3::splat(s, Vec3::ZERO))
-    }
-}
-
-impl<T: Real> Default for Sum<T> {
-    fn default() -> Self {
-        Sum::new()
     }
 }
 
@@ -637,7 +626,7 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
     at: &Surface<S::F>,
     faces: Option<&[Facing<S::F>]>,
 ) -> V3<S::F> {
-    let mut colour = Sum::new();
+    let mut colour = Sum::new(s);
     let chapter_sum = CHAPTER || (model.specular_model == SpecularModel::Phong && !model.gate_specular);
     for (i, light) in model.lights.iter().enumerate() {
         // (a match, not Option::map's closure: see light_at)
@@ -653,11 +642,11 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
             colour.add(t.ambient);
             continue;
         }
-        let mut c = Sum::new();
+        let mut c = Sum::new(s);
         c.add(t.diffuse);
         c.add(t.specular);
         c.add(t.ambient);
-        colour.add(scaled(c.get(), t.factor));
+        colour.add(Some(scaled(c.get(), t.factor)));
     }
     if model.terms.emissive {
         let m_e = match &at.maps {
@@ -668,15 +657,15 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
             colour.add(Some(V3::splat(s, e)));
         }
     }
-    colour.or_zero(s)
+    colour.get()
 }
 
 /// `c` times the light's factor, where it has one.
 #[inline(always)]
-fn scaled<T: Real>(c: Option<V3<T>>, factor: Option<T>) -> Option<V3<T>> {
-    match (c, factor) {
-        (Some(c), Some(f)) => Some(c.scale(f)),
-        (c, _) => c,
+fn scaled<T: Real>(c: V3<T>, factor: Option<T>) -> V3<T> {
+    match factor {
+        Some(f) => c.scale(f),
+        None => c,
     }
 }
 
@@ -686,21 +675,23 @@ fn scaled<T: Real>(c: Option<V3<T>>, factor: Option<T>) -> Option<V3<T>> {
 /// are interpolated and the texture (m_d) still sampled per fragment.
 #[inline(always)]
 pub fn phong_split<S: Simd>(s: S, model: &Model, at: &Surface<S::F>) -> (V3<S::F>, V3<S::F>) {
-    let (mut d, mut rest) = (Sum::new(), Sum::new());
+    let (mut d, mut rest) = (Sum::new(s), Sum::new(s));
     let one = V3::splat(s, Vec3::ONE);
     for light in &model.lights {
         // m_d = 1: the diffuse term is the diffuse light
         let t = light_at::<S, false>(s, model, light, &Surface { m_d: one, ..*at }, None);
-        d.add(scaled(t.diffuse, t.factor));
-        let mut c = Sum::new();
+        if let Some(diffuse) = t.diffuse {
+            d.add(Some(scaled(diffuse, t.factor)));
+        }
+        let mut c = Sum::new(s);
         c.add(t.specular);
         c.add(t.ambient);
-        rest.add(scaled(c.get(), t.factor));
+        rest.add(Some(scaled(c.get(), t.factor)));
     }
     if let (true, Some(e)) = (model.terms.emissive, model.m_e) {
         rest.add(Some(V3::splat(s, e)));
     }
-    (d.or_zero(s), rest.or_zero(s))
+    (d.get(), rest.get())
 }
 
 /// [`phong`] of one point, with the constants found here: for tests and
