@@ -278,72 +278,74 @@ impl Default for Terms {
 }
 
 /// Per-channel factors that one value is multiplied by, in the shader's
-/// order, with a factor of exactly 1 left out (x·1 = x, bit for bit) and,
-/// where the three channels' factors are equal, one product for all three:
-/// the same bits as the full products, fewer multiplications (white
-/// lights, grey materials).
+/// order (x·a, then ·b), with each factor that is exactly 1 left out
+/// (x·1 = x, bit for bit) and, where every kept factor is the same in the
+/// three channels, one product for all three: the same bits as the full
+/// products, fewer multiplications (white lights, grey materials). Which
+/// of these cases holds is found once, so a fragment pays one branch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scale {
-    factor: [f32; 3],
-    one: bool,
-    grey: bool,
+    factors: [[f32; 3]; 2],
+    kind: ScaleKind,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ScaleKind {
+    None,
+    Grey1,
+    Grey2,
+    Colour1,
+    Colour2,
 }
 
 impl Scale {
-    /// Multiplication by `factor`, channel by channel.
-    pub fn new(factor: Vec3) -> Scale {
-        let bits = factor.to_array().map(f32::to_bits);
-        Scale {
-            factor: factor.to_array(),
-            one: bits == [1.0f32.to_bits(); 3],
-            grey: bits[0] == bits[1] && bits[1] == bits[2],
+    /// Multiplication by each of `factors` in turn (at most two), channel
+    /// by channel.
+    pub fn new(factors: &[Vec3]) -> Scale {
+        let mut kept = [[1.0; 3]; 2];
+        let mut count = 0;
+        let mut grey = true;
+        for f in factors.iter().map(|f| f.to_array()) {
+            let bits = f.map(f32::to_bits);
+            if bits == [1.0f32.to_bits(); 3] {
+                continue;
+            }
+            assert!(count < 2, "a Scale takes at most two factors");
+            kept[count] = f;
+            count += 1;
+            grey &= bits[0] == bits[1] && bits[1] == bits[2];
         }
+        let kind = match (count, grey) {
+            (0, _) => ScaleKind::None,
+            (1, true) => ScaleKind::Grey1,
+            (1, false) => ScaleKind::Colour1,
+            (_, true) => ScaleKind::Grey2,
+            (_, false) => ScaleKind::Colour2,
+        };
+        Scale { factors: kept, kind }
     }
 
-    /// The factors.
-    pub fn factor(&self) -> Vec3 {
-        Vec3::from_array(self.factor)
-    }
-
-    /// x times the factors: (x·f_r, x·f_g, x·f_b).
+    /// x times the factors, channel by channel.
     #[inline(always)]
     pub fn of<S: Simd>(&self, s: S, x: S::F) -> V3<S::F> {
-        if self.one {
-            return V3 { x, y: x, z: x };
+        let [a, b] = &self.factors;
+        match self.kind {
+            ScaleKind::None => V3 { x, y: x, z: x },
+            ScaleKind::Grey1 => {
+                let p = x * s.splat(a[0]);
+                V3 { x: p, y: p, z: p }
+            }
+            ScaleKind::Grey2 => {
+                let p = x * s.splat(a[0]) * s.splat(b[0]);
+                V3 { x: p, y: p, z: p }
+            }
+            ScaleKind::Colour1 => V3 { x: x * s.splat(a[0]), y: x * s.splat(a[1]), z: x * s.splat(a[2]) },
+            ScaleKind::Colour2 => V3 {
+                x: x * s.splat(a[0]) * s.splat(b[0]),
+                y: x * s.splat(a[1]) * s.splat(b[1]),
+                z: x * s.splat(a[2]) * s.splat(b[2]),
+            },
         }
-        if self.grey {
-            let p = x * s.splat(self.factor[0]);
-            return V3 { x: p, y: p, z: p };
-        }
-        let [r, g, b] = self.factor;
-        V3 { x: x * s.splat(r), y: x * s.splat(g), z: x * s.splat(b) }
-    }
-
-    /// x times these factors, then `then`'s: one product per channel per
-    /// factor that is not 1, and one for all three channels where every
-    /// such factor is grey (the specular term's s_s, then m_s).
-    #[inline(always)]
-    pub fn of_then<S: Simd>(&self, then: &Scale, s: S, x: S::F) -> V3<S::F> {
-        if then.one {
-            return self.of(s, x);
-        }
-        if self.one {
-            return then.of(s, x);
-        }
-        if self.grey && then.grey {
-            let p = x * s.splat(self.factor[0]) * s.splat(then.factor[0]);
-            return V3 { x: p, y: p, z: p };
-        }
-        then.times(s, self.of(s, x))
-    }
-
-    /// c ⊗ the factors.
-    #[inline(always)]
-    pub fn times<S: Simd>(&self, s: S, c: V3<S::F>) -> V3<S::F> {
-        if self.one {
-            return c;
-        }
-        c * V3::splat(s, self.factor())
     }
 }
 
@@ -355,11 +357,11 @@ pub struct LightTerms {
     pub light: Light,
     /// s_d, the factors of max(n·l, 0).
     pub s_d: Scale,
-    /// s_s, the factors of max(r·v, 0)^sh (before m_s).
-    pub s_s: Scale,
-    /// s_a ⊗ m_a, `None` where zero (adding zero changes no byte: x + 0 = x
-    /// but for the sign of a zero, and the output merge takes both zeros
-    /// to 0).
+    /// s_s then m_s, the factors of max(r·v, 0)^sh.
+    pub s_s_m_s: Scale,
+    /// s_a ⊗ m_a, `None` where zero or not summed (adding zero changes no
+    /// byte: x + 0 = x but for the sign of a zero, and the output merge
+    /// takes both zeros to 0).
     pub ambient: Option<Vec3>,
 }
 
@@ -369,9 +371,9 @@ pub struct LightTerms {
 pub struct Model {
     /// Each light, in the scene's order.
     pub lights: Vec<LightTerms>,
-    /// m_s, the factors of s_s's product.
-    pub m_s: Scale,
-    /// m_e, `None` where zero (see [`LightTerms::ambient`]).
+    /// m_s.
+    pub m_s: Vec3,
+    /// m_e, `None` where zero or not summed (see [`LightTerms::ambient`]).
     pub m_e: Option<Vec3>,
     /// sh, prepared for [`math::pow`].
     pub sh: Exponent,
@@ -391,13 +393,13 @@ impl Model {
                 .iter()
                 .map(|l| LightTerms {
                     light: *l,
-                    s_d: Scale::new(l.diffuse),
-                    s_s: Scale::new(l.specular),
-                    ambient: Some(ambient(l.ambient, material.ambient)).filter(|a| *a != Vec3::ZERO),
+                    s_d: Scale::new(&[l.diffuse]),
+                    s_s_m_s: Scale::new(&[l.specular, material.specular]),
+                    ambient: Some(ambient(l.ambient, material.ambient)).filter(|a| terms.ambient && *a != Vec3::ZERO),
                 })
                 .collect(),
-            m_s: Scale::new(material.specular),
-            m_e: Some(emissive(material.emissive)).filter(|e| *e != Vec3::ZERO),
+            m_s: material.specular,
+            m_e: Some(emissive(material.emissive)).filter(|e| terms.emissive && *e != Vec3::ZERO),
             sh: Exponent::new(material.shininess),
             specular_model: material.specular_model,
             gate_specular: material.gate_specular,
@@ -437,7 +439,7 @@ pub struct Surface<T> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Maps {
     /// m_s ⊗ the map's grey level.
-    pub m_s: Scale,
+    pub m_s: Vec3,
     /// m_e ⊗ the map's colour, `None` where zero.
     pub m_e: Option<Vec3>,
 }
@@ -481,15 +483,15 @@ pub fn diffuse<T: Real>(diffuse_light: V3<T>, m_d: V3<T>) -> V3<T> {
     diffuse_light * m_d
 }
 
-/// Specular term: max(base, 0)^sh s_s ⊗ m_s, base = r·v (the chapter's) or
+/// Specular term: max(base, 0)^sh s_s ⊗ m_s (`s_s_m_s`), base = r·v (the chapter's) or
 /// n·h (Blinn-Phong's). The base is at most 1 for unit vectors; it is
 /// capped there against the last bit of rounding.
 ///
 /// As in the chapter, it is not gated by n·l: a light behind the surface can
 /// still give a highlight where r happens to point at the viewer.
 #[inline(always)]
-pub fn specular<S: Simd>(s: S, base: S::F, sh: Exponent, s_s: &Scale, m_s: &Scale) -> V3<S::F> {
-    s_s.of_then(m_s, s, math::pow(s, math::clamp01(s, base), sh))
+pub fn specular<S: Simd>(s: S, base: S::F, sh: Exponent, s_s_m_s: &Scale) -> V3<S::F> {
+    s_s_m_s.of(s, math::pow(s, math::clamp01(s, base), sh))
 }
 
 /// Ambient term s_a ⊗ m_a: indirect light, the same from every direction.
@@ -555,11 +557,15 @@ pub fn light_at<S: Simd, const CHAPTER: bool>(
     // (ifs and matches, not closures: closures are not always inlined, and
     // an AVX2 operation outside an AVX2 function is a call)
     let specular = if terms.specular {
-        let m_s = match &at.maps {
-            Some(m) => &m.m_s,
-            None => &model.m_s,
+        let mapped;
+        let factors = match &at.maps {
+            Some(m) => {
+                mapped = Scale::new(&[light.light.specular, m.m_s]);
+                &mapped
+            }
+            None => &light.s_s_m_s,
         };
-        let term = specular(s, base, model.sh, &light.s_s, m_s);
+        let term = specular(s, base, model.sh, factors);
         if !CHAPTER && model.gate_specular {
             // only where n·l > 0 (a NaN n·l counts as not lit)
             Some(V3::select(f.n_dot_l.gt(zero), term, V3::splat(s, Vec3::ZERO)))
@@ -569,9 +575,10 @@ pub fn light_at<S: Simd, const CHAPTER: bool>(
     } else {
         None
     };
+    #[allow(clippy::manual_map)] // (no closure: see above)
     let ambient = match light.ambient {
-        Some(a) if terms.ambient => Some(V3::splat(s, a)),
-        _ => None,
+        Some(a) => Some(V3::splat(s, a)),
+        None => None,
     };
     let diffuse = if terms.diffuse { Some(diffuse(f.diffuse_light, at.m_d)) } else { None };
     LightAt { l, factor, n_dot_l: f.n_dot_l, r, base, diffuse, specular, ambient }
@@ -627,7 +634,30 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
     faces: Option<&[Facing<S::F>]>,
 ) -> V3<S::F> {
     let mut colour = Sum::new(s);
-    let chapter_sum = CHAPTER || (model.specular_model == SpecularModel::Phong && !model.gate_specular);
+    if CHAPTER {
+        // the chapter's shader, light by light, term by term
+        for (i, light) in model.lights.iter().enumerate() {
+            let l = V3::splat(s, light.light.direction);
+            let f = match faces {
+                Some(faces) => faces[i],
+                None => facing(s, light, at.n, l),
+            };
+            if model.terms.diffuse {
+                colour.add(Some(diffuse(f.diffuse_light, at.m_d)));
+            }
+            if model.terms.specular {
+                colour.add(Some(specular(s, f.r.dot(at.v), model.sh, &light.s_s_m_s)));
+            }
+            if let Some(a) = light.ambient {
+                colour.add(Some(V3::splat(s, a)));
+            }
+        }
+        if let Some(e) = model.m_e {
+            colour.add(Some(V3::splat(s, e)));
+        }
+        return colour.get();
+    }
+    let chapter_sum = model.specular_model == SpecularModel::Phong && !model.gate_specular;
     for (i, light) in model.lights.iter().enumerate() {
         // (a match, not Option::map's closure: see light_at)
         #[allow(clippy::manual_map)]
@@ -648,14 +678,12 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
         c.add(t.ambient);
         colour.add(Some(scaled(c.get(), t.factor)));
     }
-    if model.terms.emissive {
-        let m_e = match &at.maps {
-            Some(m) => m.m_e,
-            None => model.m_e,
-        };
-        if let Some(e) = m_e {
-            colour.add(Some(V3::splat(s, e)));
-        }
+    let m_e = match &at.maps {
+        Some(m) => m.m_e,
+        None => model.m_e,
+    };
+    if let Some(e) = m_e {
+        colour.add(Some(V3::splat(s, e)));
     }
     colour.get()
 }
@@ -688,7 +716,7 @@ pub fn phong_split<S: Simd>(s: S, model: &Model, at: &Surface<S::F>) -> (V3<S::F
         c.add(t.ambient);
         rest.add(Some(scaled(c.get(), t.factor)));
     }
-    if let (true, Some(e)) = (model.terms.emissive, model.m_e) {
+    if let Some(e) = model.m_e {
         rest.add(Some(V3::splat(s, e)));
     }
     (d.get(), rest.get())

@@ -16,7 +16,7 @@ fn diffuse(n: Vec3, l: Vec3, s_d: Vec3, m_d: Vec3) -> Vec3 {
 }
 
 fn specular(r: Vec3, v: Vec3, sh: f32, s_s: Vec3, m_s: Vec3) -> Vec3 {
-    lighting::specular(Scalar, r.dot(v), Exponent::new(sh), &Scale::new(s_s), &Scale::new(m_s)).into()
+    lighting::specular(Scalar, r.dot(v), Exponent::new(sh), &Scale::new(&[s_s, m_s])).into()
 }
 
 fn light_terms(s_d: Vec3, s_s: Vec3) -> lighting::LightTerms {

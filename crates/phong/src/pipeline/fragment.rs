@@ -26,7 +26,7 @@ use super::output::{ColorSpace, OutputTransform, TileRows};
 use super::raster::TileFragments;
 use super::setup::{Triangles, BACK_FACING, TILE};
 use super::vertex::Varyings;
-use crate::lighting::{self, Light, Maps, Material, Model, Scale, Surface, Terms};
+use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms};
 use crate::simd::portable::{Portable, F, LANES, V};
 use crate::simd::{Isa, Scalar, V3};
 use crate::texture::{Filter, Texture};
@@ -323,8 +323,8 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
             m.emissive *= t.sample_lod(f.uv, u.filter, at.lod, srgb);
         }
         Some(Maps {
-            m_s: Scale::new(m.specular),
-            m_e: Some(lighting::emissive(m.emissive)).filter(|e| *e != Vec3::ZERO),
+            m_s: m.specular,
+            m_e: Some(lighting::emissive(m.emissive)).filter(|e| u.model.terms.emissive && *e != Vec3::ZERO),
         })
     };
     if u.shading == Shading::Gouraud {
