@@ -1,3 +1,4 @@
+#![warn(unsafe_op_in_unsafe_fn)]
 //! # phong
 //!
 //! The Phong lighting model of a textbook chapter on lighting, rendered on

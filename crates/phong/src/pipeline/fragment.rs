@@ -42,7 +42,7 @@ pub struct FragmentUniforms<'a> {
     pub texture: Option<&'a Texture>,
     pub filter: Filter,
     pub lights: &'a [Light],
-    pub terms: Terms,
+
     /// How the varyings are to be read.
     pub shading: Shading,
     /// Flip n where the triangle faces away from the viewer.
@@ -69,7 +69,6 @@ impl<'a> FragmentUniforms<'a> {
             texture,
             filter,
             lights,
-            terms: Terms::ALL,
             shading: Shading::Phong,
             two_sided: false,
             rays: PixelRays::default(),

@@ -233,7 +233,6 @@ impl Renderer {
                 texture: o.texture.as_deref(),
                 filter: o.options.filter.unwrap_or(options.filter),
                 lights: &scene.lights,
-                terms: options.terms,
                 shading: options.shading.unwrap_or(o.options.shading),
                 two_sided: o.options.two_sided,
                 rays,

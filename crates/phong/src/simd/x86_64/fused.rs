@@ -148,28 +148,33 @@ struct Broadcast {
 const FACES: usize = 4;
 
 impl Broadcast {
+    /// # Safety
+    /// The CPU must support AVX2.
     #[inline(always)]
     unsafe fn load<const FLAT: bool>(&mut self, kernels: &[Kernel], triangles: &Triangles, id: u32) {
-        let tri = triangles.interpolants(id);
-        for (v, a) in self.attrs.iter_mut().zip(&tri.attrs) {
-            for j in 0..9 {
-                v[j] = _mm256_set1_ps(a[j]);
+        // SAFETY: AVX2 is this function's precondition (light_flat's too); these intrinsics touch no memory.
+        unsafe {
+            let tri = triangles.interpolants(id);
+            for (v, a) in self.attrs.iter_mut().zip(&tri.attrs) {
+                for j in 0..9 {
+                    v[j] = _mm256_set1_ps(a[j]);
+                }
             }
+            self.object = tri.draw_call() as usize;
+            self.flat = FLAT && tri.flat_normal();
+            self.lit = false;
+            if self.flat {
+                self.light_flat(&kernels[self.object]);
+            }
+            self.id = id;
         }
-        self.object = tri.draw_call() as usize;
-        self.flat = FLAT && tri.flat_normal();
-        self.lit = false;
-        if self.flat {
-            self.light_flat(&kernels[self.object]);
-        }
-        self.id = id;
     }
 
     /// A flat triangle's n, normalised, and what each light needs of it
     /// (out of line: once per run of groups, and only for flat triangles).
     #[inline(never)]
     #[target_feature(enable = "avx2")]
-    unsafe fn light_flat(&mut self, kernel: &Kernel) {
+    fn light_flat(&mut self, kernel: &Kernel) {
         let a = &self.attrs[0];
         let t = kernel.avx2;
         self.normal = normalize(t, [a[1], a[2], a[3]]);
@@ -182,6 +187,8 @@ impl Broadcast {
     }
 }
 
+/// # Safety
+/// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn shade_tile_avx2<const FLAT: bool>(
     kernels: &[Kernel],
@@ -191,197 +198,215 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
     clear: [u8; 3],
     rows: &mut TileRows,
 ) {
-    let one = _mm256_set1_ps(1.0);
-    let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
-    // each row is shaded into `line`, then streamed to the framebuffer; a
-    // group's 24 bytes are written as one 32-byte store (the next group's
-    // store, or the end of the buffer, takes the other 8)
-    let mut line = [0u8; TILE * 3 + 16];
-    let avx2 = kernels[0].avx2;
-    let ones = lanes(avx2, [one; 3]);
-    let unlit = Facing { n_dot_l: avx2.f8(one), diffuse_light: ones, r: ones };
-    let mut cached = Broadcast {
-        id: u32::MAX,
-        attrs: [[one; 9]; 3],
-        object: 0,
-        flat: false,
-        normal: [one; 3],
-        faces: [unlit; FACES],
-        lit: false,
-    };
-    // one draw call (most scenes): no sorting of fragments by draw call
-    let one_kernel = kernels.len() == 1;
-    // the varyings read: the texture coordinates (the last two) only where
-    // a draw call has a texture
-    let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
-    for y in 0..target.tile_h {
-        // the group at column x; x0 the next one (a pair of groups takes two)
-        let mut x0 = 0;
-        while x0 < target.tile_w {
-            let x = x0;
-            x0 += 8;
-            let k = y * TILE + x;
-            // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
-            let out = line.as_mut_ptr().add(3 * x);
-            let depth = f.depth.as_mut_ptr().add(k);
-            // (pixels right of the tile are never covered)
-            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
-            if covered == 0 {
-                write(background, out);
-                continue;
-            }
-            // the depth buffer left clear for the next tile
-            _mm256_store_ps(depth, one);
-            let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
-            let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
-            let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
-            let id = f.triangle[k];
-            let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-            if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
-                // the most common group inside a large triangle: all eight
-                // pixels, one triangle, no bookkeeping
-                if cached.id != id {
-                    cached.load::<FLAT>(kernels, triangles, id);
-                }
-                let [base, d1, d2] = &cached.attrs;
-                let kernel = &kernels[cached.object];
-                if FLAT && cached.lit {
-                    // a flat normal, normalised once with what the lights
-                    // need of it: the other values (flat_values); and the
-                    // next group too, where the same triangle covers it
-                    // wholly: two groups' chains of dependent operations
-                    // side by side
-                    if x0 < target.tile_w && wholly(f, k + 8, id) {
-                        // (its depth, too, left clear for the next tile)
-                        _mm256_store_ps(depth.add(8), one);
-                        let v0 = flat_values(&cached.attrs, l1, l2, varyings);
-                        let v1 = flat_values(
-                            &cached.attrs,
-                            _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
-                            _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
-                            varyings,
-                        );
-                        let n = cached.normal;
-                        let [c0, c1] = shade_pair(kernel, n, &cached.faces, [&v0, &v1]);
-                        write_rgb8(c0, out);
-                        write_rgb8(c1, out.add(24));
-                        x0 += 8;
-                        continue;
-                    }
-                    let v = flat_values(&cached.attrs, l1, l2, varyings);
-                    write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
+    // SAFETY: AVX2 is this function's precondition; each pointer below points into `line` (3·x + 32 ≤ its length, x ≤ TILE − 8) or into the tile's 32-byte aligned arrays at a group index k = y·TILE + x, x a multiple of 8, k + 8 ≤ TILE² (k + 16 for the pair, checked by x0 < tile_w ≤ TILE).
+    unsafe {
+        let one = _mm256_set1_ps(1.0);
+        let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
+        // each row is shaded into `line`, then streamed to the framebuffer; a
+        // group's 24 bytes are written as one 32-byte store (the next group's
+        // store, or the end of the buffer, takes the other 8)
+        let mut line = [0u8; TILE * 3 + 16];
+        let avx2 = kernels[0].avx2;
+        let ones = lanes(avx2, [one; 3]);
+        let unlit = Facing { n_dot_l: avx2.f8(one), diffuse_light: ones, r: ones };
+        let mut cached = Broadcast {
+            id: u32::MAX,
+            attrs: [[one; 9]; 3],
+            object: 0,
+            flat: false,
+            normal: [one; 3],
+            faces: [unlit; FACES],
+            lit: false,
+        };
+        // one draw call (most scenes): no sorting of fragments by draw call
+        let one_kernel = kernels.len() == 1;
+        // the varyings read: the texture coordinates (the last two) only where
+        // a draw call has a texture
+        let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
+        for y in 0..target.tile_h {
+            // the group at column x; x0 the next one (a pair of groups takes two)
+            let mut x0 = 0;
+            while x0 < target.tile_w {
+                let x = x0;
+                x0 += 8;
+                let k = y * TILE + x;
+                // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
+                let out = line.as_mut_ptr().add(3 * x);
+                let depth = f.depth.as_mut_ptr().add(k);
+                // (pixels right of the tile are never covered)
+                let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
+                if covered == 0 {
+                    write(background, out);
                     continue;
                 }
+                // the depth buffer left clear for the next tile
+                _mm256_store_ps(depth, one);
+                let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+                let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
+                let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+                let id = f.triangle[k];
+                let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+                if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
+                    // the most common group inside a large triangle: all eight
+                    // pixels, one triangle, no bookkeeping
+                    if cached.id != id {
+                        cached.load::<FLAT>(kernels, triangles, id);
+                    }
+                    let [base, d1, d2] = &cached.attrs;
+                    let kernel = &kernels[cached.object];
+                    if FLAT && cached.lit {
+                        // a flat normal, normalised once with what the lights
+                        // need of it: the other values (flat_values); and the
+                        // next group too, where the same triangle covers it
+                        // wholly: two groups' chains of dependent operations
+                        // side by side
+                        if x0 < target.tile_w && wholly(f, k + 8, id) {
+                            // (its depth, too, left clear for the next tile)
+                            _mm256_store_ps(depth.add(8), one);
+                            let v0 = flat_values(&cached.attrs, l1, l2, varyings);
+                            let v1 = flat_values(
+                                &cached.attrs,
+                                _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
+                                _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
+                                varyings,
+                            );
+                            let n = cached.normal;
+                            let [c0, c1] = shade_pair(kernel, n, &cached.faces, [&v0, &v1]);
+                            write_rgb8(c0, out);
+                            write_rgb8(c1, out.add(24));
+                            x0 += 8;
+                            continue;
+                        }
+                        let v = flat_values(&cached.attrs, l1, l2, varyings);
+                        write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
+                        continue;
+                    }
+                    let mut a = [one; 9];
+                    for j in 0..varyings {
+                        let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
+                        a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
+                    }
+                    let w = _mm256_div_ps(one, a[0]);
+                    // (a flat normal as it is)
+                    let normal_w = if FLAT && cached.flat { one } else { w };
+                    let mut v = [one; 8];
+                    for j in 0..8 {
+                        v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
+                    }
+                    let n = normalize(avx2, [v[0], v[1], v[2]]);
+                    write_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff), out);
+                    continue;
+                }
+                let mut id_at = [0u32; 8];
+                _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
+                // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
                 let mut a = [one; 9];
-                for j in 0..varyings {
-                    let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
-                    a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
+                let mut objects = _mm256_setzero_si256();
+                // the lanes of flat normals (kept as they are, not times w)
+                let mut flat = _mm256_setzero_ps();
+                let mut left = covered;
+                let mut first = true;
+                while left != 0 {
+                    let id = id_at[left.trailing_zeros() as usize];
+                    let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+                    let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
+                    left &= !mine_bits;
+                    let tri = triangles.interpolants(id);
+                    let [base, d1, d2] = &tri.attrs;
+                    let whole = first && mine_bits == covered;
+                    let mine_ps = _mm256_castsi256_ps(mine);
+                    for j in 0..varyings {
+                        let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+                        let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                        a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
+                    }
+                    first = false;
+                    if FLAT && tri.flat_normal() {
+                        flat = _mm256_or_ps(flat, mine_ps);
+                    }
+                    if !one_kernel {
+                        let object = _mm256_set1_epi32(tri.draw_call() as i32);
+                        objects = _mm256_blendv_epi8(objects, object, mine);
+                    }
                 }
                 let w = _mm256_div_ps(one, a[0]);
-                // (a flat normal as it is)
-                let normal_w = if FLAT && cached.flat { one } else { w };
-                let mut v = [one; 8];
+                let normal_w = if FLAT { _mm256_blendv_ps(w, one, flat) } else { w };
+                let mut u = [one; 8];
                 for j in 0..8 {
-                    v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
+                    u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
                 }
-                let n = normalize(avx2, [v[0], v[1], v[2]]);
-                write_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff), out);
-                continue;
-            }
-            let mut id_at = [0u32; 8];
-            _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
-            // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
-            let mut a = [one; 9];
-            let mut objects = _mm256_setzero_si256();
-            // the lanes of flat normals (kept as they are, not times w)
-            let mut flat = _mm256_setzero_ps();
-            let mut left = covered;
-            let mut first = true;
-            while left != 0 {
-                let id = id_at[left.trailing_zeros() as usize];
-                let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-                let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
-                left &= !mine_bits;
-                let tri = triangles.interpolants(id);
-                let [base, d1, d2] = &tri.attrs;
-                let whole = first && mine_bits == covered;
-                let mine_ps = _mm256_castsi256_ps(mine);
-                for j in 0..varyings {
-                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-                    let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
-                    a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
+                let n = normalize(avx2, [u[0], u[1], u[2]]);
+                let v = [u[3], u[4], u[5], u[6], u[7]];
+                if one_kernel {
+                    let rgb = pack_rgb8(shade::<false>(&kernels[0], n, &cached.faces, &v, covered));
+                    write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
+                    continue;
                 }
-                first = false;
-                if FLAT && tri.flat_normal() {
-                    flat = _mm256_or_ps(flat, mine_ps);
-                }
-                if !one_kernel {
-                    let object = _mm256_set1_epi32(tri.draw_call() as i32);
-                    objects = _mm256_blendv_epi8(objects, object, mine);
-                }
-            }
-            let w = _mm256_div_ps(one, a[0]);
-            let normal_w = if FLAT { _mm256_blendv_ps(w, one, flat) } else { w };
-            let mut u = [one; 8];
-            for j in 0..8 {
-                u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
-            }
-            let n = normalize(avx2, [u[0], u[1], u[2]]);
-            let v = [u[3], u[4], u[5], u[6], u[7]];
-            if one_kernel {
-                let rgb = pack_rgb8(shade::<false>(&kernels[0], n, &cached.faces, &v, covered));
-                write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
-                continue;
-            }
-            // usually one draw call covers all eight; otherwise each in turn
-            let mut object_at = [0u32; 8];
-            _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
-            let object = object_at[covered.trailing_zeros() as usize];
-            let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
-            let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-            let mut rgb = pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine));
-            let mut left = covered & !mine;
-            while left != 0 {
-                let object = object_at[left.trailing_zeros() as usize];
+                // usually one draw call covers all eight; otherwise each in turn
+                let mut object_at = [0u32; 8];
+                _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
+                let object = object_at[covered.trailing_zeros() as usize];
                 let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
-                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
-                left &= !mine;
-                rgb = _mm256_blendv_epi8(
-                    rgb,
-                    pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine)),
-                    same,
-                );
+                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
+                let mut rgb = pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine));
+                let mut left = covered & !mine;
+                while left != 0 {
+                    let object = object_at[left.trailing_zeros() as usize];
+                    let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+                    let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
+                    left &= !mine;
+                    rgb = _mm256_blendv_epi8(
+                        rgb,
+                        pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine)),
+                        same,
+                    );
+                }
+                write(with_background(rgb, background, covered), out);
             }
-            write(with_background(rgb, background, covered), out);
+            stream_row(rows.row(y), &line);
         }
-        stream_row(rows.row(y), &line);
+        _mm_sfence();
+        f.depth_is_clear = true;
     }
-    _mm_sfence();
-    f.depth_is_clear = true;
 }
 
 /// Whether triangle `id` holds all eight pixels of the group at tile index
 /// `k`.
+///
+/// # Safety
+/// The CPU must support AVX2; `k` a multiple of 8 with `k + 8 ≤ TILE²`.
 #[inline(always)]
 unsafe fn wholly(f: &TileFragments, k: usize, id: u32) -> bool {
-    let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
-    let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
-    let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
-    let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
-    covered == 0xff && same == 0xff
+    // SAFETY: AVX2 is this function's precondition; k is a multiple of 8 and k + 8 ≤ TILE², so both aligned 32-byte loads lie in the (32-byte aligned) tile arrays.
+    unsafe {
+        let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
+        let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
+        let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+        let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
+        covered == 0xff && same == 0xff
+    }
 }
 
 /// `rgb` where `covered` has a fragment, the clear colour elsewhere.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __m256i {
-    let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
-    _mm256_blendv_epi8(background, rgb, hit)
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(covered as i32), bit), bit);
+        _mm256_blendv_epi8(background, rgb, hit)
+    }
 }
 
 /// The fragment shader on eight fragments: `n` is the normal, normalised;
 /// `v` holds v and the texture coordinates as interpolated; `mine` marks
 /// the fragments that are real.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn shade<const LIT: bool>(
     kernel: &Kernel,
@@ -390,24 +415,34 @@ unsafe fn shade<const LIT: bool>(
     v: &[__m256; 5],
     mine: u32,
 ) -> [__m256; 3] {
-    light::<LIT>(kernel, n, faces, prepare(kernel, v, mine))
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe { light::<LIT>(kernel, n, faces, prepare(kernel, v, mine)) }
 }
 
 /// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
 /// the texture coordinates: a flat triangle's values (of the first
 /// `varyings`: the texture coordinates only where they are read).
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256, varyings: usize) -> [__m256; 5] {
-    let at = |j: usize| _mm256_add_ps(_mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j])), _mm256_mul_ps(l2, d2[j]));
-    let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
-    let uv = |j: usize| if j < varyings { _mm256_mul_ps(at(j), w) } else { w };
-    [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let at = |j: usize| _mm256_add_ps(_mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j])), _mm256_mul_ps(l2, d2[j]));
+        let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
+        let uv = |j: usize| if j < varyings { _mm256_mul_ps(at(j), w) } else { w };
+        [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
+    }
 }
 
 /// [`shade`]`::<true>` on two groups of eight of one flat triangle (all
 /// their fragments real; `n` its normal), each step for both before the
 /// next, so that the processor overlaps their two chains of dependent
 /// operations: the same bits as two calls.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn shade_pair(
     kernel: &Kernel,
@@ -415,32 +450,42 @@ unsafe fn shade_pair(
     faces: &[Facing<F8>; FACES],
     v: [&[__m256; 5]; 2],
 ) -> [[__m256; 3]; 2] {
-    let t = kernel.avx2;
-    let e = [normalize(t, [v[0][0], v[0][1], v[0][2]]), normalize(t, [v[1][0], v[1][1], v[1][2]])];
-    let m_d = match kernel.texture {
-        Some((t, Filter::Bilinear)) => super::texture::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
-        _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
-    };
-    [light::<true>(kernel, n, faces, [e[0], m_d[0]]), light::<true>(kernel, n, faces, [e[1], m_d[1]])]
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let t = kernel.avx2;
+        let e = [normalize(t, [v[0][0], v[0][1], v[0][2]]), normalize(t, [v[1][0], v[1][1], v[1][2]])];
+        let m_d = match kernel.texture {
+            Some((t, Filter::Bilinear)) => super::texture::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
+            _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
+        };
+        [light::<true>(kernel, n, faces, [e[0], m_d[0]]), light::<true>(kernel, n, faces, [e[1], m_d[1]])]
+    }
 }
 
 /// The shader's first half: v normalised, and m_d.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn prepare(kernel: &Kernel, v: &[__m256; 5], mine: u32) -> [[__m256; 3]; 2] {
-    let e = normalize(kernel.avx2, [v[0], v[1], v[2]]);
-    let m_d = match kernel.texture {
-        None => splat(kernel.diffuse),
-        Some((t, Filter::Bilinear)) => super::texture::bilinear(t, v[3], v[4]),
-        Some((t, _)) => nearest(t, v[3], v[4], mine),
-    };
-    [e, m_d]
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let e = normalize(kernel.avx2, [v[0], v[1], v[2]]);
+        let m_d = match kernel.texture {
+            None => splat(kernel.diffuse),
+            Some((t, Filter::Bilinear)) => super::texture::bilinear(t, v[3], v[4]),
+            Some((t, _)) => nearest(t, v[3], v[4], mine),
+        };
+        [e, m_d]
+    }
 }
 
 /// The shader's second half: the model ([`lighting::phong`], the chapter's
 /// case) given n, and [`prepare`]'s v and m_d; with `LIT`, each light's
-/// [`Facing`] found once for a flat triangle.
+/// [`Facing`] found once for a flat triangle. (Safe: the kernel's token
+/// proves AVX2.)
 #[inline(always)]
-unsafe fn light<const LIT: bool>(
+fn light<const LIT: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
@@ -470,33 +515,48 @@ fn normalize(t: Avx2, v: [__m256; 3]) -> [__m256; 3] {
     registers(crate::math::normalize(t, lanes(t, v)))
 }
 
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn splat(c: Vec3) -> [__m256; 3] {
-    [_mm256_set1_ps(c.x), _mm256_set1_ps(c.y), _mm256_set1_ps(c.z)]
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe { [_mm256_set1_ps(c.x), _mm256_set1_ps(c.y), _mm256_set1_ps(c.z)] }
 }
 
 /// Nearest texels, lane by lane with the scalar sampler.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn nearest(t: &Texture, s: __m256, tt: __m256, mine: u32) -> [__m256; 3] {
-    let (mut ss, mut ts) = ([0f32; 8], [0f32; 8]);
-    _mm256_storeu_ps(ss.as_mut_ptr(), s);
-    _mm256_storeu_ps(ts.as_mut_ptr(), tt);
-    let mut c = [[0f32; 8]; 3];
-    for i in (0..8).filter(|i| mine & (1 << i) != 0) {
-        let m = t.sample(glam::Vec2::new(ss[i], ts[i]), Filter::Nearest);
-        (c[0][i], c[1][i], c[2][i]) = (m.x, m.y, m.z);
+    // SAFETY: AVX2 is this function's precondition; the stores and loads are of local arrays of eight floats.
+    unsafe {
+        let (mut ss, mut ts) = ([0f32; 8], [0f32; 8]);
+        _mm256_storeu_ps(ss.as_mut_ptr(), s);
+        _mm256_storeu_ps(ts.as_mut_ptr(), tt);
+        let mut c = [[0f32; 8]; 3];
+        for i in (0..8).filter(|i| mine & (1 << i) != 0) {
+            let m = t.sample(glam::Vec2::new(ss[i], ts[i]), Filter::Nearest);
+            (c[0][i], c[1][i], c[2][i]) = (m.x, m.y, m.z);
+        }
+        c.map(|c| _mm256_loadu_ps(c.as_ptr()))
     }
-    c.map(|c| _mm256_loadu_ps(c.as_ptr()))
 }
 
 /// [`crate::pipeline::output::to_unorm8`] of each channel, packed per lane
 /// as r | g << 8 | b << 16.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
-    let order = _mm256_setr_epi8(
-        0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1, 0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1,
-    );
-    _mm256_shuffle_epi8(unorm8_bytes(c), order)
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let order = _mm256_setr_epi8(
+            0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1, 0, 4, 8, -1, 1, 5, 9, -1, 2, 6, 10, -1, 3, 7, 11, -1,
+        );
+        _mm256_shuffle_epi8(unorm8_bytes(c), order)
+    }
 }
 
 /// [`crate::pipeline::output::to_unorm8`] of each channel, as bytes: each
@@ -506,48 +566,73 @@ unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
 /// 32768 + k/256 for the scalar code's k where c ≤ 1 (its bits
 /// 0x4700_0000 + k), larger for any larger c (or infinity), so k saturated
 /// to 255 is the scalar code's byte; max(c, 0) first takes NaN to 0.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[inline(always)]
 unsafe fn unorm8_bytes(c: [__m256; 3]) -> __m256i {
-    let unorm = |v: __m256| {
-        let v = _mm256_max_ps(v, _mm256_setzero_ps());
-        let t = _mm256_add_ps(_mm256_mul_ps(v, _mm256_set1_ps(255.0 / 256.0)), _mm256_set1_ps(32768.0));
-        _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(0x4700_0000))
-    };
-    // (signed saturation to 16 bits first: values of 2¹⁵ and more stay
-    // positive for the unsigned saturation to bytes)
-    let rg = _mm256_packs_epi32(unorm(c[0]), unorm(c[1]));
-    let b = unorm(c[2]);
-    _mm256_packus_epi16(rg, _mm256_packs_epi32(b, b))
+    // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
+    unsafe {
+        let unorm = |v: __m256| {
+            let v = _mm256_max_ps(v, _mm256_setzero_ps());
+            let t = _mm256_add_ps(_mm256_mul_ps(v, _mm256_set1_ps(255.0 / 256.0)), _mm256_set1_ps(32768.0));
+            _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(0x4700_0000))
+        };
+        // (signed saturation to 16 bits first: values of 2¹⁵ and more stay
+        // positive for the unsigned saturation to bytes)
+        let rg = _mm256_packs_epi32(unorm(c[0]), unorm(c[1]));
+        let b = unorm(c[2]);
+        _mm256_packus_epi16(rg, _mm256_packs_epi32(b, b))
+    }
 }
 
 /// [`write`] of [`pack_rgb8`]`(c)`, with one byte shuffle instead of two.
+///
+/// # Safety
+/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
 #[inline(always)]
 unsafe fn write_rgb8(c: [__m256; 3], out: *mut u8) {
-    let squeeze = _mm256_setr_epi8(
-        0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
-    );
-    store24(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+    unsafe {
+        let squeeze = _mm256_setr_epi8(
+            0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
+        );
+        store24(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
+    }
 }
 
 /// The output merge of eight packed pixels: their 24 bytes to `out`, in
 /// one 32-byte store (the 8 bytes after them are overwritten later or lie
 /// past the row).
+///
+/// # Safety
+/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
 #[inline(always)]
 unsafe fn write(rgb: __m256i, out: *mut u8) {
-    // each half's four pixels to its first twelve bytes, then the halves
-    // side by side: 24 bytes
-    let squeeze = _mm256_setr_epi8(
-        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
-    );
-    store24(_mm256_shuffle_epi8(rgb, squeeze), out);
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+    unsafe {
+        // each half's four pixels to its first twelve bytes, then the halves
+        // side by side: 24 bytes
+        let squeeze = _mm256_setr_epi8(
+            0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1,
+            -1,
+        );
+        store24(_mm256_shuffle_epi8(rgb, squeeze), out);
+    }
 }
 
 /// Each half's first twelve bytes side by side, to `out`: one 32-byte store
 /// of 24 bytes (the 8 after them are overwritten later or lie past the row).
+///
+/// # Safety
+/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
 #[inline(always)]
 unsafe fn store24(halves: __m256i, out: *mut u8) {
-    let packed = _mm256_permutevar8x32_epi32(halves, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
-    _mm256_storeu_si256(out as *mut __m256i, packed);
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+    unsafe {
+        let packed = _mm256_permutevar8x32_epi32(halves, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
+        _mm256_storeu_si256(out as *mut __m256i, packed);
+    }
 }
 
 #[cfg(test)]
@@ -602,11 +687,16 @@ mod tests {
         }
     }
 
+    /// # Safety
+    /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     unsafe fn packed(r: [f32; 8], g: [f32; 8], b: [f32; 8]) -> [u32; 8] {
-        let c = [r, g, b].map(|c| _mm256_loadu_ps(c.as_ptr()));
-        let mut out = [0u32; 8];
-        _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, pack_rgb8(c));
-        out
+        // SAFETY: AVX2 is this function's precondition (checked by the test); the loads and the store are of local arrays of eight lanes.
+        unsafe {
+            let c = [r, g, b].map(|c| _mm256_loadu_ps(c.as_ptr()));
+            let mut out = [0u32; 8];
+            _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, pack_rgb8(c));
+            out
+        }
     }
 }

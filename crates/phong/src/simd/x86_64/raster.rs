@@ -49,16 +49,25 @@ impl FragmentSink for Sink<'_> {
 /// A whole-vector store that the compiler keeps as one: it would
 /// otherwise turn load-blend-store into a masked store, several times
 /// slower on AMD processors.
+///
+/// # Safety
+/// The CPU must support AVX2; `p` valid for reading and writing eight floats.
 #[inline(always)]
 unsafe fn blend_store(p: *mut f32, value: __m256, keep: __m256) {
-    let old = _mm256_load_ps(p);
-    std::ptr::write_volatile(p as *mut __m256, _mm256_blendv_ps(old, value, keep));
+    // SAFETY: AVX2 is this function's precondition; `p` is valid for eight floats (precondition).
+    unsafe {
+        let old = _mm256_load_ps(p);
+        std::ptr::write_volatile(p as *mut __m256, _mm256_blendv_ps(old, value, keep));
+    }
 }
 
 /// GL_LESS on eight pixels from `k` (a multiple of 8), and the write of
 /// those that pass; `any_order`: as
 /// [`super::super::output::depth_test_in_any_order`], for fragments
 /// that may come before others drawn earlier.
+///
+/// # Safety
+/// The CPU must support AVX2; `k` a multiple of 8 with `k + 8 ≤ TILE²`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 unsafe fn store8(
@@ -71,30 +80,33 @@ unsafe fn store8(
     l2: __m256,
     any_order: bool,
 ) {
-    assert!(k.is_multiple_of(LANES) && k + LANES <= TILE * TILE);
-    let depth = out.depth.as_mut_ptr().add(k);
-    let stored = _mm256_load_ps(depth);
-    let mut nearer = _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored);
-    if any_order {
-        // as near and drawn earlier (ids compared unsigned: both with
-        // the sign bit flipped)
-        let flip = _mm256_set1_epi32(i32::MIN);
-        let stored_id = _mm256_load_si256(out.triangle.as_ptr().add(k) as *const __m256i);
-        let earlier = _mm256_cmpgt_epi32(_mm256_xor_si256(stored_id, flip), _mm256_xor_si256(id, flip));
-        let tie = _mm256_cmp_ps::<_CMP_EQ_OQ>(z, stored);
-        nearer = _mm256_or_ps(nearer, _mm256_and_ps(tie, _mm256_castsi256_ps(earlier)));
+    // SAFETY: AVX2 is this function's precondition; k is a multiple of 8 and k + 8 ≤ TILE²: every access is to eight lanes of the tile's 32-byte aligned arrays at k.
+    unsafe {
+        assert!(k.is_multiple_of(LANES) && k + LANES <= TILE * TILE);
+        let depth = out.depth.as_mut_ptr().add(k);
+        let stored = _mm256_load_ps(depth);
+        let mut nearer = _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored);
+        if any_order {
+            // as near and drawn earlier (ids compared unsigned: both with
+            // the sign bit flipped)
+            let flip = _mm256_set1_epi32(i32::MIN);
+            let stored_id = _mm256_load_si256(out.triangle.as_ptr().add(k) as *const __m256i);
+            let earlier = _mm256_cmpgt_epi32(_mm256_xor_si256(stored_id, flip), _mm256_xor_si256(id, flip));
+            let tie = _mm256_cmp_ps::<_CMP_EQ_OQ>(z, stored);
+            nearer = _mm256_or_ps(nearer, _mm256_and_ps(tie, _mm256_castsi256_ps(earlier)));
+        }
+        let pass = _mm256_and_ps(cover, nearer);
+        // (no early exit when nothing passes: that branch is unpredictable
+        // and costs more than the four blends; but for the back faces,
+        // which mostly lie behind the front faces, it is predictable)
+        if any_order && _mm256_testz_ps(pass, pass) != 0 {
+            return;
+        }
+        std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
+        blend_store(out.triangle.as_mut_ptr().add(k) as *mut f32, _mm256_castsi256_ps(id), pass);
+        blend_store(out.lambda1.as_mut_ptr().add(k), l1, pass);
+        blend_store(out.lambda2.as_mut_ptr().add(k), l2, pass);
     }
-    let pass = _mm256_and_ps(cover, nearer);
-    // (no early exit when nothing passes: that branch is unpredictable
-    // and costs more than the four blends; but for the back faces,
-    // which mostly lie behind the front faces, it is predictable)
-    if any_order && _mm256_testz_ps(pass, pass) != 0 {
-        return;
-    }
-    std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, pass));
-    blend_store(out.triangle.as_mut_ptr().add(k) as *mut f32, _mm256_castsi256_ps(id), pass);
-    blend_store(out.lambda1.as_mut_ptr().add(k), l1, pass);
-    blend_store(out.lambda2.as_mut_ptr().add(k), l2, pass);
 }
 
 /// [`crate::pipeline::raster::interpolate_tile`] with AVX2.
@@ -108,47 +120,53 @@ pub fn interpolate_tile(_: Avx2, triangles: &Triangles, f: &mut TileFragments) {
 /// once per distinct triangle among its fragments (mostly one or two),
 /// a = base + λ1·d1 + λ2·d2 in all lanes, kept where it applies, then
 /// each varying times w = 1/a₀, as `Interpolants::interpolate` does.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn interpolate_tile_avx2(triangles: &Triangles, f: &mut TileFragments) {
-    for k in (0..TILE * TILE).step_by(LANES) {
-        let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
-        let mut left = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
-        if left == 0 {
-            continue;
-        }
-        let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
-        let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
-        let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
-        let mut a = [_mm256_set1_ps(1.0); 9];
-        let mut object = _mm256_setzero_ps();
-        // w, or 1 in the lanes of flat normals (kept as they are)
-        let mut normal_w = _mm256_setzero_ps();
-        while left != 0 {
-            let id = f.triangle[k + left.trailing_zeros() as usize];
-            let mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32)));
-            left &= !_mm256_movemask_ps(mine);
-            let tri = triangles.interpolants(id);
-            let [base, d1, d2] = &tri.attrs;
-            for j in 0..9 {
-                let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-                let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
-                a[j] = _mm256_blendv_ps(a[j], v, mine);
+    // SAFETY: AVX2 is this function's precondition; every load and store is of eight lanes at k, a multiple of 8 below TILE², in the tile's 32-byte aligned arrays.
+    unsafe {
+        for k in (0..TILE * TILE).step_by(LANES) {
+            let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
+            let mut left = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
+            if left == 0 {
+                continue;
             }
-            let id_bits = (tri.object & !FLAT_NORMAL) as i32;
-            object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(id_bits)), mine);
-            if tri.flat_normal() {
-                normal_w = _mm256_or_ps(normal_w, mine);
+            let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+            let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
+            let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+            let mut a = [_mm256_set1_ps(1.0); 9];
+            let mut object = _mm256_setzero_ps();
+            // w, or 1 in the lanes of flat normals (kept as they are)
+            let mut normal_w = _mm256_setzero_ps();
+            while left != 0 {
+                let id = f.triangle[k + left.trailing_zeros() as usize];
+                let mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32)));
+                left &= !_mm256_movemask_ps(mine);
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                for j in 0..9 {
+                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
+                    let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                    a[j] = _mm256_blendv_ps(a[j], v, mine);
+                }
+                let id_bits = (tri.object & !FLAT_NORMAL) as i32;
+                object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(id_bits)), mine);
+                if tri.flat_normal() {
+                    normal_w = _mm256_or_ps(normal_w, mine);
+                }
             }
-        }
-        let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
-        let normal_w = _mm256_blendv_ps(w, _mm256_set1_ps(1.0), normal_w);
-        if f.want_w {
-            _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
-        }
-        _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
-        for j in 0..VARYINGS {
-            let w = if j < 3 { normal_w } else { w };
-            _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
+            let w = _mm256_div_ps(_mm256_set1_ps(1.0), a[0]);
+            let normal_w = _mm256_blendv_ps(w, _mm256_set1_ps(1.0), normal_w);
+            if f.want_w {
+                _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
+            }
+            _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
+            for j in 0..VARYINGS {
+                let w = if j < 3 { normal_w } else { w };
+                _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
+            }
         }
     }
 }
@@ -193,39 +211,51 @@ impl HiddenTest {
     /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth
     /// is no nearer than any depth stored there. (Exact: a triangle is
     /// only left out when none of its fragments would pass.)
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
     #[inline(always)]
     unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
-        // the nearest vertex: z[1], z[2] are differences to vertex 0
-        let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
-        for by in b[1]..=b[3] {
-            for bx in b[0]..=b[2] {
-                if !self.block_behind(out, (by * 8 + bx) as usize, least) {
-                    return false;
+        // SAFETY: AVX2 is this function's precondition; block_behind is called with blocks of the tile, b within 0..8.
+        unsafe {
+            // the nearest vertex: z[1], z[2] are differences to vertex 0
+            let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
+            for by in b[1]..=b[3] {
+                for bx in b[0]..=b[2] {
+                    if !self.block_behind(out, (by * 8 + bx) as usize, least) {
+                        return false;
+                    }
                 }
             }
+            true
         }
-        true
     }
 
     /// Every depth stored in block `i` is at or nearer than `least`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `i` an 8×8 block of the tile (< 64).
     #[inline(always)]
     unsafe fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
-        if least >= self.bound[i] {
-            return true;
-        }
-        if self.stale & (1 << i) != 0 {
-            self.stale &= !(1 << i);
-            let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
-            let mut m = _mm256_load_ps(out.depth.as_ptr().add(k));
-            for row in 1..BLOCK as usize {
-                m = _mm256_max_ps(m, _mm256_load_ps(out.depth.as_ptr().add(k + row * TILE)));
+        // SAFETY: AVX2 is this function's precondition; block i < 64 of the tile: its rows' eight depths lie in `out.depth`, 32-byte aligned.
+        unsafe {
+            if least >= self.bound[i] {
+                return true;
             }
-            let m = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps::<1>(m));
-            let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-            let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
-            self.bound[i] = _mm_cvtss_f32(m);
+            if self.stale & (1 << i) != 0 {
+                self.stale &= !(1 << i);
+                let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
+                let mut m = _mm256_load_ps(out.depth.as_ptr().add(k));
+                for row in 1..BLOCK as usize {
+                    m = _mm256_max_ps(m, _mm256_load_ps(out.depth.as_ptr().add(k + row * TILE)));
+                }
+                let m = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps::<1>(m));
+                let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+                let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
+                self.bound[i] = _mm_cvtss_f32(m);
+            }
+            least >= self.bound[i]
         }
-        least >= self.bound[i]
     }
 }
 
@@ -241,20 +271,25 @@ pub fn rasterize_tile(_: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, oy: 
     unsafe { rasterize_tile_avx2(triangles, ids, ox, oy, out) }
 }
 
+/// # Safety
+/// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn rasterize_tile_avx2(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
-    out.begin_tile();
-    let mut hidden = HiddenTest::new();
-    // the front faces, then the back faces (see super::rasterize_tile),
-    // whose ids the first pass lists (or, past BACKS of them, counts:
-    // the second pass then looks through them all again)
-    let mut backs = Backs { ids: [0; BACKS], count: 0 };
-    rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-    if backs.count > BACKS {
-        rasterize_faces::<true, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-    } else if backs.count > 0 {
-        let listed = &backs.ids[..backs.count];
-        rasterize_faces::<true, 0>(triangles, listed, ox, oy, out, &mut hidden, &mut Backs { ids: [], count: 0 });
+    // SAFETY: AVX2 is this function's precondition (rasterize_faces's too).
+    unsafe {
+        out.begin_tile();
+        let mut hidden = HiddenTest::new();
+        // the front faces, then the back faces (see super::rasterize_tile),
+        // whose ids the first pass lists (or, past BACKS of them, counts:
+        // the second pass then looks through them all again)
+        let mut backs = Backs { ids: [0; BACKS], count: 0 };
+        rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+        if backs.count > BACKS {
+            rasterize_faces::<true, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+        } else if backs.count > 0 {
+            let listed = &backs.ids[..backs.count];
+            rasterize_faces::<true, 0>(triangles, listed, ox, oy, out, &mut hidden, &mut Backs { ids: [], count: 0 });
+        }
     }
 }
 
@@ -269,6 +304,9 @@ struct Backs<const N: usize> {
 
 /// [`crate::pipeline::raster::rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
 /// back faces among `ids` in `backs`, or its back faces.
+///
+/// # Safety
+/// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
 unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
     triangles: &Triangles,
@@ -279,95 +317,98 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
     hidden: &mut HiddenTest,
     backs: &mut Backs<N>,
 ) {
-    let any_order = ANY_ORDER;
-    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
-    for (n, &id) in ids.iter().enumerate() {
-        if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
-            // a triangle's data is rarely in cache yet
-            _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
-            // and what interpolation will read of it (two cache lines)
-            let i = triangles.interpolants(ahead) as *const Interpolants as *const i8;
-            _mm_prefetch::<_MM_HINT_T0>(i);
-            _mm_prefetch::<_MM_HINT_T0>(i.add(64));
-        }
-        let t = triangles.coverage(id);
-        if t.back != any_order {
-            if !ANY_ORDER {
-                if let Some(slot) = backs.ids.get_mut(backs.count) {
-                    *slot = id;
-                }
-                backs.count += 1;
+    // SAFETY: AVX2 is this function's precondition; every access is through store8 and block_behind at indices within the tile (rows and blocks clipped to it).
+    unsafe {
+        let any_order = ANY_ORDER;
+        let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+        for (n, &id) in ids.iter().enumerate() {
+            if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
+                // a triangle's data is rarely in cache yet
+                _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
+                // and what interpolation will read of it (two cache lines)
+                let i = triangles.interpolants(ahead) as *const Interpolants as *const i8;
+                _mm_prefetch::<_MM_HINT_T0>(i);
+                _mm_prefetch::<_MM_HINT_T0>(i.add(64));
             }
-            continue;
-        }
-        let b = t.bbox();
-        let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
-        if r[0] > r[2] || r[1] > r[3] {
-            continue;
-        }
-        let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
-        if !t.small {
-            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, any_order));
+            let t = triangles.coverage(id);
+            if t.back != any_order {
+                if !ANY_ORDER {
+                    if let Some(slot) = backs.ids.get_mut(backs.count) {
+                        *slot = id;
+                    }
+                    backs.count += 1;
+                }
+                continue;
+            }
+            let b = t.bbox();
+            let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+            if r[0] > r[2] || r[1] > r[3] {
+                continue;
+            }
+            let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+            if !t.small {
+                large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, any_order));
+                hidden.written(blocks);
+                continue;
+            }
+            if hidden.behind(out, blocks, t) {
+                continue;
+            }
             hidden.written(blocks);
-            continue;
-        }
-        if hidden.behind(out, blocks, t) {
-            continue;
-        }
-        hidden.written(blocks);
-        let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
-        let e = t.edges_at(gx0, r[1]);
-        let ramp = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let lanes = |k: usize| {
-            let sx = t.a[k] * ONE as i32;
-            _mm256_add_epi32(_mm256_set1_epi32(e[k] as i32), _mm256_mullo_epi32(ramp, _mm256_set1_epi32(sx)))
-        };
-        let (mut row0, mut row1, mut row2) = (lanes(0), lanes(1), lanes(2));
-        let gs = t.a.map(|a| _mm256_set1_epi32(a * ONE as i32 * LANES as i32));
-        let rs = t.b.map(|b| _mm256_set1_epi32(b * ONE as i32));
-        let inv_area = _mm256_set1_ps(t.inv_area);
-        let z = t.z.map(|z| _mm256_set1_ps(z));
-        let idv = _mm256_set1_epi32(id as i32);
-        let zero = _mm256_setzero_si256();
-        let all = _mm256_cmpeq_epi32(zero, zero);
-        let groups = (r[2] - gx0) as usize / LANES + 1;
-        let group = |g0: __m256i, g1: __m256i, g2: __m256i, k: usize, out: &mut TileFragments| {
-            let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
-            let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
-            let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
-            let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
-            // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-            let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
-            store8(out, k, cover, idv, depth, l1, l2, any_order);
-        };
-        let k0 = (r[1] - oy) as usize * TILE + (gx0 - ox) as usize;
-        if groups == 1 {
-            // one group wide (most small triangles): down the column,
-            // without a loop across it
+            let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
+            let e = t.edges_at(gx0, r[1]);
+            let ramp = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let lanes = |k: usize| {
+                let sx = t.a[k] * ONE as i32;
+                _mm256_add_epi32(_mm256_set1_epi32(e[k] as i32), _mm256_mullo_epi32(ramp, _mm256_set1_epi32(sx)))
+            };
+            let (mut row0, mut row1, mut row2) = (lanes(0), lanes(1), lanes(2));
+            let gs = t.a.map(|a| _mm256_set1_epi32(a * ONE as i32 * LANES as i32));
+            let rs = t.b.map(|b| _mm256_set1_epi32(b * ONE as i32));
+            let inv_area = _mm256_set1_ps(t.inv_area);
+            let z = t.z.map(|z| _mm256_set1_ps(z));
+            let idv = _mm256_set1_epi32(id as i32);
+            let zero = _mm256_setzero_si256();
+            let all = _mm256_cmpeq_epi32(zero, zero);
+            let groups = (r[2] - gx0) as usize / LANES + 1;
+            let group = |g0: __m256i, g1: __m256i, g2: __m256i, k: usize, out: &mut TileFragments| {
+                let negative = _mm256_cmpgt_epi32(zero, _mm256_or_si256(_mm256_or_si256(g0, g1), g2));
+                let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
+                let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
+                let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
+                // z0 + λ1·dz1 + λ2·dz2, in the scalar order
+                let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                store8(out, k, cover, idv, depth, l1, l2, any_order);
+            };
+            let k0 = (r[1] - oy) as usize * TILE + (gx0 - ox) as usize;
+            if groups == 1 {
+                // one group wide (most small triangles): down the column,
+                // without a loop across it
+                for y in 0..(r[3] - r[1] + 1) as usize {
+                    group(row0, row1, row2, k0 + y * TILE, out);
+                    row0 = _mm256_add_epi32(row0, rs[0]);
+                    row1 = _mm256_add_epi32(row1, rs[1]);
+                    row2 = _mm256_add_epi32(row2, rs[2]);
+                }
+                continue;
+            }
             for y in 0..(r[3] - r[1] + 1) as usize {
-                group(row0, row1, row2, k0 + y * TILE, out);
+                let (mut g0, mut g1, mut g2) = (row0, row1, row2);
+                for gi in 0..groups {
+                    // (a wider triangle's row misses some of its groups:
+                    // those with no pixel inside are left out)
+                    let outside = _mm256_or_si256(_mm256_or_si256(g0, g1), g2);
+                    if _mm256_movemask_ps(_mm256_castsi256_ps(outside)) != 0xff {
+                        group(g0, g1, g2, k0 + y * TILE + gi * LANES, out);
+                    }
+                    g0 = _mm256_add_epi32(g0, gs[0]);
+                    g1 = _mm256_add_epi32(g1, gs[1]);
+                    g2 = _mm256_add_epi32(g2, gs[2]);
+                }
                 row0 = _mm256_add_epi32(row0, rs[0]);
                 row1 = _mm256_add_epi32(row1, rs[1]);
                 row2 = _mm256_add_epi32(row2, rs[2]);
             }
-            continue;
-        }
-        for y in 0..(r[3] - r[1] + 1) as usize {
-            let (mut g0, mut g1, mut g2) = (row0, row1, row2);
-            for gi in 0..groups {
-                // (a wider triangle's row misses some of its groups:
-                // those with no pixel inside are left out)
-                let outside = _mm256_or_si256(_mm256_or_si256(g0, g1), g2);
-                if _mm256_movemask_ps(_mm256_castsi256_ps(outside)) != 0xff {
-                    group(g0, g1, g2, k0 + y * TILE + gi * LANES, out);
-                }
-                g0 = _mm256_add_epi32(g0, gs[0]);
-                g1 = _mm256_add_epi32(g1, gs[1]);
-                g2 = _mm256_add_epi32(g2, gs[2]);
-            }
-            row0 = _mm256_add_epi32(row0, rs[0]);
-            row1 = _mm256_add_epi32(row1, rs[1]);
-            row2 = _mm256_add_epi32(row2, rs[2]);
         }
     }
 }
