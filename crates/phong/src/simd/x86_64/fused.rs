@@ -644,8 +644,9 @@ mod tests {
     /// just above 1 and far above, negatives, subnormals.
     #[test]
     fn packed_bytes_are_the_scalar_conversion() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return; // nothing to compare on this CPU
+        if crate::simd::Isa::detect().avx2().is_none() {
+            eprintln!("skip: no AVX2 on this CPU: nothing to compare the scalar conversion with");
+            return;
         }
         let mut values = vec![
             f32::NAN,
