@@ -15,7 +15,7 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use phong::pipeline::fragment::Shading;
+use phong::options::Shading;
 use phong::{Filter, Limits, RenderOptions, Renderer, Scene, Terms};
 
 #[derive(Parser)]
@@ -203,7 +203,7 @@ fn run(cli: Cli) -> Result<()> {
             let (w, h) = common.size(1280, 720)?;
             let mut scene = phong::demo::scene(w, h);
             common.apply_samples(&mut scene)?;
-            common.limits()?.check_scene(&scene, Path::new("demo"))?;
+            phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
             let options = common.options();
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
@@ -335,7 +335,7 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
         scene.output.width = w;
         scene.output.height = h;
         common.apply_samples(&mut scene)?;
-        checked.check_scene(&scene, input)?;
+        phong::pipeline::limits::check_limits(&checked, &scene, input)?;
         Ok(scene)
     } else {
         let (w, h) = common.size(1280, 720)?;

@@ -30,6 +30,7 @@
 //! ```
 
 pub mod camera;
+pub mod color;
 pub mod demo;
 pub mod error;
 pub mod lighting;
@@ -37,6 +38,7 @@ pub mod limits;
 pub mod load;
 pub mod math;
 pub mod mesh;
+pub mod options;
 pub mod pipeline;
 pub mod scene;
 pub mod sheet;
@@ -47,10 +49,11 @@ pub use error::{Error, Result};
 pub use lighting::{Light, Material, Terms};
 pub use limits::Limits;
 pub use mesh::Mesh;
+pub use options::{Cull, Filter, Shading};
 pub use pipeline::output::Framebuffer;
 pub use pipeline::{render, RenderOptions, Renderer};
 pub use scene::Scene;
-pub use texture::{Filter, Texture};
+pub use texture::Texture;
 
 use std::path::Path;
 

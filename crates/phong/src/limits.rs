@@ -4,13 +4,12 @@
 //!
 //! The defaults are generous enough for real models (a 20-million-triangle
 //! scan renders at 4K); `phong --limit NAME=N` raises or lowers any of them.
-//! What a render needs is predictable from its inputs (see [`Limits::memory_estimate`]
+//! What a render needs is predictable from its inputs (see [`crate::pipeline::limits::memory_estimate`]
 //! and docs/ROBUSTNESS.md).
 
 use std::fmt;
 
 use crate::error::{Error, Result};
-use crate::scene::Scene;
 
 /// The limits, each named as `--limit` names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,7 +37,7 @@ pub struct Limits {
     /// text that is parsed whole into a tree, which takes several times its
     /// size in memory.
     pub text_bytes: u64,
-    /// `memory`: bytes a render may need, by [`Limits::memory_estimate`].
+    /// `memory`: bytes a render may need, by [`crate::pipeline::limits::memory_estimate`].
     pub memory: u64,
 }
 
@@ -66,19 +65,6 @@ impl Default for Limits {
         }
     }
 }
-
-/// Bytes per vertex held during a frame: the mesh's position, normal and
-/// texture coordinate (32 B), the vertex stage's output (48 B) and the
-/// projected vertex (64 B).
-pub const BYTES_PER_VERTEX: u64 = 32 + 48 + 64;
-
-/// Bytes per triangle: the mesh's indices (12 B), and once set up its
-/// coverage and interpolation data (80 + 112 B) and its entries in the
-/// tile bins (at most [`crate::pipeline::bins::MAX_BINNED_TILES`] × 4 B).
-pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * crate::pipeline::bins::MAX_BINNED_TILES as u64;
-
-/// Bytes per output pixel: the framebuffer (RGB8) and the PNG encoder's copy.
-pub const BYTES_PER_PIXEL: u64 = 3 + 3;
 
 impl Limits {
     /// Every limit at its largest: for trusted input only.
@@ -127,57 +113,6 @@ impl Limits {
         *slot = value;
         Ok(())
     }
-
-    /// What a frame of `scene` needs, in bytes, at most: per vertex, per
-    /// triangle and per pixel as the constants above say, plus the tiles'
-    /// working buffers. Clipping can split a triangle that crosses the near
-    /// plane or the guard band into up to seven, which this does not count:
-    /// such triangles are few in any scene a camera can see.
-    pub fn memory_estimate(scene: &Scene) -> u64 {
-        let (vertices, triangles) = counts(scene);
-        estimate(scene, vertices, triangles)
-    }
-
-    /// Checks a loaded scene (output size, vertex and triangle counts,
-    /// memory) before anything is drawn. `name` is the file it came from.
-    pub fn check_scene(&self, scene: &Scene, name: &std::path::Path) -> Result<()> {
-        let (w, h) = (scene.output.width, scene.output.height);
-        if w == 0 || h == 0 || w > MAX_OUTPUT_SIZE || h > MAX_OUTPUT_SIZE {
-            return Err(Error::input(
-                name,
-                format!("the image is {w}×{h}: expected 1 ..= {MAX_OUTPUT_SIZE} on each side"),
-            ));
-        }
-        let (vertices, triangles) = counts(scene);
-        let checks = [
-            ("output-pixels", "pixels in the image", w as u64 * h as u64, self.output_pixels),
-            ("vertices", "vertices to draw", vertices, self.vertices),
-            ("triangles", "triangles to draw", triangles, self.triangles),
-            ("memory", "bytes of memory needed", estimate(scene, vertices, triangles), self.memory),
-        ];
-        for (limit, what, value, max) in checks {
-            over(name, limit, what, value, max)?;
-        }
-        Ok(())
-    }
-}
-
-/// [`Limits::memory_estimate`] with the counts already made.
-fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
-    let pixels = scene.output.width as u64 * scene.output.height as u64;
-    let tiles = rayon::current_num_threads() as u64 * crate::pipeline::raster::TILE_BUFFER_BYTES as u64;
-    vertices
-        .saturating_mul(BYTES_PER_VERTEX)
-        .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
-        .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
-        .saturating_add(tiles)
-}
-
-/// Vertices and triangles drawn per frame.
-fn counts(scene: &Scene) -> (u64, u64) {
-    scene.objects.iter().fold((0u64, 0u64), |(v, t), o| {
-        (v.saturating_add(o.mesh.positions.len() as u64), t.saturating_add(o.mesh.triangles.len() as u64))
-    })
 }
 
 /// `Err` when `value` is over the limit `max` called `limit`.

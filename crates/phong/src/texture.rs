@@ -16,18 +16,7 @@
 
 use glam::{Vec2, Vec3};
 
-/// How a texel value is read between texel centres.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Filter {
-    /// GL_NEAREST: the texel the coordinate falls in.
-    Nearest,
-    /// GL_LINEAR on the base level: the scene format's default.
-    #[default]
-    Bilinear,
-    /// GL_LINEAR_MIPMAP_LINEAR: bilinear in the two mip levels nearest the
-    /// level of detail, blended (GL_LINEAR when magnified).
-    Trilinear,
-}
+use crate::options::Filter;
 
 /// An RGB8 image, bottom row first (the shader reads no alpha, so none is
 /// kept: a quarter fewer bytes for the sampler to wait for, where a large
@@ -133,7 +122,7 @@ impl Texture {
     fn mips(&self, srgb: bool) -> &[Level] {
         let lock = if srgb { &self.srgb_mips } else { &self.mips };
         lock.get_or_init(|| {
-            use crate::pipeline::output::{srgb_decode, srgb_encode, to_unorm8};
+            use crate::color::{srgb_decode, srgb_encode, to_unorm8};
             let mean = |four: [[u8; 3]; 4], c: usize| -> u8 {
                 if srgb {
                     let sum: f32 = four.iter().map(|t| srgb_decode(t[c] as f32 / 255.0)).sum();
@@ -246,7 +235,7 @@ fn sample_level((w, h, texels): (usize, usize, &[[u8; 3]]), uv: Vec2, bilinear: 
         let [r, g, b] = texels[y * w + x];
         let c = Vec3::new(r as f32, g as f32, b as f32) / 255.0;
         if srgb {
-            use crate::pipeline::output::srgb_decode;
+            use crate::color::srgb_decode;
             Vec3::new(srgb_decode(c.x), srgb_decode(c.y), srgb_decode(c.z))
         } else {
             c

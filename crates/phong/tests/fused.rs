@@ -8,13 +8,15 @@ use std::sync::Arc;
 
 use glam::{DMat4, DVec3, Vec3};
 use phong::lighting::Terms;
+use phong::options::Filter;
 use phong::pipeline::{RenderOptions, Renderer};
-use phong::texture::Filter;
 use phong::{demo, Light, Material, Mesh, Scene};
 
 fn both(scene: &Scene, options: &RenderOptions) -> (Vec<u8>, Vec<u8>) {
     if matches!(phong::simd::Isa::detect(), phong::simd::Isa::Portable) {
-        eprintln!("skip: no AVX2 on this CPU (or PHONG_PORTABLE): no fused pass to compare, both sides are the general path");
+        eprintln!(
+            "skip: no AVX2 on this CPU (or PHONG_PORTABLE): no fused pass to compare, both sides are the general path"
+        );
     }
     let fused = Renderer::default().render(scene, options).rgb;
     let mut general = Renderer::default();

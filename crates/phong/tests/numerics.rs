@@ -6,7 +6,8 @@
 
 use glam::{Vec2, Vec3};
 use phong::lighting::SpecularModel;
-use phong::pipeline::fragment::{shade_fragment, At, FragmentUniforms, Shading};
+use phong::options::Shading;
+use phong::pipeline::fragment::{shade_fragment, At, FragmentUniforms};
 use phong::pipeline::vertex::Varyings;
 use phong::{Filter, Light, Material, Terms};
 use proptest::prelude::*;

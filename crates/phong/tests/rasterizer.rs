@@ -9,9 +9,10 @@ use std::sync::Arc;
 
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
+use phong::options::Cull;
 use phong::pipeline::bins::Bins;
 use phong::pipeline::raster::{interpolate_tile, rasterize_tile, FragmentSink};
-use phong::pipeline::setup::{setup_polygon, Chunk, Cull, Draw, Triangles, TILE};
+use phong::pipeline::setup::{setup_polygon, Chunk, Draw, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
 use phong::{render, Filter, Mesh, RenderOptions, Terms, Texture};
 

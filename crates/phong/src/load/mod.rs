@@ -10,6 +10,7 @@ pub mod ply;
 pub mod stl;
 
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -192,6 +193,26 @@ fn objects(file: &MeshFile, at: &Placement) -> Vec<Object> {
         .collect()
 }
 
+/// Reads and checks the scene file at `path`; the image size is checked
+/// against `limits` here, before anything is loaded.
+fn read_scene_file(path: &Path, limits: &Limits) -> Result<file::SceneDesc> {
+    let mut bytes = Vec::new();
+    let file = open(path, limits, "scene file")?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    over(path, "text-bytes", "bytes of text in the scene file", len, limits.text_bytes)?;
+    file.take(limits.text_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        Error::at_line(path, line, "the scene file is not UTF-8 text")
+    })?;
+    let desc = file::parse(text, path)?;
+    let (w, h) = (desc.output.width as u64, desc.output.height as u64);
+    over(path, "output-pixels", &format!("pixels in the image ({w}×{h})"), w * h, limits.output_pixels)?;
+    Ok(desc)
+}
+
 /// Reads a scene file and everything it names with the default [`Limits`].
 pub fn scene(path: &Path) -> Result<Scene> {
     scene_with(path, &Limits::default())
@@ -199,9 +220,9 @@ pub fn scene(path: &Path) -> Result<Scene> {
 
 /// Reads a scene file and loads every mesh and texture it names (each file
 /// once, however many objects use it), then checks the whole against
-/// `limits` ([`Limits::check_scene`]).
+/// `limits` ([`crate::pipeline::limits::check_limits`]).
 pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
-    let desc = file::read(path, limits)?;
+    let desc = read_scene_file(path, limits)?;
     let mut meshes: HashMap<PathBuf, MeshFile> = HashMap::new();
     let mut textures: HashMap<PathBuf, Arc<Texture>> = HashMap::new();
     let mut objects_out = Vec::new();
@@ -236,12 +257,12 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
         objects_out.extend(objects(&meshes[&ob.mesh], &at));
     }
     let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
-    limits.check_scene(&scene, path)?;
+    crate::pipeline::limits::check_limits(limits, &scene, path)?;
     for o in &scene.objects {
-        if o.options.filter == Some(crate::texture::Filter::Trilinear) {
+        if o.options.filter == Some(crate::options::Filter::Trilinear) {
             // once, at load; in an sRGB render colour maps are averaged in
             // linear light, data maps (specular grey, normals) never
-            let srgb = scene.output.transform.color == crate::pipeline::output::ColorSpace::Srgb;
+            let srgb = scene.output.transform.color == crate::options::ColorSpace::Srgb;
             let maps =
                 [(&o.texture, srgb), (&o.maps.emissive, srgb), (&o.maps.specular, false), (&o.maps.normal, false)];
             for (t, linear_light) in maps {
@@ -265,6 +286,6 @@ pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits, op
     let file = mesh_with(path, limits)?;
     let objects = objects(&file, &Placement { options, ..Placement::plain() });
     let scene = Scene::framing(objects, file.up, width, height);
-    limits.check_scene(&scene, path)?;
+    crate::pipeline::limits::check_limits(limits, &scene, path)?;
     Ok(scene)
 }

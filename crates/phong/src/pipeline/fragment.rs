@@ -22,14 +22,16 @@
 
 use glam::Vec3;
 
-use super::output::{ColorSpace, OutputTransform, TileRows};
+use super::output::TileRows;
 use super::raster::TileFragments;
 use super::setup::{Triangles, BACK_FACING, TILE};
 use super::vertex::Varyings;
 use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms};
+use crate::options::Filter;
+use crate::options::{ColorSpace, OutputTransform, Shading};
 use crate::simd::portable::{Portable, F, LANES, V};
 use crate::simd::{Isa, Scalar, V3};
-use crate::texture::{Filter, Texture};
+use crate::texture::Texture;
 
 /// What one draw call's fragments are shaded with: the fragment shader's
 /// uniforms and sampler.
@@ -134,18 +136,6 @@ pub struct At {
     pub lod: f32,
     /// The tangent and bitangent for a normal map ([`cotangent_frame`]).
     pub tangents: Option<[Vec3; 2]>,
-}
-
-/// Where lighting is computed (the chapter's is [`Shading::Phong`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Shading {
-    /// Per fragment, from interpolated normals: the chapter's.
-    #[default]
-    Phong,
-    /// Per vertex, the colours interpolated.
-    Gouraud,
-    /// Per fragment, with one face normal per triangle.
-    Flat,
 }
 
 /// The world position of a fragment from its pixel and clip-space w:

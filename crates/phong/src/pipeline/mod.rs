@@ -26,6 +26,7 @@
 pub mod bins;
 pub mod clip;
 pub mod fragment;
+pub mod limits;
 pub mod multisample;
 pub mod output;
 pub mod raster;
@@ -40,12 +41,13 @@ use rayon::prelude::*;
 use crate::simd::x86_64::fused;
 
 use crate::lighting::{Model, Terms};
+use crate::options::Filter;
+use crate::options::Shading;
 use crate::scene::Scene;
 use crate::simd::Isa;
-use crate::texture::Filter;
 use bins::Bins;
 use clip::{ClipPlanes, Polygon};
-use fragment::{FragmentUniforms, PixelRays, Shading};
+use fragment::{FragmentUniforms, PixelRays};
 use output::{to_rgb8, Framebuffer};
 use raster::TileFragments;
 use setup::{Draw, ProjectedVertex, Triangles, TILE};

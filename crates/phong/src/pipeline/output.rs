@@ -7,11 +7,11 @@
 //! colour:      round(clamp(c, 0, 1) · 255)  per channel
 //! ```
 //!
-//! Beyond the chapter, an [`OutputTransform`] may come first: c · exposure,
+//! Beyond the chapter, an [`crate::options::OutputTransform`] may come first: c · exposure,
 //! a tone map (Reinhard c / (1 + c), or the ACES filmic curve), and the
 //! sRGB encoding, for scenes shaded in linear light.
 
-use glam::Vec3;
+pub use crate::color::{to_rgb8, to_unorm8};
 
 /// GL_LESS: a fragment replaces what is stored only when strictly nearer, so
 /// of two fragments at the same depth the first drawn stays.
@@ -31,116 +31,6 @@ pub fn depth_test(z: f32, stored: f32) -> bool {
 #[inline]
 pub fn depth_test_in_any_order(z: f32, id: u32, stored: f32, stored_id: u32) -> bool {
     z < stored || (z == stored && id < stored_id)
-}
-
-/// A float colour channel to unorm8: clamped to [0, 1], rounded to nearest
-/// with ties to even. NaN becomes 0, so no NaN can reach an image.
-///
-/// Computed as Mesa does it, in f32: adding 2^15 to c·255/256 leaves
-/// round(c·255) in the low 8 bits of the sum, rounded by the FPU itself.
-/// That matches the GL reference bit for bit, ties included (0.3 gives 76).
-///
-/// Written without branches (the clamp sends NaN to 0, and 1.0 lands on
-/// 32768 + 255/256 exactly), so that eight lanes run it as SIMD.
-#[inline(always)]
-pub fn to_unorm8(c: f32) -> u8 {
-    // max written so that NaN gives 0, as `F8::max` does
-    let c = if c > 0.0 { c } else { 0.0 };
-    let c = if c < 1.0 { c } else { 1.0 };
-    ((c * (255.0 / 256.0) + 32768.0).to_bits() & 0xff) as u8
-}
-
-#[inline]
-pub fn to_rgb8(c: Vec3) -> [u8; 3] {
-    [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]
-}
-
-/// How the output colour is encoded (`[output] color`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ColorSpace {
-    /// No conversion anywhere: the chapter's.
-    #[default]
-    Linear,
-    /// Textures decoded from sRGB, shading in linear light, output encoded
-    /// to sRGB.
-    Srgb,
-}
-
-/// `[output] tone_map`: how colours above 1 are brought into range.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ToneMap {
-    /// Clamp, as the chapter does.
-    #[default]
-    None,
-    /// c / (1 + c) per channel.
-    Reinhard,
-    /// The ACES filmic curve (Narkowicz's fit).
-    Aces,
-}
-
-/// What happens to a shaded colour before it is written as 8 bits.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OutputTransform {
-    pub exposure: f32,
-    pub tone_map: ToneMap,
-    pub color: ColorSpace,
-}
-
-impl Default for OutputTransform {
-    fn default() -> Self {
-        OutputTransform { exposure: 1.0, tone_map: ToneMap::None, color: ColorSpace::Linear }
-    }
-}
-
-impl OutputTransform {
-    /// The chapter's: nothing before the clamp.
-    pub fn is_identity(&self) -> bool {
-        *self == OutputTransform::default()
-    }
-
-    /// Exposure, tone map and encoding of one linear colour.
-    #[inline]
-    pub fn apply(&self, c: Vec3) -> Vec3 {
-        let c = c * self.exposure;
-        let c = match self.tone_map {
-            ToneMap::None => c,
-            ToneMap::Reinhard => {
-                let c = c.max(Vec3::ZERO);
-                c / (Vec3::ONE + c)
-            }
-            ToneMap::Aces => {
-                let c = c.max(Vec3::ZERO);
-                // the fit rises a little past 1 (to 2.51 / 2.43): clamped
-                ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).min(Vec3::ONE)
-            }
-        };
-        match self.color {
-            ColorSpace::Linear => c,
-            ColorSpace::Srgb => Vec3::new(srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)),
-        }
-    }
-}
-
-/// Linear light to the sRGB transfer curve (IEC 61966-2-1), on [0, 1].
-#[inline]
-pub fn srgb_encode(c: f32) -> f32 {
-    // NaN → 0, as to_unorm8 does
-    let c = if c > 0.0 { c.min(1.0) } else { 0.0 };
-    if c <= 0.003_130_8 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
-
-/// The sRGB transfer curve back to linear light.
-#[inline]
-pub fn srgb_decode(c: f32) -> f32 {
-    if c <= 0.040_45 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
 }
 
 /// The finished image: 8-bit RGB, row 0 at the top.
@@ -273,6 +163,9 @@ unsafe impl Send for SendPtr {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::color::{srgb_decode, srgb_encode};
+    use crate::options::{OutputTransform, ToneMap};
+    use glam::Vec3;
 
     #[test]
     fn unorm8_clamps_and_rounds() {

@@ -31,6 +31,7 @@
 
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
+use crate::options::Cull;
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -210,16 +211,6 @@ pub fn project_vertices(
         let window = if outcode == 0 { to_window(v, width, height) } else { WindowVertex::default() };
         ProjectedVertex { outcode, window }
     });
-}
-
-/// Which faces a draw call culls (glCullFace); none by default, as the
-/// scene format says.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Cull {
-    #[default]
-    None,
-    Back,
-    Front,
 }
 
 /// What setup needs to know of a triangle's draw call.

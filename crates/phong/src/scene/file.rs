@@ -1,8 +1,7 @@
-//! The scene file format, version 1 (`docs/scene-format.md`): TOML read
-//! with serde, every table closed to unknown keys, every value checked
-//! before anything is loaded.
+//! The scene file format, version 1 (`docs/scene-format.md`): TOML text
+//! parsed with serde, every table closed to unknown keys, every value
+//! checked. It names the files it needs; `crate::load` opens them.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3, Vec3};
@@ -11,11 +10,10 @@ use serde::Deserialize;
 use super::{Camera, ObjectOptions, Output};
 use crate::error::{Error, Result};
 use crate::lighting::{Light, Material, SpecularModel};
-use crate::limits::{over, Limits};
-use crate::pipeline::fragment::Shading;
-use crate::pipeline::output::{ColorSpace, OutputTransform, ToneMap};
-use crate::pipeline::setup::Cull;
-use crate::texture::Filter;
+use crate::options::Cull;
+use crate::options::Filter;
+use crate::options::Shading;
+use crate::options::{ColorSpace, OutputTransform, ToneMap};
 
 /// The largest width or height the format allows.
 pub const MAX_SIZE: u32 = crate::limits::MAX_OUTPUT_SIZE;
@@ -130,26 +128,6 @@ pub struct SceneDesc {
     pub camera: Camera,
     pub objects: Vec<ObjectDesc>,
     pub lights: Vec<Light>,
-}
-
-/// Reads and checks the scene file at `path`; the image size is checked
-/// against `limits` here, before anything is loaded.
-pub fn read(path: &Path, limits: &Limits) -> Result<SceneDesc> {
-    let mut bytes = Vec::new();
-    let file = crate::load::open(path, limits, "scene file")?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    over(path, "text-bytes", "bytes of text in the scene file", len, limits.text_bytes)?;
-    file.take(limits.text_bytes.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-        Error::at_line(path, line, "the scene file is not UTF-8 text")
-    })?;
-    let desc = parse(text, path)?;
-    let (w, h) = (desc.output.width as u64, desc.output.height as u64);
-    over(path, "output-pixels", &format!("pixels in the image ({w}×{h})"), w * h, limits.output_pixels)?;
-    Ok(desc)
 }
 
 /// The key whose value starts at byte `offset`, with its table

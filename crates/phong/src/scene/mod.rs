@@ -10,10 +10,11 @@ use glam::{DMat4, DVec3, Vec3};
 use crate::camera;
 use crate::lighting::{Light, Material};
 use crate::mesh::Mesh;
-use crate::pipeline::fragment::Shading;
-use crate::pipeline::output::OutputTransform;
-use crate::pipeline::setup::Cull;
-use crate::texture::{Filter, Texture};
+use crate::options::Cull;
+use crate::options::Filter;
+use crate::options::OutputTransform;
+use crate::options::Shading;
+use crate::texture::Texture;
 
 /// The `[output]` table.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -25,12 +25,13 @@ use glam::Vec3;
 
 use super::{Avx2, F8};
 use crate::lighting::{self, Facing, Model, Surface};
+use crate::options::Filter;
 use crate::pipeline::fragment::{FragmentUniforms, Path, TileTarget};
 use crate::pipeline::output::TileRows;
 use crate::pipeline::raster::TileFragments;
 use crate::pipeline::setup::{Triangles, TILE};
 use crate::simd::V3;
-use crate::texture::{Filter, Texture};
+use crate::texture::Texture;
 
 /// What the fused pass needs of one draw call: its texture and the model's
 /// constants ([`lighting::Model`], the chapter's case).
@@ -543,7 +544,7 @@ unsafe fn nearest(t: &Texture, s: __m256, tt: __m256, mine: u32) -> [__m256; 3] 
     }
 }
 
-/// [`crate::pipeline::output::to_unorm8`] of each channel, packed per lane
+/// [`crate::color::to_unorm8`] of each channel, packed per lane
 /// as r | g << 8 | b << 16.
 ///
 /// # Safety
@@ -559,7 +560,7 @@ unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
     }
 }
 
-/// [`crate::pipeline::output::to_unorm8`] of each channel, as bytes: each
+/// [`crate::color::to_unorm8`] of each channel, as bytes: each
 /// half's four lanes' red, then green, then blue (and blue again).
 ///
 /// The clamp to 1 is the packs' saturation: c·255/256 + 32768 is
@@ -682,7 +683,7 @@ mod tests {
             // SAFETY: AVX2 is present (checked above).
             let packed: [u32; 8] = unsafe { packed(lanes, rotated, reversed) };
             for i in 0..8 {
-                let expected = [lanes[i], rotated[i], reversed[i]].map(crate::pipeline::output::to_unorm8);
+                let expected = [lanes[i], rotated[i], reversed[i]].map(crate::color::to_unorm8);
                 assert_eq!(packed[i].to_le_bytes(), [expected[0], expected[1], expected[2], 0], "{:?}", lanes[i]);
             }
         }

@@ -1,0 +1,68 @@
+//! What a frame costs, checked against the [`Limits`] before anything is
+//! drawn: the counts of vertices and triangles, the image size, and an
+//! estimate of the memory the stages need.
+
+use crate::error::{Error, Result};
+use crate::limits::{over, Limits, MAX_OUTPUT_SIZE};
+use crate::scene::Scene;
+
+/// Bytes per vertex held during a frame: the mesh's position, normal and
+/// texture coordinate (32 B), the vertex stage's output (48 B) and the
+/// projected vertex (64 B).
+pub const BYTES_PER_VERTEX: u64 = 32 + 48 + 64;
+
+/// Bytes per triangle: the mesh's indices (12 B), and once set up its
+/// coverage and interpolation data (80 + 112 B) and its entries in the
+/// tile bins (at most [`super::bins::MAX_BINNED_TILES`] × 4 B).
+pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * super::bins::MAX_BINNED_TILES as u64;
+
+/// Bytes per output pixel: the framebuffer (RGB8) and the PNG encoder's copy.
+pub const BYTES_PER_PIXEL: u64 = 3 + 3;
+
+/// What a frame of `scene` needs, in bytes, at most: per vertex, per
+/// triangle and per pixel as the constants above say, plus the tiles'
+/// working buffers. Clipping can split a triangle that crosses the near
+/// plane or the guard band into up to seven, which this does not count:
+/// such triangles are few in any scene a camera can see.
+pub fn memory_estimate(scene: &Scene) -> u64 {
+    let (vertices, triangles) = counts(scene);
+    estimate(scene, vertices, triangles)
+}
+
+/// Checks a loaded scene (output size, vertex and triangle counts,
+/// memory) before anything is drawn. `name` is the file it came from.
+pub fn check_limits(limits: &Limits, scene: &Scene, name: &std::path::Path) -> Result<()> {
+    let (w, h) = (scene.output.width, scene.output.height);
+    if w == 0 || h == 0 || w > MAX_OUTPUT_SIZE || h > MAX_OUTPUT_SIZE {
+        return Err(Error::input(name, format!("the image is {w}×{h}: expected 1 ..= {MAX_OUTPUT_SIZE} on each side")));
+    }
+    let (vertices, triangles) = counts(scene);
+    let checks = [
+        ("output-pixels", "pixels in the image", w as u64 * h as u64, limits.output_pixels),
+        ("vertices", "vertices to draw", vertices, limits.vertices),
+        ("triangles", "triangles to draw", triangles, limits.triangles),
+        ("memory", "bytes of memory needed", estimate(scene, vertices, triangles), limits.memory),
+    ];
+    for (limit, what, value, max) in checks {
+        over(name, limit, what, value, max)?;
+    }
+    Ok(())
+}
+
+/// [`memory_estimate`] with the counts already made.
+fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
+    let pixels = scene.output.width as u64 * scene.output.height as u64;
+    let tiles = rayon::current_num_threads() as u64 * super::raster::TILE_BUFFER_BYTES as u64;
+    vertices
+        .saturating_mul(BYTES_PER_VERTEX)
+        .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
+        .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
+        .saturating_add(tiles)
+}
+
+/// Vertices and triangles drawn per frame.
+fn counts(scene: &Scene) -> (u64, u64) {
+    scene.objects.iter().fold((0u64, 0u64), |(v, t), o| {
+        (v.saturating_add(o.mesh.positions.len() as u64), t.saturating_add(o.mesh.triangles.len() as u64))
+    })
+}
