@@ -20,6 +20,7 @@ pub fn to_unorm8(c: f32) -> u8 {
     ((c * (255.0 / 256.0) + 32768.0).to_bits() & 0xff) as u8
 }
 
+/// Each channel of `c` by [`to_unorm8`]: the pixel the output merge writes.
 #[inline]
 pub fn to_rgb8(c: Vec3) -> [u8; 3] {
     [to_unorm8(c.x), to_unorm8(c.y), to_unorm8(c.z)]

@@ -10,9 +10,11 @@ pub enum Error {
     /// A file that could not be read, or whose contents are wrong.
     #[error("{}", one_line(path, *line, message))]
     Input {
+        /// The file the input came from.
         path: PathBuf,
         /// 1-based line (and so the place) in the file, where known.
         line: Option<usize>,
+        /// What is wrong, and what was expected.
         message: String,
     },
     /// A request that cannot be met whatever the files say (an absurd size).
@@ -21,10 +23,12 @@ pub enum Error {
 }
 
 impl Error {
+    /// An error in the input file `path`.
     pub fn input(path: &Path, message: impl fmt::Display) -> Error {
         Error::Input { path: path.to_owned(), line: None, message: message.to_string() }
     }
 
+    /// An error at line `line` (from 1) of `path`.
     pub fn at_line(path: &Path, line: usize, message: impl fmt::Display) -> Error {
         Error::Input { path: path.to_owned(), line: Some(line), message: message.to_string() }
     }
@@ -48,4 +52,5 @@ fn one_line(path: &Path, line: Option<usize>, message: &str) -> String {
     }
 }
 
+/// phong's results: [`Error`] for bad input.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -1,4 +1,5 @@
 #![warn(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
 //! # phong
 //!
 //! The Phong lighting model of a textbook chapter on lighting, rendered on

@@ -81,6 +81,7 @@ impl Default for Material {
 /// chapter's directional light; point and spot lights add a position.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
+    /// Directional (the chapter's), point or spot.
     pub kind: LightKind,
     /// Directional: l, `lightDir`, the unit vector from the surface TOWARD
     /// the light, the same everywhere. Spot: the unit axis of its cone,
@@ -95,6 +96,7 @@ pub struct Light {
     /// inner cone the light is full, outside the outer none, smoothly
     /// (smoothstep) between.
     pub cos_inner: f32,
+    /// Spot: cos of the outer half-angle (no light beyond it).
     pub cos_outer: f32,
     /// s_d, `srcDiff`.
     pub diffuse: Vec3,
@@ -104,6 +106,7 @@ pub struct Light {
     pub ambient: Vec3,
 }
 
+/// The kinds of light.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LightKind {
     /// The chapter's: infinitely far, one direction for every point.
@@ -223,15 +226,20 @@ impl Light {
 /// (a) to (d), and their sum (e).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Terms {
+    /// max(n·l, 0) s_d ⊗ m_d, figure (a).
     pub diffuse: bool,
+    /// max(r·v, 0)^sh s_s ⊗ m_s, figure (b).
     pub specular: bool,
+    /// s_a ⊗ m_a, figure (c).
     pub ambient: bool,
+    /// m_e, figure (d).
     pub emissive: bool,
 }
 
 impl Terms {
     /// All four terms: the Phong model itself, figure (e).
     pub const ALL: Terms = Terms { diffuse: true, specular: true, ambient: true, emissive: true };
+    /// No term: black wherever a fragment is.
     pub const NONE: Terms = Terms { diffuse: false, specular: false, ambient: false, emissive: false };
     /// The names, in the chapter's order.
     pub const NAMES: [&'static str; 4] = ["diffuse", "specular", "ambient", "emissive"];

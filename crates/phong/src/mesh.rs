@@ -7,6 +7,7 @@ use glam::{Vec2, Vec3};
 /// `position`, `normal` and `texCoord` attributes).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions, in model space.
     pub positions: Vec<Vec3>,
     /// One per position; not necessarily unit length (the shaders normalise).
     pub normals: Vec<Vec3>,
@@ -18,6 +19,7 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Whether every vertex has a texture coordinate.
     pub fn has_texcoords(&self) -> bool {
         !self.texcoords.is_empty()
     }

@@ -21,9 +21,12 @@ pub enum Shading {
 /// scene format says.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Cull {
+    /// Nothing culled: the chapter's (and the format's default).
     #[default]
     None,
+    /// Back faces (clockwise on screen) culled.
     Back,
+    /// Front faces (counter-clockwise on screen) culled.
     Front,
 }
 
@@ -66,8 +69,11 @@ pub enum ToneMap {
 /// What happens to a shaded colour before it is written as 8 bits.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OutputTransform {
+    /// Colours are multiplied by this first.
     pub exposure: f32,
+    /// Then brought into range.
     pub tone_map: ToneMap,
+    /// Then encoded.
     pub color: ColorSpace,
 }
 

@@ -71,10 +71,12 @@ impl Texture {
         Texture { width: 1, height: 1, texels, mips: Default::default(), srgb_mips: Default::default() }
     }
 
+    /// Texels across.
     pub fn width(&self) -> u32 {
         self.width
     }
 
+    /// Texels down.
     pub fn height(&self) -> u32 {
         self.height
     }

@@ -28,6 +28,7 @@ use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 use crate::texture::Texture;
 
+/// The triangle meshes of a glTF or GLB file, with their materials and node transforms.
 pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
     let bad = |m: String| Error::input(path, m);
     let mut bytes = Vec::new();

@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::limits::{over, Limits, MAX_TEXTURE_SIZE};
 use crate::texture::Texture;
 
+/// A PNG or JPEG texture, within `limits`.
 pub fn load(path: &Path, limits: &Limits) -> Result<Texture> {
     super::open(path, limits, "texture")?;
     let open = || -> Result<_> {

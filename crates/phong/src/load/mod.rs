@@ -41,13 +41,16 @@ pub struct Part {
 /// A glTF material's emissive colour: factor ⊗ texture.
 #[derive(Clone, Debug)]
 pub struct Emissive {
+    /// glTF `emissiveFactor`.
     pub factor: Vec3,
+    /// The emissive texture it multiplies, if any.
     pub texture: Option<Arc<Texture>>,
 }
 
 /// A glTF material's base colour: factor × texture.
 #[derive(Clone, Debug)]
 pub struct BaseColour {
+    /// glTF `baseColorFactor` (RGB).
     pub factor: Vec3,
     /// The base colour texture with the factor already multiplied in.
     pub texture: Option<Arc<Texture>>,
@@ -56,6 +59,7 @@ pub struct BaseColour {
 /// The parts of one mesh file, and which way is up in it.
 #[derive(Clone, Debug)]
 pub struct MeshFile {
+    /// The file's meshes, each with its material.
     pub parts: Vec<Part>,
     /// +y for OBJ, glTF and PLY; +z for STL, the 3D-printing convention.
     pub up: DVec3,

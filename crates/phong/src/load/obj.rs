@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::limits::Limits;
 use crate::mesh::{smooth_normals, Mesh};
 
+/// A Wavefront OBJ mesh (its groups as one mesh), within `limits`.
 pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
     // text: what tobj builds is a few times the file's size at most
     let file = super::open(path, limits, "mesh")?;

@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 
+/// An STL mesh (ASCII or binary), within `limits`.
 pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
     let file = super::open(path, limits, "mesh")?;
     let len = file.metadata().map(|m| m.len()).unwrap_or(0);

@@ -10,7 +10,9 @@ use super::setup::{Coverage, Triangles, TILE};
 /// one after another (chunk order is draw order).
 #[derive(Clone, Debug, Default)]
 pub struct Bins {
+    /// Tiles across the image.
     pub tiles_x: usize,
+    /// Tiles down the image.
     pub tiles_y: usize,
     chunks: Vec<ChunkBins>,
 }
@@ -146,6 +148,7 @@ impl Bins {
         self.chunks.iter().map(|c| c.tiles.iter().map(Vec::len).sum::<usize>() + c.large.len()).sum()
     }
 
+    /// Whether no triangle is binned.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

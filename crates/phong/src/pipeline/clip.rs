@@ -81,6 +81,7 @@ impl Polygon {
     /// A triangle cut by six planes has at most 3 + 6 vertices.
     pub const MAX: usize = 9;
 
+    /// The clipped polygon's vertices, in order.
     pub fn vertices(&self) -> &[ClipVertex] {
         &self.vertices[..self.len]
     }

@@ -37,12 +37,15 @@ use crate::texture::Texture;
 /// uniforms and sampler.
 #[derive(Clone, Debug)]
 pub struct FragmentUniforms<'a> {
+    /// The material (m_d where there is no texture; the maps scale it).
     pub material: &'a Material,
     /// The model's constants for this material and these lights.
     pub model: Model,
     /// `s_tex0`; `None` uses `material.diffuse` as m_d.
     pub texture: Option<&'a Texture>,
+    /// How `s_tex0` is filtered.
     pub filter: Filter,
+    /// The scene's lights.
     pub lights: &'a [Light],
 
     /// How the varyings are to be read.
@@ -131,8 +134,11 @@ pub enum Path {
 /// detail (trilinear filtering).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct At {
+    /// The fragment's world position p.
     pub position: Vec3,
+    /// Whether its triangle faces away from the viewer.
     pub back_facing: bool,
+    /// The texture's level of detail λ (trilinear filtering).
     pub lod: f32,
     /// The tangent and bitangent for a normal map ([`cotangent_frame`]).
     pub tangents: Option<[Vec3; 2]>,
@@ -144,9 +150,13 @@ pub struct At {
 /// the bracket is the ray through the pixel's centre scaled to unit depth.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelRays {
+    /// The eye, in world space.
     pub eye: Vec3,
+    /// The ray through pixel (0, 0) at unit depth, less the eye.
     pub origin: Vec3,
+    /// The ray's step from one column to the next.
     pub dx: Vec3,
+    /// The ray's step from one row to the next (down).
     pub dy: Vec3,
 }
 
@@ -170,6 +180,7 @@ impl PixelRays {
         }
     }
 
+    /// p at pixel (x, y) for clip-space w.
     #[inline]
     pub fn position(&self, x: f32, y: f32, w: f32) -> Vec3 {
         self.eye + (self.origin + self.dx * x + self.dy * y) * w
@@ -346,6 +357,7 @@ pub struct TileTarget {
     pub oy: usize,
     /// Pixels of the tile inside the image.
     pub tile_w: usize,
+    /// Rows of the tile inside the image.
     pub tile_h: usize,
 }
 

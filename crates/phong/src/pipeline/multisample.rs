@@ -57,6 +57,7 @@ struct Edge {
 }
 
 impl SampleBuffers {
+    /// Buffers for `samples` samples a pixel.
     pub fn new(samples: u32) -> SampleBuffers {
         let n = samples as usize * TILE * TILE;
         SampleBuffers { depth: vec![1.0; n], triangle: vec![0; n], fragments: TileFragments::new(), edges: Vec::new() }

@@ -36,7 +36,9 @@ pub fn depth_test_in_any_order(z: f32, id: u32, stored: f32, stored_id: u32) -> 
 /// The finished image: 8-bit RGB, row 0 at the top.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Framebuffer {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
     /// `width · height · 3` bytes, rows top to bottom.
     pub rgb: Vec<u8>,
@@ -73,11 +75,13 @@ impl Framebuffer {
         (self.width, self.height) = (width, height);
     }
 
+    /// The pixel at column x, row y (0 at the top).
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let i = (y as usize * self.width as usize + x as usize) * 3;
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
     }
 
+    /// Sets the pixel at column x, row y (0 at the top).
     pub fn set_pixel(&mut self, x: u32, y: u32, c: [u8; 3]) {
         let i = (y as usize * self.width as usize + x as usize) * 3;
         self.rgb[i..i + 3].copy_from_slice(&c);

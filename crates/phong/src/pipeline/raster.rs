@@ -337,16 +337,23 @@ pub(crate) fn span<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4], ox: i32,
 /// eight pixels starting at a multiple of 8 is an aligned 32-byte vector.
 #[repr(C, align(32))]
 pub struct TileFragments {
+    /// Window depth of the nearest fragment, 1.0 where there is none.
     pub depth: [f32; TILE * TILE],
+    /// Its triangle's id (chunk << 16 | index).
     pub triangle: [u32; TILE * TILE],
+    /// Its barycentric λ_1.
     pub lambda1: [f32; TILE * TILE],
+    /// Its barycentric λ_2.
     pub lambda2: [f32; TILE * TILE],
+    /// Its draw call, with [`super::setup::BACK_FACING`] where its triangle faces away.
     pub object: [u32; TILE * TILE],
+    /// Its varyings, one array per component: normal (3), view (3), texture coordinate (2).
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
     /// Clip-space w (the depth along the view axis): with the pixel's ray
     /// it gives the fragment's world position, for point and spot lights.
     /// Written only when `want_w` is set.
     pub w: [f32; TILE * TILE],
+    /// Whether `w` is written.
     pub want_w: bool,
     /// Every depth is 1.0 (no fragment): the fused pass leaves the buffer
     /// so, which saves clearing it. Whatever writes `depth` other than

@@ -35,7 +35,9 @@ use crate::options::Cull;
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
 pub const SUBPIXEL_BITS: u32 = 8;
+/// One pixel in fixed point.
 pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+/// Half a pixel in fixed point: the pixel centre's offset.
 pub const HALF: i64 = ONE / 2;
 
 /// Edge of a screen tile, in pixels.
@@ -68,7 +70,9 @@ pub struct Coverage {
     /// Edge function coefficients at fixed-point sample positions; `c` holds
     /// the fill-rule bias. |a|, |b| < 2²⁵ (the guard band sees to it).
     pub a: [i32; 3],
+    /// The coefficients of Y (see `a`).
     pub b: [i32; 3],
+    /// The constant terms, the fill rule's bias included (see `a`).
     pub c: [i64; 3],
     /// 1 / (E_0 + E_1 + E_2), the same at every point.
     pub inv_area: f32,
@@ -173,7 +177,9 @@ const _: () = assert!(std::mem::size_of::<Coverage>() == 80 && std::mem::size_of
 /// One triangle's setup: its coverage and its interpolants.
 #[derive(Clone, Copy, Debug)]
 pub struct Triangle {
+    /// What the rasterizer reads.
     pub coverage: Coverage,
+    /// What interpolation reads.
     pub interpolants: Interpolants,
 }
 
@@ -192,7 +198,9 @@ pub struct WindowVertex {
 /// the perspective divide happens once per vertex, not once per triangle.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ProjectedVertex {
+    /// Which clip planes the vertex is outside of, one bit each.
     pub outcode: u32,
+    /// The vertex in window coordinates.
     pub window: WindowVertex,
 }
 
@@ -218,6 +226,7 @@ pub fn project_vertices(
 pub struct Draw {
     /// Which object (draw call) it belongs to.
     pub object: u32,
+    /// Which faces are culled.
     pub cull: Cull,
     /// Multisampling: keep triangles that cover a sample anywhere in a
     /// pixel, not only its centre.
@@ -418,7 +427,9 @@ fn owns_samples_on_it(a: i64, b: i64) -> bool {
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
 pub struct Chunk {
+    /// Each triangle's edges and depth plane.
     pub coverage: Vec<Coverage>,
+    /// Each triangle's varyings' planes.
     pub interpolants: Vec<Interpolants>,
     /// Whether some triangle has a [`FLAT_NORMAL`].
     pub flat: bool,
@@ -455,16 +466,19 @@ impl Chunk {
         };
     }
 
+    /// Empties the chunk, keeping its memory.
     pub fn clear(&mut self) {
         self.coverage.clear();
         self.interpolants.clear();
         self.flat = false;
     }
 
+    /// Triangles in the chunk.
     pub fn len(&self) -> usize {
         self.coverage.len()
     }
 
+    /// Whether the chunk has no triangle.
     pub fn is_empty(&self) -> bool {
         self.coverage.is_empty()
     }
@@ -498,6 +512,7 @@ fn stream_push<T: Copy>(v: &mut Vec<T>, t: &T) {
 /// a triangle's id is its chunk (high 16 bits) and its place in the chunk.
 #[derive(Clone, Debug, Default)]
 pub struct Triangles {
+    /// The chunks, in draw order.
     pub chunks: Vec<Chunk>,
 }
 
@@ -505,6 +520,7 @@ impl Triangles {
     /// Most triangles one chunk may hold.
     pub const CHUNK_CAPACITY: usize = 1 << 16;
 
+    /// The coverage of triangle `id`.
     #[inline]
     pub fn coverage(&self, id: u32) -> &Coverage {
         &self.chunks[(id >> 16) as usize].coverage[(id & 0xffff) as usize]
@@ -516,15 +532,18 @@ impl Triangles {
         self.chunks.iter().any(|c| c.flat)
     }
 
+    /// The interpolants of triangle `id`.
     #[inline]
     pub fn interpolants(&self, id: u32) -> &Interpolants {
         &self.chunks[(id >> 16) as usize].interpolants[(id & 0xffff) as usize]
     }
 
+    /// Triangles set up.
     pub fn len(&self) -> usize {
         self.chunks.iter().map(Chunk::len).sum()
     }
 
+    /// Whether no triangle was set up.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -57,7 +57,9 @@ impl Mul<f32> for Varyings {
 /// varyings.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ClipVertex {
+    /// `gl_Position`: the vertex in clip space.
     pub position: Vec4,
+    /// What the fragment stage interpolates.
     pub varyings: Varyings,
 }
 
@@ -84,6 +86,7 @@ pub struct Uniforms {
 }
 
 impl Uniforms {
+    /// The uniforms of an object with world matrix `world`, seen by `view` and `proj` from `eye`.
     pub fn new(world: DMat4, view: DMat4, proj: DMat4, eye: DVec3) -> Uniforms {
         let m3 = DMat3::from_mat4(world);
         // A singular world matrix (a zero scale) has no inverse; its

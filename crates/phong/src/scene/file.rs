@@ -106,16 +106,23 @@ struct SceneTable {
 /// scene file's folder but not yet loaded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectDesc {
+    /// The mesh file.
     pub mesh: PathBuf,
+    /// The diffuse texture file, if any.
     pub diffuse_texture: Option<PathBuf>,
+    /// The material.
     pub material: Material,
     /// Whether the file set `diffuse` itself (a glTF base colour yields to it).
     pub diffuse_given: bool,
+    /// The world matrix.
     pub world: DMat4,
+    /// Shading, culling, filtering.
     pub options: super::ObjectOptions,
     /// The maps beyond m_d's texture: m_s (grey) and m_e.
     pub specular_texture: Option<PathBuf>,
+    /// The emissive map file, if any.
     pub emissive_texture: Option<PathBuf>,
+    /// The normal map file, if any.
     pub normal_texture: Option<PathBuf>,
     /// Whether the file set `emissive` itself (a glTF emissive factor yields to it).
     pub emissive_given: bool,
@@ -124,9 +131,13 @@ pub struct ObjectDesc {
 /// A scene file read and checked, before its meshes and textures are loaded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneDesc {
+    /// The image.
     pub output: Output,
+    /// The camera.
     pub camera: Camera,
+    /// The objects, in draw order.
     pub objects: Vec<ObjectDesc>,
+    /// The lights.
     pub lights: Vec<Light>,
 }
 

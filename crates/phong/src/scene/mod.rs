@@ -19,7 +19,9 @@ use crate::texture::Texture;
 /// The `[output]` table.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Output {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
     /// The clear colour: pixels no triangle covers (it goes through the same
     /// output transform as shaded pixels).
@@ -44,10 +46,15 @@ impl Output {
 pub struct Camera {
     /// EYE, the shaders' `eyePos`.
     pub eye: DVec3,
+    /// The point looked at.
     pub target: DVec3,
+    /// Which way is up.
     pub up: DVec3,
+    /// The vertical field of view, in degrees.
     pub fov_y_deg: f64,
+    /// The near clip plane's distance.
     pub near: f64,
+    /// The far clip plane's distance.
     pub far: f64,
 }
 
@@ -66,12 +73,15 @@ impl Camera {
 /// One draw call: a mesh placed by `worldMat`, with its material and texture.
 #[derive(Clone, Debug)]
 pub struct Object {
+    /// Its mesh, shared by objects that name the same file.
     pub mesh: Arc<Mesh>,
     /// `worldMat`.
     pub world: DMat4,
+    /// Its material.
     pub material: Material,
     /// `s_tex0`, giving m_d; only used when the mesh has texture coordinates.
     pub texture: Option<Arc<Texture>>,
+    /// Its choices beyond the chapter.
     pub options: ObjectOptions,
     /// Texture maps beyond the chapter's one.
     pub maps: Maps,
@@ -118,9 +128,13 @@ pub struct ObjectOptions {
 /// Everything one frame needs.
 #[derive(Clone, Debug)]
 pub struct Scene {
+    /// The image.
     pub output: Output,
+    /// The camera.
     pub camera: Camera,
+    /// The objects, in draw order.
     pub objects: Vec<Object>,
+    /// The lights, summed in this order.
     pub lights: Vec<Light>,
 }
 

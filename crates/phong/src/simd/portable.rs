@@ -38,7 +38,9 @@ pub const LANES: usize = 8;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct F<const N: usize>(pub [f32; N]);
+/// Eight lanes: one AVX2 register.
 pub type F8 = F<8>;
+/// Sixteen lanes: the fragment stage's groups.
 pub type F16 = F<16>;
 
 impl<const N: usize> Default for F<N> {
@@ -68,6 +70,7 @@ lanewise!(Mul, mul, *);
 lanewise!(Div, div, /);
 
 impl<const N: usize> F<N> {
+    /// `x` in every lane.
     #[inline(always)]
     pub fn splat(x: f32) -> F<N> {
         F([x; N])
@@ -213,6 +216,7 @@ pub fn pack_rgb8<const N: usize>(r: F<N>, g: F<N>, b: F<N>) -> [u32; N] {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(32))]
 pub struct M<const N: usize>(pub [u32; N]);
+/// Eight masks.
 pub type M8 = M<8>;
 
 impl<const N: usize> Default for M<N> {
@@ -222,8 +226,10 @@ impl<const N: usize> Default for M<N> {
 }
 
 impl<const N: usize> M<N> {
+    /// Every lane on.
     pub const ALL: M<N> = M([u32::MAX; N]);
 
+    /// On where both are.
     #[inline(always)]
     pub fn and(self, o: M<N>) -> M<N> {
         let mut r = [0; N];
@@ -233,6 +239,7 @@ impl<const N: usize> M<N> {
         M(r)
     }
 
+    /// Whether any lane is on.
     #[inline(always)]
     pub fn any(self) -> bool {
         let mut acc = 0;
@@ -242,6 +249,7 @@ impl<const N: usize> M<N> {
         acc != 0
     }
 
+    /// Whether lane `i` is on.
     #[inline(always)]
     pub fn on(self, i: usize) -> bool {
         self.0[i] != 0
@@ -257,6 +265,7 @@ impl<const N: usize> M<N> {
         r
     }
 
+    /// `t` where on, else `f`.
     #[inline(always)]
     pub fn select(self, t: F<N>, f: F<N>) -> F<N> {
         F(self.select_u32(t.0.map(f32::to_bits), f.0.map(f32::to_bits)).map(f32::from_bits))
@@ -297,9 +306,11 @@ impl<const N: usize> LaneMask for M<N> {}
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(32))]
 pub struct I<const N: usize>(pub [i32; N]);
+/// Eight integers.
 pub type I8 = I<8>;
 
 impl<const N: usize> I<N> {
+    /// `x` in every lane.
     #[inline(always)]
     pub fn splat(x: i32) -> I<N> {
         I([x; N])
@@ -325,6 +336,7 @@ impl<const N: usize> I<N> {
         I(r)
     }
 
+    /// Lane-wise bitwise or.
     #[inline(always)]
     pub fn bits_or(self, o: I<N>) -> I<N> {
         let mut r = [0; N];
@@ -345,6 +357,7 @@ impl<const N: usize> I<N> {
         M(r)
     }
 
+    /// Each lane as a float.
     #[inline(always)]
     pub fn to_f32(self) -> F<N> {
         let mut r = [0.0; N];
@@ -406,5 +419,7 @@ impl<const N: usize> LaneBits for I<N> {
 
 /// Vectors in N lanes: x, y, z each an `F<N>`.
 pub type V<const N: usize> = V3<F<N>>;
+/// Eight vectors.
 pub type V8 = V<8>;
+/// Sixteen vectors.
 pub type V16 = V<16>;

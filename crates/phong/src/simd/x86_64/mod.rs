@@ -14,10 +14,12 @@
 
 #![allow(unsafe_code)]
 
-pub mod fragment;
+pub(crate) mod fragment;
+// public for the criterion benches only
+#[doc(hidden)]
 pub mod fused;
-pub mod raster;
-pub mod texture;
+pub(crate) mod raster;
+pub(crate) mod texture;
 
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
