@@ -2,11 +2,11 @@
 //! stages' AVX2 paths (each beside the portable code it is held to, byte
 //! for byte, by tests):
 //!
-//! - [`fused`]: interpolation, the fragment shader and the output merge of
+//! - `fused`: interpolation, the fragment shader and the output merge of
 //!   the chapter's case in one pass (the model itself is
 //!   [`crate::lighting`], instantiated here with [`F8`]);
-//! - [`raster`]: the rasterizer's coverage and depth test in 8-pixel rows;
-//! - [`texture`]: the bilinear sampler with gathers.
+//! - `raster`: the rasterizer's coverage and depth test in 8-pixel rows;
+//! - `texture`: the bilinear sampler with gathers.
 //!
 //! A value of [`Avx2`] exists only where `Avx2::new` found AVX2 (and FMA
 //! is not used: every operation is the scalar one), so each operation on
