@@ -32,6 +32,7 @@
 use super::clip::ClipPlanes;
 use super::vertex::{ClipVertex, Varyings};
 use crate::options::Cull;
+use crate::simd::Real;
 /// Sub-pixel precision: window coordinates are snapped to 1/256 pixel, as
 /// Mesa's llvmpipe does.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -167,8 +168,17 @@ impl Interpolants {
     #[inline]
     pub fn at(&self, l: [f32; 2]) -> [f32; ATTRS] {
         let [base, d1, d2] = &self.attrs;
-        std::array::from_fn(|k| base[k] + l[0] * d1[k] + l[1] * d2[k])
+        std::array::from_fn(|k| plane_at(base[k], d1[k], d2[k], l[0], l[1]))
     }
+}
+
+/// A value linear in screen space at (λ_1, λ_2): a = a₀ + λ_1·d_1 + λ_2·d_2,
+/// with a₀ its value at vertex 0 and d_1, d_2 its differences to vertices
+/// 1 and 2; in any number of lanes. Every interpolation runs this, scalar
+/// and SIMD alike (the varyings over w, 1/w, depth is the same sum).
+#[inline(always)]
+pub fn plane_at<T: Real>(a0: T, d1: T, d2: T, l1: T, l2: T) -> T {
+    a0 + l1 * d1 + l2 * d2
 }
 
 // the sizes the memory estimate (crate::limits) and the cache lines assume

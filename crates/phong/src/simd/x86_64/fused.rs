@@ -264,8 +264,9 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         if x0 < target.tile_w && wholly(f, k + 8, id) {
                             // (its depth, too, left clear for the next tile)
                             _mm256_store_ps(depth.add(8), one);
-                            let v0 = flat_values(&cached.attrs, l1, l2, varyings);
+                            let v0 = flat_values(avx2, &cached.attrs, l1, l2, varyings);
                             let v1 = flat_values(
+                                avx2,
                                 &cached.attrs,
                                 _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
                                 _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
@@ -278,14 +279,13 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                             x0 += 8;
                             continue;
                         }
-                        let v = flat_values(&cached.attrs, l1, l2, varyings);
+                        let v = flat_values(avx2, &cached.attrs, l1, l2, varyings);
                         write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
                         continue;
                     }
                     let mut a = [one; 9];
                     for j in 0..varyings {
-                        let v = _mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j]));
-                        a[j] = _mm256_add_ps(v, _mm256_mul_ps(l2, d2[j]));
+                        a[j] = plane(avx2, base[j], d1[j], d2[j], l1, l2);
                     }
                     let w = _mm256_div_ps(one, a[0]);
                     // (a flat normal as it is)
@@ -317,8 +317,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     let whole = first && mine_bits == covered;
                     let mine_ps = _mm256_castsi256_ps(mine);
                     for j in 0..varyings {
-                        let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-                        let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                        let (a0, d1, d2) = (_mm256_set1_ps(base[j]), _mm256_set1_ps(d1[j]), _mm256_set1_ps(d2[j]));
+                        let v = plane(avx2, a0, d1, d2, l1, l2);
                         a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
                     }
                     first = false;
@@ -427,10 +427,16 @@ unsafe fn shade<const LIT: bool>(
 /// # Safety
 /// The CPU must support AVX2.
 #[inline(always)]
-unsafe fn flat_values([base, d1, d2]: &[[__m256; 9]; 3], l1: __m256, l2: __m256, varyings: usize) -> [__m256; 5] {
+unsafe fn flat_values(
+    t: Avx2,
+    [base, d1, d2]: &[[__m256; 9]; 3],
+    l1: __m256,
+    l2: __m256,
+    varyings: usize,
+) -> [__m256; 5] {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
     unsafe {
-        let at = |j: usize| _mm256_add_ps(_mm256_add_ps(base[j], _mm256_mul_ps(l1, d1[j])), _mm256_mul_ps(l2, d2[j]));
+        let at = |j: usize| plane(t, base[j], d1[j], d2[j], l1, l2);
         let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
         let uv = |j: usize| if j < varyings { _mm256_mul_ps(at(j), w) } else { w };
         [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
@@ -496,6 +502,12 @@ fn light<const LIT: bool>(
     let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None };
     let faces = if LIT { Some(&faces[..kernel.model.lights.len()]) } else { None };
     registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
+}
+
+/// [`crate::pipeline::setup::plane_at`] of registers.
+#[inline(always)]
+fn plane(t: Avx2, a0: __m256, d1: __m256, d2: __m256, l1: __m256, l2: __m256) -> __m256 {
+    crate::pipeline::setup::plane_at(t.f8(a0), t.f8(d1), t.f8(d2), t.f8(l1), t.f8(l2)).0
 }
 
 /// Three registers as a vector of lanes.

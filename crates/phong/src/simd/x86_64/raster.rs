@@ -111,9 +111,9 @@ unsafe fn store8(
 
 /// [`crate::pipeline::raster::interpolate_tile`] with AVX2.
 #[inline]
-pub fn interpolate_tile(_: Avx2, triangles: &Triangles, f: &mut TileFragments) {
+pub fn interpolate_tile(avx2: Avx2, triangles: &Triangles, f: &mut TileFragments) {
     // SAFETY: the token proves the CPU has AVX2.
-    unsafe { interpolate_tile_avx2(triangles, f) }
+    unsafe { interpolate_tile_avx2(avx2, triangles, f) }
 }
 
 /// [`crate::pipeline::raster::interpolate_tile`], eight pixels at a time: for each group,
@@ -124,7 +124,7 @@ pub fn interpolate_tile(_: Avx2, triangles: &Triangles, f: &mut TileFragments) {
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn interpolate_tile_avx2(triangles: &Triangles, f: &mut TileFragments) {
+unsafe fn interpolate_tile_avx2(t: Avx2, triangles: &Triangles, f: &mut TileFragments) {
     // SAFETY: AVX2 is this function's precondition; every load and store is of eight lanes at k, a multiple of 8 below TILE², in the tile's 32-byte aligned arrays.
     unsafe {
         for k in (0..TILE * TILE).step_by(LANES) {
@@ -147,8 +147,8 @@ unsafe fn interpolate_tile_avx2(triangles: &Triangles, f: &mut TileFragments) {
                 let tri = triangles.interpolants(id);
                 let [base, d1, d2] = &tri.attrs;
                 for j in 0..9 {
-                    let v = _mm256_add_ps(_mm256_set1_ps(base[j]), _mm256_mul_ps(l1, _mm256_set1_ps(d1[j])));
-                    let v = _mm256_add_ps(v, _mm256_mul_ps(l2, _mm256_set1_ps(d2[j])));
+                    let (a0, d1, d2) = (_mm256_set1_ps(base[j]), _mm256_set1_ps(d1[j]), _mm256_set1_ps(d2[j]));
+                    let v = plane_at(t.f8(a0), t.f8(d1), t.f8(d2), t.f8(l1), t.f8(l2)).0;
                     a[j] = _mm256_blendv_ps(a[j], v, mine);
                 }
                 let id_bits = (tri.object & !FLAT_NORMAL) as i32;
