@@ -111,7 +111,7 @@ pub fn render_tile(
                         continue;
                     }
                     let (l1, l2) = (es[1] as f32 * c.inv_area, es[2] as f32 * c.inv_area);
-                    let z = c.z[0] + l1 * c.z[1] + l2 * c.z[2];
+                    let z = super::setup::plane_at(c.z[0], c.z[1], c.z[2], l1, l2);
                     if depth_test(z, buffers.depth[k + s]) {
                         buffers.depth[k + s] = z;
                         buffers.triangle[k + s] = id;

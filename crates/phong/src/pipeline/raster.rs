@@ -120,7 +120,7 @@ pub(crate) fn small_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4]
             let mask = g[0].bits_or(g[1]).bits_or(g[2]).non_negative();
             if mask.any() {
                 let (l1, l2) = (g[1].to_f32() * inv_area, g[2].to_f32() * inv_area);
-                let depth = z[0] + l1 * z[1] + l2 * z[2];
+                let depth = plane_at(z[0], z[1], z[2], l1, l2);
                 sink.fragments(k0 + gi * LANES, mask, id, depth, l1, l2);
             }
             for k in 0..3 {
@@ -243,7 +243,7 @@ pub(crate) fn full_block<S: FragmentSink>(
     for y in b[1]..=b[3] {
         let l1 = F8::splat(e[1] as f32 * inv_area) + ramp * step1;
         let l2 = F8::splat(e[2] as f32 * inv_area) + ramp * step2;
-        let depth = z[0] + l1 * z[1] + l2 * z[2];
+        let depth = plane_at(z[0], z[1], z[2], l1, l2);
         let k = (y - oy) as usize * TILE + (bx - ox) as usize;
         sink.fragments(k, columns, id, depth, l1, l2);
         for (e, d) in e.iter_mut().zip(down) {
@@ -292,7 +292,7 @@ pub(crate) fn partial_block<S: FragmentSink>(
         if mask.any() {
             let l1 = F8::splat(ey[1] as f32 * inv_area) + ramp * step1;
             let l2 = F8::splat(ey[2] as f32 * inv_area) + ramp * step2;
-            let depth = z[0] + l1 * z[1] + l2 * z[2];
+            let depth = plane_at(z[0], z[1], z[2], l1, l2);
             sink.fragments((y - oy) as usize * TILE + (bx - ox) as usize, mask, id, depth, l1, l2);
         }
         for k in 0..3 {

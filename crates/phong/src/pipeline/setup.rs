@@ -133,7 +133,7 @@ impl Coverage {
     /// Window depth at (λ_1, λ_2): linear in screen space.
     #[inline]
     pub fn depth(&self, l: [f32; 2]) -> f32 {
-        self.z[0] + l[0] * self.z[1] + l[1] * self.z[2]
+        plane_at(self.z[0], self.z[1], self.z[2], l[0], l[1])
     }
 }
 

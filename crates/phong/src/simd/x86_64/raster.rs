@@ -266,15 +266,22 @@ const PREFETCH_AHEAD: usize = 8;
 /// [`crate::pipeline::raster::rasterize_tile`] on a CPU with AVX2.
 ///
 #[inline]
-pub fn rasterize_tile(_: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
     // SAFETY: the token proves the CPU has AVX2.
-    unsafe { rasterize_tile_avx2(triangles, ids, ox, oy, out) }
+    unsafe { rasterize_tile_avx2(avx2, triangles, ids, ox, oy, out) }
 }
 
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn rasterize_tile_avx2(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+unsafe fn rasterize_tile_avx2(
+    avx2: Avx2,
+    triangles: &Triangles,
+    ids: &[u32],
+    ox: i32,
+    oy: i32,
+    out: &mut TileFragments,
+) {
     // SAFETY: AVX2 is this function's precondition (rasterize_faces's too).
     unsafe {
         out.begin_tile();
@@ -283,12 +290,21 @@ unsafe fn rasterize_tile_avx2(triangles: &Triangles, ids: &[u32], ox: i32, oy: i
         // whose ids the first pass lists (or, past BACKS of them, counts:
         // the second pass then looks through them all again)
         let mut backs = Backs { ids: [0; BACKS], count: 0 };
-        rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+        rasterize_faces::<false, BACKS>(avx2, triangles, ids, ox, oy, out, &mut hidden, &mut backs);
         if backs.count > BACKS {
-            rasterize_faces::<true, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+            rasterize_faces::<true, BACKS>(avx2, triangles, ids, ox, oy, out, &mut hidden, &mut backs);
         } else if backs.count > 0 {
             let listed = &backs.ids[..backs.count];
-            rasterize_faces::<true, 0>(triangles, listed, ox, oy, out, &mut hidden, &mut Backs { ids: [], count: 0 });
+            rasterize_faces::<true, 0>(
+                avx2,
+                triangles,
+                listed,
+                ox,
+                oy,
+                out,
+                &mut hidden,
+                &mut Backs { ids: [], count: 0 },
+            );
         }
     }
 }
@@ -308,7 +324,9 @@ struct Backs<const N: usize> {
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
+    avx2: Avx2,
     triangles: &Triangles,
     ids: &[u32],
     ox: i32,
@@ -376,8 +394,7 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
                 let cover = _mm256_castsi256_ps(_mm256_xor_si256(negative, all));
                 let l1 = _mm256_mul_ps(_mm256_cvtepi32_ps(g1), inv_area);
                 let l2 = _mm256_mul_ps(_mm256_cvtepi32_ps(g2), inv_area);
-                // z0 + λ1·dz1 + λ2·dz2, in the scalar order
-                let depth = _mm256_add_ps(_mm256_add_ps(z[0], _mm256_mul_ps(l1, z[1])), _mm256_mul_ps(l2, z[2]));
+                let depth = plane_at(avx2.f8(z[0]), avx2.f8(z[1]), avx2.f8(z[2]), avx2.f8(l1), avx2.f8(l2)).0;
                 store8(out, k, cover, idv, depth, l1, l2, any_order);
             };
             let k0 = (r[1] - oy) as usize * TILE + (gx0 - ox) as usize;
