@@ -26,7 +26,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
             ..Default::default()
         });
-        setup_polygon(&poly, None, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
+        setup_polygon(&poly, None, Draw { call: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
     }
     let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
@@ -327,7 +327,7 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
             })
             .collect();
         let flat = (i % 2 == 0).then_some(face);
-        setup_polygon(&poly, flat, Draw { object: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+        setup_polygon(&poly, flat, Draw { call: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
     }
     let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
     assert!(covered > 5000, "{covered}");
@@ -347,7 +347,7 @@ fn a_flat_normal_reaches_every_pixel_unchanged() {
         varyings: phong::pipeline::vertex::Varyings { normal, view: Vec3::Y, uv: Vec2::new(x, y) },
     };
     let mut chunk = Chunk::default();
-    let draw = Draw { object: 0, cull: Cull::None, multisample: false };
+    let draw = Draw { call: 0, cull: Cull::None, multisample: false };
     // a flat triangle over the left of the image, strong perspective
     let flat = [vertex(-5.0, -5.0, 1.0, face), vertex(70.0, -5.0, 4.0, face), vertex(-5.0, 105.0, 2.5, face)];
     setup_polygon(&flat, Some(face), draw, w, h, &mut chunk);
@@ -402,7 +402,7 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
     let (w, h) = (200u32, 130u32);
     let mut rng = Lcg(7);
     let mut chunk = Chunk::default();
-    let draw = |i: u32| Draw { object: i % 3, cull: Cull::None, multisample: false };
+    let draw = |i: u32| Draw { call: i % 3, cull: Cull::None, multisample: false };
     let vertex = |x: f32, y: f32, z: f32, wc: f32| ClipVertex {
         position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, z * wc, wc),
         varyings: phong::pipeline::vertex::Varyings { normal: Vec3::X, view: Vec3::Y, uv: Vec2::new(x, y) },
@@ -468,7 +468,7 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
                 }
             })
             .collect();
-        setup_polygon(&poly, None, Draw { object: 0, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+        setup_polygon(&poly, None, Draw { call: 0, cull: Cull::None, multisample: false }, w, h, &mut chunk);
     }
     let triangles = Triangles { chunks: vec![chunk] };
     let backs = triangles.iter().filter(|(_, t)| t.back).count();
@@ -544,7 +544,7 @@ fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {
             for k in 0..TILE * TILE {
                 if portable.depth[k] < 1.0 {
                     covered += 1;
-                    assert_eq!(fast.object[k], portable.object[k]);
+                    assert_eq!(fast.draw[k], portable.draw[k]);
                     for j in 0..8 {
                         assert_eq!(
                             fast.varyings[j][k].to_bits(),

@@ -24,7 +24,7 @@ use glam::Vec3;
 
 use super::output::TileRows;
 use super::raster::TileFragments;
-use super::setup::{Triangles, BACK_FACING, TILE};
+use super::setup::{draw_call, is_back_facing, Triangles, TILE};
 use super::vertex::Varyings;
 use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms};
 use crate::options::Filter;
@@ -283,7 +283,7 @@ pub fn at_fragment(
     let (px, py) = (x as f32, y as f32);
     At {
         position: if needs_position(u.lights) { u.rays.position(px, py, w) } else { Vec3::ZERO },
-        back_facing: triangles.interpolants(id).object & BACK_FACING != 0,
+        back_facing: is_back_facing(triangles.interpolants(id).draw),
         lod: match (u.filter, u.texture) {
             (Filter::Trilinear, Some(t)) => level_of_detail_at(triangles, id, l, x, y, t),
             _ => 0.0,
@@ -410,19 +410,19 @@ pub fn shade_tile_lanes(
             if left == 0 {
                 continue;
             }
-            let objects: [u32; N] = fragments.object[k..k + N].try_into().expect("16 lanes");
+            let draws: [u32; N] = fragments.draw[k..k + N].try_into().expect("16 lanes");
             // usually one draw call (and one facing) covers all of them;
             // otherwise each in turn
             while left != 0 {
-                let object = objects[left.trailing_zeros() as usize];
+                let draw = draws[left.trailing_zeros() as usize];
                 let mut mine = 0u32;
-                for (i, &o) in objects.iter().enumerate() {
-                    mine |= ((o == object) as u32) << i;
+                for (i, &d) in draws.iter().enumerate() {
+                    mine |= ((d == draw) as u32) << i;
                 }
                 mine &= left;
                 left &= !mine;
                 let at = |j: usize| F::<N>(fragments.varyings[j][k..k + N].try_into().expect("16 lanes"));
-                let index = (object & !BACK_FACING) as usize;
+                let index = draw_call(draw) as usize;
                 let u = &uniforms[index];
                 let varyings = [at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7)];
                 let out = &mut rows.row(y)[3 * x0..];
@@ -430,7 +430,7 @@ pub fn shade_tile_lanes(
                     // the chapter's own: lanes straight to 8 bits
                     Path::Fused | Path::Chapter => shade_lanes::<N>(isa, u, varyings, mine, None),
                     Path::Lanes => {
-                        let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, object, mine);
+                        let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, draw, mine);
                         shade_lanes::<N>(isa, u, varyings, mine, Some(&at))
                     }
                     Path::Scalar => {
@@ -480,7 +480,7 @@ fn lanes_at<const N: usize>(
     k: usize,
     x: usize,
     y: usize,
-    object: u32,
+    draw: u32,
     mine: u32,
 ) -> LanesAt<N> {
     let mut position = V::<N>::default();
@@ -504,7 +504,7 @@ fn lanes_at<const N: usize>(
         }
         _ => None,
     };
-    LanesAt { position, back_facing: object & BACK_FACING != 0, m_d }
+    LanesAt { position, back_facing: is_back_facing(draw), m_d }
 }
 
 /// Where a group of fragments is, for [`shade_lanes_scalar`].
@@ -680,7 +680,7 @@ mod tests {
             // some pixels empty, two draw calls (some fragments back-facing),
             // raw interpolated vectors
             f.depth[k] = if k % 7 == 3 { 1.0 } else { 0.5 };
-            f.object[k] = (k % 5 == 0) as u32 | if k % 3 == 0 { BACK_FACING } else { 0 };
+            f.draw[k] = (k % 5 == 0) as u32 | if k % 3 == 0 { crate::pipeline::setup::BACK_FACING } else { 0 };
             for j in 0..6 {
                 f.varyings[j][k] = rnd();
             }
@@ -732,11 +732,11 @@ mod tests {
                         };
                         let at = At {
                             position: rays.position(x as f32, y as f32, f.w[k]),
-                            back_facing: f.object[k] & BACK_FACING != 0,
+                            back_facing: is_back_facing(f.draw[k]),
                             ..At::default()
                         };
-                        let object = (f.object[k] & !BACK_FACING) as usize;
-                        let want = to_rgb8(shade_fragment(&u[object], &varyings, &at));
+                        let draw = draw_call(f.draw[k]) as usize;
+                        let want = to_rgb8(shade_fragment(&u[draw], &varyings, &at));
                         assert_eq!(got, want, "({x}, {y}), {filter:?}, {} lights, two-sided {two_sided}", lights.len());
                     }
                 }

@@ -150,8 +150,8 @@ impl Renderer {
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
             let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
             let gouraud = shading(object) == Shading::Gouraud;
-            let lit = gouraud.then(|| Model::new(&object.material, &scene.lights, options.terms));
-            vertex::run_lit(&uniforms, lit.as_ref(), &object.mesh, out);
+            let model = gouraud.then(|| Model::new(&object.material, &scene.lights, options.terms));
+            vertex::run_gouraud(&uniforms, model.as_ref(), &object.mesh, out);
             setup::project_vertices(out, &planes, width, height, projected);
             normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
@@ -170,7 +170,7 @@ impl Renderer {
             out.clear();
             let object = &scene.objects[o];
             let mesh = &object.mesh;
-            let draw = Draw { object: o as u32, cull: object.options.cull, multisample: scene.output.samples > 1 };
+            let draw = Draw { call: o as u32, cull: object.options.cull, multisample: scene.output.samples > 1 };
             let flat = shading(object) == Shading::Flat;
             // A face's own normal needs corners of its own, so a mesh with
             // fewer vertices than triangles shares its corners between

@@ -346,7 +346,7 @@ pub struct TileFragments {
     /// Its barycentric λ_2.
     pub lambda2: [f32; TILE * TILE],
     /// Its draw call, with [`super::setup::BACK_FACING`] where its triangle faces away.
-    pub object: [u32; TILE * TILE],
+    pub draw: [u32; TILE * TILE],
     /// Its varyings, one array per component: normal (3), view (3), texture coordinate (2).
     pub varyings: [[f32; TILE * TILE]; VARYINGS],
     /// Clip-space w (the depth along the view axis): with the pixel's ray
@@ -421,7 +421,7 @@ pub fn interpolate_tile(triangles: &Triangles, f: &mut TileFragments) {
     for k in 0..TILE * TILE {
         if f.depth[k] < 1.0 {
             let tri = triangles.interpolants(f.triangle[k]);
-            f.object[k] = tri.object & !FLAT_NORMAL;
+            f.draw[k] = fragment_draw(tri.draw);
             let v = tri.interpolate([f.lambda1[k], f.lambda2[k]]);
             if f.want_w {
                 f.w[k] = 1.0 / tri.at([f.lambda1[k], f.lambda2[k]])[0];

@@ -97,7 +97,7 @@ pub struct Interpolants {
     pub attrs: [[f32; ATTRS]; 3],
     /// Which draw call (object) the triangle came from, with the
     /// [`BACK_FACING`] and [`FLAT_NORMAL`] bits.
-    pub object: u32,
+    pub draw: u32,
 }
 
 impl Coverage {
@@ -141,14 +141,14 @@ impl Interpolants {
     /// The draw call the triangle came from.
     #[inline(always)]
     pub fn draw_call(&self) -> u32 {
-        self.object & !(BACK_FACING | FLAT_NORMAL)
+        draw_call(self.draw)
     }
 
     /// Whether the normal is the same at the three vertices, and so held
     /// in `attrs` as it is (not over w), with no differences.
     #[inline(always)]
     pub fn flat_normal(&self) -> bool {
-        self.object & FLAT_NORMAL != 0
+        self.draw & FLAT_NORMAL != 0
     }
 
     /// The perspective-correct varyings at (λ_1, λ_2).
@@ -234,8 +234,8 @@ pub fn project_vertices(
 /// What setup needs to know of a triangle's draw call.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Draw {
-    /// Which object (draw call) it belongs to.
-    pub object: u32,
+    /// The draw call (the scene's object index).
+    pub call: u32,
     /// Which faces are culled.
     pub cull: Cull,
     /// Multisampling: keep triangles that cover a sample anywhere in a
@@ -253,6 +253,25 @@ pub const BACK_FACING: u32 = 1 << 31;
 /// the normal over w, and shading need not interpolate or normalise it per
 /// pixel. (Draw calls are far fewer than 2³⁰.)
 pub const FLAT_NORMAL: u32 = 1 << 30;
+
+/// The draw call of a triangle's `draw` word (its flags masked off).
+#[inline(always)]
+pub fn draw_call(draw: u32) -> u32 {
+    draw & !(BACK_FACING | FLAT_NORMAL)
+}
+
+/// Whether a `draw` word's triangle faces away from the viewer.
+#[inline(always)]
+pub fn is_back_facing(draw: u32) -> bool {
+    draw & BACK_FACING != 0
+}
+
+/// What a fragment keeps of its triangle's `draw` word: the draw call and
+/// its facing ([`FLAT_NORMAL`] is interpolation's own).
+#[inline(always)]
+pub fn fragment_draw(draw: u32) -> u32 {
+    draw & !FLAT_NORMAL
+}
 
 /// Setup of a triangle whose three vertices are inside every clip plane.
 /// `flat`: the normal, where it is the same at the three vertices (or
@@ -339,7 +358,7 @@ fn setup_flat(mut v: [WindowVertex; 3], n: glam::Vec3, draw: Draw, width: u32, h
     }
     let mut t = setup_triangle(v, draw, width, height)?;
     let i = &mut t.interpolants;
-    i.object |= FLAT_NORMAL;
+    i.draw |= FLAT_NORMAL;
     // exactly 0, even for infinities
     i.attrs[1][1..4].fill(0.0);
     i.attrs[2][1..4].fill(0.0);
@@ -378,7 +397,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     if area2 < 0 {
         v.swap(1, 2);
     }
-    let object = draw.object | if back { BACK_FACING } else { 0 };
+    let draw = draw.call | if back { BACK_FACING } else { 0 };
     let mut a = [0i64; 3];
     let mut b = [0i64; 3];
     let mut c = [0i64; 3];
@@ -407,7 +426,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
             small,
             back,
         },
-        interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], object },
+        interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], draw },
     })
 }
 

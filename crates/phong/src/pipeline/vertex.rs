@@ -119,27 +119,27 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
 /// The vertex shader of Gouraud shading: the chapter's outputs, then the
 /// lighting at the vertex, its D and S in place of the normal and view.
 #[inline]
-pub fn shade_vertex_lit(u: &Uniforms, lit: &Model, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
+pub fn shade_vertex_gouraud(u: &Uniforms, model: &Model, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
     let mut v = shade_vertex(u, position, normal, uv);
     let p = (u.world * position.extend(1.0)).truncate();
     let one = glam::Vec3::ONE.into();
     let at =
         Surface { n: v.varyings.normal.into(), v: v.varyings.view.into(), p: Some(p.into()), m_d: one, maps: None };
-    let (d, s) = lighting::phong_split(Scalar, lit, &at);
+    let (d, s) = lighting::phong_split(Scalar, model, &at);
     v.varyings.normal = d.into();
     v.varyings.view = s.into();
     v
 }
 
 /// Runs the vertex stage over every vertex of `mesh`, in parallel, into
-/// `out`; lit per vertex when `lit` is given (Gouraud shading).
-pub fn run_lit(u: &Uniforms, lit: Option<&Model>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
-    let Some(lit) = lit else {
+/// `out`; the model evaluated per vertex when `gouraud` is given (Gouraud shading).
+pub fn run_gouraud(u: &Uniforms, gouraud: Option<&Model>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+    let Some(model) = gouraud else {
         return run(u, mesh, out);
     };
     fill_parallel(out, mesh.positions.len(), |k| {
         let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-        shade_vertex_lit(u, lit, mesh.positions[k], mesh.normals[k], uv)
+        shade_vertex_gouraud(u, model, mesh.positions[k], mesh.normals[k], uv)
     });
 }
 

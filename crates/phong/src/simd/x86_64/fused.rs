@@ -135,14 +135,14 @@ fn stream_row(row: &mut [u8], bytes: &[u8; TILE * 3 + 16]) {
 struct Broadcast {
     id: u32,
     attrs: [[__m256; 9]; 3],
-    object: usize,
+    draw: usize,
     /// Whether the triangle's normal is flat (kept as it is, not over w).
     flat: bool,
     /// With a flat normal and at most [`FACES`] lights (`lit`): n,
     /// normalised, and each light's [`Facing`].
     normal: [__m256; 3],
     faces: [Facing<F8>; FACES],
-    lit: bool,
+    faced: bool,
 }
 
 /// The most lights whose [`Facing`] a flat triangle keeps.
@@ -161,11 +161,11 @@ impl Broadcast {
                     v[j] = _mm256_set1_ps(a[j]);
                 }
             }
-            self.object = tri.draw_call() as usize;
+            self.draw = tri.draw_call() as usize;
             self.flat = FLAT && tri.flat_normal();
-            self.lit = false;
+            self.faced = false;
             if self.flat {
-                self.light_flat(&kernels[self.object]);
+                self.light_flat(&kernels[self.draw]);
             }
             self.id = id;
         }
@@ -179,8 +179,8 @@ impl Broadcast {
         let a = &self.attrs[0];
         let t = kernel.avx2;
         self.normal = normalize(t, [a[1], a[2], a[3]]);
-        self.lit = kernel.model.lights.len() <= FACES;
-        if self.lit {
+        self.faced = kernel.model.lights.len() <= FACES;
+        if self.faced {
             for (face, light) in self.faces.iter_mut().zip(&kernel.model.lights) {
                 *face = lighting::facing(t, light, lanes(t, self.normal), V3::splat(t, light.light.direction));
             }
@@ -213,11 +213,11 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
         let mut cached = Broadcast {
             id: u32::MAX,
             attrs: [[one; 9]; 3],
-            object: 0,
+            draw: 0,
             flat: false,
             normal: [one; 3],
             faces: [unlit; FACES],
-            lit: false,
+            faced: false,
         };
         // one draw call (most scenes): no sorting of fragments by draw call
         let one_kernel = kernels.len() == 1;
@@ -254,8 +254,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         cached.load::<FLAT>(kernels, triangles, id);
                     }
                     let [base, d1, d2] = &cached.attrs;
-                    let kernel = &kernels[cached.object];
-                    if FLAT && cached.lit {
+                    let kernel = &kernels[cached.draw];
+                    if FLAT && cached.faced {
                         // a flat normal, normalised once with what the lights
                         // need of it: the other values (flat_values); and the
                         // next group too, where the same triangle covers it
@@ -302,7 +302,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
                 // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
                 let mut a = [one; 9];
-                let mut objects = _mm256_setzero_si256();
+                let mut draws = _mm256_setzero_si256();
                 // the lanes of flat normals (kept as they are, not times w)
                 let mut flat = _mm256_setzero_ps();
                 let mut left = covered;
@@ -326,8 +326,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         flat = _mm256_or_ps(flat, mine_ps);
                     }
                     if !one_kernel {
-                        let object = _mm256_set1_epi32(tri.draw_call() as i32);
-                        objects = _mm256_blendv_epi8(objects, object, mine);
+                        let draw = _mm256_set1_epi32(tri.draw_call() as i32);
+                        draws = _mm256_blendv_epi8(draws, draw, mine);
                     }
                 }
                 let w = _mm256_div_ps(one, a[0]);
@@ -344,21 +344,21 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     continue;
                 }
                 // usually one draw call covers all eight; otherwise each in turn
-                let mut object_at = [0u32; 8];
-                _mm256_storeu_si256(object_at.as_mut_ptr() as *mut __m256i, objects);
-                let object = object_at[covered.trailing_zeros() as usize];
-                let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+                let mut draw_at = [0u32; 8];
+                _mm256_storeu_si256(draw_at.as_mut_ptr() as *mut __m256i, draws);
+                let draw = draw_at[covered.trailing_zeros() as usize];
+                let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
                 let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-                let mut rgb = pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine));
+                let mut rgb = pack_rgb8(shade::<false>(&kernels[draw as usize], n, &cached.faces, &v, mine));
                 let mut left = covered & !mine;
                 while left != 0 {
-                    let object = object_at[left.trailing_zeros() as usize];
-                    let same = _mm256_cmpeq_epi32(objects, _mm256_set1_epi32(object as i32));
+                    let draw = draw_at[left.trailing_zeros() as usize];
+                    let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
                     let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
                     left &= !mine;
                     rgb = _mm256_blendv_epi8(
                         rgb,
-                        pack_rgb8(shade::<false>(&kernels[object as usize], n, &cached.faces, &v, mine)),
+                        pack_rgb8(shade::<false>(&kernels[draw as usize], n, &cached.faces, &v, mine)),
                         same,
                     );
                 }
@@ -409,7 +409,7 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
 /// # Safety
 /// The CPU must support AVX2.
 #[inline(always)]
-unsafe fn shade<const LIT: bool>(
+unsafe fn shade<const FACED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
@@ -417,7 +417,7 @@ unsafe fn shade<const LIT: bool>(
     mine: u32,
 ) -> [__m256; 3] {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
-    unsafe { light::<LIT>(kernel, n, faces, prepare(kernel, v, mine)) }
+    unsafe { light::<FACED>(kernel, n, faces, prepare(kernel, v, mine)) }
 }
 
 /// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
@@ -488,11 +488,11 @@ unsafe fn prepare(kernel: &Kernel, v: &[__m256; 5], mine: u32) -> [[__m256; 3]; 
 }
 
 /// The shader's second half: the model ([`lighting::phong`], the chapter's
-/// case) given n, and [`prepare`]'s v and m_d; with `LIT`, each light's
+/// case) given n, and [`prepare`]'s v and m_d; with `FACED`, each light's
 /// [`Facing`] found once for a flat triangle. (Safe: the kernel's token
 /// proves AVX2.)
 #[inline(always)]
-fn light<const LIT: bool>(
+fn light<const FACED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
@@ -500,7 +500,7 @@ fn light<const LIT: bool>(
 ) -> [__m256; 3] {
     let t = kernel.avx2;
     let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None };
-    let faces = if LIT { Some(&faces[..kernel.model.lights.len()]) } else { None };
+    let faces = if FACED { Some(&faces[..kernel.model.lights.len()]) } else { None };
     registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
 }
 

@@ -137,7 +137,7 @@ unsafe fn interpolate_tile_avx2(t: Avx2, triangles: &Triangles, f: &mut TileFrag
             let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
             let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
             let mut a = [_mm256_set1_ps(1.0); 9];
-            let mut object = _mm256_setzero_ps();
+            let mut draw = _mm256_setzero_ps();
             // w, or 1 in the lanes of flat normals (kept as they are)
             let mut normal_w = _mm256_setzero_ps();
             while left != 0 {
@@ -151,8 +151,8 @@ unsafe fn interpolate_tile_avx2(t: Avx2, triangles: &Triangles, f: &mut TileFrag
                     let v = plane_at(t.f8(a0), t.f8(d1), t.f8(d2), t.f8(l1), t.f8(l2)).0;
                     a[j] = _mm256_blendv_ps(a[j], v, mine);
                 }
-                let id_bits = (tri.object & !FLAT_NORMAL) as i32;
-                object = _mm256_blendv_ps(object, _mm256_castsi256_ps(_mm256_set1_epi32(id_bits)), mine);
+                let id_bits = fragment_draw(tri.draw) as i32;
+                draw = _mm256_blendv_ps(draw, _mm256_castsi256_ps(_mm256_set1_epi32(id_bits)), mine);
                 if tri.flat_normal() {
                     normal_w = _mm256_or_ps(normal_w, mine);
                 }
@@ -162,7 +162,7 @@ unsafe fn interpolate_tile_avx2(t: Avx2, triangles: &Triangles, f: &mut TileFrag
             if f.want_w {
                 _mm256_store_ps(f.w.as_mut_ptr().add(k), w);
             }
-            _mm256_store_ps(f.object.as_mut_ptr().add(k) as *mut f32, object);
+            _mm256_store_ps(f.draw.as_mut_ptr().add(k) as *mut f32, draw);
             for j in 0..VARYINGS {
                 let w = if j < 3 { normal_w } else { w };
                 _mm256_store_ps(f.varyings[j].as_mut_ptr().add(k), _mm256_mul_ps(a[j + 1], w));
