@@ -31,7 +31,7 @@
 //! ```
 
 pub mod camera;
-pub mod color;
+pub mod colour;
 pub mod demo;
 pub mod error;
 pub mod lighting;

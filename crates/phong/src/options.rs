@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use crate::color::srgb_encode;
+use crate::colour::srgb_encode;
 
 /// Where lighting is computed (the chapter's is [`Shading::Phong`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -45,7 +45,7 @@ pub enum Filter {
 
 /// How the output colour is encoded (`[output] color`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ColorSpace {
+pub enum ColourSpace {
     /// No conversion anywhere: the chapter's.
     #[default]
     Linear,
@@ -74,12 +74,12 @@ pub struct OutputTransform {
     /// Then brought into range.
     pub tone_map: ToneMap,
     /// Then encoded.
-    pub color: ColorSpace,
+    pub colour: ColourSpace,
 }
 
 impl Default for OutputTransform {
     fn default() -> Self {
-        OutputTransform { exposure: 1.0, tone_map: ToneMap::None, color: ColorSpace::Linear }
+        OutputTransform { exposure: 1.0, tone_map: ToneMap::None, colour: ColourSpace::Linear }
     }
 }
 
@@ -105,9 +105,9 @@ impl OutputTransform {
                 ((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14)).min(Vec3::ONE)
             }
         };
-        match self.color {
-            ColorSpace::Linear => c,
-            ColorSpace::Srgb => Vec3::new(srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)),
+        match self.colour {
+            ColourSpace::Linear => c,
+            ColourSpace::Srgb => Vec3::new(srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z)),
         }
     }
 }

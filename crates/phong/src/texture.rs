@@ -124,7 +124,7 @@ impl Texture {
     fn mips(&self, srgb: bool) -> &[Level] {
         let lock = if srgb { &self.srgb_mips } else { &self.mips };
         lock.get_or_init(|| {
-            use crate::color::{srgb_decode, srgb_encode, to_unorm8};
+            use crate::colour::{srgb_decode, srgb_encode, to_unorm8};
             let mean = |four: [[u8; 3]; 4], c: usize| -> u8 {
                 if srgb {
                     let sum: f32 = four.iter().map(|t| srgb_decode(t[c] as f32 / 255.0)).sum();
@@ -237,7 +237,7 @@ fn sample_level((w, h, texels): (usize, usize, &[[u8; 3]]), uv: Vec2, bilinear: 
         let [r, g, b] = texels[y * w + x];
         let c = Vec3::new(r as f32, g as f32, b as f32) / 255.0;
         if srgb {
-            use crate::color::srgb_decode;
+            use crate::colour::srgb_decode;
             Vec3::new(srgb_decode(c.x), srgb_decode(c.y), srgb_decode(c.z))
         } else {
             c

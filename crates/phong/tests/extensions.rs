@@ -353,7 +353,7 @@ fn srgb_output_round_trips_a_flat_texture() {
         let mut o = object(m, Material { specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() });
         o.texture = Some(std::sync::Arc::new(phong::Texture::solid([k, k / 2, 255 - k])));
         let mut s = scene(16, 16, cam, vec![o], vec![light]);
-        s.output.transform.color = phong::options::ColorSpace::Srgb;
+        s.output.transform.colour = phong::options::ColourSpace::Srgb;
         let fb = render(&s, &RenderOptions::default());
         let got = fb.pixel(8, 8);
         let want = [k, k / 2, 255 - k];
@@ -366,7 +366,7 @@ fn srgb_output_round_trips_a_flat_texture() {
             s.lights[0].diffuse = Vec3::splat(0.5);
             let half = render(&s, &RenderOptions::default()).pixel(8, 8)[0];
             let linear_half =
-                (phong::color::srgb_encode(0.5 * phong::color::srgb_decode(200.0 / 255.0)) * 255.0).round() as u8;
+                (phong::colour::srgb_encode(0.5 * phong::colour::srgb_decode(200.0 / 255.0)) * 255.0).round() as u8;
             assert!(half.abs_diff(linear_half) <= 1 && half > 110, "{half} vs {linear_half}");
         }
     }
@@ -508,7 +508,7 @@ fn the_simd_fragment_path_gives_the_scalar_shaders_bytes_for_every_option() {
         };
         s.objects[0].options.two_sided = two_sided;
         if srgb {
-            s.output.transform.color = phong::options::ColorSpace::Srgb;
+            s.output.transform.colour = phong::options::ColourSpace::Srgb;
         }
         let simd = render(&s, &RenderOptions::default());
         s.objects[0].maps.specular = Some(Arc::new(phong::Texture::solid([255, 255, 255])));

@@ -266,7 +266,7 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
         if o.options.filter == Some(crate::options::Filter::Trilinear) {
             // once, at load; in an sRGB render colour maps are averaged in
             // linear light, data maps (specular grey, normals) never
-            let srgb = scene.output.transform.color == crate::options::ColorSpace::Srgb;
+            let srgb = scene.output.transform.colour == crate::options::ColourSpace::Srgb;
             let maps =
                 [(&o.texture, srgb), (&o.maps.emissive, srgb), (&o.maps.specular, false), (&o.maps.normal, false)];
             for (t, linear_light) in maps {

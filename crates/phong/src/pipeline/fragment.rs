@@ -28,7 +28,7 @@ use super::setup::{draw_call, is_back_facing, Triangles, TILE};
 use super::vertex::Varyings;
 use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms};
 use crate::options::Filter;
-use crate::options::{ColorSpace, OutputTransform, Shading};
+use crate::options::{ColourSpace, OutputTransform, Shading};
 use crate::simd::portable::{Portable, F, LANES, V};
 use crate::simd::{Isa, Scalar, V3};
 use crate::texture::Texture;
@@ -97,7 +97,7 @@ impl<'a> FragmentUniforms<'a> {
         }
         let sampled_in_lanes = match self.texture {
             None => true,
-            Some(_) => self.filter != Filter::Trilinear && self.output.color == ColorSpace::Linear,
+            Some(_) => self.filter != Filter::Trilinear && self.output.colour == ColourSpace::Linear,
         };
         if self.model.is_chapter() && !self.two_sided && sampled_in_lanes && self.output.is_identity() {
             if self.shading == Shading::Phong {
@@ -303,7 +303,7 @@ pub fn needs_position(lights: &[Light]) -> bool {
 /// two to the same bytes).
 #[inline]
 pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
-    let srgb = u.output.color == ColorSpace::Srgb;
+    let srgb = u.output.colour == ColourSpace::Srgb;
     let m_d = match u.texture {
         Some(t) if srgb || u.filter == Filter::Trilinear => t.sample_lod(f.uv, u.filter, at.lod, srgb),
         Some(t) => t.sample(f.uv, u.filter),
@@ -490,7 +490,7 @@ fn lanes_at<const N: usize>(
             (position.x.0[i], position.y.0[i], position.z.0[i]) = (p.x, p.y, p.z);
         }
     }
-    let srgb = u.output.color == ColorSpace::Srgb;
+    let srgb = u.output.colour == ColourSpace::Srgb;
     let m_d = match u.texture {
         Some(t) if srgb || u.filter == Filter::Trilinear => {
             let mut m = V::<N>::default();

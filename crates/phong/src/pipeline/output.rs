@@ -11,7 +11,7 @@
 //! a tone map (Reinhard c / (1 + c), or the ACES filmic curve), and the
 //! sRGB encoding, for scenes shaded in linear light.
 
-pub use crate::color::{to_rgb8, to_unorm8};
+pub use crate::colour::{to_rgb8, to_unorm8};
 
 /// GL_LESS: a fragment replaces what is stored only when strictly nearer, so
 /// of two fragments at the same depth the first drawn stays.
@@ -167,7 +167,7 @@ unsafe impl Send for SendPtr {}
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::color::{srgb_decode, srgb_encode};
+    use crate::colour::{srgb_decode, srgb_encode};
     use crate::options::{OutputTransform, ToneMap};
     use glam::Vec3;
 

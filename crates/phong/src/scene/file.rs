@@ -13,7 +13,7 @@ use crate::lighting::{Light, Material, SpecularModel};
 use crate::options::Cull;
 use crate::options::Filter;
 use crate::options::Shading;
-use crate::options::{ColorSpace, OutputTransform, ToneMap};
+use crate::options::{ColourSpace, OutputTransform, ToneMap};
 
 /// The largest width or height the format allows.
 pub const MAX_SIZE: u32 = crate::limits::MAX_OUTPUT_SIZE;
@@ -206,11 +206,11 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
                 o.tone_map.as_deref(),
                 &[("none", ToneMap::None), ("reinhard", ToneMap::Reinhard), ("aces", ToneMap::Aces)],
             )?,
-            color: choice(
+            colour: choice(
                 &bad,
                 "[output] color",
                 o.color.as_deref(),
-                &[("linear", ColorSpace::Linear), ("srgb", ColorSpace::Srgb)],
+                &[("linear", ColourSpace::Linear), ("srgb", ColourSpace::Srgb)],
             )?,
         },
     };

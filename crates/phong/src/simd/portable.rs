@@ -169,7 +169,7 @@ impl<const N: usize> Real for F<N> {
     }
 }
 
-/// [`crate::color::to_unorm8`] of three colour channels, packed
+/// [`crate::colour::to_unorm8`] of three colour channels, packed
 /// per lane as `r | g << 8 | b << 16`.
 ///
 /// Written with SSE2 intrinsics, which every x86-64 CPU has (four lanes at
@@ -205,7 +205,7 @@ pub fn pack_rgb8<const N: usize>(r: F<N>, g: F<N>, b: F<N>) -> [u32; N] {
     }
     #[cfg(not(target_arch = "x86_64"))]
     for i in 0..N {
-        use crate::color::to_unorm8;
+        use crate::colour::to_unorm8;
         out[i] = to_unorm8(r.0[i]) as u32 | (to_unorm8(g.0[i]) as u32) << 8 | (to_unorm8(b.0[i]) as u32) << 16;
     }
     out

@@ -556,7 +556,7 @@ unsafe fn nearest(t: &Texture, s: __m256, tt: __m256, mine: u32) -> [__m256; 3] 
     }
 }
 
-/// [`crate::color::to_unorm8`] of each channel, packed per lane
+/// [`crate::colour::to_unorm8`] of each channel, packed per lane
 /// as r | g << 8 | b << 16.
 ///
 /// # Safety
@@ -572,7 +572,7 @@ unsafe fn pack_rgb8(c: [__m256; 3]) -> __m256i {
     }
 }
 
-/// [`crate::color::to_unorm8`] of each channel, as bytes: each
+/// [`crate::colour::to_unorm8`] of each channel, as bytes: each
 /// half's four lanes' red, then green, then blue (and blue again).
 ///
 /// The clamp to 1 is the packs' saturation: c·255/256 + 32768 is
@@ -695,7 +695,7 @@ mod tests {
             // SAFETY: AVX2 is present (checked above).
             let packed: [u32; 8] = unsafe { packed(lanes, rotated, reversed) };
             for i in 0..8 {
-                let expected = [lanes[i], rotated[i], reversed[i]].map(crate::color::to_unorm8);
+                let expected = [lanes[i], rotated[i], reversed[i]].map(crate::colour::to_unorm8);
                 assert_eq!(packed[i].to_le_bytes(), [expected[0], expected[1], expected[2], 0], "{:?}", lanes[i]);
             }
         }
