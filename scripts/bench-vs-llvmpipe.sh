@@ -4,13 +4,14 @@
 # count. Prints a Markdown table. Needs ../shared (oracle set up) and a
 # release build:
 #   cargo build --release && scripts/bench-vs-llvmpipe.sh [FRAMES] [WxH]
+# (PHONG=path/to/phong measures another binary.)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 shared="${SHARED:-$here/../shared}"
 frames="${1:-30}"
 size="${2:-1920x1080}"
 w="${size%x*}"; h="${size#*x}"
-phong="$here/target/release/phong"
+phong="${PHONG:-$here/target/release/phong}"
 median() { sed -n 's/.*median=\([0-9.]*\).*/\1/p'; }
 echo "| scene | threads | phong ms | llvmpipe ms | llvmpipe / phong |"
 echo "|---|---:|---:|---:|---:|"
