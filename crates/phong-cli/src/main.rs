@@ -6,6 +6,7 @@
 //! written atomically, so a failed or interrupted run leaves the output path
 //! as it was.
 
+mod explain_text;
 mod interrupt;
 
 use std::path::{Path, PathBuf};
@@ -61,6 +62,22 @@ enum Command {
     Demo {
         #[command(flatten)]
         out: OutArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// Why pixels have their colours: the winning fragment, n, l, r, v and each term
+    Explain {
+        /// Scene file or mesh file
+        input: PathBuf,
+        /// A pixel to explain, X,Y from the image's top-left corner (repeatable)
+        #[arg(long = "pixel", value_name = "X,Y", required = true)]
+        pixels: Vec<String>,
+        /// Print one JSON array (docs/explain.md) instead of tables
+        #[arg(long)]
+        json: bool,
+        /// Only these terms are summed: a comma list of diffuse, specular, ambient, emissive
+        #[arg(long, value_name = "LIST", default_value = "diffuse,specular,ambient,emissive")]
+        terms: String,
         #[command(flatten)]
         common: CommonArgs,
     },
@@ -208,6 +225,22 @@ fn run(cli: Cli) -> Result<()> {
             let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
             save(&fb, &out.output)
         }
+        Command::Explain { input, pixels, json, terms, common } => {
+            let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
+            let pixels = pixels.iter().map(|p| parse_pixel(p)).collect::<Result<Vec<_>>>()?;
+            let scene = load(&input, &common)?;
+            let options = RenderOptions { terms, ..common.options() };
+            let explained = with_threads(common.threads, || phong::explain::explain(&scene, &options, &pixels))??;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&explained).context("cannot write the JSON")?);
+            } else {
+                let colour = std::io::IsTerminal::is_terminal(&std::io::stdout());
+                for e in &explained {
+                    print!("{}", explain_text::table(e, colour));
+                }
+            }
+            Ok(())
+        }
         Command::Bench { input, frames, phases, common } => {
             if frames == 0 {
                 bail!("--frames 0: expected at least 1 frame");
@@ -250,6 +283,13 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `X,Y` as a pixel.
+fn parse_pixel(p: &str) -> Result<(u32, u32)> {
+    let bad = || anyhow!("--pixel {p}: expected X,Y, two whole numbers (0,0 is the top-left pixel)");
+    let (x, y) = p.split_once(',').ok_or_else(bad)?;
+    Ok((x.trim().parse().map_err(|_| bad())?, y.trim().parse().map_err(|_| bad())?))
 }
 
 /// The median of sorted, non-empty `v`.

@@ -30,6 +30,7 @@ fn scene(stacks: u32) -> Scene {
         texture: Some(Arc::new(demo::checker(1024, 16, [200, 120, 40], [240, 240, 230]))),
         options: Default::default(),
         maps: Default::default(),
+        source: None,
     };
     Scene {
         output: Output::new(W, H, Vec3::splat(0.1)),

@@ -88,6 +88,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         texture: Some(Arc::new(checker(256, 8, [230, 140, 40], [245, 235, 215]))),
         options: Default::default(),
         maps: Default::default(),
+        source: Some("demo: sphere".into()),
     };
     let ring = Object {
         mesh: Arc::new(torus(1.55, 0.18, 128, 32)),
@@ -102,6 +103,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         texture: Some(Arc::new(checker(64, 2, [40, 90, 200], [200, 210, 230]))),
         options: Default::default(),
         maps: Default::default(),
+        source: Some("demo: ring".into()),
     };
     Scene {
         output: Output::new(width, height, Vec3::new(0.08, 0.08, 0.1)),

@@ -34,6 +34,7 @@ pub mod camera;
 pub mod colour;
 pub mod demo;
 pub mod error;
+pub mod explain;
 pub mod lighting;
 pub mod limits;
 pub mod load;

@@ -35,6 +35,19 @@ pub struct Texture {
     srgb_mips: std::sync::OnceLock<Vec<Level>>,
 }
 
+/// One texel a sample reads, and its weight in the sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tap {
+    /// Column, from the left.
+    pub x: u32,
+    /// Row, from the bottom.
+    pub y: u32,
+    /// Its weight (the weights of a sample sum to 1).
+    pub weight: f32,
+    /// Its stored 8-bit value.
+    pub rgb: [u8; 3],
+}
+
 /// Texels after the last row, so that an 8-byte load at any texel stays in
 /// the buffer.
 const PADDING: usize = 3;
@@ -108,6 +121,30 @@ impl Texture {
             }
             // without a level of detail, trilinear is bilinear on level 0
             Filter::Trilinear => self.sample(uv, Filter::Bilinear),
+        }
+    }
+
+    /// The texels [`Texture::sample`] reads at `uv` on level 0, each with
+    /// its weight: one for nearest, four for bilinear (column and row
+    /// counted from the bottom left, as GL does). For `phong explain`.
+    pub fn taps(&self, uv: Vec2, filter: Filter) -> Vec<Tap> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let tap =
+            |x: usize, y: usize, weight: f32| Tap { x: x as u32, y: y as u32, weight, rgb: self.texels[y * w + x] };
+        match filter {
+            Filter::Nearest => {
+                let (x, y) = nearest_texel(wrap_unit(uv.x), wrap_unit(uv.y), w, h);
+                vec![tap(x, y, 1.0)]
+            }
+            Filter::Bilinear | Filter::Trilinear => {
+                let ([x0, y0, x1, y1], a, b) = bilinear_taps(uv, w, h);
+                vec![
+                    tap(x0, y0, (1.0 - a) * (1.0 - b)),
+                    tap(x1, y0, a * (1.0 - b)),
+                    tap(x0, y1, (1.0 - a) * b),
+                    tap(x1, y1, a * b),
+                ]
+            }
         }
     }
 

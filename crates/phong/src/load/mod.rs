@@ -154,7 +154,7 @@ impl Placement<'_> {
 
 /// The draw calls for one mesh file placed by `at`: the scene's choices
 /// win over what a glTF material says.
-fn objects(file: &MeshFile, at: &Placement) -> Vec<Object> {
+fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
     file.parts
         .iter()
         .map(|part| {
@@ -192,6 +192,7 @@ fn objects(file: &MeshFile, at: &Placement) -> Vec<Object> {
                 material,
                 options: at.options,
                 maps,
+                source: Some(source.display().to_string()),
             }
         })
         .collect()
@@ -258,7 +259,7 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
             world: ob.world,
             options: ob.options,
         };
-        objects_out.extend(objects(&meshes[&ob.mesh], &at));
+        objects_out.extend(objects(&meshes[&ob.mesh], &at, &ob.mesh));
     }
     let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
     crate::pipeline::limits::check_limits(limits, &scene, path)?;
@@ -288,7 +289,7 @@ pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
 /// on its bounding box, one light from the viewer's upper front right.
 pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits, options: ObjectOptions) -> Result<Scene> {
     let file = mesh_with(path, limits)?;
-    let objects = objects(&file, &Placement { options, ..Placement::plain() });
+    let objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
     let scene = Scene::framing(objects, file.up, width, height);
     crate::pipeline::limits::check_limits(limits, &scene, path)?;
     Ok(scene)

@@ -303,6 +303,34 @@ pub fn needs_position(lights: &[Light]) -> bool {
 /// two to the same bytes).
 #[inline]
 pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
+    match fragment_inputs(u, f, at) {
+        Inputs::Gouraud { d, s, m_d } => d * m_d + s,
+        Inputs::PerFragment(surface) => lighting::phong::<_, false>(Scalar, &u.model, &surface, None).into(),
+    }
+}
+
+/// What the model is given at one fragment: the shader's first half.
+#[derive(Clone, Copy, Debug)]
+pub enum Inputs {
+    /// Gouraud shading: the vertex stage's diffuse light D and the rest S,
+    /// interpolated, and m_d; the colour is D ⊗ m_d + S.
+    Gouraud {
+        /// D, interpolated.
+        d: Vec3,
+        /// S, interpolated.
+        s: Vec3,
+        /// m_d.
+        m_d: Vec3,
+    },
+    /// Phong or flat shading: n (normalised, normal-mapped, flipped on a
+    /// two-sided back face), v (normalised), p, m_d and the maps' m_s, m_e.
+    PerFragment(Surface<f32>),
+}
+
+/// The fragment shader's first half for one fragment: m_d sampled, n and v
+/// normalised ([`shade_fragment`] then runs the model on them; `explain`
+/// reports them).
+pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
     let srgb = u.output.colour == ColourSpace::Srgb;
     let m_d = match u.texture {
         Some(t) if srgb || u.filter == Filter::Trilinear => t.sample_lod(f.uv, u.filter, at.lod, srgb),
@@ -310,6 +338,11 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
         None => u.material.diffuse,
     };
     let (p, back) = (at.position, at.back_facing);
+    if u.shading == Shading::Gouraud {
+        // the vertex stage's D and S, interpolated (maps of m_s and m_e,
+        // per fragment by nature, do not apply)
+        return Inputs::Gouraud { d: f.normal, s: f.view, m_d };
+    }
     let maps = if u.specular_map.is_none() && u.emissive_map.is_none() {
         None
     } else {
@@ -327,11 +360,6 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
             m_e: Some(lighting::emissive(m.emissive)).filter(|e| u.model.terms.emissive && *e != Vec3::ZERO),
         })
     };
-    if u.shading == Shading::Gouraud {
-        // the vertex stage's D and S, interpolated (maps of m_s and m_e,
-        // per fragment by nature, do not apply)
-        return f.normal * m_d + f.view;
-    }
     // A zero vector has no direction; GLSL's normalize would give NaN, and
     // zero is the defined answer here (no diffuse, no specular).
     let n = crate::math::normalize_vec3(f.normal);
@@ -344,8 +372,7 @@ pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
     };
     let n = if u.two_sided && back { -n } else { n };
     let v = crate::math::normalize_vec3(f.view);
-    let at = Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps };
-    lighting::phong::<_, false>(Scalar, &u.model, &at, None).into()
+    Inputs::PerFragment(Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps })
 }
 
 /// Where a tile is in the image.

@@ -70,11 +70,11 @@ pub struct RenderOptions {
 #[derive(Default)]
 pub struct Renderer {
     /// The vertex stage's output, per object.
-    clip_vertices: Vec<Vec<ClipVertex>>,
+    pub(crate) clip_vertices: Vec<Vec<ClipVertex>>,
     /// The same after the perspective divide, per object.
     projected: Vec<Vec<ProjectedVertex>>,
-    triangles: Triangles,
-    bins: Bins,
+    pub(crate) triangles: Triangles,
+    pub(crate) bins: Bins,
     /// Per-tile buffers, one per task in flight, kept from frame to frame:
     /// fresh memory costs a page fault per 4 KiB, which at 1080p is
     /// milliseconds.
@@ -124,7 +124,7 @@ impl Renderer {
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
         let start = std::time::Instant::now();
-        self.geometry(scene, options);
+        self.geometry(scene, options, false);
         let set_up = std::time::Instant::now();
         self.bins.reset(width, height);
         self.bins.insert_all(&self.triangles);
@@ -134,8 +134,9 @@ impl Renderer {
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw
-    /// order.
-    fn geometry(&mut self, scene: &Scene, options: &RenderOptions) {
+    /// order; with `sources`, each set-up triangle's index in its mesh is
+    /// kept too ([`setup::Chunk::sources`]).
+    pub(crate) fn geometry(&mut self, scene: &Scene, options: &RenderOptions, sources: bool) {
         let (width, height) = (scene.output.width, scene.output.height);
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(width as f64 / height as f64);
@@ -180,7 +181,7 @@ impl Renderer {
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
-            for tri in &mesh.triangles[start..end] {
+            for (index, tri) in (start..).zip(&mesh.triangles[start..end]) {
                 let p = tri.map(|i| &projected[i as usize]);
                 let codes = p.map(|v| v.outcode);
                 if codes[0] & codes[1] & codes[2] != 0 {
@@ -207,6 +208,9 @@ impl Renderer {
                         setup::setup_polygon(poly.vertices(), face, draw, width, height, out);
                     }
                 }
+                if sources {
+                    out.sources.resize(out.len(), index as u32);
+                }
             }
             out.finish();
         });
@@ -226,24 +230,7 @@ impl Renderer {
     fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         let rays = PixelRays::new(&scene.camera, scene.output.width, scene.output.height);
-        let uniforms: Vec<FragmentUniforms> = scene
-            .objects
-            .iter()
-            .map(|o| FragmentUniforms {
-                material: &o.material,
-                model: Model::new(&o.material, &scene.lights, options.terms),
-                texture: o.texture.as_deref(),
-                filter: o.options.filter.unwrap_or(options.filter),
-                lights: &scene.lights,
-                shading: options.shading.unwrap_or(o.options.shading),
-                two_sided: o.options.two_sided,
-                rays,
-                output: scene.output.transform,
-                specular_map: o.maps.specular.as_deref(),
-                emissive_map: o.maps.emissive.as_deref(),
-                normal_map: o.maps.normal.as_deref(),
-            })
-            .collect();
+        let uniforms = fragment_uniforms(scene, options, rays);
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
@@ -313,6 +300,32 @@ impl Renderer {
         let spare = self.tile_buffers.lock().ok().and_then(|mut pool| pool.pop());
         PooledTileBuffer(Some(spare.unwrap_or_else(TileFragments::new)), &self.tile_buffers)
     }
+}
+
+/// Each draw call's fragment uniforms for `scene` under `options`.
+pub(crate) fn fragment_uniforms<'a>(
+    scene: &'a Scene,
+    options: &RenderOptions,
+    rays: PixelRays,
+) -> Vec<FragmentUniforms<'a>> {
+    scene
+        .objects
+        .iter()
+        .map(|o| FragmentUniforms {
+            material: &o.material,
+            model: Model::new(&o.material, &scene.lights, options.terms),
+            texture: o.texture.as_deref(),
+            filter: o.options.filter.unwrap_or(options.filter),
+            lights: &scene.lights,
+            shading: options.shading.unwrap_or(o.options.shading),
+            two_sided: o.options.two_sided,
+            rays,
+            output: scene.output.transform,
+            specular_map: o.maps.specular.as_deref(),
+            emissive_map: o.maps.emissive.as_deref(),
+            normal_map: o.maps.normal.as_deref(),
+        })
+        .collect()
 }
 
 /// What a thread keeps from one tile to the next.

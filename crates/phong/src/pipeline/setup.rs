@@ -462,6 +462,9 @@ pub struct Chunk {
     pub interpolants: Vec<Interpolants>,
     /// Whether some triangle has a [`FLAT_NORMAL`].
     pub flat: bool,
+    /// Each triangle's index in its mesh, kept only where asked for
+    /// (`Renderer::geometry` with `sources`: for `phong explain`).
+    pub sources: Vec<u32>,
 }
 
 impl Chunk {
@@ -499,6 +502,7 @@ impl Chunk {
     pub fn clear(&mut self) {
         self.coverage.clear();
         self.interpolants.clear();
+        self.sources.clear();
         self.flat = false;
     }
 

@@ -85,6 +85,9 @@ pub struct Object {
     pub options: ObjectOptions,
     /// Texture maps beyond the chapter's one.
     pub maps: Maps,
+    /// Where its mesh came from (a file's path, or a name), for messages
+    /// and `explain`.
+    pub source: Option<String>,
 }
 
 /// Texture maps beyond `s_tex0` (m_d), read at the same texture
@@ -104,7 +107,15 @@ pub struct Maps {
 impl Object {
     /// A draw call with the chapter's options.
     pub fn new(mesh: Arc<Mesh>, world: DMat4, material: Material, texture: Option<Arc<Texture>>) -> Object {
-        Object { mesh, world, material, texture, options: ObjectOptions::default(), maps: Maps::default() }
+        Object {
+            mesh,
+            world,
+            material,
+            texture,
+            options: ObjectOptions::default(),
+            maps: Maps::default(),
+            source: None,
+        }
     }
 }
 
