@@ -290,3 +290,42 @@ fn usage_errors_exit_with_status_2() {
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("unknown term `glow`"));
 }
+
+#[test]
+fn explain_prints_a_table_or_json_and_refuses_a_pixel_outside() {
+    let d = scene_dir("explain", "");
+    let scene = d.join("s.toml");
+    let r = phong(&["explain", s(&scene), "--pixel", "32,24", "--pixel", "0,0"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        text.contains("pixel (32, 24)") && text.contains("r = 2n(n·l) − l") && text.contains("background"),
+        "{text}"
+    );
+    let r = phong(&["explain", s(&scene), "--pixel", "32,24", "--pixel", "0,0", "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&r.stdout).expect("JSON");
+    let [covered, background] = [&json[0], &json[1]];
+    assert_eq!(covered["x"], 32);
+    assert_eq!(covered["background"], false);
+    for field in ["rgb8", "object", "triangle", "position", "normal", "view", "m_d", "emissive", "sum", "lights"] {
+        assert!(!covered[field].is_null(), "{field} missing: {covered}");
+    }
+    assert!(covered["texcoord"].is_null());
+    for field in ["l", "r", "n_dot_l", "r_dot_v", "diffuse", "specular", "ambient"] {
+        assert!(!covered["lights"][0][field].is_null(), "lights[0].{field} missing");
+    }
+    assert_eq!(covered["rgb8"], covered["computed_rgb8"]);
+    assert_eq!(background["background"], true);
+    // the rendered pixel
+    let out = d.join("o.png");
+    assert!(phong(&["render", s(&scene), "-o", s(&out)]).status.success());
+    let r = phong(&["explain", s(&scene), "--pixel", "64,10"]);
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("64,10") && err.contains("64×48"), "{err}");
+    let r = phong(&["explain", s(&scene), "--pixel", "3"]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("expected X,Y"));
+}
