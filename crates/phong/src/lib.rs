@@ -46,6 +46,7 @@ pub mod scene;
 pub mod sheet;
 pub mod simd;
 pub mod texture;
+pub mod view;
 
 pub use error::{Error, Result};
 pub use lighting::{Light, Material, Terms};

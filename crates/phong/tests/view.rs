@@ -1,0 +1,73 @@
+//! The viewer's state without a window: what a drag, a pan, the wheel, a
+//! reset and a click do to it.
+
+use glam::DVec3;
+use phong::view::{Orbit, View, ORBIT_DEG_PER_PIXEL, ZOOM_PER_STEP};
+use phong::{demo, RenderOptions};
+
+fn horizontal_angle_deg(a: DVec3, b: DVec3, up: DVec3) -> f64 {
+    let flat = |v: DVec3| (v - up * v.dot(up)).normalize();
+    flat(a).dot(flat(b)).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+#[test]
+fn a_drag_of_n_pixels_orbits_by_the_stated_angle() {
+    let scene = demo::scene(160, 90);
+    let mut view = View::new(scene, RenderOptions::default());
+    let before = view.camera();
+    view.orbit(50.0, 0.0);
+    let after = view.camera();
+    let up = view.orbit.up;
+    let turned = horizontal_angle_deg(before.eye - before.target, after.eye - after.target, up);
+    assert!((turned - 50.0 * ORBIT_DEG_PER_PIXEL).abs() < 1e-9, "{turned}");
+    // the distance and the elevation are kept by a horizontal drag
+    assert!(((after.eye - after.target).length() - (before.eye - before.target).length()).abs() < 1e-9);
+    // a vertical drag raises the eye toward up, and stops short of the pole
+    view.orbit(0.0, 10.0);
+    assert!((view.orbit.elevation_deg - (Orbit::of(&before).elevation_deg + 10.0 * ORBIT_DEG_PER_PIXEL)).abs() < 1e-9);
+    view.orbit(0.0, 1e6);
+    assert!(view.orbit.elevation_deg <= 89.0);
+    let c = view.camera();
+    assert!(((c.eye - c.target).normalize().dot(up)) < 1.0);
+}
+
+#[test]
+fn the_wheel_zooms_and_a_pan_moves_the_target_across_the_view() {
+    let mut view = View::new(demo::scene(160, 90), RenderOptions::default());
+    let d = view.orbit.distance;
+    view.zoom(2.0);
+    assert!((view.orbit.distance - d * ZOOM_PER_STEP * ZOOM_PER_STEP).abs() < 1e-9);
+    let before = view.camera();
+    view.pan(10.0, 0.0);
+    let after = view.camera();
+    let moved = after.target - before.target;
+    let f = (before.target - before.eye).normalize();
+    assert!(moved.length() > 0.0 && moved.dot(f).abs() < 1e-9, "a pan stays in the view plane");
+    assert!(((after.eye - after.target) - (before.eye - before.target)).length() < 1e-9, "the eye moves with it");
+}
+
+#[test]
+fn the_first_image_and_a_reset_are_what_render_gives() {
+    let scene = demo::scene(160, 90);
+    let want = phong::render(&scene, &RenderOptions::default());
+    let mut view = View::new(scene, RenderOptions::default());
+    assert_eq!(view.render(), want);
+    view.orbit(30.0, -12.0);
+    view.zoom(1.0);
+    assert_ne!(view.render(), want);
+    view.reset();
+    assert_eq!(view.render(), want);
+}
+
+#[test]
+fn a_click_explains_that_pixel_of_the_image_shown() {
+    let mut view = View::new(demo::scene(160, 90), RenderOptions::default());
+    view.orbit(20.0, 5.0);
+    let image = view.render();
+    let e = view.click(80, 45).expect("inside").clone();
+    assert_eq!(e.rgb8, image.pixel(80, 45));
+    let f = e.fragment.expect("the sphere is at the centre");
+    assert_eq!(f.computed_rgb8, e.rgb8);
+    assert!(view.selected.is_some());
+    assert!(view.click(160, 0).is_err());
+}
