@@ -6,7 +6,6 @@
 //! written atomically, so a failed or interrupted run leaves the output path
 //! as it was.
 
-mod explain_text;
 mod interrupt;
 
 use std::path::{Path, PathBuf};
@@ -236,7 +235,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 let colour = std::io::IsTerminal::is_terminal(&std::io::stdout());
                 for e in &explained {
-                    print!("{}", explain_text::table(e, colour));
+                    print!("{}", phong::explain::text::table(e, colour));
                 }
             }
             Ok(())

@@ -19,6 +19,8 @@
 //! to it on a dense grid); with multisampling `rgb8` is the resolve of the
 //! pixel's samples and the explanation is of the fragment at its centre.
 
+pub mod text;
+
 use glam::{DVec3, Vec3};
 use serde::Serialize;
 

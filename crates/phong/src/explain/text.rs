@@ -1,9 +1,10 @@
-//! `phong explain`'s table: one pixel's story in the chapter's symbols,
-//! each colour with a swatch where the terminal shows colours.
+//! An explanation as text: one pixel's story in the chapter's symbols, each
+//! colour with a swatch where the terminal shows colours (`phong explain`'s
+//! table, the viewer's panel).
 
 use std::fmt::Write;
 
-use phong::explain::{Explanation, Fragment};
+use super::{Explanation, Fragment};
 
 /// The table for `e`; `colour`: draw swatches (24-bit ANSI background).
 pub fn table(e: &Explanation, colour: bool) -> String {
