@@ -80,6 +80,12 @@ enum Command {
         #[command(flatten)]
         common: CommonArgs,
     },
+    /// Open the viewer window (the separate phong-view program, built with
+    /// `cargo build --release -p phong-view`)
+    View {
+        /// Scene file or mesh file (the built-in demo without one)
+        input: Option<PathBuf>,
+    },
     /// Time frames of a scene: prints `ms_per_frame median=X min=Y max=Z frames=N threads=T`
     Bench {
         /// Scene file or mesh file
@@ -237,6 +243,26 @@ fn run(cli: Cli) -> Result<()> {
                 for e in &explained {
                     print!("{}", phong::explain::text::table(e, colour));
                 }
+            }
+            Ok(())
+        }
+        Command::View { input } => {
+            // the window lives in its own program, so that this one builds
+            // without a GUI toolkit
+            let exe = std::env::current_exe().context("cannot find this program's folder")?;
+            let viewer = exe.with_file_name(if cfg!(windows) { "phong-view.exe" } else { "phong-view" });
+            if !viewer.exists() {
+                bail!(
+                    "{}: the viewer is not built: expected it beside phong (build it with `cargo build --release -p phong-view`, about 3 minutes)",
+                    viewer.display()
+                );
+            }
+            let status = std::process::Command::new(&viewer)
+                .args(input.iter())
+                .status()
+                .with_context(|| format!("{}: cannot start the viewer", viewer.display()))?;
+            if !status.success() {
+                bail!("{}: the viewer exited with {status}", viewer.display());
             }
             Ok(())
         }
