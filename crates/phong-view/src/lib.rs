@@ -1,0 +1,355 @@
+//! phong's viewer: a window over `phong::view::View`. Drag to turn the model,
+//! right- or middle-drag (or shift-drag) to pan, the wheel to zoom; click a
+//! pixel to be told why it has its colour, with n, l, r and v drawn from
+//! that surface point. Everything the window does is a call on the View
+//! (tested without a window in `crates/phong/tests/view.rs`); this file only
+//! draws it and turns mouse and keys into those calls.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use eframe::egui::{self, Color32, Key, Pos2, Sense, Stroke, TextureHandle, TextureOptions, Vec2};
+use glam::{DVec4, Vec3};
+use phong::options::Shading;
+use phong::view::View;
+use phong::{Framebuffer, RenderOptions};
+
+/// A scene file or a mesh file, framed at the viewer's size.
+pub fn open(path: &Path) -> Result<View, String> {
+    let is_scene = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let scene = if is_scene { phong::load::scene(path) } else { phong::load::mesh_scene(path, 960, 540) };
+    scene.map(|s| View::new(s, RenderOptions::default())).map_err(|e| e.to_string())
+}
+
+/// The viewer's window: the View, its image as a texture, and messages.
+pub struct App {
+    view: View,
+    texture: Option<TextureHandle>,
+    image: Option<Framebuffer>,
+    /// Something changed since the last image.
+    dirty: bool,
+    /// Rendered at half size while dragging, because a full frame was slow.
+    coarse: bool,
+    last_ms: f64,
+    message: Option<String>,
+    image_rect: Option<egui::Rect>,
+}
+
+impl App {
+    /// The window over `view`, with `error` (a file that did not open) shown.
+    pub fn new(view: View, error: Option<String>) -> App {
+        App {
+            view,
+            texture: None,
+            image: None,
+            dirty: true,
+            coarse: false,
+            last_ms: 0.0,
+            message: error,
+            image_rect: None,
+        }
+    }
+
+    /// Renders if something changed (an idle viewer renders nothing).
+    fn refresh(&mut self, ctx: &egui::Context, dragging: bool) {
+        // (a coarse image is refined once the mouse is let go)
+        let refine = self.coarse && !dragging;
+        if !self.dirty && !refine {
+            return;
+        }
+        // while dragging, half the pixels where a full frame took more than 16 ms
+        let coarse = dragging && self.last_ms > 16.0;
+        let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
+        if coarse {
+            self.view.scene.output.width = (w / 2).max(1);
+            self.view.scene.output.height = (h / 2).max(1);
+        }
+        let start = Instant::now();
+        let image = self.view.render();
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        self.view.scene.output.width = w;
+        self.view.scene.output.height = h;
+        if !coarse {
+            self.last_ms = ms;
+        }
+        let colour = egui::ColorImage::from_rgb([image.width as usize, image.height as usize], &image.rgb);
+        match &mut self.texture {
+            Some(t) => t.set(colour, TextureOptions::LINEAR),
+            None => self.texture = Some(ctx.load_texture("phong", colour, TextureOptions::LINEAR)),
+        }
+        self.image = Some(image);
+        self.coarse = coarse;
+        self.dirty = false;
+    }
+
+    fn controls(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Terms");
+        let mut terms = self.view.options.terms;
+        let before = terms;
+        ui.checkbox(&mut terms.diffuse, "diffuse  max(n·l, 0) s_d × m_d");
+        ui.checkbox(&mut terms.specular, "specular  max(r·v, 0)^sh s_s × m_s");
+        ui.checkbox(&mut terms.ambient, "ambient  s_a × m_a");
+        ui.checkbox(&mut terms.emissive, "emissive  m_e");
+        if terms != before {
+            self.view.options.terms = terms;
+            self.changed();
+        }
+        ui.separator();
+        ui.heading("Shading");
+        let mut shading = self.view.options.shading.unwrap_or(Shading::Phong);
+        let old = shading;
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut shading, Shading::Phong, "Phong");
+            ui.radio_value(&mut shading, Shading::Gouraud, "Gouraud");
+            ui.radio_value(&mut shading, Shading::Flat, "flat");
+        });
+        if shading != old {
+            self.view.options.shading = Some(shading);
+            self.changed();
+        }
+        ui.separator();
+        ui.heading("Light");
+        if let Some(light) = self.view.scene.lights.first_mut() {
+            if light.is_directional() {
+                let d = light.direction;
+                let mut azimuth = d.x.atan2(d.z).to_degrees();
+                let mut elevation = d.y.clamp(-1.0, 1.0).asin().to_degrees();
+                let a = ui.add(egui::Slider::new(&mut azimuth, -180.0..=180.0).text("l azimuth °"));
+                let e = ui.add(egui::Slider::new(&mut elevation, -89.0..=89.0).text("l elevation °"));
+                if a.changed() || e.changed() {
+                    let (az, el) = (azimuth.to_radians(), elevation.to_radians());
+                    light.direction = Vec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos());
+                    self.dirty = true;
+                    self.view.selected = None;
+                }
+            }
+            let mut s_d = light.diffuse.x;
+            if ui.add(egui::Slider::new(&mut s_d, 0.0..=2.0).text("s_d (grey)")).changed() {
+                light.diffuse = Vec3::splat(s_d);
+                self.dirty = true;
+                self.view.selected = None;
+            }
+        }
+        ui.separator();
+        ui.heading("Material (object 0)");
+        if let Some(o) = self.view.scene.objects.first_mut() {
+            let m = &mut o.material;
+            let mut changed = false;
+            changed |= ui.add(egui::Slider::new(&mut m.shininess, 1.0..=512.0).logarithmic(true).text("sh")).changed();
+            let mut grey = m.specular.x;
+            if ui.add(egui::Slider::new(&mut grey, 0.0..=1.0).text("m_s (grey)")).changed() {
+                m.specular = Vec3::splat(grey);
+                changed = true;
+            }
+            let mut ambient = m.ambient.x;
+            if ui.add(egui::Slider::new(&mut ambient, 0.0..=1.0).text("m_a (grey)")).changed() {
+                m.ambient = Vec3::splat(ambient);
+                changed = true;
+            }
+            if changed {
+                self.dirty = true;
+                self.view.selected = None;
+            }
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            if ui.button("Reset view (R)").clicked() {
+                self.view.reset();
+                self.changed();
+            }
+            if ui.button("Frame (F)").clicked() {
+                self.view.frame();
+                self.changed();
+            }
+        });
+        if ui.button("Save image").clicked() {
+            self.save_image();
+        }
+        if let Some(m) = &self.message {
+            ui.separator();
+            ui.colored_label(Color32::from_rgb(230, 160, 80), m);
+        }
+    }
+
+    /// The image shown (after the last frame).
+    pub fn image(&self) -> Option<&Framebuffer> {
+        self.image.as_ref()
+    }
+
+    /// The View.
+    pub fn view(&self) -> &View {
+        &self.view
+    }
+
+    /// Where the image was last drawn, in points.
+    pub fn image_rect(&self) -> Option<egui::Rect> {
+        self.image_rect
+    }
+
+    fn changed(&mut self) {
+        self.dirty = true;
+        self.view.selected = None;
+    }
+
+    /// The bytes `phong render` would write for this state.
+    fn save_image(&mut self) {
+        let path = PathBuf::from("phong-view.png");
+        let image = self.view.render();
+        self.message = Some(match phong::save_png(&image, &path) {
+            Ok(()) => format!("saved {}", path.display()),
+            Err(e) => format!("{}: cannot write the image: {e}", path.display()),
+        });
+    }
+
+    /// The image, the mouse on it, and the selected pixel's vectors.
+    fn picture(&mut self, ui: &mut egui::Ui) {
+        let Some(texture) = &self.texture else { return };
+        let (w, h) = (self.view.scene.output.width as f32, self.view.scene.output.height as f32);
+        let (area, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        let scale = (area.width() / w).min(area.height() / h).max(0.05);
+        // the image, centred in the area (the mouse is mapped to its pixels)
+        let rect = egui::Rect::from_center_size(area.center(), Vec2::new(w * scale, h * scale));
+        let uv = egui::Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
+        self.image_rect = Some(rect);
+        ui.painter().image(texture.id(), rect, uv, Color32::WHITE);
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(egui::PointerButton::Primary) && !shift {
+            let d = response.drag_delta() / scale;
+            if d != Vec2::ZERO {
+                self.view.orbit(d.x as f64, d.y as f64);
+                self.dirty = true;
+            }
+        }
+        if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (shift && response.dragged_by(egui::PointerButton::Primary))
+        {
+            let d = response.drag_delta() / scale;
+            if d != Vec2::ZERO {
+                self.view.pan(d.x as f64, d.y as f64);
+                self.dirty = true;
+            }
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.view.zoom(scroll as f64 / 50.0);
+                self.dirty = true;
+            }
+        }
+        if response.clicked() {
+            if let Some(p) = response.interact_pointer_pos() {
+                let (x, y) = ((p.x - rect.min.x) / scale, (p.y - rect.min.y) / scale);
+                if x >= 0.0 && y >= 0.0 && x < w && y < h {
+                    match self.view.click(x as u32, y as u32) {
+                        Ok(_) => {}
+                        Err(e) => self.message = Some(e.to_string()),
+                    }
+                }
+            }
+        }
+        self.arrows(ui, rect, scale);
+    }
+
+    /// n, l, r and v from the selected surface point, projected.
+    fn arrows(&self, ui: &egui::Ui, rect: egui::Rect, scale: f32) {
+        let Some(e) = &self.view.selected else { return };
+        let Some(f) = &e.fragment else { return };
+        let c = self.view.camera();
+        let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
+        let vp = c.projection_matrix(w as f64 / h as f64) * c.view_matrix();
+        let project = |p: glam::DVec3| -> Option<Pos2> {
+            let q = vp * DVec4::new(p.x, p.y, p.z, 1.0);
+            if q.w <= 0.0 {
+                return None;
+            }
+            let (x, y) = ((q.x / q.w + 1.0) * 0.5 * w as f64, (1.0 - q.y / q.w) * 0.5 * h as f64);
+            Some(Pos2::new(rect.min.x + x as f32 * scale, rect.min.y + y as f32 * scale))
+        };
+        let p = Vec3::from_array(f.position).as_dvec3();
+        let length = (p - c.eye).length() * 0.15;
+        let painter = ui.painter_at(rect);
+        let Some(origin) = project(p) else { return };
+        let arrow = |dir: [f32; 3], colour: Color32, label: &str| {
+            let tip = p + Vec3::from_array(dir).as_dvec3() * length;
+            if let Some(t) = project(tip) {
+                painter.arrow(origin, t - origin, Stroke::new(2.0, colour));
+                painter.text(t, egui::Align2::LEFT_BOTTOM, label, egui::FontId::proportional(14.0), colour);
+            }
+        };
+        arrow(f.normal, Color32::from_rgb(90, 200, 255), "n");
+        arrow(f.view, Color32::from_rgb(200, 200, 200), "v");
+        if let Some(l) = f.lights.first() {
+            arrow(l.l, Color32::from_rgb(255, 220, 80), "l");
+            arrow(l.r, Color32::from_rgb(255, 110, 110), if l.specular_model == "phong" { "r" } else { "h" });
+        }
+        painter.circle_filled(origin, 3.0, Color32::WHITE);
+    }
+}
+
+impl eframe::App for App {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        if ui.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        if !ui.ctx().egui_wants_keyboard_input() {
+            if ui.input(|i| i.key_pressed(Key::R)) {
+                self.view.reset();
+                self.changed();
+            }
+            if ui.input(|i| i.key_pressed(Key::F)) {
+                self.view.frame();
+                self.changed();
+            }
+        }
+        let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        if let Some(path) = dropped.first() {
+            match open(path) {
+                Ok(v) => {
+                    self.view = v;
+                    self.message = Some(format!("opened {}", path.display()));
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
+                    self.changed();
+                }
+                Err(e) => self.message = Some(e),
+            }
+        }
+        let dragging = ui.input(|i| i.pointer.any_down());
+        self.refresh(&ctx, dragging);
+        egui::Panel::left("controls").default_size(300.0).show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| self.controls(ui));
+        });
+        egui::Panel::right("explanation").default_size(470.0).show(ui, |ui| {
+            ui.heading("Explain a pixel");
+            match &self.view.selected {
+                None => {
+                    ui.label("Click the image: its pixel's fragment, n, l, r, v and each term of the model.");
+                }
+                Some(e) => {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        ui.monospace(phong::explain::text::table(e, false));
+                    });
+                }
+            }
+        });
+        egui::Panel::bottom("status").show(ui, |ui| {
+            let tris: usize = self.view.scene.objects.iter().map(|o| o.mesh.triangles.len()).sum();
+            let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
+            ui.label(format!(
+                "{:.1} ms/frame · {tris} triangles · {w}×{h} pixels · {} threads{}",
+                self.last_ms,
+                rayon_threads(),
+                if self.coarse { " · coarse while dragging" } else { "" }
+            ));
+        });
+        egui::CentralPanel::default_margins().show(ui, |ui| self.picture(ui));
+        if self.dirty || (self.coarse && !dragging) {
+            ctx.request_repaint();
+        }
+    }
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
