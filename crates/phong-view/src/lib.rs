@@ -12,7 +12,7 @@ use eframe::egui::{self, Color32, Key, Pos2, Sense, Stroke, TextureHandle, Textu
 use glam::{DVec4, Vec3};
 use phong::options::Shading;
 use phong::view::View;
-use phong::{Framebuffer, RenderOptions};
+use phong::{Framebuffer, RenderOptions, Terms};
 
 /// A scene file or a mesh file, framed at the viewer's size.
 pub fn open(path: &Path) -> Result<View, String> {
@@ -33,6 +33,12 @@ pub struct App {
     last_ms: f64,
     message: Option<String>,
     image_rect: Option<egui::Rect>,
+    /// The light the controls edit.
+    light: usize,
+    /// Show the chapter's five-panel figure instead of one image.
+    five: bool,
+    /// The first object's texture while "texture gives m_d" is off.
+    hidden_texture: Option<std::sync::Arc<phong::Texture>>,
 }
 
 impl App {
@@ -47,6 +53,9 @@ impl App {
             last_ms: 0.0,
             message: error,
             image_rect: None,
+            light: 0,
+            five: false,
+            hidden_texture: None,
         }
     }
 
@@ -65,7 +74,7 @@ impl App {
             self.view.scene.output.height = (h / 2).max(1);
         }
         let start = Instant::now();
-        let image = self.view.render();
+        let image = if self.five && !coarse { self.five_panels() } else { self.view.render() };
         let ms = start.elapsed().as_secs_f64() * 1e3;
         self.view.scene.output.width = w;
         self.view.scene.output.height = h;
@@ -84,6 +93,9 @@ impl App {
 
     fn controls(&mut self, ui: &mut egui::Ui) {
         ui.heading("Terms");
+        if ui.checkbox(&mut self.five, "five panels: each term alone, and the sum").changed() {
+            self.changed();
+        }
         let mut terms = self.view.options.terms;
         let before = terms;
         ui.checkbox(&mut terms.diffuse, "diffuse  max(n·l, 0) s_d × m_d");
@@ -108,8 +120,34 @@ impl App {
             self.changed();
         }
         ui.separator();
-        ui.heading("Light");
-        if let Some(light) = self.view.scene.lights.first_mut() {
+        ui.heading("Lights");
+        let count = self.view.scene.lights.len();
+        ui.horizontal(|ui| {
+            for i in 0..count {
+                ui.selectable_value(&mut self.light, i, format!("{i}"));
+            }
+            if ui.button("+").on_hover_text("add a white directional light").clicked() {
+                self.view.scene.lights.push(phong::Light::default());
+                self.light = self.view.scene.lights.len() - 1;
+                self.dirty = true;
+                self.view.selected = None;
+            }
+            if count > 0 && ui.button("−").on_hover_text("remove this light").clicked() {
+                self.view.scene.lights.remove(self.light.min(count - 1));
+                self.light = self.light.saturating_sub(1);
+                self.dirty = true;
+                self.view.selected = None;
+            }
+        });
+        let index = self.light;
+        if let Some(light) = self.view.scene.lights.get_mut(index) {
+            let mut changed = false;
+            let kind = match light.kind {
+                phong::lighting::LightKind::Directional => "directional",
+                phong::lighting::LightKind::Point => "point",
+                phong::lighting::LightKind::Spot => "spot",
+            };
+            ui.label(format!("light {index}: {kind}"));
             if light.is_directional() {
                 let d = light.direction;
                 let mut azimuth = d.x.atan2(d.z).to_degrees();
@@ -119,13 +157,28 @@ impl App {
                 if a.changed() || e.changed() {
                     let (az, el) = (azimuth.to_radians(), elevation.to_radians());
                     light.direction = Vec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos());
-                    self.dirty = true;
-                    self.view.selected = None;
+                    changed = true;
                 }
+            } else {
+                let p = &mut light.position;
+                ui.horizontal(|ui| {
+                    ui.label("position");
+                    for c in [&mut p.x, &mut p.y, &mut p.z] {
+                        changed |= ui.add(egui::DragValue::new(c).speed(0.01)).changed();
+                    }
+                });
             }
-            let mut s_d = light.diffuse.x;
-            if ui.add(egui::Slider::new(&mut s_d, 0.0..=2.0).text("s_d (grey)")).changed() {
-                light.diffuse = Vec3::splat(s_d);
+            for (name, c) in [("s_d", &mut light.diffuse), ("s_s", &mut light.specular), ("s_a", &mut light.ambient)] {
+                let mut rgb = c.to_array();
+                ui.horizontal(|ui| {
+                    if ui.color_edit_button_rgb(&mut rgb).changed() {
+                        *c = Vec3::from_array(rgb);
+                        changed = true;
+                    }
+                    ui.label(name);
+                });
+            }
+            if changed {
                 self.dirty = true;
                 self.view.selected = None;
             }
@@ -133,19 +186,78 @@ impl App {
         ui.separator();
         ui.heading("Material (object 0)");
         if let Some(o) = self.view.scene.objects.first_mut() {
-            let m = &mut o.material;
             let mut changed = false;
+            let m = &mut o.material;
             changed |= ui.add(egui::Slider::new(&mut m.shininess, 1.0..=512.0).logarithmic(true).text("sh")).changed();
-            let mut grey = m.specular.x;
-            if ui.add(egui::Slider::new(&mut grey, 0.0..=1.0).text("m_s (grey)")).changed() {
-                m.specular = Vec3::splat(grey);
-                changed = true;
+            for (name, c) in
+                [("m_d", &mut m.diffuse), ("m_s", &mut m.specular), ("m_a", &mut m.ambient), ("m_e", &mut m.emissive)]
+            {
+                let mut rgb = c.to_array();
+                ui.horizontal(|ui| {
+                    if ui.color_edit_button_rgb(&mut rgb).changed() {
+                        *c = Vec3::from_array(rgb);
+                        changed = true;
+                    }
+                    ui.label(name);
+                });
             }
-            let mut ambient = m.ambient.x;
-            if ui.add(egui::Slider::new(&mut ambient, 0.0..=1.0).text("m_a (grey)")).changed() {
-                m.ambient = Vec3::splat(ambient);
-                changed = true;
+            if o.texture.is_some() || self.hidden_texture.is_some() {
+                let mut textured = o.texture.is_some();
+                if ui.checkbox(&mut textured, "texture gives m_d").changed() {
+                    if textured {
+                        o.texture = self.hidden_texture.take();
+                    } else {
+                        self.hidden_texture = o.texture.take();
+                    }
+                    changed = true;
+                }
             }
+            let m = &mut o.material;
+            ui.horizontal(|ui| {
+                use phong::lighting::SpecularModel;
+                changed |= ui.radio_value(&mut m.specular_model, SpecularModel::Phong, "r·v").changed();
+                changed |= ui.radio_value(&mut m.specular_model, SpecularModel::BlinnPhong, "n·h (Blinn)").changed();
+            });
+            changed |= ui.checkbox(&mut m.gate_specular, "no specular where n·l ≤ 0").changed();
+            let opts = &mut o.options;
+            changed |= ui.checkbox(&mut opts.two_sided, "two-sided").changed();
+            ui.horizontal(|ui| {
+                use phong::options::Cull;
+                ui.label("cull");
+                changed |= ui.radio_value(&mut opts.cull, Cull::None, "none").changed();
+                changed |= ui.radio_value(&mut opts.cull, Cull::Back, "back").changed();
+                changed |= ui.radio_value(&mut opts.cull, Cull::Front, "front").changed();
+            });
+            if changed {
+                self.dirty = true;
+                self.view.selected = None;
+            }
+        }
+        ui.separator();
+        ui.heading("Output");
+        {
+            use phong::options::{ColourSpace, ToneMap};
+            let out = &mut self.view.scene.output;
+            let mut changed = false;
+            ui.horizontal(|ui| {
+                ui.label("samples");
+                for n in [1, 2, 4, 8] {
+                    changed |= ui.radio_value(&mut out.samples, n, format!("{n}")).changed();
+                }
+            });
+            ui.horizontal(|ui| {
+                changed |= ui.radio_value(&mut out.transform.colour, ColourSpace::Linear, "linear").changed();
+                changed |= ui.radio_value(&mut out.transform.colour, ColourSpace::Srgb, "sRGB").changed();
+            });
+            changed |= ui
+                .add(egui::Slider::new(&mut out.transform.exposure, 0.05..=20.0).logarithmic(true).text("exposure"))
+                .changed();
+            ui.horizontal(|ui| {
+                ui.label("tone map");
+                changed |= ui.radio_value(&mut out.transform.tone_map, ToneMap::None, "none").changed();
+                changed |= ui.radio_value(&mut out.transform.tone_map, ToneMap::Reinhard, "Reinhard").changed();
+                changed |= ui.radio_value(&mut out.transform.tone_map, ToneMap::Aces, "ACES").changed();
+            });
             if changed {
                 self.dirty = true;
                 self.view.selected = None;
@@ -169,6 +281,21 @@ impl App {
             ui.separator();
             ui.colored_label(Color32::from_rgb(230, 160, 80), m);
         }
+    }
+
+    /// The chapter's figure: each term alone, then their sum.
+    fn five_panels(&mut self) -> Framebuffer {
+        let keep = self.view.options.terms;
+        let mut panels = Vec::new();
+        for name in Terms::NAMES {
+            self.view.options.terms = Terms::only(name).unwrap_or(Terms::ALL);
+            panels.push((name, self.view.render()));
+        }
+        self.view.options.terms = Terms::ALL;
+        panels.push(("sum", self.view.render()));
+        self.view.options.terms = keep;
+        let refs: Vec<(&str, &Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
+        phong::sheet::contact_sheet(&refs)
     }
 
     /// The image shown (after the last frame).
@@ -204,7 +331,11 @@ impl App {
     /// The image, the mouse on it, and the selected pixel's vectors.
     fn picture(&mut self, ui: &mut egui::Ui) {
         let Some(texture) = &self.texture else { return };
-        let (w, h) = (self.view.scene.output.width as f32, self.view.scene.output.height as f32);
+        let (w, h) = match (&self.image, self.five) {
+            // the sheet: drags still turn the model, a click explains nothing
+            (Some(sheet), true) => (sheet.width as f32, sheet.height as f32),
+            _ => (self.view.scene.output.width as f32, self.view.scene.output.height as f32),
+        };
         let (area, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         let scale = (area.width() / w).min(area.height() / h).max(0.05);
         // the image, centred in the area (the mouse is mapped to its pixels)
@@ -237,7 +368,7 @@ impl App {
                 self.dirty = true;
             }
         }
-        if response.clicked() {
+        if response.clicked() && !self.five {
             if let Some(p) = response.interact_pointer_pos() {
                 let (x, y) = ((p.x - rect.min.x) / scale, (p.y - rect.min.y) / scale);
                 if x >= 0.0 && y >= 0.0 && x < w && y < h {
@@ -248,7 +379,9 @@ impl App {
                 }
             }
         }
-        self.arrows(ui, rect, scale);
+        if !self.five {
+            self.arrows(ui, rect, scale);
+        }
     }
 
     /// n, l, r and v from the selected surface point, projected.

@@ -25,7 +25,7 @@ fn toggling_a_term_changes_the_image() {
         phong::render(&phong::demo::scene(320, 180), &RenderOptions::default()),
         "the first image is render's"
     );
-    h.get_by_label_contains("specular").click();
+    h.get_by_label_contains("specular  max(r·v, 0)").click();
     h.run();
     let after = h.state().image().expect("an image").clone();
     assert!(!h.state().view().options.terms.specular);
