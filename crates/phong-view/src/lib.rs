@@ -274,9 +274,14 @@ impl App {
                 self.changed();
             }
         });
-        if ui.button("Save image").clicked() {
-            self.save_image();
-        }
+        ui.horizontal(|ui| {
+            if ui.button("Save image").clicked() {
+                self.save_image();
+            }
+            if ui.button("Save scene").clicked() {
+                self.save_scene();
+            }
+        });
         if let Some(m) = &self.message {
             ui.separator();
             ui.colored_label(Color32::from_rgb(230, 160, 80), m);
@@ -325,6 +330,18 @@ impl App {
         self.message = Some(match phong::save_png(&image, &path) {
             Ok(()) => format!("saved {}", path.display()),
             Err(e) => format!("{}: cannot write the image: {e}", path.display()),
+        });
+    }
+
+    /// A scene file of this state that `phong render` reproduces.
+    fn save_scene(&mut self) {
+        let path = PathBuf::from("phong-view.toml");
+        self.message = Some(match self.view.scene_toml() {
+            Ok(text) => match std::fs::write(&path, text) {
+                Ok(()) => format!("saved {} (phong render {} gives this image)", path.display(), path.display()),
+                Err(e) => format!("{}: cannot write the scene: {e}", path.display()),
+            },
+            Err(e) => format!("cannot save the scene: {e}"),
         });
     }
 

@@ -31,6 +31,7 @@ fn scene(stacks: u32) -> Scene {
         options: Default::default(),
         maps: Default::default(),
         source: None,
+        texture_source: None,
     };
     Scene {
         output: Output::new(W, H, Vec3::splat(0.1)),

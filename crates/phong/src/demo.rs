@@ -89,6 +89,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         options: Default::default(),
         maps: Default::default(),
         source: Some("demo: sphere".into()),
+        texture_source: None,
     };
     let ring = Object {
         mesh: Arc::new(torus(1.55, 0.18, 128, 32)),
@@ -104,6 +105,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         options: Default::default(),
         maps: Default::default(),
         source: Some("demo: ring".into()),
+        texture_source: None,
     };
     Scene {
         output: Output::new(width, height, Vec3::new(0.08, 0.08, 0.1)),

@@ -197,6 +197,36 @@ impl View {
     }
 }
 
+impl View {
+    /// The current state as a scene file that `phong render` reproduces
+    /// byte for byte (with `--terms LIST` where a term is off: the file
+    /// says so in its first line). Refused, with what stands in the way,
+    /// where the format cannot name a mesh or texture.
+    pub fn scene_toml(&self) -> std::result::Result<String, String> {
+        let mut scene = self.scene.clone();
+        scene.camera = self.camera();
+        for o in &mut scene.objects {
+            if let Some(shading) = self.options.shading {
+                o.options.shading = shading;
+            }
+            if o.options.filter.is_none() && self.options.filter != crate::options::Filter::Bilinear {
+                o.options.filter = Some(self.options.filter);
+            }
+        }
+        let mut text = crate::scene::write::to_toml(&scene)?;
+        let t = self.options.terms;
+        if t != crate::lighting::Terms::ALL {
+            let names: Vec<&str> = crate::lighting::Terms::NAMES
+                .into_iter()
+                .zip([t.diffuse, t.specular, t.ambient, t.emissive])
+                .filter_map(|(n, on)| on.then_some(n))
+                .collect();
+            text = format!("# render with: phong render FILE --terms {}\n{text}", names.join(","));
+        }
+        Ok(text)
+    }
+}
+
 /// The centre and radius of a sphere around every object's bounding box.
 fn bounds(scene: &Scene) -> (DVec3, f64) {
     let mut lo = DVec3::INFINITY;

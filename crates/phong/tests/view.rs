@@ -71,3 +71,55 @@ fn a_click_explains_that_pixel_of_the_image_shown() {
     assert!(view.selected.is_some());
     assert!(view.click(160, 0).is_err());
 }
+
+/// "Save scene": the state written as a scene file that reads back to the
+/// same image, byte for byte, after orbiting, zooming and editing.
+#[test]
+fn a_saved_scene_renders_the_image_shown() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-save");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // a textured sphere (OBJ) and a checker texture (PNG)
+    let sphere = demo::uv_sphere(24, 48);
+    let mut obj = String::new();
+    for (p, (n, t)) in sphere.positions.iter().zip(sphere.normals.iter().zip(&sphere.texcoords)) {
+        obj += &format!("v {} {} {}\nvn {} {} {}\nvt {} {}\n", p.x, p.y, p.z, n.x, n.y, n.z, t.x, t.y);
+    }
+    for t in &sphere.triangles {
+        let [a, b, c] = t.map(|i| i + 1);
+        obj += &format!("f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}\n");
+    }
+    std::fs::write(dir.join("s.obj"), obj).unwrap();
+    let mut png = image::RgbImage::new(16, 16);
+    for (x, y, px) in png.enumerate_pixels_mut() {
+        *px = if (x / 4 + y / 4) % 2 == 0 { image::Rgb([220, 90, 30]) } else { image::Rgb([240, 240, 230]) };
+    }
+    png.save(dir.join("c.png")).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "[output]\nwidth = 96\nheight = 64\nbackground = [0.1, 0.1, 0.1]\n[camera]\neye = [0, 0.5, 3.5]\ntarget = [0, 0, 0]\n\
+         [[object]]\nmesh = \"s.obj\"\ndiffuse_texture = \"c.png\"\nshininess = 24.0\n\
+         [[light]]\ndirection = [0.4, 0.8, 0.6]\n[[light]]\nkind = \"spot\"\nposition = [1, 2, 2]\ndirection = [-0.4, -0.7, -0.6]\ninner_deg = 12\nouter_deg = 33\n",
+    )
+    .unwrap();
+    let scene = phong::load::scene(&dir.join("scene.toml")).expect("the scene loads");
+    let mut view = View::new(scene, RenderOptions::default());
+    view.orbit(37.0, -11.0);
+    view.zoom(1.5);
+    view.pan(3.0, -2.0);
+    view.scene.lights[0].direction = glam::Vec3::new(-0.3, 0.7, 0.648).normalize();
+    view.scene.objects[0].material.shininess = 61.7;
+    view.scene.objects[0].material.specular = glam::Vec3::new(0.31, 0.29, 0.4);
+    view.scene.objects[0].options.two_sided = true;
+    view.scene.output.transform.exposure = 1.3;
+    let shown = view.render();
+    let text = view.scene_toml().expect("the format can name everything here");
+    std::fs::write(dir.join("saved.toml"), &text).unwrap();
+    let again = phong::load::scene(&dir.join("saved.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let rendered = phong::render(&again, &RenderOptions::default());
+    let differ = shown.rgb.chunks(3).zip(rendered.rgb.chunks(3)).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} pixels differ\n{text}");
+    // the demo's meshes are built in: refused with what stands in the way
+    let err = View::new(demo::scene(32, 18), RenderOptions::default()).scene_toml().unwrap_err();
+    assert!(err.contains("not from a file"), "{err}");
+}

@@ -132,6 +132,8 @@ struct Placement<'a> {
     emissive_given: bool,
     /// The scene's `diffuse_texture` (it replaces a glTF base colour texture).
     texture: Option<&'a Arc<Texture>>,
+    /// Where that texture came from.
+    texture_path: Option<&'a Path>,
     maps: Maps,
     world: DMat4,
     options: ObjectOptions,
@@ -145,6 +147,7 @@ impl Placement<'_> {
             diffuse_given: false,
             emissive_given: false,
             texture: None,
+            texture_path: None,
             maps: Maps::default(),
             world: DMat4::IDENTITY,
             options: ObjectOptions::default(),
@@ -193,6 +196,7 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
                 options: at.options,
                 maps,
                 source: Some(source.display().to_string()),
+                texture_source: at.texture_path.filter(|_| uv && at.texture.is_some()).map(|p| p.display().to_string()),
             }
         })
         .collect()
@@ -255,6 +259,7 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
             diffuse_given: ob.diffuse_given,
             emissive_given: ob.emissive_given,
             texture: tex.as_ref(),
+            texture_path: ob.diffuse_texture.as_deref(),
             maps,
             world: ob.world,
             options: ob.options,

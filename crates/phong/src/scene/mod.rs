@@ -2,6 +2,7 @@
 //! TOML scene format; [`Scene::framing`] builds one around a bare mesh.
 
 pub mod file;
+pub mod write;
 
 use std::sync::Arc;
 
@@ -88,6 +89,8 @@ pub struct Object {
     /// Where its mesh came from (a file's path, or a name), for messages
     /// and `explain`.
     pub source: Option<String>,
+    /// The file `texture` was read from, where a scene file named it.
+    pub texture_source: Option<String>,
 }
 
 /// Texture maps beyond `s_tex0` (m_d), read at the same texture
@@ -115,6 +118,7 @@ impl Object {
             options: ObjectOptions::default(),
             maps: Maps::default(),
             source: None,
+            texture_source: None,
         }
     }
 }
