@@ -35,10 +35,12 @@ pub struct App {
     image_rect: Option<egui::Rect>,
     /// The light the controls edit.
     light: usize,
+    /// The object the material controls edit (the one last clicked).
+    object: usize,
     /// Show the chapter's five-panel figure instead of one image.
     five: bool,
-    /// The first object's texture while "texture gives m_d" is off.
-    hidden_texture: Option<std::sync::Arc<phong::Texture>>,
+    /// Each object's texture while its "texture gives m_d" is off.
+    hidden_textures: std::collections::HashMap<usize, std::sync::Arc<phong::Texture>>,
 }
 
 impl App {
@@ -54,8 +56,9 @@ impl App {
             message: error,
             image_rect: None,
             light: 0,
+            object: 0,
             five: false,
-            hidden_texture: None,
+            hidden_textures: Default::default(),
         }
     }
 
@@ -184,8 +187,17 @@ impl App {
             }
         }
         ui.separator();
-        ui.heading("Material (object 0)");
-        if let Some(o) = self.view.scene.objects.first_mut() {
+        let objects = self.view.scene.objects.len();
+        ui.heading(format!("Material (object {})", self.object));
+        if objects > 1 {
+            ui.horizontal_wrapped(|ui| {
+                for i in 0..objects {
+                    ui.selectable_value(&mut self.object, i, format!("{i}"));
+                }
+            });
+        }
+        let index = self.object.min(objects.saturating_sub(1));
+        if let Some(o) = self.view.scene.objects.get_mut(index) {
             let mut changed = false;
             let m = &mut o.material;
             changed |= ui.add(egui::Slider::new(&mut m.shininess, 1.0..=512.0).logarithmic(true).text("sh")).changed();
@@ -201,13 +213,15 @@ impl App {
                     ui.label(name);
                 });
             }
-            if o.texture.is_some() || self.hidden_texture.is_some() {
+            if o.texture.is_some() || self.hidden_textures.contains_key(&index) {
                 let mut textured = o.texture.is_some();
                 if ui.checkbox(&mut textured, "texture gives m_d").changed() {
                     if textured {
-                        o.texture = self.hidden_texture.take();
+                        o.texture = self.hidden_textures.remove(&index);
                     } else {
-                        self.hidden_texture = o.texture.take();
+                        if let Some(t) = o.texture.take() {
+                            self.hidden_textures.insert(index, t);
+                        }
                     }
                     changed = true;
                 }
@@ -390,7 +404,12 @@ impl App {
                 let (x, y) = ((p.x - rect.min.x) / scale, (p.y - rect.min.y) / scale);
                 if x >= 0.0 && y >= 0.0 && x < w && y < h {
                     match self.view.click(x as u32, y as u32) {
-                        Ok(_) => {}
+                        Ok(e) => {
+                            // the object clicked is the one the material controls edit
+                            if let Some(f) = &e.fragment {
+                                self.object = f.object;
+                            }
+                        }
                         Err(e) => self.message = Some(e.to_string()),
                     }
                 }
