@@ -37,6 +37,11 @@ pub struct App {
     light: usize,
     /// The object the material controls edit (the one last clicked).
     object: usize,
+    /// The path typed in the Open box.
+    open_path: String,
+    /// The image's size at render scale 1, and the scale.
+    full_size: (u32, u32),
+    scale: f32,
     /// Show the chapter's five-panel figure instead of one image.
     five: bool,
     /// Each object's texture while its "texture gives m_d" is off.
@@ -46,6 +51,7 @@ pub struct App {
 impl App {
     /// The window over `view`, with `error` (a file that did not open) shown.
     pub fn new(view: View, error: Option<String>) -> App {
+        let full_size = (view.scene.output.width, view.scene.output.height);
         App {
             view,
             texture: None,
@@ -57,6 +63,9 @@ impl App {
             image_rect: None,
             light: 0,
             object: 0,
+            open_path: String::new(),
+            full_size,
+            scale: 1.0,
             five: false,
             hidden_textures: Default::default(),
         }
@@ -266,6 +275,13 @@ impl App {
             changed |= ui
                 .add(egui::Slider::new(&mut out.transform.exposure, 0.05..=20.0).logarithmic(true).text("exposure"))
                 .changed();
+            let mut scale = self.scale;
+            if ui.add(egui::Slider::new(&mut scale, 0.25..=1.0).text("render scale")).changed() {
+                self.scale = scale;
+                out.width = ((self.full_size.0 as f32 * scale).round() as u32).max(1);
+                out.height = ((self.full_size.1 as f32 * scale).round() as u32).max(1);
+                changed = true;
+            }
             ui.horizontal(|ui| {
                 ui.label("tone map");
                 changed |= ui.radio_value(&mut out.transform.tone_map, ToneMap::None, "none").changed();
@@ -286,6 +302,15 @@ impl App {
             if ui.button("Frame (F)").clicked() {
                 self.view.frame();
                 self.changed();
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut self.open_path).hint_text("a scene or mesh file").desired_width(180.0),
+            );
+            if ui.button("Open").clicked() {
+                let path = PathBuf::from(self.open_path.trim());
+                self.open(ui.ctx(), &path);
             }
         });
         ui.horizontal(|ui| {
@@ -322,6 +347,11 @@ impl App {
         self.image.as_ref()
     }
 
+    /// The message shown in the panel (a file opened or saved, an error).
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
+    }
+
     /// The View.
     pub fn view(&self) -> &View {
         &self.view
@@ -345,6 +375,25 @@ impl App {
             Ok(()) => format!("saved {}", path.display()),
             Err(e) => format!("{}: cannot write the image: {e}", path.display()),
         });
+    }
+
+    /// Opens `path` in place of the current scene; a bad file's one-line
+    /// error is shown instead.
+    fn open(&mut self, ctx: &egui::Context, path: &Path) {
+        match open(path) {
+            Ok(v) => {
+                self.full_size = (v.scene.output.width, v.scene.output.height);
+                self.scale = 1.0;
+                self.view = v;
+                self.object = 0;
+                self.light = 0;
+                self.hidden_textures.clear();
+                self.message = Some(format!("opened {}", path.display()));
+                ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
+                self.changed();
+            }
+            Err(e) => self.message = Some(e),
+        }
     }
 
     /// A scene file of this state that `phong render` reproduces.
@@ -448,9 +497,12 @@ impl App {
         };
         arrow(f.normal, Color32::from_rgb(90, 200, 255), "n");
         arrow(f.view, Color32::from_rgb(200, 200, 200), "v");
-        if let Some(l) = f.lights.first() {
-            arrow(l.l, Color32::from_rgb(255, 220, 80), "l");
-            arrow(l.r, Color32::from_rgb(255, 110, 110), if l.specular_model == "phong" { "r" } else { "h" });
+        for (i, l) in f.lights.iter().enumerate() {
+            let (li, ri) =
+                if f.lights.len() > 1 { (format!("l{i}"), format!("r{i}")) } else { ("l".into(), "r".into()) };
+            let ri = if l.specular_model == "phong" { ri } else { ri.replace('r', "h") };
+            arrow(l.l, Color32::from_rgb(255, 220, 80), &li);
+            arrow(l.r, Color32::from_rgb(255, 110, 110), &ri);
         }
         painter.circle_filled(origin, 3.0, Color32::WHITE);
     }
@@ -474,15 +526,7 @@ impl eframe::App for App {
         }
         let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
         if let Some(path) = dropped.first() {
-            match open(path) {
-                Ok(v) => {
-                    self.view = v;
-                    self.message = Some(format!("opened {}", path.display()));
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
-                    self.changed();
-                }
-                Err(e) => self.message = Some(e),
-            }
+            self.open(&ctx, path);
         }
         let dragging = ui.input(|i| i.pointer.any_down());
         self.refresh(&ctx, dragging);

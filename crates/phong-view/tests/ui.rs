@@ -68,3 +68,26 @@ fn clicking_the_image_shows_that_pixels_explanation() {
     h.get_by_label_contains(&format!("pixel ({}, {})", e.x, e.y));
     h.get_by_label_contains("r = 2n(n·l) − l");
 }
+
+#[test]
+fn a_bad_file_opened_gives_its_one_line_error_in_the_window() {
+    let mut h = harness();
+    let bad = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-view.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    h.get_by_role(eframe::egui::accesskit::Role::TextInput).scroll_to_me();
+    h.run();
+    h.get_by_role(eframe::egui::accesskit::Role::TextInput).click();
+    h.run();
+    h.get_by_role(eframe::egui::accesskit::Role::TextInput).type_text(bad.to_str().unwrap());
+    h.run();
+    h.get_by_label("Open").scroll_to_me();
+    h.run();
+    h.get_by_label("Open").click();
+    h.run();
+    // the command line's one-line error (`bad-view.obj:2: face index 2 is
+    // out of range: …`), and the demo still shown
+    let message = h.state().message().unwrap_or_default().to_string();
+    assert!(message.contains("bad-view.obj:2: face index 2 is out of range"), "{message}");
+    h.get_by_label_contains("face index 2 is out of range");
+    assert!(h.state().image().is_some());
+}
