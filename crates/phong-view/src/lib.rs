@@ -552,7 +552,7 @@ impl eframe::App for App {
             ui.label(format!(
                 "{:.1} ms/frame · {tris} triangles · {w}×{h} pixels · {} threads{}",
                 self.last_ms,
-                rayon_threads(),
+                threads(),
                 if self.coarse { " · coarse while dragging" } else { "" }
             ));
         });
@@ -563,6 +563,6 @@ impl eframe::App for App {
     }
 }
 
-fn rayon_threads() -> usize {
+fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }

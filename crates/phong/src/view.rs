@@ -82,8 +82,9 @@ pub struct View {
     pub orbit: Orbit,
     /// The scene's own camera, for [`View::reset`].
     home: Camera,
-    /// The radius of a sphere around the objects (for framing and the clip
-    /// planes).
+    /// A sphere around the objects (for framing and the clip planes),
+    /// found once: the meshes do not change.
+    centre: DVec3,
     radius: f64,
     /// The pixel last clicked, and its explanation.
     pub selected: Option<Explanation>,
@@ -98,10 +99,11 @@ impl View {
     /// A view of `scene` from its own camera.
     pub fn new(scene: Scene, options: RenderOptions) -> View {
         let home = scene.camera;
-        let (_, radius) = bounds(&scene);
+        let (centre, radius) = crate::scene::bounding_sphere(&scene.objects);
         View {
             orbit: Orbit::of(&home),
             home,
+            centre,
             radius,
             scene,
             options,
@@ -152,7 +154,7 @@ impl View {
     /// Keeps the direction and frames the objects: their bounding sphere
     /// fills about 90 % of the narrower field of view.
     pub fn frame(&mut self) {
-        let (centre, radius) = bounds(&self.scene);
+        let (centre, radius) = (self.centre, self.radius);
         let fov = self.home.fov_y_deg.to_radians() / 2.0;
         let aspect = self.scene.output.width as f64 / self.scene.output.height as f64;
         let half = fov.tan().min(fov.tan() * aspect).atan();
@@ -169,7 +171,7 @@ impl View {
         let eye = self.orbit.eye();
         let d = self.orbit.distance;
         // the clip planes around the objects' sphere, seen from here
-        let to_centre = (bounds(&self.scene).0 - eye).length();
+        let to_centre = (self.centre - eye).length();
         let near = (to_centre - self.radius * 1.05).max(d * 1e-3).max(1e-6);
         let far = (to_centre + self.radius * 1.05).max(near * 2.0);
         Camera { eye, target: self.orbit.target, up: self.orbit.up, fov_y_deg: self.home.fov_y_deg, near, far }
@@ -224,30 +226,5 @@ impl View {
             text = format!("# render with: phong render FILE --terms {}\n{text}", names.join(","));
         }
         Ok(text)
-    }
-}
-
-/// The centre and radius of a sphere around every object's bounding box.
-fn bounds(scene: &Scene) -> (DVec3, f64) {
-    let mut lo = DVec3::INFINITY;
-    let mut hi = DVec3::NEG_INFINITY;
-    for o in &scene.objects {
-        if let Some((a, b)) = o.mesh.bounds() {
-            for k in 0..8 {
-                let c = DVec3::new(
-                    if k & 1 == 0 { a.x } else { b.x } as f64,
-                    if k & 2 == 0 { a.y } else { b.y } as f64,
-                    if k & 4 == 0 { a.z } else { b.z } as f64,
-                );
-                let p = o.world.transform_point3(c);
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
-        }
-    }
-    if lo.is_finite() && hi.is_finite() {
-        ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
-    } else {
-        (DVec3::ZERO, 1.0)
     }
 }

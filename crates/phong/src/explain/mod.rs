@@ -14,8 +14,8 @@
 //! with the pipeline's own setup, fill rule and depth test; the shader's
 //! inputs come from [`fragment::fragment_inputs`] and the terms from
 //! [`lighting::light_at`], the same source every path runs, and the sum from
-//! [`fragment::shade_fragment`]. `computed_rgb8` is what those give; it
-//! equals `rgb8` on every single-sample pixel (tests/explain.rs holds them
+//! [`fragment::shade_inputs`] (the shader's second half). `computed_rgb8`
+//! is what those give; it equals `rgb8` on every single-sample pixel (tests/explain.rs holds them
 //! to it on a dense grid); with multisampling `rgb8` is the resolve of the
 //! pixel's samples and the explanation is of the fragment at its centre.
 
@@ -104,7 +104,7 @@ pub struct Fragment {
     /// m_e as added (a map included; zero where the term is off).
     pub emissive: [f32; 3],
     /// Each light, in the scene's order.
-    pub lights: Vec<LightTerms>,
+    pub lights: Vec<LightReport>,
     /// Under Gouraud shading: the three vertices' D and S, which the
     /// fragment's are interpolated from.
     pub gouraud_vertices: Option<[GouraudVertex; 3]>,
@@ -134,7 +134,7 @@ pub struct Texel {
 
 /// One light at the fragment.
 #[derive(Clone, Debug, Serialize)]
-pub struct LightTerms {
+pub struct LightReport {
     /// `directional`, `point` or `spot`.
     pub kind: &'static str,
     /// l: the unit vector toward the light.
@@ -194,11 +194,11 @@ pub fn explain(scene: &Scene, options: &RenderOptions, pixels: &[(u32, u32)]) ->
             format!("pixel {x},{y} is outside the {w}×{h} image: expected x < {w} and y < {h}"),
         ));
     }
-    let image = Renderer::default().render(scene, options);
+    // the frame, whose set-up triangles and bins (kept by the renderer)
+    // then say which fragments cover each pixel
     let mut renderer = Renderer::default();
-    renderer.geometry(scene, options, true);
-    renderer.bins.reset(w, h);
-    renderer.bins.insert_all(&renderer.triangles);
+    renderer.record_sources = true;
+    let image = renderer.render(scene, options);
     // the same scene with nothing culled: what the culled triangles were
     let uncull = culled_scene(scene);
     let mut all = Renderer::default();
@@ -331,8 +331,9 @@ fn shade(
     let vertices = object.mesh.triangles.get(c.source as usize).copied().unwrap_or([0; 3]);
     let barycentric = barycentric(scene, c.object, vertices, p);
     let inputs = fragment::fragment_inputs(u, &varyings, &at);
-    let sum = fragment::shade_fragment(u, &varyings, &at);
+    let sum = fragment::shade_inputs(u, &inputs);
     let transformed = if u.output.is_identity() { sum } else { u.output.apply(sum) };
+    let unit = |x: f32| crate::math::clamp01(Scalar, x);
     let clamped = Vec3::new(unit(transformed.x), unit(transformed.y), unit(transformed.z));
     let textured = u.texture.filter(|_| object.mesh.has_texcoords());
     let texels = match textured {
@@ -355,7 +356,7 @@ fn shade(
                     let scaled = |v: Option<crate::simd::V3<f32>>| Vec3::from(v.unwrap_or_default()) * factor;
                     let cone = (light.light.kind == LightKind::Spot)
                         .then(|| light.light.cone(Scalar, -Vec3::from(t.l).dot(light.light.direction)));
-                    LightTerms {
+                    LightReport {
                         kind: match light.light.kind {
                             LightKind::Directional => "directional",
                             LightKind::Point => "point",
@@ -432,15 +433,6 @@ fn shade(
         transformed: arr(transformed),
         clamped: arr(clamped),
         computed_rgb8: to_rgb8(transformed),
-    }
-}
-
-/// x clamped to [0, 1], NaN to 0 (as the 8-bit conversion does).
-fn unit(x: f32) -> f32 {
-    if x > 0.0 {
-        x.min(1.0)
-    } else {
-        0.0
     }
 }
 

@@ -303,9 +303,15 @@ pub fn needs_position(lights: &[Light]) -> bool {
 /// two to the same bytes).
 #[inline]
 pub fn shade_fragment(u: &FragmentUniforms, f: &Varyings, at: &At) -> Vec3 {
-    match fragment_inputs(u, f, at) {
-        Inputs::Gouraud { d, s, m_d } => d * m_d + s,
-        Inputs::PerFragment(surface) => lighting::phong::<_, false>(Scalar, &u.model, &surface, None).into(),
+    shade_inputs(u, &fragment_inputs(u, f, at))
+}
+
+/// The fragment shader's second half: the colour of [`fragment_inputs`]'
+/// result (before clamping and the output transform).
+pub fn shade_inputs(u: &FragmentUniforms, inputs: &Inputs) -> Vec3 {
+    match inputs {
+        Inputs::Gouraud { d, s, m_d } => *d * *m_d + *s,
+        Inputs::PerFragment(surface) => lighting::phong::<_, false>(Scalar, &u.model, surface, None).into(),
     }
 }
 

@@ -85,6 +85,9 @@ pub struct Renderer {
     pub general_path_only: bool,
     /// How long the last frame's stages took.
     pub last_frame: FrameTimes,
+    /// Each set-up triangle's mesh triangle kept ([`setup::Chunk::sources`]),
+    /// for `explain`, which reads the frame's triangles and bins after it.
+    pub(crate) record_sources: bool,
 }
 
 /// The wall-clock time of a frame's stages (`phong bench --phases`): where
@@ -124,7 +127,7 @@ impl Renderer {
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
         let start = std::time::Instant::now();
-        self.geometry(scene, options, false);
+        self.geometry(scene, options, self.record_sources);
         let set_up = std::time::Instant::now();
         self.bins.reset(width, height);
         self.bins.insert_all(&self.triangles);

@@ -153,33 +153,40 @@ pub struct Scene {
     pub lights: Vec<Light>,
 }
 
+/// The centre and radius of a sphere around the objects' bounding box in
+/// world space (every mesh's box corners through its world matrix); the
+/// unit sphere at the origin where no object has a vertex.
+pub fn bounding_sphere(objects: &[Object]) -> (DVec3, f64) {
+    let (lo, hi) = objects
+        .iter()
+        .filter_map(|o| {
+            let (lo, hi) = o.mesh.bounds()?;
+            // the eight corners of the box, in world space
+            let corners = (0..8).map(move |k| {
+                let c = DVec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x } as f64,
+                    if k & 2 == 0 { lo.y } else { hi.y } as f64,
+                    if k & 4 == 0 { lo.z } else { hi.z } as f64,
+                );
+                o.world.transform_point3(c)
+            });
+            Some(corners.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(p), b.max(p))))
+        })
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), (l, h)| (a.min(l), b.max(h)));
+    if lo.is_finite() && hi.is_finite() {
+        ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
+    } else {
+        (DVec3::ZERO, 1.0)
+    }
+}
+
 impl Scene {
     /// A scene that shows `objects` whole, as a viewer opening a model would:
     /// the camera looks at the centre of their bounding box from the front,
     /// a little above and to the right, `up` being the model's up axis; one
     /// white directional light comes from the viewer's upper front right.
     pub fn framing(objects: Vec<Object>, up: DVec3, width: u32, height: u32) -> Scene {
-        let (lo, hi) = objects
-            .iter()
-            .filter_map(|o| {
-                let (lo, hi) = o.mesh.bounds()?;
-                // the eight corners of the box, in world space
-                let corners = (0..8).map(move |k| {
-                    let c = DVec3::new(
-                        if k & 1 == 0 { lo.x } else { hi.x } as f64,
-                        if k & 2 == 0 { lo.y } else { hi.y } as f64,
-                        if k & 4 == 0 { lo.z } else { hi.z } as f64,
-                    );
-                    o.world.transform_point3(c)
-                });
-                Some(corners.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(p), b.max(p))))
-            })
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), (l, h)| (a.min(l), b.max(h)));
-        let (centre, radius) = if lo.is_finite() && hi.is_finite() {
-            ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
-        } else {
-            (DVec3::ZERO, 1.0)
-        };
+        let (centre, radius) = bounding_sphere(&objects);
         let up = up.normalize();
         // "front" is +z for a y-up model, −y for a z-up one
         let front = if up.z.abs() > 0.9 { DVec3::new(0.0, -up.z, 0.0) } else { DVec3::Z };
