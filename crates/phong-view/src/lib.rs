@@ -39,6 +39,11 @@ pub struct App {
     object: usize,
     /// The path typed in the Open box.
     open_path: String,
+    /// The file dialog open now (Open…, Save image…, Save scene…), and what
+    /// its chosen path is for.
+    dialog: Option<(egui_file::FileDialog, Dialog)>,
+    /// Where the dialogs start: the folder of the file last opened.
+    folder: Option<PathBuf>,
     /// The image's size at render scale 1, and the scale.
     full_size: (u32, u32),
     scale: f32,
@@ -64,11 +69,20 @@ impl App {
             light: 0,
             object: 0,
             open_path: String::new(),
+            dialog: None,
+            folder: None,
             full_size,
             scale: 1.0,
             five: false,
             hidden_textures: Default::default(),
         }
+    }
+
+    /// Where the file dialogs start (the folder of the file given on the
+    /// command line); the working folder where `None` or not a folder.
+    pub fn with_folder(mut self, folder: Option<PathBuf>) -> App {
+        self.folder = folder.filter(|p| p.is_dir());
+        self
     }
 
     /// Renders if something changed (an idle viewer renders nothing).
@@ -104,6 +118,8 @@ impl App {
     }
 
     fn controls(&mut self, ui: &mut egui::Ui) {
+        self.files(ui);
+        ui.separator();
         ui.heading("Terms");
         if ui.checkbox(&mut self.five, "five panels: each term alone, and the sum").changed() {
             self.changed();
@@ -304,25 +320,41 @@ impl App {
                 self.changed();
             }
         });
+    }
+
+    /// Open, Save image, Save scene, and the last message.
+    fn files(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            if ui.button("Open…").clicked() {
+                let filter: egui_file::Filter<PathBuf> = Box::new(|p: &Path| {
+                    p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                        ["toml", "obj", "gltf", "glb", "stl", "ply"].iter().any(|x| e.eq_ignore_ascii_case(x))
+                    })
+                });
+                self.start_dialog(egui_file::FileDialog::open_file().show_files_filter(filter), Dialog::Open);
+            }
+            if ui.button("Save image…").clicked() {
+                self.start_dialog(egui_file::FileDialog::save_file().default_filename("phong-view.png"), Dialog::Image);
+            }
+            if ui.button("Save scene…").clicked() {
+                self.start_dialog(
+                    egui_file::FileDialog::save_file().default_filename("phong-view.toml"),
+                    Dialog::Scene,
+                );
+            }
+        });
         ui.horizontal(|ui| {
             ui.add(
-                egui::TextEdit::singleline(&mut self.open_path).hint_text("a scene or mesh file").desired_width(180.0),
+                egui::TextEdit::singleline(&mut self.open_path)
+                    .hint_text("or type a path, or drop a file")
+                    .desired_width(200.0),
             );
             if ui.button("Open").clicked() {
                 let path = PathBuf::from(self.open_path.trim());
                 self.open(ui.ctx(), &path);
             }
         });
-        ui.horizontal(|ui| {
-            if ui.button("Save image").clicked() {
-                self.save_image();
-            }
-            if ui.button("Save scene").clicked() {
-                self.save_scene();
-            }
-        });
         if let Some(m) = &self.message {
-            ui.separator();
             ui.colored_label(Color32::from_rgb(230, 160, 80), m);
         }
     }
@@ -367,11 +399,38 @@ impl App {
         self.view.selected = None;
     }
 
+    /// Opens a file dialog in the folder of the file last opened (else the
+    /// working folder).
+    fn start_dialog(&mut self, dialog: egui_file::FileDialog, purpose: Dialog) {
+        let folder = self.folder.clone().unwrap_or_else(|| std::env::current_dir().unwrap_or_default());
+        let mut dialog = dialog.initial_path(folder).show_new_folder(purpose != Dialog::Open);
+        dialog.open();
+        self.dialog = Some((dialog, purpose));
+    }
+
+    /// Shows the open dialog, and acts on its path once one is chosen.
+    fn dialog(&mut self, ctx: &egui::Context) {
+        let Some((dialog, purpose)) = &mut self.dialog else { return };
+        let purpose = *purpose;
+        dialog.show(ctx);
+        let chosen = dialog.selected().then(|| dialog.path().map(Path::to_path_buf)).flatten();
+        if !dialog.visible() {
+            self.dialog = None;
+        }
+        if let Some(path) = chosen {
+            self.dialog = None;
+            match purpose {
+                Dialog::Open => self.open(ctx, &path),
+                Dialog::Image => self.save_image(&path),
+                Dialog::Scene => self.save_scene(&path),
+            }
+        }
+    }
+
     /// The bytes `phong render` would write for this state.
-    fn save_image(&mut self) {
-        let path = PathBuf::from("phong-view.png");
+    pub fn save_image(&mut self, path: &Path) {
         let image = self.view.render();
-        self.message = Some(match phong::save_png(&image, &path) {
+        self.message = Some(match phong::save_png(&image, path) {
             Ok(()) => format!("saved {}", path.display()),
             Err(e) => format!("{}: cannot write the image: {e}", path.display()),
         });
@@ -389,6 +448,7 @@ impl App {
                 self.light = 0;
                 self.hidden_textures.clear();
                 self.message = Some(format!("opened {}", path.display()));
+                self.folder = path.parent().map(Path::to_path_buf).filter(|p| p.is_dir());
                 ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
                 self.changed();
             }
@@ -397,10 +457,9 @@ impl App {
     }
 
     /// A scene file of this state that `phong render` reproduces.
-    fn save_scene(&mut self) {
-        let path = PathBuf::from("phong-view.toml");
+    pub fn save_scene(&mut self, path: &Path) {
         self.message = Some(match self.view.scene_toml() {
-            Ok(text) => match std::fs::write(&path, text) {
+            Ok(text) => match std::fs::write(path, text) {
                 Ok(()) => format!("saved {} (phong render {} gives this image)", path.display(), path.display()),
                 Err(e) => format!("{}: cannot write the scene: {e}", path.display()),
             },
@@ -557,10 +616,19 @@ impl eframe::App for App {
             ));
         });
         egui::CentralPanel::default_margins().show(ui, |ui| self.picture(ui));
+        self.dialog(&ctx);
         if self.dirty || (self.coarse && !dragging) {
             ctx.request_repaint();
         }
     }
+}
+
+/// What a file dialog's chosen path is for.
+#[derive(Clone, Copy, PartialEq)]
+enum Dialog {
+    Open,
+    Image,
+    Scene,
 }
 
 fn threads() -> usize {

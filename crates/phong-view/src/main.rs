@@ -27,7 +27,9 @@ fn main() -> std::process::ExitCode {
         viewport: egui::ViewportBuilder::default().with_title(title).with_inner_size([1360.0, 760.0]),
         ..Default::default()
     };
-    let result = eframe::run_native("phong", options, Box::new(move |_cc| Ok(Box::new(App::new(view, error)))));
+    let folder = arg.as_deref().and_then(Path::parent).map(Path::to_path_buf);
+    let app = App::new(view, error).with_folder(folder);
+    let result = eframe::run_native("phong", options, Box::new(move |_cc| Ok(Box::new(app))));
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -69,25 +69,67 @@ fn clicking_the_image_shows_that_pixels_explanation() {
     h.get_by_label_contains("r = 2n(n·l) − l");
 }
 
-#[test]
-fn a_bad_file_opened_gives_its_one_line_error_in_the_window() {
-    let mut h = harness();
-    let bad = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-view.obj");
-    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+/// Types `path` in the Open box and presses Open.
+fn type_and_open(h: &mut Harness<'static, App>, path: &std::path::Path) {
     h.get_by_role(eframe::egui::accesskit::Role::TextInput).scroll_to_me();
     h.run();
     h.get_by_role(eframe::egui::accesskit::Role::TextInput).click();
     h.run();
-    h.get_by_role(eframe::egui::accesskit::Role::TextInput).type_text(bad.to_str().unwrap());
+    h.get_by_role(eframe::egui::accesskit::Role::TextInput).type_text(path.to_str().unwrap());
     h.run();
     h.get_by_label("Open").scroll_to_me();
     h.run();
     h.get_by_label("Open").click();
     h.run();
+}
+
+#[test]
+fn a_bad_file_opened_gives_its_one_line_error_in_the_window() {
+    let mut h = harness();
+    let bad = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-view.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    type_and_open(&mut h, &bad);
     // the command line's one-line error (`bad-view.obj:2: face index 2 is
     // out of range: …`), and the demo still shown
     let message = h.state().message().unwrap_or_default().to_string();
     assert!(message.contains("bad-view.obj:2: face index 2 is out of range"), "{message}");
     h.get_by_label_contains("face index 2 is out of range");
     assert!(h.state().image().is_some());
+}
+
+#[test]
+fn the_open_dialog_lists_the_models_in_the_folder_of_the_file_shown() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dialog-folder");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(dir.join("first.obj"), tri).unwrap();
+    std::fs::write(dir.join("second.obj"), tri).unwrap();
+    std::fs::write(dir.join("notes.txt"), "not a model").unwrap();
+    let mut h = Harness::builder()
+        .with_size(eframe::egui::Vec2::new(1400.0, 800.0))
+        // egui_file's path and name boxes have no accessible names
+        .with_accessibility_check(false)
+        .build_eframe(|_cc| App::new(View::new(phong::demo::scene(320, 180), RenderOptions::default()), None));
+    h.run();
+    type_and_open(&mut h, &dir.join("first.obj"));
+    assert!(h.state().message().unwrap_or_default().starts_with("opened"));
+    h.get_by_label("Open…").scroll_to_me();
+    h.run();
+    h.get_by_label("Open…").click();
+    h.run();
+    h.run();
+    // the dialog, in first.obj's folder, shows the models and not the rest
+    h.get_by_label_contains("Open File");
+    h.get_by_label_contains("second.obj");
+    assert!(h.query_by_label_contains("notes.txt").is_none());
+    // choosing second.obj and the dialog's Open button opens it
+    h.get_by_label_contains("second.obj").click();
+    h.run();
+    let buttons: Vec<_> = h.get_all_by_label("Open").collect();
+    assert_eq!(buttons.len(), 2, "the Open box's button and the dialog's");
+    buttons[1].click();
+    h.run();
+    let message = h.state().message().unwrap_or_default().to_string();
+    assert!(message.starts_with("opened") && message.ends_with("second.obj"), "{message}");
+    assert!(h.query_by_label_contains("Open File").is_none(), "the dialog closes");
 }
