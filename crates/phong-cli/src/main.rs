@@ -6,7 +6,10 @@
 //! written atomically, so a failed or interrupted run leaves the output path
 //! as it was.
 
+mod batch;
 mod interrupt;
+mod look;
+mod shard;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -80,6 +83,34 @@ enum Command {
         #[command(flatten)]
         common: CommonArgs,
     },
+    /// One image per model: mesh and scene files, and folders walked for them
+    Batch {
+        /// Mesh files, scene files, folders
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The folder the images go to, at their paths relative to each
+        /// input folder with .png (or .jpg) added
+        #[arg(short, long, value_name = "OUTDIR")]
+        output: PathBuf,
+        /// The images' format
+        #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+        format: FormatArg,
+        /// Models rendered at once (default: all cores; each render then
+        /// single-threaded)
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Keep an image that is newer than its input
+        #[arg(long)]
+        skip_existing: bool,
+        /// Write one JSON line per input (input, output, triangles,
+        /// milliseconds, status, error)
+        #[arg(long, value_name = "FILE")]
+        manifest: Option<PathBuf>,
+        #[command(flatten)]
+        shard: shard::ShardArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
     /// Open the viewer window (the separate phong-view program, built with
     /// `cargo build --release -p phong-view`)
     View {
@@ -136,6 +167,8 @@ struct CommonArgs {
     /// texture-pixels, output-pixels, gltf-items, nesting, text-bytes, memory; N a number or `max`
     #[arg(long = "limit", value_name = "NAME=N")]
     limits: Vec<String>,
+    #[command(flatten)]
+    look: look::LookArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -156,6 +189,12 @@ impl ShadingArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Png,
+    Jpeg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum FilterArg {
     Nearest,
     Bilinear,
@@ -173,6 +212,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // (the errors were printed as they came)
+        Err(e) if e.is::<Quiet>() => ExitCode::from(1),
         Err(e) => {
             // one line: the chain of causes joined
             let msg = format!("{e:#}").replace('\n', " ");
@@ -182,16 +223,31 @@ fn main() -> ExitCode {
     }
 }
 
+/// A failure already reported on stderr: exit status 1, nothing more said.
+#[derive(Debug)]
+struct Quiet;
+
+impl std::fmt::Display for Quiet {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("failed")
+    }
+}
+
+impl std::error::Error for Quiet {}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render { input, out, common, terms } => {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
-            let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
-            save(&fb, &out.output)
+            let transparent = common.look.transparent;
+            let picture =
+                with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            save_picture(&picture, &out.output)
         }
         Command::Terms { input, out, common } => {
+            common.opaque("terms")?;
             let scene = load(&input, &common)?;
             let base = common.options();
             let panels = with_threads(common.threads, || {
@@ -211,6 +267,7 @@ fn run(cli: Cli) -> Result<()> {
             if common.shading.is_some() {
                 bail!("--shading: compare shows all three; expected no --shading");
             }
+            common.opaque("compare")?;
             let scene = load(&input, &common)?;
             let base = common.options();
             let modes = [("flat", Shading::Flat), ("gouraud", Shading::Gouraud), ("phong", Shading::Phong)];
@@ -225,14 +282,18 @@ fn run(cli: Cli) -> Result<()> {
             let (w, h) = common.size(1280, 720)?;
             let mut scene = phong::demo::scene(w, h);
             common.apply_samples(&mut scene)?;
+            common.look.look()?.apply(&mut scene, false);
             phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
             let options = common.options();
-            let fb = with_threads(common.threads, || phong::render(&scene, &options))?;
-            save(&fb, &out.output)
+            let transparent = common.look.transparent;
+            let picture =
+                with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            save_picture(&picture, &out.output)
         }
         Command::Explain { input, pixels, json, terms, common } => {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let pixels = pixels.iter().map(|p| parse_pixel(p)).collect::<Result<Vec<_>>>()?;
+            common.opaque("explain")?;
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
             let explained = with_threads(common.threads, || phong::explain::explain(&scene, &options, &pixels))??;
@@ -245,6 +306,26 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             Ok(())
+        }
+        Command::Batch { inputs, output, format, jobs, skip_existing, manifest, shard, common } => {
+            let shard = shard.shard(|name| std::env::var(name).ok())?;
+            let format = match format {
+                FormatArg::Png => phong::ImageFormat::Png,
+                FormatArg::Jpeg => phong::ImageFormat::Jpeg,
+            };
+            let batch = batch::Batch {
+                outdir: &output,
+                format,
+                jobs,
+                skip_existing,
+                manifest: manifest.as_deref(),
+                common: &common,
+            };
+            if batch.run(&inputs, shard)? {
+                Ok(())
+            } else {
+                Err(Quiet.into())
+            }
         }
         Command::View { input } => {
             // the window lives in its own program, so that this one builds
@@ -270,6 +351,7 @@ fn run(cli: Cli) -> Result<()> {
             if frames == 0 {
                 bail!("--frames 0: expected at least 1 frame");
             }
+            common.opaque("bench")?;
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
@@ -361,8 +443,30 @@ impl CommonArgs {
         Ok(())
     }
 
+    /// Refuses --transparent for a `command` that writes no such image.
+    fn opaque(&self, command: &str) -> Result<()> {
+        if self.look.transparent {
+            bail!(
+                "--transparent: {command} does not take it; expected it on render, demo, batch, thumbnail or turntable"
+            );
+        }
+        Ok(())
+    }
+
+    /// Whether the output size is given on the command line.
+    fn size_given(&self) -> bool {
+        self.width.is_some() || self.height.is_some() || self.look.size.is_some()
+    }
+
     /// The output size: the flags where given, else `w` × `h`.
     fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
+        let (w, h) = match self.look.size()? {
+            Some(_) if self.width.is_some() || self.height.is_some() => {
+                bail!("--size: expected either --size or --width/--height, not both")
+            }
+            Some(size) => size,
+            None => (self.width.unwrap_or(w), self.height.unwrap_or(h)),
+        };
         let max = phong::scene::file::MAX_SIZE;
         let check = |flag: &str, v: u32| {
             if (1..=max).contains(&v) {
@@ -371,7 +475,7 @@ impl CommonArgs {
                 Err(anyhow!("--{flag} {v}: expected 1 ..= {max} pixels"))
             }
         };
-        Ok((check("width", self.width.unwrap_or(w))?, check("height", self.height.unwrap_or(h))?))
+        Ok((check("width", w)?, check("height", h)?))
     }
 }
 
@@ -385,13 +489,13 @@ fn default_threads() -> usize {
 /// A scene file, or a mesh file framed as a viewer would show it.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
     let mut limits = common.limits()?;
+    let look = common.look.look()?;
     let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
         // a size given on the command line replaces the file's, so only it
         // is held to the pixel limit
-        let (flag_w, flag_h) = (common.width.is_some(), common.height.is_some());
         let checked = limits;
-        if flag_w || flag_h {
+        if common.size_given() {
             limits.output_pixels = u64::MAX;
             limits.memory = u64::MAX;
         }
@@ -400,6 +504,7 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
         scene.output.width = w;
         scene.output.height = h;
         common.apply_samples(&mut scene)?;
+        look.apply(&mut scene, false);
         phong::pipeline::limits::check_limits(&checked, &scene, input)?;
         Ok(scene)
     } else {
@@ -407,6 +512,7 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
         let options = phong::scene::ObjectOptions { gltf_maps: common.gltf_maps, ..Default::default() };
         let mut scene = phong::load::mesh_scene_with(input, w, h, &limits, options)?;
         common.apply_samples(&mut scene)?;
+        look.apply(&mut scene, true);
         Ok(scene)
     }
 }
@@ -418,6 +524,40 @@ fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().context("cannot start the worker threads")?;
     Ok(pool.install(f))
+}
+
+/// A frame as written: 8-bit RGB, or RGBA over a transparent background.
+struct Picture {
+    width: u32,
+    height: u32,
+    /// 3 or 4 bytes a pixel, rows top to bottom.
+    pixels: Vec<u8>,
+}
+
+/// Renders one frame of `scene`, with a transparent background or not.
+fn picture(renderer: &mut Renderer, scene: &Scene, options: &RenderOptions, transparent: bool) -> Picture {
+    let (width, height) = (scene.output.width, scene.output.height);
+    let pixels = if transparent { renderer.render_rgba(scene, options) } else { renderer.render(scene, options).rgb };
+    Picture { width, height, pixels }
+}
+
+/// The format `path`'s extension names: JPEG for .jpg and .jpeg, else PNG.
+fn format_of(path: &Path) -> phong::ImageFormat {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg") => phong::ImageFormat::Jpeg,
+        _ => phong::ImageFormat::Png,
+    }
+}
+
+/// Writes `picture` atomically in the format its path's extension names.
+fn save_picture(picture: &Picture, path: &Path) -> Result<()> {
+    let format = format_of(path);
+    if format == phong::ImageFormat::Jpeg && picture.pixels.len() == 4 * (picture.width * picture.height) as usize {
+        bail!("{}: JPEG has no alpha: expected a .png output with --transparent", path.display());
+    }
+    let _guard = interrupt::Cleanup::new(&phong::temp_path(path));
+    phong::save_image(&picture.pixels, picture.width, picture.height, format, path)
+        .with_context(|| format!("{}: cannot write the image", path.display()))
 }
 
 fn save(fb: &phong::Framebuffer, path: &Path) -> Result<()> {

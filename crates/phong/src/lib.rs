@@ -75,13 +75,56 @@ pub fn temp_path(path: &Path) -> std::path::PathBuf {
 /// same folder, renamed over `path` only once complete, so a failure never
 /// leaves a partial file or harms an existing one.
 pub fn save_png(fb: &Framebuffer, path: &Path) -> std::io::Result<()> {
+    save_image(&fb.rgb, fb.width, fb.height, ImageFormat::Png, path)
+}
+
+/// The files an image can be written as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// PNG, lossless: 8-bit RGB, or RGBA for a transparent background.
+    Png,
+    /// JPEG at quality 90, RGB only.
+    Jpeg,
+}
+
+/// Writes `pixels` (`width` × `height`, 3 bytes a pixel for RGB or 4 for
+/// RGBA, rows top to bottom) atomically, as [`save_png`] does.
+pub fn save_image(pixels: &[u8], width: u32, height: u32, format: ImageFormat, path: &Path) -> std::io::Result<()> {
+    write_atomically(path, |w| encode_image(pixels, width, height, format, w))
+}
+
+/// Encodes `pixels` (as [`save_image`] takes them) into `out`.
+pub fn encode_image(
+    pixels: &[u8],
+    width: u32,
+    height: u32,
+    format: ImageFormat,
+    out: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    use image::ImageEncoder;
+    let colour = match pixels.len() / (width as usize * height as usize).max(1) {
+        4 => image::ExtendedColorType::Rgba8,
+        _ => image::ExtendedColorType::Rgb8,
+    };
+    match format {
+        ImageFormat::Png => image::codecs::png::PngEncoder::new(out).write_image(pixels, width, height, colour),
+        ImageFormat::Jpeg => {
+            image::codecs::jpeg::JpegEncoder::new_with_quality(out, 90).write_image(pixels, width, height, colour)
+        }
+    }
+    .map_err(std::io::Error::other)
+}
+
+/// Runs `write` into a temporary file beside `path`, then renames it over
+/// `path`; on failure the temporary file is removed and `path` untouched.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let tmp = temp_path(path);
     let result = (|| {
-        use image::ImageEncoder;
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        image::codecs::png::PngEncoder::new(&mut w)
-            .write_image(&fb.rgb, fb.width, fb.height, image::ExtendedColorType::Rgb8)
-            .map_err(std::io::Error::other)?;
+        write(&mut w)?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
         std::fs::rename(&tmp, path)
     })();

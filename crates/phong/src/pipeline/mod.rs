@@ -219,6 +219,15 @@ impl Renderer {
         });
     }
 
+    /// One frame of `scene` as 8-bit RGBA with a transparent background
+    /// (alpha from [`Renderer::coverage`], the colours of partly covered
+    /// pixels without the clear colour's share: [`output::with_alpha`]).
+    pub fn render_rgba(&mut self, scene: &Scene, options: &RenderOptions) -> Vec<u8> {
+        let fb = self.render(scene, options);
+        let alpha = self.coverage(scene);
+        output::with_alpha(&fb, &alpha, to_rgb8(self.background(scene)))
+    }
+
     /// The clear colour after the output transform.
     fn background(&self, scene: &Scene) -> glam::Vec3 {
         let t = &scene.output.transform;
@@ -297,6 +306,41 @@ impl Renderer {
                 fragment::shade_tile(isa, &uniforms, triangles, fragments, target, &mut rows);
             },
         );
+    }
+
+    /// The alpha of each pixel of the last frame rendered of `scene`: the
+    /// share of its samples that some fragment covers (255 where every
+    /// sample is covered, 0 where none is), for a transparent background.
+    /// It reads the frame's set-up triangles and bins, so the frame must
+    /// be the last one rendered.
+    pub fn coverage(&self, scene: &Scene) -> Vec<u8> {
+        let (width, height) = (scene.output.width as usize, scene.output.height as usize);
+        let samples = scene.output.samples.max(1);
+        let s_count = multisample::sample_offsets(samples).len();
+        let mut alpha = vec![0u8; width * height];
+        let rows: Vec<(usize, &mut [u8])> = alpha.chunks_mut(width * TILE).enumerate().collect();
+        rows.into_par_iter().for_each(|(ty, band)| {
+            let mut scratch = Vec::new();
+            let mut depth = vec![1.0f32; s_count * TILE * TILE];
+            let mut counts = vec![0u8; TILE * TILE];
+            for tx in 0..self.bins.tiles_x {
+                let (ox, oy) = (tx * TILE, ty * TILE);
+                let target =
+                    fragment::TileTarget { ox, oy, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
+                let ids = self.bins.tile(tx, ty, &mut scratch);
+                if ids.is_empty() {
+                    continue;
+                }
+                multisample::covered_samples(&self.triangles, ids, samples, target, &mut depth, &mut counts);
+                for y in 0..target.tile_h {
+                    for x in 0..target.tile_w {
+                        let n = counts[y * TILE + x] as usize;
+                        band[y * width + ox + x] = ((n * 255 + s_count / 2) / s_count) as u8;
+                    }
+                }
+            }
+        });
+        alpha
     }
 
     fn take_tile_buffer(&self) -> PooledTileBuffer<'_> {

@@ -64,6 +64,75 @@ impl SampleBuffers {
     }
 }
 
+/// Every sample of `target` that triangle `id` covers: `sample(i, z)` with
+/// `i` = (tile pixel index) · samples + the sample's number and `z` its
+/// depth there.
+#[inline]
+fn each_sample(triangles: &Triangles, id: u32, samples: u32, target: TileTarget, mut sample: impl FnMut(usize, f32)) {
+    let offsets = sample_offsets(samples);
+    let s_count = offsets.len();
+    let (ox, oy) = (target.ox as i64, target.oy as i64);
+    let c = triangles.coverage(id);
+    let bbox = c.bbox();
+    let x0 = (bbox[0] as i64).max(ox);
+    let x1 = (bbox[2] as i64).min(ox + target.tile_w as i64 - 1);
+    let y0 = (bbox[1] as i64).max(oy);
+    let y1 = (bbox[3] as i64).min(oy + target.tile_h as i64 - 1);
+    if x0 > x1 || y0 > y1 {
+        return;
+    }
+    // E_i at a sample = E_i at the pixel centre + a_i dx + b_i dy; from
+    // one pixel to the next, E_i grows by a_i (in x) or b_i (in y) · ONE
+    let (a, b) = (c.a.map(|a| a as i64), c.b.map(|b| b as i64));
+    let mut shift = [[0i64; 3]; 8];
+    for (s, &(dx, dy)) in offsets.iter().enumerate() {
+        shift[s] = [0, 1, 2].map(|i| a[i] * dx * (ONE / 16) + b[i] * dy * (ONE / 16));
+    }
+    let mut row = c.edges_at(x0 as i32, y0 as i32);
+    for y in y0..=y1 {
+        let mut e = row;
+        for x in x0..=x1 {
+            let k = ((y - oy) as usize * TILE + (x - ox) as usize) * s_count;
+            for (s, d) in shift[..s_count].iter().enumerate() {
+                let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
+                if es[0] < 0 || es[1] < 0 || es[2] < 0 {
+                    continue;
+                }
+                let (l1, l2) = (es[1] as f32 * c.inv_area, es[2] as f32 * c.inv_area);
+                sample(k + s, super::setup::plane_at(c.z[0], c.z[1], c.z[2], l1, l2));
+            }
+            for i in 0..3 {
+                e[i] += a[i] * ONE;
+            }
+        }
+        for i in 0..3 {
+            row[i] += b[i] * ONE;
+        }
+    }
+}
+
+/// How many of each pixel's samples some fragment of `ids` covers, nearer
+/// than the cleared depth (GL_LESS against 1.0): `counts[k]` for tile pixel
+/// `k`, with `depth` (samples · TILE² floats) as room. The alpha of a
+/// transparent background.
+pub fn covered_samples(
+    triangles: &Triangles,
+    ids: &[u32],
+    samples: u32,
+    target: TileTarget,
+    depth: &mut [f32],
+    counts: &mut [u8],
+) {
+    let s_count = sample_offsets(samples).len();
+    depth.fill(1.0);
+    for &id in ids {
+        each_sample(triangles, id, samples, target, |i, z| depth[i] = depth[i].min(z));
+    }
+    for (k, count) in counts.iter_mut().enumerate() {
+        *count = depth[k * s_count..(k + 1) * s_count].iter().filter(|&&z| z < 1.0).count() as u8;
+    }
+}
+
 /// Rasterizes, shades and resolves one tile with `samples` samples a pixel.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile(
@@ -78,53 +147,16 @@ pub fn render_tile(
     buffers: &mut SampleBuffers,
     rows: &mut TileRows,
 ) {
-    let offsets = sample_offsets(samples);
-    let s_count = offsets.len();
+    let s_count = sample_offsets(samples).len();
     buffers.depth.fill(1.0);
-    let (ox, oy) = (target.ox as i64, target.oy as i64);
     // coverage and depth, sample by sample, triangles in draw order
     for &id in ids {
-        let c = triangles.coverage(id);
-        let bbox = c.bbox();
-        let x0 = (bbox[0] as i64).max(ox);
-        let x1 = (bbox[2] as i64).min(ox + target.tile_w as i64 - 1);
-        let y0 = (bbox[1] as i64).max(oy);
-        let y1 = (bbox[3] as i64).min(oy + target.tile_h as i64 - 1);
-        if x0 > x1 || y0 > y1 {
-            continue;
-        }
-        // E_i at a sample = E_i at the pixel centre + a_i dx + b_i dy; from
-        // one pixel to the next, E_i grows by a_i (in x) or b_i (in y) · ONE
-        let (a, b) = (c.a.map(|a| a as i64), c.b.map(|b| b as i64));
-        let mut shift = [[0i64; 3]; 8];
-        for (s, &(dx, dy)) in offsets.iter().enumerate() {
-            shift[s] = [0, 1, 2].map(|i| a[i] * dx * (ONE / 16) + b[i] * dy * (ONE / 16));
-        }
-        let mut row = c.edges_at(x0 as i32, y0 as i32);
-        for y in y0..=y1 {
-            let mut e = row;
-            for x in x0..=x1 {
-                let k = ((y - oy) as usize * TILE + (x - ox) as usize) * s_count;
-                for (s, d) in shift[..s_count].iter().enumerate() {
-                    let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
-                    if es[0] < 0 || es[1] < 0 || es[2] < 0 {
-                        continue;
-                    }
-                    let (l1, l2) = (es[1] as f32 * c.inv_area, es[2] as f32 * c.inv_area);
-                    let z = super::setup::plane_at(c.z[0], c.z[1], c.z[2], l1, l2);
-                    if depth_test(z, buffers.depth[k + s]) {
-                        buffers.depth[k + s] = z;
-                        buffers.triangle[k + s] = id;
-                    }
-                }
-                for i in 0..3 {
-                    e[i] += a[i] * ONE;
-                }
+        each_sample(triangles, id, samples, target, |i, z| {
+            if depth_test(z, buffers.depth[i]) {
+                buffers.depth[i] = z;
+                buffers.triangle[i] = id;
             }
-            for i in 0..3 {
-                row[i] += b[i] * ONE;
-            }
-        }
+        });
     }
     // each pixel's main triangle, at its centre, as one tile of fragments
     let f = &mut buffers.fragments;

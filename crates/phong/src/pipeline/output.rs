@@ -33,6 +33,31 @@ pub fn depth_test_in_any_order(z: f32, id: u32, stored: f32, stored_id: u32) -> 
     z < stored || (z == stored && id < stored_id)
 }
 
+/// `fb` with a transparent background: 8-bit straight (not premultiplied)
+/// RGBA, `alpha` from [`super::Renderer::coverage`]. Where a pixel is partly
+/// covered (multisampling's edges), the background's share is taken out of
+/// its colour, c = (v − (1 − α) b) / α, so that the edge is the model's
+/// colour over whatever the image is later put on; where nothing covers it,
+/// it is (0, 0, 0, 0).
+pub fn with_alpha(fb: &Framebuffer, alpha: &[u8], background: [u8; 3]) -> Vec<u8> {
+    let mut rgba = Vec::with_capacity(alpha.len() * 4);
+    for (px, &a) in fb.rgb.chunks_exact(3).zip(alpha) {
+        match a {
+            0 => rgba.extend_from_slice(&[0; 4]),
+            255 => rgba.extend_from_slice(&[px[0], px[1], px[2], 255]),
+            _ => {
+                let af = a as f32 / 255.0;
+                for c in 0..3 {
+                    let v = (px[c] as f32 - (1.0 - af) * background[c] as f32) / af;
+                    rgba.push(v.round().clamp(0.0, 255.0) as u8);
+                }
+                rgba.push(a);
+            }
+        }
+    }
+    rgba
+}
+
 /// The finished image: 8-bit RGB, row 0 at the top.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Framebuffer {

@@ -1,7 +1,9 @@
 //! The scene in memory: what the pipeline draws. [`file`](mod@file) reads it from the
-//! TOML scene format; [`Scene::framing`] builds one around a bare mesh.
+//! TOML scene format; [`Scene::framing`] builds one around a bare mesh, and
+//! [`look`] places its camera from the command line.
 
 pub mod file;
+pub mod look;
 pub mod write;
 
 use std::sync::Arc;
@@ -177,46 +179,5 @@ pub fn bounding_sphere(objects: &[Object]) -> (DVec3, f64) {
         ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
     } else {
         (DVec3::ZERO, 1.0)
-    }
-}
-
-impl Scene {
-    /// A scene that shows `objects` whole, as a viewer opening a model would:
-    /// the camera looks at the centre of their bounding box from the front,
-    /// a little above and to the right, `up` being the model's up axis; one
-    /// white directional light comes from the viewer's upper front right.
-    pub fn framing(objects: Vec<Object>, up: DVec3, width: u32, height: u32) -> Scene {
-        let (centre, radius) = bounding_sphere(&objects);
-        let up = up.normalize();
-        // "front" is +z for a y-up model, −y for a z-up one
-        let front = if up.z.abs() > 0.9 { DVec3::new(0.0, -up.z, 0.0) } else { DVec3::Z };
-        let right = up.cross(front).normalize_or(DVec3::X);
-        let fov_y_deg: f64 = 40.0;
-        let aspect = width as f64 / height as f64;
-        // the bounding sphere fills about 90 % of the narrower field of view
-        let half = (fov_y_deg.to_radians() / 2.0).tan().min((fov_y_deg.to_radians() / 2.0).tan() * aspect);
-        let distance = radius / (0.9 * half.atan()).sin();
-        let dir = (front + 0.35 * up + 0.45 * right).normalize();
-        let eye = centre + dir * distance;
-        let light = (0.5 * right + 0.6 * up + 0.6 * dir).normalize().as_vec3();
-        Scene {
-            output: Output::new(width, height, Vec3::splat(0.1)),
-            camera: Camera {
-                eye,
-                target: centre,
-                up,
-                fov_y_deg,
-                near: (distance - radius * 1.05).max(distance * 1e-3),
-                far: distance + radius * 1.05,
-            },
-            objects,
-            lights: vec![Light {
-                direction: light,
-                diffuse: Vec3::ONE,
-                specular: Vec3::ONE,
-                ambient: Vec3::splat(0.2),
-                ..Light::default()
-            }],
-        }
     }
 }
