@@ -10,6 +10,7 @@ mod batch;
 mod interrupt;
 mod look;
 mod shard;
+mod turntable;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -111,6 +112,43 @@ enum Command {
         #[command(flatten)]
         common: CommonArgs,
     },
+    /// A square thumbnail with a transparent background (the freedesktop
+    /// thumbnailer's `phong thumbnail %i %o --size %s`)
+    Thumbnail {
+        /// Mesh or scene file
+        input: PathBuf,
+        /// The PNG written
+        output: PathBuf,
+        /// Its width and height in pixels
+        #[arg(long = "size", value_name = "N", default_value_t = 256)]
+        pixels: u32,
+        /// Also: --view, --azimuth, --elevation, --up, --zoom, --background, --color…
+        #[command(flatten)]
+        common: ThumbnailArgs,
+    },
+    /// The camera once around the model: an animated GIF, an animated PNG or
+    /// a folder of frames
+    Turntable {
+        /// Scene file or mesh file (none with --assemble)
+        #[arg(required_unless_present = "assemble")]
+        input: Option<PathBuf>,
+        /// OUT.gif, OUT.png (animated) or a folder (frame-0000.png…)
+        #[arg(short, long, value_name = "OUT")]
+        output: PathBuf,
+        /// Frames around the circle
+        #[arg(long, default_value_t = 36)]
+        frames: usize,
+        /// How long one turn lasts
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f64,
+        /// Put a folder of frame-NNNN.png (sharded frames) together into OUT
+        #[arg(long, value_name = "FOLDER", conflicts_with = "input")]
+        assemble: Option<PathBuf>,
+        #[command(flatten)]
+        shard: shard::ShardArgs,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
     /// Open the viewer window (the separate phong-view program, built with
     /// `cargo build --release -p phong-view`)
     View {
@@ -138,6 +176,32 @@ struct OutArgs {
     /// Output PNG file
     #[arg(short, long, value_name = "OUT.png")]
     output: PathBuf,
+}
+
+/// The common options, wrapped so that the thumbnail's own `--size N`
+/// replaces the `--size WxH` of the others.
+struct ThumbnailArgs(CommonArgs);
+
+impl clap::FromArgMatches for ThumbnailArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> std::result::Result<Self, clap::Error> {
+        CommonArgs::from_arg_matches(m).map(ThumbnailArgs)
+    }
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> std::result::Result<(), clap::Error> {
+        self.0.update_from_arg_matches(m)
+    }
+}
+
+impl Args for ThumbnailArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        // (the others' --size WxH, --width and --height out of the way)
+        CommonArgs::augment_args(cmd)
+            .mut_arg("size", |a| a.long("size-wxh").hide(true))
+            .mut_arg("width", |a| a.hide(true))
+            .mut_arg("height", |a| a.hide(true))
+    }
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
 }
 
 #[derive(Args)]
@@ -326,6 +390,31 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 Err(Quiet.into())
             }
+        }
+        Command::Thumbnail { input, output, pixels, common } => {
+            let mut common = common.0;
+            if common.size_given() {
+                bail!("--width/--height: a thumbnail is square: expected --size N");
+            }
+            if !(1..=4096).contains(&pixels) {
+                bail!("--size {pixels}: expected 1 ..= 4096 pixels");
+            }
+            common.width = Some(pixels);
+            common.height = Some(pixels);
+            common.look.transparent = common.look.background.is_none();
+            let scene = load(&input, &common)?;
+            let options = common.options();
+            let transparent = common.look.transparent;
+            let picture = with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            save_picture(&picture, &output)
+        }
+        Command::Turntable { input, output, frames, seconds, assemble, shard, common } => {
+            if let Some(folder) = assemble {
+                return turntable::assemble(&folder, &output, seconds);
+            }
+            let input = input.ok_or_else(|| anyhow!("expected a scene or mesh file (or --assemble FOLDER)"))?;
+            let shard = shard.shard(|name| std::env::var(name).ok())?;
+            turntable::Turntable { frames, seconds, out: &output, common: &common }.render(&input, shard)
         }
         Command::View { input } => {
             // the window lives in its own program, so that this one builds
