@@ -405,7 +405,8 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = common.options();
             let transparent = common.look.transparent;
-            let picture = with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            let picture =
+                with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
             save_picture(&picture, &output)
         }
         Command::Turntable { input, output, frames, seconds, assemble, shard, common } => {

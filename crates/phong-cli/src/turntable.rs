@@ -112,7 +112,8 @@ impl Turntable<'_> {
             crate::picture(renderer, &s, &options, transparent)
         };
         let threads = self.common.threads.unwrap_or_else(crate::default_threads);
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads")?;
+        let pool =
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads")?;
         let progress = Progress::new(indices.len() as u64);
         let batch = threads * 2;
         // renders the frames in groups, hands each group to `write` in order
@@ -182,13 +183,7 @@ pub enum Animation<'w, W: Write> {
 }
 
 impl<'w, W: Write> Animation<'w, W> {
-    fn new(
-        sink: Sink,
-        w: &'w mut W,
-        frames: u32,
-        delay_ms: u32,
-        (width, height): (u32, u32),
-    ) -> std::io::Result<Self> {
+    fn new(sink: Sink, w: &'w mut W, frames: u32, delay_ms: u32, (width, height): (u32, u32)) -> std::io::Result<Self> {
         Ok(match sink {
             Sink::Gif => {
                 // NeuQuant at speed 5 of 1 (best) ..= 30: good colours at a
@@ -209,7 +204,9 @@ impl<'w, W: Write> Animation<'w, W> {
             encoder.set_color(if rgba { png::ColorType::Rgba } else { png::ColorType::Rgb });
             encoder.set_depth(png::BitDepth::Eight);
             encoder.set_animated(*frames, 0).context("cannot start the animated PNG")?;
-            encoder.set_frame_delay((*delay).min(u16::MAX as u32) as u16, 1000).context("cannot set the frame delay")?;
+            encoder
+                .set_frame_delay((*delay).min(u16::MAX as u32) as u16, 1000)
+                .context("cannot set the frame delay")?;
             let writer = encoder.write_header().context("cannot start the animated PNG")?;
             *self = Animation::Apng(writer);
         }
@@ -267,7 +264,8 @@ pub fn assemble(folder: &Path, out: &Path, seconds: f64) -> Result<()> {
     let read = |p: &Path| -> Result<Picture> {
         let image = image::open(p).with_context(|| format!("{}: cannot read the frame", p.display()))?;
         let (width, height) = (image.width(), image.height());
-        let pixels = if image.color().has_alpha() { image.into_rgba8().into_raw() } else { image.into_rgb8().into_raw() };
+        let pixels =
+            if image.color().has_alpha() { image.into_rgba8().into_raw() } else { image.into_rgb8().into_raw() };
         Ok(Picture { width, height, pixels })
     };
     let first = read(&frames[0])?;

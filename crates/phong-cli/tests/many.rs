@@ -112,11 +112,8 @@ fn batch_renders_one_image_per_model_names_the_broken_one_and_exits_1() {
     ok(&phong(&["render", s(&d.join("cube.obj")), "-o", s(&one), "--size", "80x60"]));
     assert_eq!(std::fs::read(&one).unwrap(), images[Path::new("cube.obj.png")]);
     // the manifest: one JSON line per input
-    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&manifest)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let lines: Vec<serde_json::Value> =
+        std::fs::read_to_string(&manifest).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(lines.len(), 5);
     let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
     assert_eq!(failed.len(), 1);
@@ -235,8 +232,8 @@ fn a_turntable_is_an_animation_of_n_frames_or_a_folder_its_shards_assemble() {
     let cube = d.join("cube.obj");
     let gif = d.join("t.gif");
     ok(&phong(&["turntable", s(&cube), "-o", s(&gif), "--frames", "12", "--size", "160x120"]));
-    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap()))
-        .unwrap();
+    let decoder =
+        image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap())).unwrap();
     let frames = image::AnimationDecoder::into_frames(decoder).collect_frames().unwrap();
     assert_eq!(frames.len(), 12);
     assert!(frames.iter().all(|f| f.buffer().dimensions() == (160, 120)));
