@@ -124,7 +124,7 @@ impl Batch<'_> {
             bail!("--transparent: JPEG has no alpha: expected --format png");
         }
         // the options are checked once, before any file is read
-        self.common.look.look()?;
+        self.common.look.look().map_err(anyhow::Error::msg)?;
         self.common.size(1, 1)?;
         self.common.limits()?;
         let extension = if self.format == phong::ImageFormat::Jpeg { "jpg" } else { "png" };

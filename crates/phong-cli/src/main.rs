@@ -8,7 +8,6 @@
 
 mod batch;
 mod interrupt;
-mod look;
 mod shard;
 mod turntable;
 
@@ -154,6 +153,9 @@ enum Command {
     View {
         /// Scene file or mesh file (the built-in demo without one)
         input: Option<PathBuf>,
+        /// Where the viewer starts: the camera and look options
+        #[command(flatten)]
+        look: phong::scene::args::LookArgs,
     },
     /// Time frames of a scene: prints `ms_per_frame median=X min=Y max=Z frames=N threads=T`
     Bench {
@@ -232,7 +234,7 @@ struct CommonArgs {
     #[arg(long = "limit", value_name = "NAME=N")]
     limits: Vec<String>,
     #[command(flatten)]
-    look: look::LookArgs,
+    look: phong::scene::args::LookArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -346,7 +348,7 @@ fn run(cli: Cli) -> Result<()> {
             let (w, h) = common.size(1280, 720)?;
             let mut scene = phong::demo::scene(w, h);
             common.apply_samples(&mut scene)?;
-            common.look.look()?.apply(&mut scene, false);
+            common.look.look().map_err(anyhow::Error::msg)?.apply(&mut scene, false);
             phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
             let options = common.options();
             let transparent = common.look.transparent;
@@ -417,7 +419,10 @@ fn run(cli: Cli) -> Result<()> {
             let shard = shard.shard(|name| std::env::var(name).ok())?;
             turntable::Turntable { frames, seconds, out: &output, common: &common }.render(&input, shard)
         }
-        Command::View { input } => {
+        Command::View { input: _, look } => {
+            // checked here, so that a bad flag is one line before any window
+            look.look().map_err(anyhow::Error::msg)?;
+            look.size().map_err(anyhow::Error::msg)?;
             // the window lives in its own program, so that this one builds
             // without a GUI toolkit
             let exe = std::env::current_exe().context("cannot find this program's folder")?;
@@ -428,8 +433,10 @@ fn run(cli: Cli) -> Result<()> {
                     viewer.display()
                 );
             }
+            // the viewer takes the same flags: passed on as given
+            let flags = std::env::args_os().skip_while(|a| a != "view").skip(1);
             let status = std::process::Command::new(&viewer)
-                .args(input.iter())
+                .args(flags)
                 .status()
                 .with_context(|| format!("{}: cannot start the viewer", viewer.display()))?;
             if !status.success() {
@@ -550,7 +557,7 @@ impl CommonArgs {
 
     /// The output size: the flags where given, else `w` × `h`.
     fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
-        let (w, h) = match self.look.size()? {
+        let (w, h) = match self.look.size().map_err(anyhow::Error::msg)? {
             Some(_) if self.width.is_some() || self.height.is_some() => {
                 bail!("--size: expected either --size or --width/--height, not both")
             }
@@ -579,7 +586,7 @@ fn default_threads() -> usize {
 /// A scene file, or a mesh file framed as a viewer would show it.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
     let mut limits = common.limits()?;
-    let look = common.look.look()?;
+    let look = common.look.look().map_err(anyhow::Error::msg)?;
     let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
         // a size given on the command line replaces the file's, so only it

@@ -79,7 +79,7 @@ impl Turntable<'_> {
                 self.out.display()
             );
         }
-        let look = self.common.look.look()?;
+        let look = self.common.look.look().map_err(anyhow::Error::msg)?;
         let (az0, el) = match look.direction {
             Some((az, el)) if self.common.look.view.is_some() || self.common.look.azimuth.is_some() => (az, el),
             Some((_, el)) => (0.0, el),

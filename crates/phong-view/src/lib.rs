@@ -16,9 +16,22 @@ use phong::{Framebuffer, RenderOptions, Terms};
 
 /// A scene file or a mesh file, framed at the viewer's size.
 pub fn open(path: &Path) -> Result<View, String> {
+    open_with(path, &phong::scene::look::Look::default(), None)
+}
+
+/// [`open`], the camera and look options (`--view`, `--zoom`,
+/// `--background`…) applied and the image `size` where given.
+pub fn open_with(path: &Path, look: &phong::scene::look::Look, size: Option<(u32, u32)>) -> Result<View, String> {
     let is_scene = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    let scene = if is_scene { phong::load::scene(path) } else { phong::load::mesh_scene(path, 960, 540) };
-    scene.map(|s| View::new(s, RenderOptions::default())).map_err(|e| e.to_string())
+    let (w, h) = size.unwrap_or((960, 540));
+    let scene = if is_scene { phong::load::scene(path) } else { phong::load::mesh_scene(path, w, h) };
+    let mut scene = scene.map_err(|e| e.to_string())?;
+    if let (true, Some((w, h))) = (is_scene, size) {
+        scene.output.width = w;
+        scene.output.height = h;
+    }
+    look.apply(&mut scene, !is_scene);
+    Ok(View::new(scene, RenderOptions::default()))
 }
 
 /// The viewer's window: the View, its image as a texture, and messages.

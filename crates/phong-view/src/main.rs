@@ -3,21 +3,44 @@
 
 use std::path::{Path, PathBuf};
 
+use clap::Parser;
 use eframe::egui;
 use phong::view::View;
 use phong::RenderOptions;
-use phong_view::{open, App};
+use phong_view::{open_with, App};
+
+/// phong's viewer: turn the model, move the light, click a pixel to see why
+/// it has its colour
+#[derive(Parser)]
+#[command(name = "phong-view", version)]
+struct Args {
+    /// Scene file or mesh file (the built-in demo without one)
+    input: Option<PathBuf>,
+    /// Where the viewer starts
+    #[command(flatten)]
+    look: phong::scene::args::LookArgs,
+}
 
 fn main() -> std::process::ExitCode {
-    let arg = std::env::args_os().nth(1).map(PathBuf::from);
-    if arg.as_deref().is_some_and(|a| a == Path::new("--help") || a == Path::new("-h")) {
-        println!("usage: phong-view [SCENE.toml | MESH]   (the built-in demo without a file)");
-        return std::process::ExitCode::SUCCESS;
-    }
-    let (view, error) = match arg.as_deref().map(open) {
-        None => (View::new(phong::demo::scene(960, 540), RenderOptions::default()), None),
+    let args = Args::parse();
+    let look = match (args.look.look(), args.look.size()) {
+        (Ok(look), Ok(size)) => (look, size),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("phong-view: {e}");
+            return std::process::ExitCode::from(2);
+        }
+    };
+    let arg = args.input;
+    let demo = || {
+        let (w, h) = look.1.unwrap_or((960, 540));
+        let mut scene = phong::demo::scene(w, h);
+        look.0.apply(&mut scene, false);
+        View::new(scene, RenderOptions::default())
+    };
+    let (view, error) = match arg.as_deref().map(|p| open_with(p, &look.0, look.1)) {
+        None => (demo(), None),
         Some(Ok(v)) => (v, None),
-        Some(Err(e)) => (View::new(phong::demo::scene(960, 540), RenderOptions::default()), Some(e)),
+        Some(Err(e)) => (demo(), Some(e)),
     };
     let title = match &arg {
         Some(p) if error.is_none() => format!("phong — {}", p.display()),

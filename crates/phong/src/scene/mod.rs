@@ -2,6 +2,8 @@
 //! TOML scene format; [`Scene::framing`] builds one around a bare mesh, and
 //! [`look`] places its camera from the command line.
 
+#[cfg(feature = "clap")]
+pub mod args;
 pub mod file;
 pub mod look;
 pub mod write;

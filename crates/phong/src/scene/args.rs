@@ -1,12 +1,24 @@
-//! The camera and look options every image-writing command takes
-//! (`--view`, `--azimuth`, `--size`, `--background`…), checked and turned
-//! into the library's [`phong::scene::look::Look`].
+//! The camera and look options as command-line flags (`--view`,
+//! `--azimuth`, `--size`, `--background`…), checked and turned into a
+//! [`Look`]: one definition for the `phong` program and the viewer (the
+//! `clap` feature).
 
-use anyhow::{anyhow, bail, Result};
 use clap::Args;
 
-use phong::scene::look::{self, Look};
+use super::look::{self, Look};
 
+/// The error of a bad flag: one line naming it.
+type Result<T> = std::result::Result<T, String>;
+
+macro_rules! bail {
+    ($($t:tt)*) => { return Err(format!($($t)*)) };
+}
+
+macro_rules! anyhow {
+    ($($t:tt)*) => { format!($($t)*) };
+}
+
+/// The camera and look flags.
 #[derive(Args, Clone, Debug, Default)]
 pub struct LookArgs {
     /// Image size WxH in pixels, for --width and --height together
@@ -90,8 +102,11 @@ impl LookArgs {
         let light_dir = match &self.light_dir {
             Some(d) => {
                 let bad = || anyhow!("--light-dir {d}: expected X,Y,Z, three numbers not all 0");
-                let v: Vec<f32> =
-                    d.split(',').map(|c| c.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+                let v: Vec<f32> = d
+                    .split(',')
+                    .map(|c| c.trim().parse::<f32>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| bad())?;
                 let v = glam::Vec3::from_slice(v.get(..3).filter(|_| v.len() == 3).ok_or_else(bad)?);
                 if !(v.is_finite() && v.length() > 1e-6) {
                     return Err(bad());
