@@ -14,7 +14,6 @@
 //! accessor against its view before a byte is read through it.
 
 use std::collections::HashMap;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -22,19 +21,16 @@ use base64::Engine;
 use glam::{DMat3, DMat4, Vec2, Vec3};
 use gltf::mesh::Mode;
 
-use super::{BaseColour, Emissive, Part};
+use super::{BaseColour, Emissive, Files, Part};
 use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 use crate::texture::Texture;
 
 /// The triangle meshes of a glTF or GLB file, with their materials and node transforms.
-pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
+pub fn load(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Vec<Part>> {
     let bad = |m: String| Error::input(path, m);
-    let mut bytes = Vec::new();
-    super::open(path, limits, "mesh")?
-        .read_to_end(&mut bytes)
-        .map_err(|e| bad(format!("cannot read the mesh: {e}")))?;
+    let bytes = files.read(path, limits, "mesh")?;
     let (json, mut blob) = if bytes.starts_with(b"glTF") {
         let glb = gltf::Glb::from_slice(&bytes).map_err(|e| bad(format!("malformed glTF (GLB): {e}")))?;
         (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
@@ -46,7 +42,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
     check_root(&root, path, limits)?;
     let doc = gltf::Document::from_json(root).map_err(|e| bad(format!("malformed glTF: {e}")))?;
     let base = path.parent().unwrap_or(Path::new(""));
-    let buffers = read_buffers(&doc, base, &mut blob, path, limits)?;
+    let buffers = read_buffers(&doc, base, &mut blob, path, files, limits)?;
     for view in doc.views() {
         let (b, start, len) = (view.buffer().index(), view.offset(), view.length());
         let end = start.checked_add(len);
@@ -83,7 +79,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Vec<Part>> {
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
-                let ctx = Context { path, limits, buffers: &buffers, base };
+                let ctx = Context { path, limits, buffers: &buffers, base, files };
                 if let Some(part) = primitive(&ctx, mesh.index(), &prim, world, &mut textures)? {
                     parts.push(part);
                 }
@@ -155,6 +151,7 @@ fn read_buffers(
     base: &Path,
     blob: &mut Option<Vec<u8>>,
     path: &Path,
+    files: &dyn Files,
     limits: &Limits,
 ) -> Result<Vec<Vec<u8>>> {
     let mut buffers = Vec::new();
@@ -166,7 +163,7 @@ fn read_buffers(
             gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
                 Error::input(path, format!("buffer {i} is the GLB's BIN chunk, which is missing or used twice"))
             })?,
-            gltf::buffer::Source::Uri(uri) => read_uri(uri, base, path, limits, &format!("buffer {i}"))?,
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, base, path, files, limits, &format!("buffer {i}"))?,
         };
         if data.len() < declared {
             return Err(Error::input(
@@ -181,7 +178,7 @@ fn read_buffers(
 
 /// The bytes a URI names: a base64 `data:` URI, or a file, relative to the
 /// glTF file's folder (percent-encoded) or absolute (`file:`).
-fn read_uri(uri: &str, base: &Path, path: &Path, limits: &Limits, what: &str) -> Result<Vec<u8>> {
+fn read_uri(uri: &str, base: &Path, path: &Path, files: &dyn Files, limits: &Limits, what: &str) -> Result<Vec<u8>> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let Some((_, data)) = rest.split_once(";base64,") else {
             return Err(Error::input(path, format!("{what}: a data URI that is not base64: expected `;base64,`")));
@@ -197,13 +194,7 @@ fn read_uri(uri: &str, base: &Path, path: &Path, limits: &Limits, what: &str) ->
     } else {
         base.join(percent_decode(uri))
     };
-    let mut bytes = Vec::new();
-    super::open(&file, limits, "glTF data")
-        .and_then(|mut f| {
-            f.read_to_end(&mut bytes).map_err(|e| Error::input(&file, format!("cannot read the glTF data: {e}")))
-        })
-        .map_err(|e| Error::input(path, format!("{what}: {e}")))?;
-    Ok(bytes)
+    files.read(&file, limits, "glTF data").map_err(|e| Error::input(path, format!("{what}: {e}")))
 }
 
 /// `%XX` sequences decoded; bytes that are not UTF-8 become U+FFFD (the
@@ -233,6 +224,7 @@ struct Context<'a> {
     limits: &'a Limits,
     buffers: &'a [Vec<u8>],
     base: &'a Path,
+    files: &'a dyn Files,
 }
 
 /// Checks that `accessor`'s elements lie inside its buffer view (whose
@@ -420,7 +412,7 @@ fn image_texture(ctx: &Context, image: &gltf::Image, factor: Vec3) -> Result<Tex
             &ctx.buffers[view.buffer().index()][view.offset()..view.offset() + view.length()]
         }
         gltf::image::Source::Uri { uri, .. } => {
-            owned = read_uri(uri, ctx.base, ctx.path, ctx.limits, &what)?;
+            owned = read_uri(uri, ctx.base, ctx.path, ctx.files, ctx.limits, &what)?;
             &owned
         }
     };

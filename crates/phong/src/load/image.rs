@@ -12,15 +12,10 @@ use crate::error::{Error, Result};
 use crate::limits::{over, Limits, MAX_TEXTURE_SIZE};
 use crate::texture::Texture;
 
-/// A PNG or JPEG texture, within `limits`.
-pub fn load(path: &Path, limits: &Limits) -> Result<Texture> {
-    super::open(path, limits, "texture")?;
-    let open = || -> Result<_> {
-        let file =
-            std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot read the texture: {e}")))?;
-        Ok(image::ImageReader::new(std::io::BufReader::new(file)))
-    };
-    let img = decode(open, path, limits)?;
+/// A PNG or JPEG texture read from `files`, within `limits`.
+pub fn load(path: &Path, files: &dyn super::Files, limits: &Limits) -> Result<Texture> {
+    let bytes = files.read(path, limits, "texture")?;
+    let img = decode_bytes(&bytes, path, limits)?;
     from_image(img).ok_or_else(|| Error::input(path, "the texture has no pixels"))
 }
 

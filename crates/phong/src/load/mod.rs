@@ -2,6 +2,12 @@
 //! STL, PLY) and textures (PNG, JPEG), each through a well-kept crate, each
 //! refusing a bad file with an [`Error`] that names it, and every one
 //! within the [`Limits`] (sizes are checked before memory is allocated).
+//!
+//! The loaders read bytes through [`Files`]: [`FileSystem`] for the program
+//! (paths, each file's size checked from its metadata before it is opened),
+//! [`InMemory`] for files already read (a web page's dropped files), so that
+//! a scene file, a glTF file and the buffers and images they name load the
+//! same way from either.
 
 pub mod gltf;
 pub mod image;
@@ -65,6 +71,83 @@ pub struct MeshFile {
     pub up: DVec3,
 }
 
+/// Where the loaders' files come from.
+pub trait Files {
+    /// The bytes of the file at `path` (at most the `file-bytes` limit);
+    /// `what` names it in errors ("mesh", "texture", ...).
+    fn read(&self, path: &Path, limits: &Limits, what: &str) -> Result<Vec<u8>>;
+
+    /// The file's length in bytes, where known without reading it.
+    fn len(&self, path: &Path) -> Option<u64>;
+}
+
+/// The file system: paths as they are.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FileSystem;
+
+impl Files for FileSystem {
+    fn read(&self, path: &Path, limits: &Limits, what: &str) -> Result<Vec<u8>> {
+        let file = open(path, limits, what)?;
+        let mut bytes = Vec::new();
+        file.take(limits.file_bytes.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::input(path, format!("cannot read the {what}: {e}")))?;
+        over(path, "file-bytes", "bytes in the file", bytes.len() as u64, limits.file_bytes)?;
+        Ok(bytes)
+    }
+
+    fn len(&self, path: &Path) -> Option<u64> {
+        std::fs::metadata(path).ok().map(|m| m.len())
+    }
+}
+
+/// Files held in memory by name: a path is looked up whole, then by its
+/// file name alone (a scene or glTF file names its files relative to its
+/// own folder; dropped files have no folder).
+#[derive(Clone, Debug, Default)]
+pub struct InMemory {
+    files: HashMap<PathBuf, Arc<Vec<u8>>>,
+}
+
+impl InMemory {
+    /// No files.
+    pub fn new() -> InMemory {
+        InMemory::default()
+    }
+
+    /// Adds (or replaces) the file `name`.
+    pub fn insert(&mut self, name: impl Into<PathBuf>, bytes: Vec<u8>) {
+        self.files.insert(name.into(), Arc::new(bytes));
+    }
+
+    /// The names held, sorted.
+    pub fn names(&self) -> Vec<&Path> {
+        let mut names: Vec<&Path> = self.files.keys().map(PathBuf::as_path).collect();
+        names.sort();
+        names
+    }
+}
+
+impl Files for InMemory {
+    fn read(&self, path: &Path, limits: &Limits, what: &str) -> Result<Vec<u8>> {
+        let bytes = self.find(path).ok_or_else(|| {
+            Error::input(path, format!("cannot read the {what}: not among the files given (drop it with the others)"))
+        })?;
+        over(path, "file-bytes", "bytes in the file", bytes.len() as u64, limits.file_bytes)?;
+        Ok(bytes.as_ref().clone())
+    }
+
+    fn len(&self, path: &Path) -> Option<u64> {
+        self.find(path).map(|b| b.len() as u64)
+    }
+}
+
+impl InMemory {
+    fn find(&self, path: &Path) -> Option<&Arc<Vec<u8>>> {
+        self.files.get(path).or_else(|| path.file_name().and_then(|n| self.files.get(Path::new(n))))
+    }
+}
+
 /// Opens a file to read, after checking that it is a file within the size
 /// limit; `what` names it in errors ("mesh", "texture", ...).
 pub fn open(path: &Path, limits: &Limits, what: &str) -> Result<std::fs::File> {
@@ -87,12 +170,19 @@ pub fn mesh(path: &Path) -> Result<MeshFile> {
 
 /// Loads a mesh file, its format chosen by the file name's extension.
 pub fn mesh_with(path: &Path, limits: &Limits) -> Result<MeshFile> {
+    mesh_from(path, &FileSystem, limits)
+}
+
+/// Loads a mesh file from `files`, its format chosen by the file name's
+/// extension.
+pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<MeshFile> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let bytes = || files.read(path, limits, "mesh");
     let (parts, up) = match ext.as_str() {
-        "obj" => (vec![plain(obj::load(path, limits)?)], DVec3::Y),
-        "gltf" | "glb" => (gltf::load(path, limits)?, DVec3::Y),
-        "stl" => (vec![plain(stl::load(path, limits)?)], DVec3::Z),
-        "ply" => (vec![plain(ply::load(path, limits)?)], DVec3::Y),
+        "obj" => (vec![plain(obj::load(path, &bytes()?, limits)?)], DVec3::Y),
+        "gltf" | "glb" => (gltf::load(path, files, limits)?, DVec3::Y),
+        "stl" => (vec![plain(stl::load(path, &bytes()?, limits)?)], DVec3::Z),
+        "ply" => (vec![plain(ply::load(path, &bytes()?, limits)?)], DVec3::Y),
         _ => {
             return Err(Error::input(
                 path,
@@ -119,7 +209,7 @@ pub fn texture(path: &Path) -> Result<Texture> {
 
 /// Loads a texture image (PNG or JPEG).
 pub fn texture_with(path: &Path, limits: &Limits) -> Result<Texture> {
-    image::load(path, limits)
+    image::load(path, &FileSystem, limits)
 }
 
 /// How a scene places a mesh file: what it says about the material and
@@ -204,14 +294,13 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
 
 /// Reads and checks the scene file at `path`; the image size is checked
 /// against `limits` here, before anything is loaded.
-fn read_scene_file(path: &Path, limits: &Limits) -> Result<file::SceneDesc> {
-    let mut bytes = Vec::new();
-    let file = open(path, limits, "scene file")?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    over(path, "text-bytes", "bytes of text in the scene file", len, limits.text_bytes)?;
-    file.take(limits.text_bytes.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::input(path, format!("cannot read the scene file: {e}")))?;
+fn read_scene_file(path: &Path, files: &dyn Files, limits: &Limits) -> Result<file::SceneDesc> {
+    // (text parsed whole: held to the text limit before it is read)
+    if let Some(len) = files.len(path) {
+        over(path, "text-bytes", "bytes of text in the scene file", len, limits.text_bytes)?;
+    }
+    let bytes = files.read(path, limits, "scene file")?;
+    over(path, "text-bytes", "bytes of text in the scene file", bytes.len() as u64, limits.text_bytes)?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
         Error::at_line(path, line, "the scene file is not UTF-8 text")
@@ -231,7 +320,12 @@ pub fn scene(path: &Path) -> Result<Scene> {
 /// once, however many objects use it), then checks the whole against
 /// `limits` ([`crate::pipeline::limits::check_limits`]).
 pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
-    let desc = read_scene_file(path, limits)?;
+    scene_from(path, &FileSystem, limits)
+}
+
+/// [`scene_with`], the scene file and the files it names read from `files`.
+pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Scene> {
+    let desc = read_scene_file(path, files, limits)?;
     let mut meshes: HashMap<PathBuf, MeshFile> = HashMap::new();
     let mut textures: HashMap<PathBuf, Arc<Texture>> = HashMap::new();
     let mut objects_out = Vec::new();
@@ -239,12 +333,12 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
         // a file the scene names is named in its errors, and so is the scene
         let named_by = |e: Error| e.named_by(&format!("object {} of {}", k + 1, path.display()));
         if !meshes.contains_key(&ob.mesh) {
-            meshes.insert(ob.mesh.clone(), mesh_with(&ob.mesh, limits).map_err(named_by)?);
+            meshes.insert(ob.mesh.clone(), mesh_from(&ob.mesh, files, limits).map_err(named_by)?);
         }
         let mut texture = |t: &Option<PathBuf>| -> Result<Option<Arc<Texture>>> {
             let Some(t) = t else { return Ok(None) };
             if !textures.contains_key(t) {
-                textures.insert(t.clone(), Arc::new(texture_with(t, limits).map_err(named_by)?));
+                textures.insert(t.clone(), Arc::new(image::load(t, files, limits).map_err(named_by)?));
             }
             Ok(textures.get(t).cloned())
         };
@@ -293,7 +387,20 @@ pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
 /// A scene around a mesh file alone: the default material, the camera framed
 /// on its bounding box, one light from the viewer's upper front right.
 pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits, options: ObjectOptions) -> Result<Scene> {
-    let file = mesh_with(path, limits)?;
+    mesh_scene_from(path, &FileSystem, width, height, limits, options)
+}
+
+/// [`mesh_scene_with`], the mesh (and a glTF file's buffers and images)
+/// read from `files`.
+pub fn mesh_scene_from(
+    path: &Path,
+    files: &dyn Files,
+    width: u32,
+    height: u32,
+    limits: &Limits,
+    options: ObjectOptions,
+) -> Result<Scene> {
+    let file = mesh_from(path, files, limits)?;
     let objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
     let scene = Scene::framing(objects, file.up, width, height);
     crate::pipeline::limits::check_limits(limits, &scene, path)?;

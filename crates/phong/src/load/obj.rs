@@ -7,7 +7,7 @@
 //! per `v` line before the corners are split.
 
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -16,16 +16,16 @@ use crate::error::{Error, Result};
 use crate::limits::Limits;
 use crate::mesh::{smooth_normals, Mesh};
 
-/// A Wavefront OBJ mesh (its groups as one mesh), within `limits`.
-pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
-    // text: what tobj builds is a few times the file's size at most
-    let file = super::open(path, limits, "mesh")?;
-    let mut reader = LineCounter::new(BufReader::new(file));
+/// A Wavefront OBJ mesh (its groups as one mesh) from the file's `bytes`
+/// (held to the limits as it was read: what tobj builds is a few times the
+/// text's size at most).
+pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
+    let mut reader = LineCounter::new(bytes);
     let options = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));
     let models = match result {
         Ok((models, _materials)) => models,
-        Err(e) => return Err(locate(path, e, reader.line())),
+        Err(e) => return Err(locate(path, bytes, e, reader.line())),
     };
     let mut mesh = Mesh::default();
     let any_texcoords = models.iter().any(|m| uses_texcoords(&m.mesh));
@@ -78,7 +78,7 @@ fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
 /// Turns a tobj error into one naming the line. Parse errors stop tobj on
 /// the line it just read; index errors are found at the end of an object, so
 /// the face is looked for again here.
-fn locate(path: &Path, e: tobj::LoadError, line: usize) -> Error {
+fn locate(path: &Path, bytes: &[u8], e: tobj::LoadError, line: usize) -> Error {
     use tobj::LoadError as E;
     let what = match e {
         E::PositionParseError => "malformed `v`: expected 3 numbers",
@@ -88,7 +88,7 @@ fn locate(path: &Path, e: tobj::LoadError, line: usize) -> Error {
         E::ColorParseError => "malformed vertex colour: expected 3 numbers",
         E::InvalidPolygon => "malformed face: expected at least 3 corners",
         E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds | E::FaceColorOutOfBounds => {
-            return match find_bad_index(path) {
+            return match find_bad_index(bytes) {
                 Some((l, msg)) => Error::at_line(path, l, msg),
                 None => Error::input(path, format!("{e}")),
             };
@@ -100,8 +100,8 @@ fn locate(path: &Path, e: tobj::LoadError, line: usize) -> Error {
 }
 
 /// The first face corner whose index is 0 or past the data it refers to.
-fn find_bad_index(path: &Path) -> Option<(usize, String)> {
-    let text = std::fs::read_to_string(path).ok()?;
+fn find_bad_index(bytes: &[u8]) -> Option<(usize, String)> {
+    let text = std::str::from_utf8(bytes).ok()?;
     let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
     let lines: Vec<&str> = text.lines().collect();
     // positive indices may point forward, so they are checked against totals

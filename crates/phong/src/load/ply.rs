@@ -5,9 +5,8 @@
 //! (s, t / u, v / texture_u, texture_v). The `face` element's
 //! `vertex_indices` (or `vertex_index`) lists are fan-triangulated.
 
-use std::fs::File;
 use std::io::Read;
-use std::io::{BufRead, BufReader, Seek, SeekFrom};
+use std::io::{BufRead, Cursor, Seek, SeekFrom};
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -18,11 +17,10 @@ use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 
-/// A PLY mesh (ASCII or binary), within `limits`.
-pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
-    let file = super::open(path, limits, "mesh")?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let mut reader = BufReader::new(file);
+/// A PLY mesh (ASCII or binary) from the file's `bytes`, within `limits`.
+pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
+    let len = bytes.len() as u64;
+    let mut reader = Cursor::new(bytes);
     check_counts(&mut reader, len, path, limits)?;
     let malformed = |e: ply_rs_bw::parser::ParseError| Error::input(path, format!("malformed PLY: {e}"));
     let bad = |m: String| Error::input(path, m);
@@ -211,7 +209,7 @@ impl PropertyAccess for Skip {
 /// ASCII, its scalars' sizes in binary) and the limits, so that a header
 /// declaring billions of vertices is refused before parsing. A header that
 /// does not parse here is left for ply-rs-bw to report.
-fn check_counts(reader: &mut BufReader<File>, len: u64, path: &Path, limits: &Limits) -> Result<()> {
+fn check_counts(reader: &mut Cursor<&[u8]>, len: u64, path: &Path, limits: &Limits) -> Result<()> {
     let mut header = Vec::new();
     let mut line = Vec::new();
     let mut ascii = true;

@@ -4,8 +4,7 @@
 //! bit-identical positions are welded (stl_io does this) and smooth,
 //! area-weighted normals computed from the winding, as the scene format says.
 
-use std::fs::File;
-use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::io::{Cursor, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use glam::Vec3;
@@ -14,11 +13,10 @@ use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
 
-/// An STL mesh (ASCII or binary), within `limits`.
-pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
-    let file = super::open(path, limits, "mesh")?;
-    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let mut reader = BufReader::new(file);
+/// An STL mesh (ASCII or binary) from the file's `bytes`, within `limits`.
+pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
+    let len = bytes.len() as u64;
+    let mut reader = Cursor::new(bytes);
     let binary = check_binary_count(&mut reader, len, path, limits)?;
     // stl_io takes any file starting with "solid " for ASCII; binary files
     // whose header happens to start so are shown to it with that hidden.
@@ -43,7 +41,7 @@ pub fn load(path: &Path, limits: &Limits) -> Result<Mesh> {
 /// A binary STL's header declares its triangle count: checked against the
 /// file's length (84 + 50 bytes a triangle) and the limit before parsing.
 /// An ASCII file starts with `solid ` and has no count. `Ok(true)`: binary.
-fn check_binary_count(reader: &mut BufReader<File>, len: u64, path: &Path, limits: &Limits) -> Result<bool> {
+fn check_binary_count(reader: &mut Cursor<&[u8]>, len: u64, path: &Path, limits: &Limits) -> Result<bool> {
     let mut head = [0u8; 84];
     let got = reader.read(&mut head).and_then(|n| {
         let mut n = n;
