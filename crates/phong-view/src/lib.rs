@@ -6,7 +6,10 @@
 //! draws it and turns mouse and keys into those calls.
 
 use std::path::{Path, PathBuf};
+#[cfg(not(target_arch = "wasm32"))]
 use std::time::Instant;
+#[cfg(target_arch = "wasm32")]
+use web_time::Instant;
 
 use eframe::egui::{self, Color32, Key, Pos2, Sense, Stroke, TextureHandle, TextureOptions, Vec2};
 use glam::{DVec4, Vec3};
@@ -17,6 +20,48 @@ use phong::{Framebuffer, RenderOptions, Terms};
 /// A scene file or a mesh file, framed at the viewer's size.
 pub fn open(path: &Path) -> Result<View, String> {
     open_with(path, &phong::scene::look::Look::default(), None)
+}
+
+/// The file to open among `files` (a web page's picked or dropped files): a
+/// scene file first, then a glTF or GLB, then any other mesh.
+pub fn main_file(files: &phong::load::InMemory) -> Result<PathBuf, String> {
+    let rank = |p: &Path| match p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("toml") => Some(0),
+        Some("gltf") | Some("glb") => Some(1),
+        Some("obj") | Some("stl") | Some("ply") => Some(2),
+        _ => None,
+    };
+    let names = files.names();
+    let best = names.iter().filter_map(|n| rank(n).map(|r| (r, *n))).min_by_key(|(r, n)| (*r, n.to_path_buf()));
+    best.map(|(_, n)| n.to_path_buf()).ok_or_else(|| {
+        let given: Vec<String> = names.iter().map(|n| n.display().to_string()).collect();
+        format!("{}: none is a scene or mesh file: expected .toml, .obj, .gltf, .glb, .stl or .ply", given.join(", "))
+    })
+}
+
+/// [`open_with`] for files held in memory: the [`main_file`] among them
+/// opened, the files it names read from the others.
+pub fn open_files(
+    files: &phong::load::InMemory,
+    look: &phong::scene::look::Look,
+    size: Option<(u32, u32)>,
+) -> Result<(View, PathBuf), String> {
+    let path = main_file(files)?;
+    let limits = phong::Limits::default();
+    let is_scene = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let (w, h) = size.unwrap_or((960, 540));
+    let scene = if is_scene {
+        phong::load::scene_from(&path, files, &limits)
+    } else {
+        phong::load::mesh_scene_from(&path, files, w, h, &limits, Default::default())
+    };
+    let mut scene = scene.map_err(|e| e.to_string())?;
+    if let (true, Some((w, h))) = (is_scene, size) {
+        scene.output.width = w;
+        scene.output.height = h;
+    }
+    look.apply(&mut scene, !is_scene);
+    Ok((View::new(scene, RenderOptions::default()), path))
 }
 
 /// [`open`], the camera and look options (`--view`, `--zoom`,
@@ -51,9 +96,11 @@ pub struct App {
     /// The object the material controls edit (the one last clicked).
     object: usize,
     /// The path typed in the Open box.
+    #[cfg(not(target_arch = "wasm32"))]
     open_path: String,
     /// The file dialog open now (Open…, Save image…, Save scene…), and what
     /// its chosen path is for.
+    #[cfg(not(target_arch = "wasm32"))]
     dialog: Option<(egui_file::FileDialog, Dialog)>,
     /// Where the dialogs start: the folder of the file last opened.
     folder: Option<PathBuf>,
@@ -81,7 +128,9 @@ impl App {
             image_rect: None,
             light: 0,
             object: 0,
+            #[cfg(not(target_arch = "wasm32"))]
             open_path: String::new(),
+            #[cfg(not(target_arch = "wasm32"))]
             dialog: None,
             folder: None,
             full_size,
@@ -339,23 +388,16 @@ impl App {
     fn files(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             if ui.button("Open…").clicked() {
-                let filter: egui_file::Filter<PathBuf> = Box::new(|p: &Path| {
-                    p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                        ["toml", "obj", "gltf", "glb", "stl", "ply"].iter().any(|x| e.eq_ignore_ascii_case(x))
-                    })
-                });
-                self.start_dialog(egui_file::FileDialog::open_file().show_files_filter(filter), Dialog::Open);
+                self.pick_file();
             }
             if ui.button("Save image…").clicked() {
-                self.start_dialog(egui_file::FileDialog::save_file().default_filename("phong-view.png"), Dialog::Image);
+                self.pick_image_path();
             }
             if ui.button("Save scene…").clicked() {
-                self.start_dialog(
-                    egui_file::FileDialog::save_file().default_filename("phong-view.toml"),
-                    Dialog::Scene,
-                );
+                self.pick_scene_path();
             }
         });
+        #[cfg(not(target_arch = "wasm32"))]
         ui.horizontal(|ui| {
             ui.add(
                 egui::TextEdit::singleline(&mut self.open_path)
@@ -369,6 +411,53 @@ impl App {
         });
         if let Some(m) = &self.message {
             ui.colored_label(Color32::from_rgb(230, 160, 80), m);
+        }
+    }
+
+    /// "Open…": a file dialog (native), the page's file picker (web).
+    fn pick_file(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let filter: egui_file::Filter<PathBuf> = Box::new(|p: &Path| {
+                p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                    ["toml", "obj", "gltf", "glb", "stl", "ply"].iter().any(|x| e.eq_ignore_ascii_case(x))
+                })
+            });
+            self.start_dialog(egui_file::FileDialog::open_file().show_files_filter(filter), Dialog::Open);
+        }
+        #[cfg(target_arch = "wasm32")]
+        if let Err(e) = web::pick_files() {
+            self.message = Some(e);
+        }
+    }
+
+    /// "Save image…": a save dialog (native), a download (web).
+    fn pick_image_path(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        self.start_dialog(egui_file::FileDialog::save_file().default_filename("phong-view.png"), Dialog::Image);
+        #[cfg(target_arch = "wasm32")]
+        {
+            let image = self.view.render();
+            let mut png = Vec::new();
+            let done = phong::encode_image(&image.rgb, image.width, image.height, phong::ImageFormat::Png, &mut png)
+                .map_err(|e| format!("cannot encode the image: {e}"))
+                .and_then(|()| web::download("phong.png", &png, "image/png"));
+            self.message = Some(done.map_or_else(|e| e, |()| "downloaded phong.png".into()));
+        }
+    }
+
+    /// "Save scene…": a save dialog (native), a download (web).
+    fn pick_scene_path(&mut self) {
+        #[cfg(not(target_arch = "wasm32"))]
+        self.start_dialog(egui_file::FileDialog::save_file().default_filename("phong-view.toml"), Dialog::Scene);
+        #[cfg(target_arch = "wasm32")]
+        {
+            let done = self
+                .view
+                .scene_toml()
+                .map_err(|e| format!("cannot save the scene: {e}"))
+                .and_then(|text| web::download("phong-view.toml", text.as_bytes(), "application/toml"));
+            self.message = Some(done.map_or_else(|e| e, |()| "downloaded phong-view.toml".into()));
         }
     }
 
@@ -397,6 +486,26 @@ impl App {
         self.message.as_deref()
     }
 
+    /// How long the last full-size frame took to render, in milliseconds.
+    pub fn last_ms(&self) -> f64 {
+        self.last_ms
+    }
+
+    /// Renders the current state `frames` times (after one warm-up frame)
+    /// and gives the median time, in milliseconds.
+    pub fn bench(&mut self, frames: usize) -> f64 {
+        self.view.render();
+        let mut times: Vec<f64> = (0..frames.max(1))
+            .map(|_| {
+                let start = Instant::now();
+                std::hint::black_box(self.view.render());
+                start.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        times[times.len() / 2]
+    }
+
     /// The View.
     pub fn view(&self) -> &View {
         &self.view
@@ -414,6 +523,7 @@ impl App {
 
     /// Opens a file dialog in the folder of the file last opened (else the
     /// working folder).
+    #[cfg(not(target_arch = "wasm32"))]
     fn start_dialog(&mut self, dialog: egui_file::FileDialog, purpose: Dialog) {
         let folder = self.folder.clone().unwrap_or_else(|| std::env::current_dir().unwrap_or_default());
         let mut dialog = dialog.initial_path(folder).show_new_folder(purpose != Dialog::Open);
@@ -422,6 +532,7 @@ impl App {
     }
 
     /// Shows the open dialog, and acts on its path once one is chosen.
+    #[cfg(not(target_arch = "wasm32"))]
     fn dialog(&mut self, ctx: &egui::Context) {
         let Some((dialog, purpose)) = &mut self.dialog else { return };
         let purpose = *purpose;
@@ -451,22 +562,41 @@ impl App {
 
     /// Opens `path` in place of the current scene; a bad file's one-line
     /// error is shown instead.
+    #[cfg(not(target_arch = "wasm32"))]
     fn open(&mut self, ctx: &egui::Context, path: &Path) {
         match open(path) {
             Ok(v) => {
-                self.full_size = (v.scene.output.width, v.scene.output.height);
-                self.scale = 1.0;
-                self.view = v;
-                self.object = 0;
-                self.light = 0;
-                self.hidden_textures.clear();
+                self.replace_view(v);
                 self.message = Some(format!("opened {}", path.display()));
                 self.folder = path.parent().map(Path::to_path_buf).filter(|p| p.is_dir());
                 ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
-                self.changed();
             }
             Err(e) => self.message = Some(e),
         }
+    }
+
+    /// Opens the main file among `files` (a web page's picked or dropped
+    /// files) in place of the current scene; a bad file's one-line error is
+    /// shown instead.
+    pub fn open_files(&mut self, ctx: &egui::Context, files: &phong::load::InMemory) {
+        match open_files(files, &phong::scene::look::Look::default(), None) {
+            Ok((v, path)) => {
+                self.replace_view(v);
+                self.message = Some(format!("opened {}", path.display()));
+                ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
+            }
+            Err(e) => self.message = Some(e),
+        }
+    }
+
+    fn replace_view(&mut self, v: View) {
+        self.full_size = (v.scene.output.width, v.scene.output.height);
+        self.scale = 1.0;
+        self.view = v;
+        self.object = 0;
+        self.light = 0;
+        self.hidden_textures.clear();
+        self.changed();
     }
 
     /// A scene file of this state that `phong render` reproduces.
@@ -596,9 +726,14 @@ impl eframe::App for App {
                 self.changed();
             }
         }
-        let dropped: Vec<PathBuf> = ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
-        if let Some(path) = dropped.first() {
-            self.open(&ctx, path);
+        // (on the web the page reads dropped files and hands them over)
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let dropped: Vec<PathBuf> =
+                ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+            if let Some(path) = dropped.first() {
+                self.open(&ctx, path);
+            }
         }
         let dragging = ui.input(|i| i.pointer.any_down());
         self.refresh(&ctx, dragging);
@@ -629,6 +764,7 @@ impl eframe::App for App {
             ));
         });
         egui::CentralPanel::default_margins().show(ui, |ui| self.picture(ui));
+        #[cfg(not(target_arch = "wasm32"))]
         self.dialog(&ctx);
         if self.dirty || (self.coarse && !dragging) {
             ctx.request_repaint();
@@ -637,6 +773,7 @@ impl eframe::App for App {
 }
 
 /// What a file dialog's chosen path is for.
+#[cfg(not(target_arch = "wasm32"))]
 #[derive(Clone, Copy, PartialEq)]
 enum Dialog {
     Open,
@@ -646,4 +783,41 @@ enum Dialog {
 
 fn threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The browser's side of files: downloads, and the page's file picker.
+#[cfg(target_arch = "wasm32")]
+mod web {
+    use wasm_bindgen::JsCast;
+
+    fn js(e: wasm_bindgen::JsValue) -> String {
+        format!("{e:?}")
+    }
+
+    /// Offers `bytes` as a download named `name`.
+    pub fn download(name: &str, bytes: &[u8], mime: &str) -> Result<(), String> {
+        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
+        let options = web_sys::BlobPropertyBag::new();
+        options.set_type(mime);
+        let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options).map_err(js)?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(js)?;
+        let a: web_sys::HtmlAnchorElement =
+            document.create_element("a").map_err(js)?.dyn_into().map_err(|_| "cannot make a link")?;
+        a.set_href(&url);
+        a.set_download(name);
+        a.click();
+        let _ = web_sys::Url::revoke_object_url(&url);
+        Ok(())
+    }
+
+    /// Opens the page's file picker (`<input id="phong-file" type="file">`);
+    /// the page hands the files it reads to the viewer.
+    pub fn pick_files() -> Result<(), String> {
+        let document = web_sys::window().and_then(|w| w.document()).ok_or("no document")?;
+        let input = document.get_element_by_id("phong-file").ok_or("the page has no file picker (#phong-file)")?;
+        let input: web_sys::HtmlElement = input.dyn_into().map_err(|_| "#phong-file is not an input")?;
+        input.click();
+        Ok(())
+    }
 }

@@ -35,6 +35,11 @@ pub mod vertex;
 
 use std::sync::Mutex;
 
+#[cfg(not(target_arch = "wasm32"))]
+use std::time::Instant;
+#[cfg(target_arch = "wasm32")]
+use web_time::Instant;
+
 use rayon::prelude::*;
 
 #[cfg(target_arch = "x86_64")]
@@ -126,12 +131,12 @@ impl Renderer {
     /// after frame, or `phong bench`, does.
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
-        let start = std::time::Instant::now();
+        let start = Instant::now();
         self.geometry(scene, options, self.record_sources);
-        let set_up = std::time::Instant::now();
+        let set_up = Instant::now();
         self.bins.reset(width, height);
         self.bins.insert_all(&self.triangles);
-        let binned = std::time::Instant::now();
+        let binned = Instant::now();
         self.tiles(scene, options, fb);
         self.last_frame = FrameTimes { geometry: set_up - start, binning: binned - set_up, tiles: binned.elapsed() };
     }
