@@ -583,10 +583,19 @@ fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// A scene file, or a mesh file framed as a viewer would show it.
+/// A scene file, or a mesh file framed as a viewer would show it; `demo`
+/// (where no such file is) the built-in demo scene.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
     let mut limits = common.limits()?;
     let look = common.look.look().map_err(anyhow::Error::msg)?;
+    if input == Path::new("demo") && !input.exists() {
+        let (w, h) = common.size(1280, 720)?;
+        let mut scene = phong::demo::scene(w, h);
+        common.apply_samples(&mut scene)?;
+        look.apply(&mut scene, false);
+        phong::pipeline::limits::check_limits(&limits, &scene, input)?;
+        return Ok(scene);
+    }
     let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
         // a size given on the command line replaces the file's, so only it

@@ -70,6 +70,14 @@ impl eframe::App for Page {
         }
         self.app.ui(ui, frame);
         self.report();
+        // the pixel explained, for tests: `x,y:r,g,b`
+        match &self.app.view().selected {
+            Some(e) => {
+                let [r, g, b] = e.rgb8;
+                set("data-phong-explained", &format!("{},{}:{r},{g},{b}", e.x, e.y));
+            }
+            None => unset("data-phong-explained"),
+        }
     }
 }
 
@@ -92,7 +100,6 @@ impl Page {
         if self.bench > 0 {
             let ms = self.app.bench(self.bench as usize);
             set("data-phong-ms", &format!("{ms:.3}"));
-            self.bench = 0;
         } else {
             set("data-phong-ms", &format!("{:.3}", self.app.last_ms()));
         }
