@@ -24,6 +24,7 @@ printf 'v 0 0 0\nf 1 2 3\n' > "$tmp/broken.obj"
 truncate -s 2G "$tmp/huge.obj"
 for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/" > /dev/null && break; sleep 0.1; done
 PHONG_URL="http://127.0.0.1:$port" PHONG_SHA256="$(sha256sum "$tmp/demo.png" | cut -d' ' -f1)" PHONG_FILES="$tmp" \
+    PHONG_BIN="$here/target/release/phong" \
     PHONG_BENCH="${bench:+1}" node web/test/page.test.mjs
 if [ -n "$bench" ]; then
     echo "native phong, one thread, on this machine:"

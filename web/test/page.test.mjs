@@ -6,10 +6,12 @@
 //   PHONG_URL      the page's address
 //   PHONG_SHA256   SHA-256 of `phong demo --width 640 --height 360`'s PNG
 //   PHONG_FILES    a folder with cube.obj, broken.obj and huge.obj (sparse, 2 GiB)
+//   PHONG_BIN      the phong program, to render a downloaded scene file
 //   PHONG_BENCH    if set: print ms per frame for the demo and the bunny at 1280×720
 import { chromium } from "playwright-core";
 import { createHash } from "node:crypto";
-import { readFileSync } from "node:fs";
+import { readFileSync, writeFileSync } from "node:fs";
+import { execFileSync } from "node:child_process";
 import assert from "node:assert/strict";
 
 const url = process.env.PHONG_URL;
@@ -105,6 +107,27 @@ await test("a picked model opens; a bad one and a 2 GiB one give one-line errors
   await page.setInputFiles("#phong-file", `${files}/huge.obj`);
   const huge = await changed(page, "data-phong-error", error);
   assert.match(huge, /huge\.obj: 2147483648 bytes: expected at most/);
+});
+
+await test("Save scene downloads a scene file that phong render turns into the image shown", async (page) => {
+  await page.goto(`${url}/?scene=demo&width=640&height=360`);
+  await ready(page);
+  const demo = await attr(page, "data-phong-sha256");
+  await page.setInputFiles("#phong-file", `${files}/cube.obj`);
+  await changed(page, "data-phong-sha256", demo);
+  const shown = await attr(page, "data-phong-sha256");
+  const box = await (await page.$("#phong")).boundingBox();
+  const download = page.waitForEvent("download", { timeout: 10000 });
+  await page.mouse.click(box.x + 222, box.y + 12); // "Save scene…"
+  const d = await download.catch(async (e) => {
+    throw new Error(`${e.message}; the viewer says: ${await attr(page, "data-phong-message")}`);
+  });
+  assert.equal(d.suggestedFilename(), "phong-view.toml");
+  const scene = `${files}/saved.toml`;
+  writeFileSync(scene, readFileSync(await d.path()));
+  const png = `${files}/saved.png`;
+  execFileSync(process.env.PHONG_BIN, ["render", scene, "-o", png]);
+  assert.equal(createHash("sha256").update(readFileSync(png)).digest("hex"), shown);
 });
 
 await test("a model dropped on the page opens", async (page) => {

@@ -55,6 +55,8 @@ struct Page {
     app: App,
     /// The last image reported through the attributes.
     reported: Option<Vec<u8>>,
+    /// The last message reported.
+    message: Option<String>,
     bench: u32,
 }
 
@@ -70,6 +72,14 @@ impl eframe::App for Page {
         }
         self.app.ui(ui, frame);
         self.report();
+        let message = self.app.message().map(str::to_string);
+        if message != self.message {
+            match &message {
+                Some(m) => set("data-phong-message", m),
+                None => unset("data-phong-message"),
+            }
+            self.message = message;
+        }
         // the pixel explained, for tests: `x,y:r,g,b`
         match &self.app.view().selected {
             Some(e) => {
@@ -94,9 +104,6 @@ impl Page {
             set("data-phong-sha256", &hex);
         }
         set("data-phong-size", &format!("{}x{}", image.width, image.height));
-        if let Some(m) = self.app.message() {
-            set("data-phong-message", m);
-        }
         if self.bench > 0 {
             let ms = self.app.bench(self.bench as usize);
             set("data-phong-ms", &format!("{ms:.3}"));
@@ -120,7 +127,7 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .dyn_into()
         .map_err(|_| format!("#{canvas_id} is not a canvas"))?;
     let view = View::new(phong::demo::scene(q.width, q.height), RenderOptions::default());
-    let page = Page { app: App::new(view, None), reported: None, bench: q.bench };
+    let page = Page { app: App::new(view, None), reported: None, message: None, bench: q.bench };
     eframe::WebRunner::new()
         .start(
             canvas,

@@ -61,7 +61,9 @@ pub fn to_toml(scene: &Scene) -> Result<String, String> {
 fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene) -> Result<(), String> {
     let mesh =
         ob.source.as_deref().ok_or_else(|| format!("object {k}: its mesh is not from a file: no file to name"))?;
-    if !std::path::Path::new(mesh).is_file() {
+    // (the demo's meshes are built in; a file opened in a browser is named
+    // as it was given, to be put beside the scene file)
+    if mesh.starts_with("demo: ") {
         return Err(format!("object {k}: its mesh ({mesh}) is not from a file: no file to name"));
     }
     let ext = std::path::Path::new(mesh).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
