@@ -22,7 +22,7 @@ target/release/phong demo --width 640 --height 360 -o "$tmp/demo.png"
 printf 'v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n' > "$tmp/cube.obj"
 printf 'v 0 0 0\nf 1 2 3\n' > "$tmp/broken.obj"
 truncate -s 2G "$tmp/huge.obj"
-for _ in $(seq 50); do curl -sf "http://127.0.0.1:$port/" > /dev/null && break; sleep 0.1; done
+for _ in $(seq 50); do python3 -c "import urllib.request; urllib.request.urlopen(\"http://127.0.0.1:$port/\")" 2> /dev/null && break; sleep 0.1; done
 PHONG_URL="http://127.0.0.1:$port" PHONG_SHA256="$(sha256sum "$tmp/demo.png" | cut -d' ' -f1)" PHONG_FILES="$tmp" \
     PHONG_BIN="$here/target/release/phong" \
     PHONG_BENCH="${bench:+1}" node web/test/page.test.mjs
