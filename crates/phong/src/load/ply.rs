@@ -3,7 +3,11 @@
 //! The `vertex` element gives x, y, z, and when present nx, ny, nz (used as
 //! stored: the fragment stage normalises them) and texture coordinates
 //! (s, t / u, v / texture_u, texture_v). The `face` element's
-//! `vertex_indices` (or `vertex_index`) lists are fan-triangulated.
+//! `vertex_indices` (or `vertex_index`) lists are fan-triangulated; a
+//! `tristrips` element (the Cyberware and Stanford scans') is read as GL
+//! reads GL_TRIANGLE_STRIP: every third index a triangle, the winding
+//! turning each time, −1 restarting the strip, degenerate triangles (two
+//! indices alike) dropped.
 
 use std::io::Read;
 use std::io::{BufRead, Cursor, Seek, SeekFrom};
@@ -26,7 +30,7 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
     let bad = |m: String| Error::input(path, m);
     let mut reader = Reader::new(reader);
     let header = Parser::<Vertex>::new().read_header(&mut reader).map_err(malformed)?;
-    let (mut vertices, mut faces) = (None, None);
+    let (mut vertices, mut faces, mut strips) = (None, None, None);
     // every element in file order, each into a small typed record (a
     // generic property map would take ~300 bytes a vertex)
     for element in header.elements.values() {
@@ -43,13 +47,24 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
                     Parser::<Face>::new().read_payload_for_element(&mut reader, element, &header).map_err(malformed)?,
                 )
             }
+            "tristrips" if strips.is_none() => {
+                strips = Some(
+                    Parser::<Strip>::new()
+                        .read_payload_for_element(&mut reader, element, &header)
+                        .map_err(malformed)?,
+                )
+            }
             _ => {
                 Parser::<Skip>::new().read_payload_for_element(&mut reader, element, &header).map_err(malformed)?;
             }
         }
     }
     let vertices = vertices.ok_or_else(|| bad("no `vertex` element: expected vertices with x, y, z".into()))?;
-    let faces = faces.ok_or_else(|| bad("no `face` element: expected faces with vertex_indices".into()))?;
+    if faces.is_none() && strips.is_none() {
+        return Err(bad("no `face` or `tristrips` element: expected faces (or strips) with vertex_indices".into()));
+    }
+    let faces = faces.unwrap_or_default();
+    let strips = strips.unwrap_or_default();
     let first = vertices.first().map_or(0, |v| v.has);
     for (i, v) in vertices.iter().enumerate() {
         if let Some(k) = (0..3).find(|&k| v.has & (1 << k) == 0) {
@@ -81,10 +96,39 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
             triangles.push([idx[0], idx[j], idx[j + 1]]);
         }
     }
+    for (i, strip) in strips.iter().enumerate() {
+        if !strip.listed {
+            return Err(bad(format!("tristrips {i}: no `vertex_indices` list of integers")));
+        }
+        let n = positions.len() as i64;
+        if let Some(&k) = strip.indices.iter().find(|&&k| k < -1 || k >= n) {
+            return Err(bad(format!(
+                "tristrips {i}: vertex index {k} is out of range: expected 0 ..= {} or −1 (a restart)",
+                n - 1
+            )));
+        }
+        strip_triangles(&strip.indices, &mut triangles);
+    }
     if !has_normals {
         normals = smooth_normals(&positions, &triangles);
     }
     Ok(Mesh { positions, normals, texcoords, triangles })
+}
+
+/// GL_TRIANGLE_STRIP with primitive restart at −1: triangle j of a strip is
+/// (a_j, a_j+1, a_j+2) for even j and (a_j+1, a_j, a_j+2) for odd j, so that
+/// all face one way; those with two corners alike are dropped. (Indices
+/// are checked to be −1 or in range before.)
+fn strip_triangles(indices: &[i64], out: &mut Vec<[u32; 3]>) {
+    for strip in indices.split(|&k| k == -1) {
+        for (j, w) in strip.windows(3).enumerate() {
+            let [a, b, c] = [w[0] as u32, w[1] as u32, w[2] as u32];
+            if a == b || b == c || a == c {
+                continue;
+            }
+            out.push(if j % 2 == 0 { [a, b, c] } else { [b, a, c] });
+        }
+    }
 }
 
 /// Bits of [`Vertex::has`]: x, y, z, then the normal, then u, v.
@@ -192,6 +236,36 @@ impl PropertyAccess for Face {
             Property::ListUInt(v) => self.set(v.into_iter().map(i64::from)),
             _ => PropertyAccessResult::Ignored,
         }
+    }
+}
+
+/// A `tristrips` element's list, −1s and all.
+#[derive(Default)]
+struct Strip {
+    indices: Vec<i64>,
+    listed: bool,
+}
+
+impl PropertyAccess for Strip {
+    fn new() -> Self {
+        Strip::default()
+    }
+
+    fn set_property(&mut self, name: &str, property: Property) -> PropertyAccessResult {
+        if name != "vertex_indices" && name != "vertex_index" {
+            return PropertyAccessResult::Ignored;
+        }
+        self.indices = match property {
+            Property::ListChar(v) => v.into_iter().map(i64::from).collect(),
+            Property::ListUChar(v) => v.into_iter().map(i64::from).collect(),
+            Property::ListShort(v) => v.into_iter().map(i64::from).collect(),
+            Property::ListUShort(v) => v.into_iter().map(i64::from).collect(),
+            Property::ListInt(v) => v.into_iter().map(i64::from).collect(),
+            Property::ListUInt(v) => v.into_iter().map(i64::from).collect(),
+            _ => return PropertyAccessResult::Ignored,
+        };
+        self.listed = true;
+        PropertyAccessResult::Set
     }
 }
 
