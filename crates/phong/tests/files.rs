@@ -79,3 +79,17 @@ fn a_file_missing_from_memory_is_named_and_limits_hold() {
     assert!(e.contains("file-bytes"), "{e}");
     assert_eq!(in_memory(&d).len(Path::new("folder/t.obj")), Some(TETRA.len() as u64), "found by file name");
 }
+
+#[test]
+fn a_gltf_file_requiring_an_unsupported_extension_is_refused_naming_it() {
+    let d = folder();
+    let text = std::fs::read_to_string(d.join("tri.gltf")).unwrap().replacen(
+        r#"{"asset":{"version":"2.0"},"#,
+        r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#,
+        1,
+    );
+    let mut files = in_memory(&d);
+    files.insert("tri.gltf", text.into_bytes());
+    let e = load::mesh_from(Path::new("tri.gltf"), &files, &Limits::default()).unwrap_err().to_string();
+    assert!(e.contains("requires the glTF extension KHR_draco_mesh_compression"), "{e}");
+}

@@ -112,6 +112,17 @@ fn check_root(root: &gltf::json::Root, path: &Path, limits: &Limits) -> Result<(
     for (what, n) in counts {
         over(path, "gltf-items", &format!("{what} in the glTF file"), n as u64, limits.gltf_items)?;
     }
+    // a required extension changes what the file means (Draco or meshopt
+    // compressed geometry, KTX2 textures…): drawn without it, it would be
+    // wrong, so it is refused, named
+    if let Some(ext) = root.extensions_used.iter().find(|e| root.extensions_required.contains(e)) {
+        return Err(Error::input(
+            path,
+            format!(
+                "the file requires the glTF extension {ext}, which phong does not support: expected a file without it"
+            ),
+        ));
+    }
     // the gltf crate unwraps these when asked for an image's source
     for (i, image) in root.images.iter().enumerate() {
         let ok = match (&image.buffer_view, &image.uri) {
