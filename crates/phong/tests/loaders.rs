@@ -280,3 +280,24 @@ fn gltf_emissive_and_normal_maps_are_used_only_when_asked() {
     let mapped = load::mesh_scene_with(&path, 32, 24, &phong::Limits::default(), options).unwrap();
     assert_eq!(mapped.objects[0].material.emissive, Vec3::new(0.5, 0.25, 0.0));
 }
+
+#[test]
+fn obj_line_continuations_join_lines_and_errors_keep_the_files_line_numbers() {
+    let d = dir("continuations");
+    let plain = d.join("plain.obj");
+    std::fs::write(&plain, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let continued = d.join("continued.obj");
+    std::fs::write(&continued, "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 \\\r\n2 3\n").unwrap();
+    let a = load::mesh(&plain).unwrap();
+    let b = load::mesh(&continued).unwrap();
+    assert_eq!(a.parts[0].mesh.positions, b.parts[0].mesh.positions);
+    assert_eq!(a.parts[0].mesh.triangles, b.parts[0].mesh.triangles);
+    let bad = d.join("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 \\\n3\nf 1 2 x\n").unwrap();
+    let e = load::mesh(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad.obj:7: malformed `f`"), "{e}");
+    let out = d.join("out.obj");
+    std::fs::write(&out, "v 0 0 \\\n0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    let e = load::mesh(&out).unwrap_err().to_string();
+    assert!(e.contains("out.obj:5: face index 9 is out of range"), "{e}");
+}

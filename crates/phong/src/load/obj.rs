@@ -20,12 +20,16 @@ use crate::mesh::{smooth_normals, Mesh};
 /// (held to the limits as it was read: what tobj builds is a few times the
 /// text's size at most).
 pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
+    let (joined, lines) = join_continuations(bytes);
+    let bytes = joined.as_deref().unwrap_or(bytes);
+    // a line number of the joined text is the file's line where it began
+    let original = |l: usize| lines.as_ref().and_then(|m| m.get(l.saturating_sub(1)).copied()).unwrap_or(l);
     let mut reader = LineCounter::new(bytes);
     let options = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
     let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));
     let models = match result {
         Ok((models, _materials)) => models,
-        Err(e) => return Err(locate(path, bytes, e, reader.line())),
+        Err(e) => return Err(locate(path, bytes, e, reader.line(), original)),
     };
     let mut mesh = Mesh::default();
     let any_texcoords = models.iter().any(|m| uses_texcoords(&m.mesh));
@@ -33,6 +37,37 @@ pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
         append(&mut mesh, &model.mesh, any_texcoords);
     }
     Ok(mesh)
+}
+
+/// OBJ's `\` at the end of a line continues it on the next (tobj does not
+/// read them): the text with each such line joined to the next, and for
+/// each line of it the file's line where it began; `None` for a file with
+/// no continuation (the common case: nothing copied).
+fn join_continuations(bytes: &[u8]) -> (Option<Vec<u8>>, Option<Vec<usize>>) {
+    let continued =
+        |i: usize| bytes[i] == b'\\' && (bytes.get(i + 1) == Some(&b'\n') || bytes.get(i + 1..i + 3) == Some(b"\r\n"));
+    if !(0..bytes.len()).any(continued) {
+        return (None, None);
+    }
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut starts = vec![1];
+    let (mut line, mut i) = (1, 0);
+    while i < bytes.len() {
+        if continued(i) {
+            // the backslash and the line break become one space
+            out.push(b' ');
+            i += if bytes[i + 1] == b'\r' { 3 } else { 2 };
+            line += 1;
+            continue;
+        }
+        out.push(bytes[i]);
+        if bytes[i] == b'\n' {
+            line += 1;
+            starts.push(line);
+        }
+        i += 1;
+    }
+    (Some(out), Some(starts))
 }
 
 fn uses_texcoords(m: &tobj::Mesh) -> bool {
@@ -78,8 +113,9 @@ fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
 /// Turns a tobj error into one naming the line. Parse errors stop tobj on
 /// the line it just read; index errors are found at the end of an object, so
 /// the face is looked for again here.
-fn locate(path: &Path, bytes: &[u8], e: tobj::LoadError, line: usize) -> Error {
+fn locate(path: &Path, bytes: &[u8], e: tobj::LoadError, line: usize, original: impl Fn(usize) -> usize) -> Error {
     use tobj::LoadError as E;
+    let line = original(line);
     let what = match e {
         E::PositionParseError => "malformed `v`: expected 3 numbers",
         E::NormalParseError => "malformed `vn`: expected 3 numbers",
@@ -89,7 +125,7 @@ fn locate(path: &Path, bytes: &[u8], e: tobj::LoadError, line: usize) -> Error {
         E::InvalidPolygon => "malformed face: expected at least 3 corners",
         E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds | E::FaceColorOutOfBounds => {
             return match find_bad_index(bytes) {
-                Some((l, msg)) => Error::at_line(path, l, msg),
+                Some((l, msg)) => Error::at_line(path, original(l), msg),
                 None => Error::input(path, format!("{e}")),
             };
         }
