@@ -584,8 +584,17 @@ fn default_threads() -> usize {
 }
 
 /// A scene file, or a mesh file framed as a viewer would show it; `demo`
-/// (where no such file is) the built-in demo scene.
+/// (where no such file is) the built-in demo scene. What the files hold
+/// that is not drawn is said on stderr, once.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
+    let scene = load_quietly(input, common)?;
+    for note in &scene.notes {
+        eprintln!("phong: note: {note}");
+    }
+    Ok(scene)
+}
+
+fn load_quietly(input: &Path, common: &CommonArgs) -> Result<Scene> {
     let mut limits = common.limits()?;
     let look = common.look.look().map_err(anyhow::Error::msg)?;
     if input == Path::new("demo") && !input.exists() {

@@ -566,8 +566,12 @@ impl App {
     fn open(&mut self, ctx: &egui::Context, path: &Path) {
         match open(path) {
             Ok(v) => {
+                let notes = v.scene.notes.join("; ");
                 self.replace_view(v);
                 self.message = Some(format!("opened {}", path.display()));
+                if !notes.is_empty() {
+                    self.message = Some(format!("opened {} (note: {notes})", path.display()));
+                }
                 self.folder = path.parent().map(Path::to_path_buf).filter(|p| p.is_dir());
                 ctx.send_viewport_cmd(egui::ViewportCommand::Title(format!("phong — {}", path.display())));
             }

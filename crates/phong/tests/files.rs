@@ -11,8 +11,8 @@ const TETRA: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\
     f 1/1 3/3 2/2\nf 1/1 2/2 4/3\nf 1/1 4/3 3/3\nf 2/2 3/3 4/1\n";
 
 /// A folder with a scene, an OBJ, a PNG texture and a glTF with its buffer.
-fn folder() -> std::path::PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("files");
+fn folder(name: &str) -> std::path::PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("files").join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("t.obj"), TETRA).unwrap();
@@ -49,7 +49,7 @@ fn in_memory(d: &Path) -> InMemory {
 
 #[test]
 fn files_in_memory_render_as_the_same_files_on_disk() {
-    let d = folder();
+    let d = folder("disk");
     let limits = Limits::default();
     let options = RenderOptions::default();
     let disk = load::scene_from(&d.join("s.toml"), &load::FileSystem, &limits).unwrap();
@@ -64,7 +64,7 @@ fn files_in_memory_render_as_the_same_files_on_disk() {
 
 #[test]
 fn a_file_missing_from_memory_is_named_and_limits_hold() {
-    let d = folder();
+    let d = folder("missing");
     let mut files = in_memory(&d);
     files.insert("tri.bin", Vec::new());
     let mut only_gltf = InMemory::new();
@@ -82,7 +82,7 @@ fn a_file_missing_from_memory_is_named_and_limits_hold() {
 
 #[test]
 fn a_gltf_file_requiring_an_unsupported_extension_is_refused_naming_it() {
-    let d = folder();
+    let d = folder("extension");
     let text = std::fs::read_to_string(d.join("tri.gltf")).unwrap().replacen(
         r#"{"asset":{"version":"2.0"},"#,
         r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#,
@@ -92,4 +92,29 @@ fn a_gltf_file_requiring_an_unsupported_extension_is_refused_naming_it() {
     files.insert("tri.gltf", text.into_bytes());
     let e = load::mesh_from(Path::new("tri.gltf"), &files, &Limits::default()).unwrap_err().to_string();
     assert!(e.contains("requires the glTF extension KHR_draco_mesh_compression"), "{e}");
+}
+
+#[test]
+fn gltf_points_and_lines_are_counted_not_drawn() {
+    let d = folder("lines");
+    let text = std::fs::read_to_string(d.join("tri.gltf")).unwrap();
+    let with_lines = text.replacen(
+        r#""primitives":[{"attributes":{"POSITION":0}}]"#,
+        r#""primitives":[{"attributes":{"POSITION":0}},{"attributes":{"POSITION":0},"mode":1},{"attributes":{"POSITION":0},"mode":0}]"#,
+        1,
+    );
+    let only_lines = text.replacen(
+        r#""primitives":[{"attributes":{"POSITION":0}}]"#,
+        r#""primitives":[{"attributes":{"POSITION":0},"mode":1}]"#,
+        1,
+    );
+    let mut files = in_memory(&d);
+    files.insert("tri.gltf", with_lines.into_bytes());
+    let scene = load::mesh_scene_from(Path::new("tri.gltf"), &files, 40, 30, &Limits::default(), Default::default());
+    let scene = scene.unwrap();
+    assert_eq!(scene.objects.len(), 1, "the triangles drawn");
+    assert_eq!(scene.notes, ["tri.gltf: 1 LINES primitive, 1 POINTS primitive not drawn (phong draws triangles only)"]);
+    files.insert("tri.gltf", only_lines.into_bytes());
+    let e = load::mesh_from(Path::new("tri.gltf"), &files, &Limits::default()).unwrap_err().to_string();
+    assert!(e.contains("no triangles in the default scene (only 1 LINES primitive, which phong does not draw)"), "{e}");
 }

@@ -28,7 +28,9 @@ use crate::mesh::{smooth_normals, Mesh};
 use crate::texture::Texture;
 
 /// The triangle meshes of a glTF or GLB file, with their materials and node transforms.
-pub fn load(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Vec<Part>> {
+/// Primitives of other modes (points, lines) are not drawn; `notes` gets a
+/// line saying how many of which.
+pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<String>) -> Result<Vec<Part>> {
     let bad = |m: String| Error::input(path, m);
     let bytes = files.read(path, limits, "mesh")?;
     let (json, mut blob) = if bytes.starts_with(b"glTF") {
@@ -66,6 +68,7 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Vec<Part>
     // glTF's nodes form trees: each is reached at most once (a cycle or a
     // shared child would otherwise repeat, or never end)
     let mut reached = vec![false; doc.nodes().len()];
+    let mut skipped: std::collections::BTreeMap<String, usize> = Default::default();
     while let Some((node, parent, depth)) = stack.pop() {
         let seen = reached.get_mut(node.index()).map(|r| std::mem::replace(r, true));
         if seen != Some(false) {
@@ -79,6 +82,10 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Vec<Part>
         let world = parent * local;
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
+                let mode = prim.mode();
+                if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                    *skipped.entry(format!("{mode:?}").to_ascii_uppercase()).or_insert(0usize) += 1;
+                }
                 let ctx = Context { path, limits, buffers: &buffers, base, files };
                 if let Some(part) = primitive(&ctx, mesh.index(), &prim, world, &mut textures)? {
                     parts.push(part);
@@ -91,8 +98,20 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Vec<Part>
             stack.push((c, world, depth + 1));
         }
     }
+    let skipped: Vec<String> =
+        skipped.iter().map(|(mode, n)| format!("{n} {mode} primitive{}", if *n == 1 { "" } else { "s" })).collect();
     if parts.is_empty() {
-        return Err(bad("no triangles in the default scene: expected a mesh node with triangle primitives".into()));
+        let had = if skipped.is_empty() {
+            String::new()
+        } else {
+            format!(" (only {}, which phong does not draw)", skipped.join(", "))
+        };
+        return Err(bad(format!(
+            "no triangles in the default scene{had}: expected a mesh node with triangle primitives"
+        )));
+    }
+    if !skipped.is_empty() {
+        notes.push(format!("{}: {} not drawn (phong draws triangles only)", path.display(), skipped.join(", ")));
     }
     Ok(parts)
 }

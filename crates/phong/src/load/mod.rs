@@ -69,6 +69,8 @@ pub struct MeshFile {
     pub parts: Vec<Part>,
     /// +y for OBJ, glTF and PLY; +z for STL, the 3D-printing convention.
     pub up: DVec3,
+    /// What the file holds that is not drawn, one line each.
+    pub notes: Vec<String>,
 }
 
 /// Where the loaders' files come from.
@@ -178,9 +180,10 @@ pub fn mesh_with(path: &Path, limits: &Limits) -> Result<MeshFile> {
 pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<MeshFile> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let bytes = || files.read(path, limits, "mesh");
+    let mut notes = Vec::new();
     let (parts, up) = match ext.as_str() {
         "obj" => (vec![plain(obj::load(path, &bytes()?, limits)?)], DVec3::Y),
-        "gltf" | "glb" => (gltf::load(path, files, limits)?, DVec3::Y),
+        "gltf" | "glb" => (gltf::load(path, files, limits, &mut notes)?, DVec3::Y),
         "stl" => (vec![plain(stl::load(path, &bytes()?, limits)?)], DVec3::Z),
         "ply" => (vec![plain(ply::load(path, &bytes()?, limits)?)], DVec3::Y),
         _ => {
@@ -195,7 +198,7 @@ pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Mesh
         over(path, "vertices", "vertices in the mesh", p.mesh.positions.len() as u64, limits.vertices)?;
         over(path, "triangles", "triangles in the mesh", p.mesh.triangles.len() as u64, limits.triangles)?;
     }
-    Ok(MeshFile { parts, up })
+    Ok(MeshFile { parts, up, notes })
 }
 
 fn plain(mesh: Mesh) -> Part {
@@ -360,7 +363,8 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
         };
         objects_out.extend(objects(&meshes[&ob.mesh], &at, &ob.mesh));
     }
-    let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights };
+    let notes = meshes.values().flat_map(|m| m.notes.iter().cloned()).collect();
+    let scene = Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights, notes };
     crate::pipeline::limits::check_limits(limits, &scene, path)?;
     for o in &scene.objects {
         if o.options.filter == Some(crate::options::Filter::Trilinear) {
@@ -402,7 +406,8 @@ pub fn mesh_scene_from(
 ) -> Result<Scene> {
     let file = mesh_from(path, files, limits)?;
     let objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
-    let scene = Scene::framing(objects, file.up, width, height);
+    let mut scene = Scene::framing(objects, file.up, width, height);
+    scene.notes = file.notes;
     crate::pipeline::limits::check_limits(limits, &scene, path)?;
     Ok(scene)
 }

@@ -175,6 +175,7 @@ impl Scene {
         let (centre, radius) = bounding_sphere(&objects);
         let (camera, light) = Framing::default().camera(centre, radius, up, width, height);
         Scene {
+            notes: Vec::new(),
             output: super::Output::new(width, height, Vec3::splat(0.1)),
             camera,
             objects,

@@ -155,6 +155,9 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// The lights, summed in this order.
     pub lights: Vec<Light>,
+    /// What the files held that is not drawn (a glTF file's points and
+    /// lines), one line each, for the program to say once.
+    pub notes: Vec<String>,
 }
 
 /// The centre and radius of a sphere around the objects' bounding box in
