@@ -91,3 +91,41 @@ fn a_finite_triangle_among_hostile_ones_still_shows() {
     let drawn = fb.rgb.chunks(3).filter(|p| *p != background).count();
     assert!(drawn > 300, "the finite triangle must be drawn: {drawn} pixels");
 }
+
+/// A fan of one triangle's copies (a legal OBJ face: corners 1 2 3 1 2 3 …)
+/// renders as the triangle alone, in both passes (its front and its back
+/// faces) and with multisampling: the copies, each losing every GL_LESS tie,
+/// are left out at setup; `explain` still lists them as fragments that lost.
+#[test]
+fn copies_of_one_triangle_render_as_the_triangle_and_explain_lists_them() {
+    let positions = vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.2)];
+    let normals = vec![Vec3::Z; 3];
+    let one = Mesh {
+        positions: positions.clone(),
+        normals: normals.clone(),
+        texcoords: Vec::new(),
+        triangles: vec![[0, 1, 2]],
+    };
+    // the fan's triangles: (1 2 3) (1 3 1) (1 1 2) (1 2 3) …, and a back face's copies
+    let mut triangles = Vec::new();
+    for _ in 0..300 {
+        triangles.extend([[0, 1, 2], [0, 2, 0], [0, 0, 1]]);
+    }
+    let fan = Mesh { positions, normals, texcoords: Vec::new(), triangles: triangles.clone() };
+    let reversed: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let back = Mesh { triangles: reversed.clone(), ..fan.clone() };
+    let back_one = Mesh { triangles: vec![[0, 2, 1]], ..one.clone() };
+    for samples in [1, 4] {
+        for (a, b) in [(&one, &fan), (&back_one, &back)] {
+            let scene = |m: &Mesh| {
+                let mut s = Scene::framing(vec![object(m.clone(), phong::Material::default())], DVec3::Y, 64, 48);
+                s.output.samples = samples;
+                s
+            };
+            assert_eq!(render(&scene(a), &RenderOptions::default()), render(&scene(b), &RenderOptions::default()));
+        }
+    }
+    let scene = Scene::framing(vec![object(fan, phong::Material::default())], DVec3::Y, 64, 48);
+    let e = phong::explain::explain(&scene, &RenderOptions::default(), &[(32, 24)]).unwrap();
+    assert_eq!(e[0].others.len(), 299, "every copy but the winner, listed as lost");
+}

@@ -189,7 +189,20 @@ impl Renderer {
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
+            // the last triangle with three distinct corners: a copy of it
+            // right after (degenerate ones between) has the same depth
+            // everywhere and a later id, so it loses every GL_LESS tie in
+            // either pass and is left out (a fan of one triangle's copies
+            // would otherwise be rasterized copy by copy); `explain`
+            // keeps them, to list every fragment that lost
+            let mut last = [u32::MAX; 3];
             for (index, tri) in (start..).zip(&mesh.triangles[start..end]) {
+                if tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2] {
+                    if *tri == last && !sources {
+                        continue;
+                    }
+                    last = *tri;
+                }
                 let p = tri.map(|i| &projected[i as usize]);
                 let codes = p.map(|v| v.outcode);
                 if codes[0] & codes[1] & codes[2] != 0 {
