@@ -345,11 +345,7 @@ fn run(cli: Cli) -> Result<()> {
             save(&phong::sheet::contact_sheet(&refs), &out.output)
         }
         Command::Demo { out, common } => {
-            let (w, h) = common.size(1280, 720)?;
-            let mut scene = phong::demo::scene(w, h);
-            common.apply_samples(&mut scene)?;
-            common.look.look().map_err(anyhow::Error::msg)?.apply(&mut scene, false);
-            phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
+            let scene = demo_scene(&common)?;
             let options = common.options();
             let transparent = common.look.transparent;
             let picture =
@@ -594,17 +590,22 @@ fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
     Ok(scene)
 }
 
+/// The built-in demo scene at the options' size, samples and look.
+fn demo_scene(common: &CommonArgs) -> Result<Scene> {
+    let (w, h) = common.size(1280, 720)?;
+    let mut scene = phong::demo::scene(w, h);
+    common.apply_samples(&mut scene)?;
+    common.look.look().map_err(anyhow::Error::msg)?.apply(&mut scene, false);
+    phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
+    Ok(scene)
+}
+
 fn load_quietly(input: &Path, common: &CommonArgs) -> Result<Scene> {
+    if input == Path::new("demo") && !input.exists() {
+        return demo_scene(common);
+    }
     let mut limits = common.limits()?;
     let look = common.look.look().map_err(anyhow::Error::msg)?;
-    if input == Path::new("demo") && !input.exists() {
-        let (w, h) = common.size(1280, 720)?;
-        let mut scene = phong::demo::scene(w, h);
-        common.apply_samples(&mut scene)?;
-        look.apply(&mut scene, false);
-        phong::pipeline::limits::check_limits(&limits, &scene, input)?;
-        return Ok(scene);
-    }
     let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
         // a size given on the command line replaces the file's, so only it

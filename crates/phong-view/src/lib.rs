@@ -47,29 +47,30 @@ pub fn open_files(
     size: Option<(u32, u32)>,
 ) -> Result<(View, PathBuf), String> {
     let path = main_file(files)?;
-    let limits = phong::Limits::default();
-    let is_scene = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    let (w, h) = size.unwrap_or((960, 540));
-    let scene = if is_scene {
-        phong::load::scene_from(&path, files, &limits)
-    } else {
-        phong::load::mesh_scene_from(&path, files, w, h, &limits, Default::default())
-    };
-    let mut scene = scene.map_err(|e| e.to_string())?;
-    if let (true, Some((w, h))) = (is_scene, size) {
-        scene.output.width = w;
-        scene.output.height = h;
-    }
-    look.apply(&mut scene, !is_scene);
-    Ok((View::new(scene, RenderOptions::default()), path))
+    Ok((open_from(&path, files, look, size)?, path))
 }
 
 /// [`open`], the camera and look options (`--view`, `--zoom`,
 /// `--background`…) applied and the image `size` where given.
 pub fn open_with(path: &Path, look: &phong::scene::look::Look, size: Option<(u32, u32)>) -> Result<View, String> {
+    open_from(path, &phong::load::FileSystem, look, size)
+}
+
+/// A scene or mesh file read from `files`, the look applied, at `size`.
+fn open_from(
+    path: &Path,
+    files: &dyn phong::load::Files,
+    look: &phong::scene::look::Look,
+    size: Option<(u32, u32)>,
+) -> Result<View, String> {
+    let limits = phong::Limits::default();
     let is_scene = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     let (w, h) = size.unwrap_or((960, 540));
-    let scene = if is_scene { phong::load::scene(path) } else { phong::load::mesh_scene(path, w, h) };
+    let scene = if is_scene {
+        phong::load::scene_from(path, files, &limits)
+    } else {
+        phong::load::mesh_scene_from(path, files, w, h, &limits, Default::default())
+    };
     let mut scene = scene.map_err(|e| e.to_string())?;
     if let (true, Some((w, h))) = (is_scene, size) {
         scene.output.width = w;

@@ -94,10 +94,12 @@ impl eframe::App for Page {
 impl Page {
     /// The attributes, when the image shown has changed.
     fn report(&mut self) {
-        let Some(image) = self.app.image().cloned() else { return };
-        if self.reported.as_deref() == Some(&image.rgb[..]) {
-            return;
+        // (compared in place: copied only when it changed)
+        match self.app.image() {
+            Some(image) if self.reported.as_deref() != Some(&image.rgb[..]) => {}
+            _ => return,
         }
+        let Some(image) = self.app.image().cloned() else { return };
         let mut png = Vec::new();
         if phong::encode_image(&image.rgb, image.width, image.height, phong::ImageFormat::Png, &mut png).is_ok() {
             let hex: String = sha2::Sha256::digest(&png).iter().map(|b| format!("{b:02x}")).collect();
