@@ -34,6 +34,7 @@ fn scene(stacks: u32) -> Scene {
         texture_source: None,
     };
     Scene {
+        ground: None,
         notes: Vec::new(),
         output: Output::new(W, H, Vec3::splat(0.1)),
         camera: Camera {

@@ -108,6 +108,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         texture_source: None,
     };
     Scene {
+        ground: None,
         notes: Vec::new(),
         output: Output::new(width, height, Vec3::new(0.08, 0.08, 0.1)),
         camera: Camera {

@@ -22,7 +22,13 @@
 //! normalize(position − p) at each point p and whose three terms are scaled
 //! by distance attenuation (and the spot's cone); the Blinn-Phong specular
 //! max(n·h, 0)^sh with h = normalize(l + v); and gating the specular term by
-//! n·l > 0.
+//! n·l > 0; and shadows (`crate::pipeline::shadow`), which scale a light's
+//! diffuse and specular terms by the share of it that reaches the point,
+//! never its ambient term or m_e:
+//!
+//! ```text
+//! colour = Σ_lights [ lit · (diffuse + specular) + ambient ] + m_e     lit ∈ [0, 1]
+//! ```
 
 use glam::Vec3;
 
@@ -104,7 +110,64 @@ pub struct Light {
     pub specular: Vec3,
     /// s_a, `srcAmbi`.
     pub ambient: Vec3,
+    /// Whether and how it casts shadows (beyond the chapter; none by
+    /// default).
+    pub shadow: Shadow,
 }
+
+/// A light's shadow map settings (`shadow`, `shadow_resolution`,
+/// `shadow_bias` in a scene file).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shadow {
+    /// None (the chapter's), one comparison, or percentage-closer filtering.
+    pub mode: ShadowMode,
+    /// Texels on each side of the shadow map (of each face, for a point
+    /// light's six).
+    pub resolution: u32,
+    /// The depth bias in shadow-map texels: `[constant, slope]`, the
+    /// comparison allowing a point to lie (constant + slope · tan θ)
+    /// texels' width behind the stored depth, θ the angle between n and l.
+    pub bias: [f32; 2],
+}
+
+/// How a shadow map is read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShadowMode {
+    /// No shadow: the light reaches every point (the chapter's model).
+    #[default]
+    None,
+    /// One comparison with the nearest texel: lit or not.
+    Hard,
+    /// Percentage-closer filtering: the share of the 3×3 texels around
+    /// the point that it lies in front of.
+    Pcf,
+}
+
+impl Shadow {
+    /// The defaults: 2048² texels, a bias of 1 texel plus 2 · tan θ.
+    pub const DEFAULT_RESOLUTION: u32 = 2048;
+    /// The bias's default `[constant, slope]`, in texels.
+    pub const DEFAULT_BIAS: [f32; 2] = [1.0, 2.0];
+
+    /// `mode` with the default resolution and bias.
+    pub fn new(mode: ShadowMode) -> Shadow {
+        Shadow { mode, resolution: Shadow::DEFAULT_RESOLUTION, bias: Shadow::DEFAULT_BIAS }
+    }
+
+    /// Whether the light casts shadows.
+    pub fn is_on(&self) -> bool {
+        self.mode != ShadowMode::None
+    }
+}
+
+impl Default for Shadow {
+    fn default() -> Shadow {
+        Shadow::new(ShadowMode::None)
+    }
+}
+
+/// At most this many lights cast shadows in one scene.
+pub const MAX_SHADOWED_LIGHTS: usize = 4;
 
 /// The kinds of light.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -131,6 +194,7 @@ impl Default for Light {
             diffuse: Vec3::ONE,
             specular: Vec3::ONE,
             ambient: Vec3::splat(0.2),
+            shadow: Shadow::default(),
         }
     }
 }
@@ -172,6 +236,7 @@ impl Light {
             diffuse,
             specular,
             ambient,
+            shadow: Shadow::default(),
         })
     }
 
@@ -371,6 +436,8 @@ pub struct LightTerms {
     /// byte: x + 0 = x but for the sign of a zero, and the output merge
     /// takes both zeros to 0).
     pub ambient: Option<Vec3>,
+    /// Where its share lit is in [`Surface::lit`], if it casts shadows.
+    pub shadow_slot: Option<usize>,
 }
 
 /// The model's constants for one draw call: the material, every light,
@@ -399,11 +466,13 @@ impl Model {
         Model {
             lights: lights
                 .iter()
-                .map(|l| LightTerms {
+                .enumerate()
+                .map(|(i, l)| LightTerms {
                     light: *l,
                     s_d: Scale::new(&[l.diffuse]),
                     s_s_m_s: Scale::new(&[l.specular, material.specular]),
                     ambient: Some(ambient(l.ambient, material.ambient)).filter(|a| terms.ambient && *a != Vec3::ZERO),
+                    shadow_slot: shadow_slot(lights, i),
                 })
                 .collect(),
             m_s: material.specular,
@@ -419,13 +488,30 @@ impl Model {
     /// not gated. The paths that compute only this case
     /// ([`phong`]`::<_, true>`) need nothing else.
     pub fn is_chapter(&self) -> bool {
-        self.specular_model == SpecularModel::Phong && !self.gate_specular && self.directional()
+        self.specular_model == SpecularModel::Phong && !self.gate_specular && self.directional() && !self.shadowed()
     }
 
     /// Whether every light is directional (no fragment position needed).
     pub fn directional(&self) -> bool {
         self.lights.iter().all(|l| l.light.is_directional())
     }
+
+    /// Whether some light casts shadows (the fragment stage must then find
+    /// each fragment's share lit, [`Surface::lit`]).
+    pub fn shadowed(&self) -> bool {
+        self.lights.iter().any(|l| l.shadow_slot.is_some())
+    }
+}
+
+/// The slot of light `i` among the lights that cast shadows (in order),
+/// `None` if it casts none or comes after [`MAX_SHADOWED_LIGHTS`] others
+/// (the scene format refuses such a scene).
+pub fn shadow_slot(lights: &[Light], i: usize) -> Option<usize> {
+    if !lights[i].shadow.is_on() {
+        return None;
+    }
+    let slot = lights[..i].iter().filter(|l| l.shadow.is_on()).count();
+    (slot < MAX_SHADOWED_LIGHTS).then_some(slot)
 }
 
 /// One surface point (or one per lane), as the fragment shader has it.
@@ -441,6 +527,9 @@ pub struct Surface<T> {
     pub m_d: V3<T>,
     /// m_s and m_e where maps change them at this point.
     pub maps: Option<Maps>,
+    /// The share of each shadowing light that reaches the point (1 lit, 0
+    /// in shadow), by [`LightTerms::shadow_slot`]; `None` without shadows.
+    pub lit: Option<[T; MAX_SHADOWED_LIGHTS]>,
 }
 
 /// m_s and m_e as a specular and an emissive map give them at one point.
@@ -589,6 +678,12 @@ pub fn light_at<S: Simd, const CHAPTER: bool>(
         None => None,
     };
     let diffuse = if terms.diffuse { Some(diffuse(f.diffuse_light, at.m_d)) } else { None };
+    // a shadow takes the light's diffuse and specular terms, never its
+    // ambient term
+    let (diffuse, specular) = match (light.shadow_slot, &at.lit) {
+        (Some(slot), Some(lit)) if !CHAPTER => (shadowed(diffuse, lit[slot]), shadowed(specular, lit[slot])),
+        _ => (diffuse, specular),
+    };
     LightAt { l, factor, n_dot_l: f.n_dot_l, r, base, diffuse, specular, ambient }
 }
 
@@ -696,6 +791,15 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
     colour.get()
 }
 
+/// A term times the share of its light that reaches the point.
+#[inline(always)]
+fn shadowed<T: Real>(term: Option<V3<T>>, lit: T) -> Option<V3<T>> {
+    match term {
+        Some(t) => Some(t.scale(lit)),
+        None => None,
+    }
+}
+
 /// `c` times the light's factor, where it has one.
 #[inline(always)]
 fn scaled<T: Real>(c: V3<T>, factor: Option<T>) -> V3<T> {
@@ -734,6 +838,6 @@ pub fn phong_split<S: Simd>(s: S, model: &Model, at: &Surface<S::F>) -> (V3<S::F
 /// one-off uses (the pipeline finds the [`Model`] once per draw call).
 pub fn phong_one(n: Vec3, v: Vec3, p: Vec3, m_d: Vec3, material: &Material, lights: &[Light], terms: Terms) -> Vec3 {
     let model = Model::new(material, lights, terms);
-    let at = Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps: None };
+    let at = Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps: None, lit: None };
     phong::<_, false>(Scalar, &model, &at, None).into()
 }

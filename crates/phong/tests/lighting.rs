@@ -152,6 +152,7 @@ fn eight_lanes_give_the_scalar_bits() {
             p: None,
             m_d: phong::simd::V3::splat(s, m.diffuse),
             maps: None,
+            lit: None,
         };
         let got = lighting::phong::<_, true>(s, &model, &at, None);
         for i in 0..8 {

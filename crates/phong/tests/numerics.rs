@@ -198,6 +198,7 @@ proptest! {
                     p: Some(p.into()),
                     m_d: Vec3::ONE.into(),
                     maps: None,
+                    lit: None,
                 };
                 let (d, s) = phong::lighting::phong_split(phong::simd::Scalar, &model, &at);
                 (d.into(), s.into())

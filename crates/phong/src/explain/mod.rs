@@ -208,7 +208,7 @@ pub fn explain(scene: &Scene, options: &RenderOptions, pixels: &[(u32, u32)]) ->
         all.bins.insert_all(&all.triangles);
     }
     let rays = PixelRays::new(&scene.camera, w, h);
-    let uniforms = crate::pipeline::fragment_uniforms(scene, options, rays);
+    let uniforms = crate::pipeline::fragment_uniforms(scene, options, rays, renderer.shadows.as_ref());
     let mut out = Vec::with_capacity(pixels.len());
     for &(x, y) in pixels {
         let covering = covering_in(&renderer, x, y);

@@ -25,8 +25,9 @@ use glam::Vec3;
 use super::output::TileRows;
 use super::raster::TileFragments;
 use super::setup::{draw_call, is_back_facing, Triangles, TILE};
+use super::shadow::ShadowMaps;
 use super::vertex::Varyings;
-use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms};
+use crate::lighting::{self, Light, Maps, Material, Model, Surface, Terms, MAX_SHADOWED_LIGHTS};
 use crate::options::Filter;
 use crate::options::{ColourSpace, OutputTransform, Shading};
 use crate::simd::portable::{Portable, F, LANES, V};
@@ -62,6 +63,8 @@ pub struct FragmentUniforms<'a> {
     pub emissive_map: Option<&'a Texture>,
     /// Tangent-space normals, (r, g, b) = (x, y, z) with 128 as 0.
     pub normal_map: Option<&'a Texture>,
+    /// The frame's shadow maps, where lights cast shadows.
+    pub shadows: Option<&'a ShadowMaps>,
 }
 
 impl<'a> FragmentUniforms<'a> {
@@ -81,6 +84,17 @@ impl<'a> FragmentUniforms<'a> {
             specular_map: None,
             emissive_map: None,
             normal_map: None,
+            shadows: None,
+        }
+    }
+
+    /// Each shadowing light's share lit at `p` with unit normal `n`
+    /// (`None` where no light casts shadows).
+    #[inline]
+    pub fn lit(&self, p: Vec3, n: Vec3) -> Option<[f32; MAX_SHADOWED_LIGHTS]> {
+        match self.shadows {
+            Some(maps) if self.model.shadowed() => Some(maps.lit(&self.model, p, n)),
+            _ => None,
         }
     }
 
@@ -292,9 +306,10 @@ pub fn at_fragment(
     }
 }
 
-/// Does any light need the fragment's position?
+/// Does any light need the fragment's position (a point or spot light, or
+/// a shadow map)?
 pub fn needs_position(lights: &[Light]) -> bool {
-    !lights.iter().all(Light::is_directional)
+    lights.iter().any(|l| !l.is_directional() || l.shadow.is_on())
 }
 
 /// The fragment shader for one fragment, as the chapter writes it: its
@@ -378,7 +393,8 @@ pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
     };
     let n = if u.two_sided && back { -n } else { n };
     let v = crate::math::normalize_vec3(f.view);
-    Inputs::PerFragment(Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps })
+    let lit = u.lit(p, n);
+    Inputs::PerFragment(Surface { n: n.into(), v: v.into(), p: Some(p.into()), m_d: m_d.into(), maps, lit })
 }
 
 /// Where a tile is in the image.
@@ -609,16 +625,33 @@ fn shade_lanes<const N: usize>(
     let (n, v) = (crate::math::normalize(s, normal), crate::math::normalize(s, view));
     match at {
         None => {
-            let at = Surface { n, v, p: None, m_d, maps: None };
+            let at = Surface { n, v, p: None, m_d, maps: None, lit: None };
             lighting::phong::<_, true>(s, &u.model, &at, None)
         }
         Some(at) => {
             // beyond the chapter: n flipped on back faces, lights of every kind
             let n = if u.two_sided && at.back_facing { -n } else { n };
-            let at = Surface { n, v, p: Some(at.position), m_d, maps: None };
+            let lit = if u.model.shadowed() { lit_lanes(u, &at.position, &n, lanes) } else { None };
+            let at = Surface { n, v, p: Some(at.position), m_d, maps: None, lit };
             lighting::phong::<_, false>(s, &u.model, &at, None)
         }
     }
+}
+
+/// Each shadowing light's share lit at N fragments (positions `p`, unit
+/// normals `n`), the map read lane by lane for the lanes in `lanes`.
+#[inline(never)]
+fn lit_lanes<const N: usize>(u: &FragmentUniforms, p: &V<N>, n: &V<N>, lanes: u32) -> Option<[F<N>; MAX_SHADOWED_LIGHTS]> {
+    let mut lit = [F::<N>([1.0; N]); MAX_SHADOWED_LIGHTS];
+    for i in (0..N).filter(|i| lanes & (1 << i) != 0) {
+        let at = |v: &V<N>| Vec3::new(v.x.0[i], v.y.0[i], v.z.0[i]);
+        if let Some(one) = u.lit(at(p), at(n)) {
+            for (slot, share) in one.into_iter().enumerate() {
+                lit[slot].0[i] = share;
+            }
+        }
+    }
+    Some(lit)
 }
 
 /// m_d of N fragments from a bilinear or nearest texture in linear colour

@@ -31,6 +31,7 @@ pub mod multisample;
 pub mod output;
 pub mod raster;
 pub mod setup;
+pub mod shadow;
 pub mod vertex;
 
 use std::sync::Mutex;
@@ -56,6 +57,7 @@ use fragment::{FragmentUniforms, PixelRays};
 use output::{to_rgb8, Framebuffer};
 use raster::TileFragments;
 use setup::{Draw, ProjectedVertex, Triangles, TILE};
+use shadow::ShadowMaps;
 use vertex::ClipVertex;
 
 /// Choices the scene file does not make.
@@ -93,6 +95,40 @@ pub struct Renderer {
     /// Each set-up triangle's mesh triangle kept ([`setup::Chunk::sources`]),
     /// for `explain`, which reads the frame's triangles and bins after it.
     pub(crate) record_sources: bool,
+    /// The last frame's shadow maps, kept while the lights and casters
+    /// stay the same (the camera may move).
+    pub(crate) shadows: Option<ShadowMaps>,
+    /// The shadow maps' own pass (its buffers kept for the next frame).
+    shadow_pass: Option<Box<Renderer>>,
+}
+
+/// Where a pass looks from: the image's camera, or a light's.
+pub(crate) struct Viewpoint {
+    pub view: glam::DMat4,
+    pub proj: glam::DMat4,
+    pub eye: glam::DVec3,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    /// A shadow map's pass: only the objects that cast shadows, both faces
+    /// of every triangle, no per-vertex lighting.
+    pub depth_only: bool,
+}
+
+impl Viewpoint {
+    /// The scene's own camera and image.
+    fn of(scene: &Scene) -> Viewpoint {
+        let (width, height) = (scene.output.width, scene.output.height);
+        Viewpoint {
+            view: scene.camera.view_matrix(),
+            proj: scene.camera.projection_matrix(width as f64 / height as f64),
+            eye: scene.camera.eye,
+            width,
+            height,
+            samples: scene.output.samples,
+            depth_only: false,
+        }
+    }
 }
 
 /// The wall-clock time of a frame's stages (`phong bench --phases`): where
@@ -132,6 +168,7 @@ impl Renderer {
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
         let start = Instant::now();
+        self.update_shadows(scene);
         self.geometry(scene, options, self.record_sources);
         let set_up = Instant::now();
         self.bins.reset(width, height);
@@ -141,13 +178,31 @@ impl Renderer {
         self.last_frame = FrameTimes { geometry: set_up - start, binning: binned - set_up, tiles: binned.elapsed() };
     }
 
+    /// The shadow maps `scene` needs (none without shadowing lights), made
+    /// unless the last frame's are still right.
+    pub(crate) fn update_shadows(&mut self, scene: &Scene) {
+        if !scene.lights.iter().any(|l| l.shadow.is_on()) {
+            self.shadows = None;
+            return;
+        }
+        if self.shadows.as_ref().is_some_and(|s| s.matches(scene)) {
+            return;
+        }
+        let pass = self.shadow_pass.get_or_insert_with(Default::default);
+        self.shadows = Some(shadow::render_maps(scene, pass));
+    }
+
     /// Vertex stage, clipping and triangle setup for every object, in draw
     /// order; with `sources`, each set-up triangle's index in its mesh is
     /// kept too ([`setup::Chunk::sources`]).
     pub(crate) fn geometry(&mut self, scene: &Scene, options: &RenderOptions, sources: bool) {
-        let (width, height) = (scene.output.width, scene.output.height);
-        let view = scene.camera.view_matrix();
-        let proj = scene.camera.projection_matrix(width as f64 / height as f64);
+        self.geometry_from(scene, options, &Viewpoint::of(scene), sources);
+    }
+
+    /// [`Renderer::geometry`] seen from `from`.
+    pub(crate) fn geometry_from(&mut self, scene: &Scene, options: &RenderOptions, from: &Viewpoint, sources: bool) {
+        let (width, height) = (from.width, from.height);
+        let (view, proj) = (from.view, from.proj);
         // Guard band: window coordinates stay within ±MAX_COORD pixels.
         let gx = 2.0 * setup::MAX_COORD / width as f32 - 1.0;
         let gy = 2.0 * setup::MAX_COORD / height as f32 - 1.0;
@@ -156,11 +211,18 @@ impl Renderer {
         self.projected.resize_with(scene.objects.len(), Vec::new);
         let shading = |o: &crate::scene::Object| options.shading.unwrap_or(o.options.shading);
         let mut normal_matrices = Vec::with_capacity(scene.objects.len());
+        let shadows = self.shadows.as_ref();
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
-            let uniforms = vertex::Uniforms::new(object.world, view, proj, scene.camera.eye);
-            let gouraud = shading(object) == Shading::Gouraud;
+            let uniforms = vertex::Uniforms::new(object.world, view, proj, from.eye);
+            if from.depth_only && !object.options.casts_shadows {
+                out.clear();
+                projected.clear();
+                normal_matrices.push((uniforms.normal_matrix, false));
+                continue;
+            }
+            let gouraud = shading(object) == Shading::Gouraud && !from.depth_only;
             let model = gouraud.then(|| Model::new(&object.material, &scene.lights, options.terms));
-            vertex::run_gouraud(&uniforms, model.as_ref(), &object.mesh, out);
+            vertex::run_gouraud(&uniforms, model.as_ref(), shadows, &object.mesh, out);
             setup::project_vertices(out, &planes, width, height, projected);
             normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
@@ -169,6 +231,7 @@ impl Renderer {
             .objects
             .iter()
             .enumerate()
+            .filter(|(_, ob)| !from.depth_only || ob.options.casts_shadows)
             .flat_map(|(o, ob)| (0..ob.mesh.triangles.len()).step_by(SETUP_CHUNK).map(move |start| (o, start)))
             .collect();
         self.triangles.chunks.resize_with(tasks.len(), Default::default);
@@ -179,13 +242,14 @@ impl Renderer {
             out.clear();
             let object = &scene.objects[o];
             let mesh = &object.mesh;
-            let draw = Draw { call: o as u32, cull: object.options.cull, multisample: scene.output.samples > 1 };
-            let flat = shading(object) == Shading::Flat;
+            let cull = if from.depth_only { crate::options::Cull::None } else { object.options.cull };
+            let draw = Draw { call: o as u32, cull, multisample: from.samples > 1 };
+            let flat = shading(object) == Shading::Flat && !from.depth_only;
             // A face's own normal needs corners of its own, so a mesh with
             // fewer vertices than triangles shares its corners between
             // faces: smooth (or nearly all smooth). Only other meshes are
             // looked at for faces with one normal.
-            let maybe_flat = mesh.positions.len() >= mesh.triangles.len();
+            let maybe_flat = mesh.positions.len() >= mesh.triangles.len() && !from.depth_only;
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
@@ -260,7 +324,7 @@ impl Renderer {
     fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         let rays = PixelRays::new(&scene.camera, scene.output.width, scene.output.height);
-        let uniforms = fragment_uniforms(scene, options, rays);
+        let uniforms = fragment_uniforms(scene, options, rays, self.shadows.as_ref());
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
@@ -372,6 +436,7 @@ pub(crate) fn fragment_uniforms<'a>(
     scene: &'a Scene,
     options: &RenderOptions,
     rays: PixelRays,
+    shadows: Option<&'a ShadowMaps>,
 ) -> Vec<FragmentUniforms<'a>> {
     scene
         .objects
@@ -389,6 +454,7 @@ pub(crate) fn fragment_uniforms<'a>(
             specular_map: o.maps.specular.as_deref(),
             emissive_map: o.maps.emissive.as_deref(),
             normal_map: o.maps.normal.as_deref(),
+            shadows,
         })
         .collect()
 }

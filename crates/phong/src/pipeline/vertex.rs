@@ -21,6 +21,7 @@ use std::ops::{Add, Mul};
 use glam::{DMat3, DMat4, DVec3, Mat3, Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
+use super::shadow::ShadowMaps;
 use crate::lighting::{self, Model, Surface};
 use crate::mesh::Mesh;
 use crate::simd::Scalar;
@@ -119,12 +120,30 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
 /// The vertex shader of Gouraud shading: the chapter's outputs, then the
 /// lighting at the vertex, its D and S in place of the normal and view.
 #[inline]
-pub fn shade_vertex_gouraud(u: &Uniforms, model: &Model, position: Vec3, normal: Vec3, uv: Vec2) -> ClipVertex {
+pub fn shade_vertex_gouraud(
+    u: &Uniforms,
+    model: &Model,
+    shadows: Option<&ShadowMaps>,
+    position: Vec3,
+    normal: Vec3,
+    uv: Vec2,
+) -> ClipVertex {
     let mut v = shade_vertex(u, position, normal, uv);
     let p = (u.world * position.extend(1.0)).truncate();
     let one = glam::Vec3::ONE.into();
-    let at =
-        Surface { n: v.varyings.normal.into(), v: v.varyings.view.into(), p: Some(p.into()), m_d: one, maps: None };
+    // shadows, where lights cast them, tested at the vertex too
+    let lit = match shadows {
+        Some(maps) if model.shadowed() => Some(maps.lit(model, p, v.varyings.normal)),
+        _ => None,
+    };
+    let at = Surface {
+        n: v.varyings.normal.into(),
+        v: v.varyings.view.into(),
+        p: Some(p.into()),
+        m_d: one,
+        maps: None,
+        lit,
+    };
     let (d, s) = lighting::phong_split(Scalar, model, &at);
     v.varyings.normal = d.into();
     v.varyings.view = s.into();
@@ -132,14 +151,21 @@ pub fn shade_vertex_gouraud(u: &Uniforms, model: &Model, position: Vec3, normal:
 }
 
 /// Runs the vertex stage over every vertex of `mesh`, in parallel, into
-/// `out`; the model evaluated per vertex when `gouraud` is given (Gouraud shading).
-pub fn run_gouraud(u: &Uniforms, gouraud: Option<&Model>, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+/// `out`; the model evaluated per vertex when `gouraud` is given (Gouraud
+/// shading), with the frame's shadow maps where lights cast shadows.
+pub fn run_gouraud(
+    u: &Uniforms,
+    gouraud: Option<&Model>,
+    shadows: Option<&ShadowMaps>,
+    mesh: &Mesh,
+    out: &mut Vec<ClipVertex>,
+) {
     let Some(model) = gouraud else {
         return run(u, mesh, out);
     };
     fill_parallel(out, mesh.positions.len(), |k| {
         let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-        shade_vertex_gouraud(u, model, mesh.positions[k], mesh.normals[k], uv)
+        shade_vertex_gouraud(u, model, shadows, mesh.positions[k], mesh.normals[k], uv)
     });
 }
 

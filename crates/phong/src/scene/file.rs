@@ -9,7 +9,8 @@ use serde::Deserialize;
 
 use super::{Camera, ObjectOptions, Output};
 use crate::error::{Error, Result};
-use crate::lighting::{Light, Material, SpecularModel};
+use super::ground::Ground;
+use crate::lighting::{Light, Material, Shadow, ShadowMode, SpecularModel, MAX_SHADOWED_LIGHTS};
 use crate::options::Cull;
 use crate::options::Filter;
 use crate::options::Shading;
@@ -73,6 +74,7 @@ struct ObjectTable {
     two_sided: Option<bool>,
     filter: Option<String>,
     gltf_maps: Option<bool>,
+    casts_shadows: Option<bool>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -89,6 +91,22 @@ struct LightTable {
     diffuse: Option<[f64; 3]>,
     specular: Option<[f64; 3]>,
     ambient: Option<[f64; 3]>,
+    // beyond the chapter
+    shadow: Option<String>,
+    shadow_resolution: Option<u32>,
+    shadow_bias: Option<[f64; 2]>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct GroundTable {
+    size: Option<f64>,
+    offset: Option<f64>,
+    diffuse: Option<[f64; 3]>,
+    specular: Option<[f64; 3]>,
+    ambient: Option<[f64; 3]>,
+    emissive: Option<[f64; 3]>,
+    shininess: Option<f64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -100,6 +118,7 @@ struct SceneTable {
     object: Vec<ObjectTable>,
     #[serde(default)]
     light: Vec<LightTable>,
+    ground: Option<GroundTable>,
 }
 
 /// One `[[object]]` as the file gives it, its paths resolved against the
@@ -139,6 +158,8 @@ pub struct SceneDesc {
     pub objects: Vec<ObjectDesc>,
     /// The lights.
     pub lights: Vec<Light>,
+    /// The `[ground]` table, if any.
+    pub ground: Option<super::ground::Ground>,
 }
 
 /// The key whose value starts at byte `offset`, with its table
@@ -287,6 +308,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             )?,
             two_sided: ob.two_sided.unwrap_or(false),
             gltf_maps: ob.gltf_maps.unwrap_or(false),
+            casts_shadows: ob.casts_shadows.unwrap_or(true),
             filter: match ob.filter.as_deref() {
                 None => None,
                 Some(f) => Some(choice(
@@ -416,12 +438,87 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
                 ))
             }
         };
-        lights.push(light);
+        let shadow = shadow(&bad, &key, &l, lights.iter().filter(|l: &&Light| l.shadow.is_on()).count())?;
+        lights.push(Light { shadow, ..light });
     }
-    Ok(SceneDesc { output, camera, objects, lights })
+    let ground = table.ground.map(|g| ground(&bad, g)).transpose()?;
+    Ok(SceneDesc { output, camera, objects, lights, ground })
 }
 
 type Bad<'a> = dyn Fn(&str, String) -> Error + 'a;
+
+/// The largest shadow map side the format allows (64 MiB of depth).
+pub const MAX_SHADOW_RESOLUTION: u32 = 4096;
+
+/// A light's `shadow`, `shadow_resolution` and `shadow_bias`; `before`:
+/// how many earlier lights cast shadows.
+fn shadow(bad: &Bad, key: &dyn Fn(&str) -> String, l: &LightTable, before: usize) -> Result<Shadow> {
+    let mode = choice(
+        bad,
+        &key("shadow"),
+        l.shadow.as_deref(),
+        &[("none", ShadowMode::None), ("hard", ShadowMode::Hard), ("pcf", ShadowMode::Pcf)],
+    )?;
+    let mut s = Shadow::new(mode);
+    if let Some(r) = l.shadow_resolution {
+        if !(16..=MAX_SHADOW_RESOLUTION).contains(&r) {
+            return Err(bad(
+                &key("shadow_resolution"),
+                format!("{r} is out of range: expected 16 ..= {MAX_SHADOW_RESOLUTION} texels"),
+            ));
+        }
+        s.resolution = r;
+    }
+    if let Some(b) = l.shadow_bias {
+        for v in b {
+            let v = number(bad, &key("shadow_bias"), v)?;
+            if !(0.0..=1000.0).contains(&v) {
+                return Err(bad(
+                    &key("shadow_bias"),
+                    format!("{v} is out of range: expected [constant, slope] in texels, each 0 ..= 1000"),
+                ));
+            }
+        }
+        s.bias = [b[0] as f32, b[1] as f32];
+    }
+    if s.is_on() && before == MAX_SHADOWED_LIGHTS {
+        return Err(bad(
+            &key("shadow"),
+            format!("a light beyond the first {MAX_SHADOWED_LIGHTS} that cast shadows: expected at most {MAX_SHADOWED_LIGHTS}"),
+        ));
+    }
+    Ok(s)
+}
+
+/// The `[ground]` table.
+fn ground(bad: &Bad, g: GroundTable) -> Result<Ground> {
+    let d = Ground::default();
+    let length = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
+        let Some(v) = v else { return Ok(None) };
+        let v = number(bad, &format!("[ground] {name}"), v)?;
+        if !(0.0..=MAX_MAGNITUDE).contains(&v) {
+            return Err(bad(&format!("[ground] {name}"), format!("{v} is out of range: expected 0 ..= {MAX_MAGNITUDE:e}")));
+        }
+        Ok(Some(v))
+    };
+    let c = |name: &str, v: Option<[f64; 3]>, default: Vec3| colour(bad, &format!("[ground] {name}"), v, default.as_dvec3().to_array());
+    let m = d.material;
+    Ok(Ground {
+        size: length("size", g.size)?,
+        offset: length("offset", g.offset)?,
+        material: Material {
+            diffuse: c("diffuse", g.diffuse, m.diffuse)?,
+            specular: c("specular", g.specular, m.specular)?,
+            ambient: c("ambient", g.ambient, m.ambient)?,
+            emissive: c("emissive", g.emissive, m.emissive)?,
+            shininess: match g.shininess {
+                Some(v) => shininess(bad, "[ground] shininess", v)?,
+                None => m.shininess,
+            },
+            ..m
+        },
+    })
+}
 
 /// One of the names in `options` (the first is the default when missing).
 fn choice<T: Copy>(bad: &Bad, key: &str, v: Option<&str>, options: &[(&str, T)]) -> Result<T> {

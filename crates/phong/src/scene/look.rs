@@ -176,6 +176,7 @@ impl Scene {
         let (camera, light) = Framing::default().camera(centre, radius, up, width, height);
         Scene {
             notes: Vec::new(),
+            ground: None,
             output: super::Output::new(width, height, Vec3::splat(0.1)),
             camera,
             objects,

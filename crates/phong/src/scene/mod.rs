@@ -5,6 +5,7 @@
 #[cfg(feature = "clap")]
 pub mod args;
 pub mod file;
+pub mod ground;
 pub mod look;
 pub mod write;
 
@@ -128,7 +129,7 @@ impl Object {
 }
 
 /// Per-object choices beyond the chapter; each default is the chapter's.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObjectOptions {
     /// Where lighting is computed: per fragment (the chapter), per vertex
     /// (Gouraud) or per fragment with face normals (flat).
@@ -142,6 +143,22 @@ pub struct ObjectOptions {
     /// Use a glTF material's emissive and normal maps (off by default, so
     /// that a glTF file renders as the chapter's model: base colour only).
     pub gltf_maps: bool,
+    /// Whether it is drawn into the shadow maps (on by default; the ground
+    /// receives shadows only).
+    pub casts_shadows: bool,
+}
+
+impl Default for ObjectOptions {
+    fn default() -> ObjectOptions {
+        ObjectOptions {
+            shading: Shading::default(),
+            cull: Cull::default(),
+            two_sided: false,
+            filter: None,
+            gltf_maps: false,
+            casts_shadows: true,
+        }
+    }
 }
 
 /// Everything one frame needs.
@@ -158,6 +175,9 @@ pub struct Scene {
     /// What the files held that is not drawn (a glTF file's points and
     /// lines), one line each, for the program to say once.
     pub notes: Vec<String>,
+    /// The ground under the objects, if any: then the last object is its
+    /// square ([`Scene::set_ground`]).
+    pub ground: Option<ground::Ground>,
 }
 
 /// The centre and radius of a sphere around the objects' bounding box in

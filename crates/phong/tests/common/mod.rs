@@ -13,7 +13,7 @@ pub fn camera(eye: DVec3, target: DVec3, fov_y_deg: f64, near: f64, far: f64) ->
 }
 
 pub fn scene(width: u32, height: u32, camera: Camera, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
-    Scene { output: Output::new(width, height, Vec3::ZERO), camera, objects, lights, notes: Vec::new() }
+    Scene { output: Output::new(width, height, Vec3::ZERO), camera, objects, lights, notes: Vec::new(), ground: None }
 }
 
 pub fn object(mesh: Mesh, material: Material) -> Object {

@@ -499,7 +499,7 @@ fn light<const FACED: bool>(
     [e, m_d]: [[__m256; 3]; 2],
 ) -> [__m256; 3] {
     let t = kernel.avx2;
-    let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None };
+    let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None, lit: None };
     let faces = if FACED { Some(&faces[..kernel.model.lights.len()]) } else { None };
     registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
 }

@@ -1,0 +1,405 @@
+//! Shadow maps (beyond the chapter: `shadow = "hard" | "pcf"` on a light).
+//!
+//! ```text
+//! pass 1, per shadowing light:  the casters' nearest depth seen from the light, through
+//!                               vertex ─▶ clip ─▶ setup ─▶ bins ─▶ raster (no fragment stage)
+//! pass 2, per fragment at p:    d   = (p − o)·a            its depth along the light camera's axis a
+//!                               d_s = the depth stored at p's texel
+//!                               lit = 1 if d − bias ≤ d_s, else 0      (pcf: the mean over the 3×3 texels)
+//!                               bias = t · (constant + slope · tan θ)   t a texel's width at p, cos θ = |n·l|
+//! colour = Σ_lights [ lit · (diffuse + specular) + ambient ] + m_e
+//! ```
+//!
+//! The first pass is the frame's own pipeline run from the light with
+//! another camera: orthographic for a directional light (fitted to the
+//! bounding sphere of the objects that cast shadows), a perspective
+//! frustum through a spot light's cone, six 90° faces of a cube around a
+//! point light. Its depth buffer, the same fill rule and depth test as the
+//! image's, is the map. Depths are compared along the light's axis in
+//! world units (the stored window depth taken back through the
+//! projection), so the bias is a distance: a texel's width, at the point,
+//! times `constant + slope · tan θ` (the surface's slope against the
+//! light: the depth a tilted surface changes by across one texel). A point
+//! outside every map, or where nothing was drawn, is lit.
+//!
+//! The maps depend only on the lights and the casters, so a renderer keeps
+//! them while only the camera moves ([`ShadowMaps::matches`]).
+
+use std::sync::{Arc, Weak};
+
+use glam::{DMat4, DVec3, DVec4, Mat4, Vec3};
+use rayon::prelude::*;
+
+use super::raster::{self, TileFragments};
+use super::setup::TILE;
+use crate::lighting::{Light, LightKind, Model, ShadowMode, MAX_SHADOWED_LIGHTS};
+use crate::mesh::Mesh;
+use crate::scene::Scene;
+use crate::simd::Isa;
+
+/// The least |n·l| the slope bias takes (tan θ at most about 10).
+pub const MIN_COS_THETA: f32 = 0.1;
+
+/// One shadow camera's depth buffer: what a directional or spot light has
+/// one of, a point light six.
+#[derive(Clone, Debug)]
+pub struct Face {
+    /// World to the light camera's clip space.
+    pub view_proj: Mat4,
+    /// The light camera's eye o.
+    pub origin: Vec3,
+    /// Its axis a, the unit direction it looks along.
+    pub axis: Vec3,
+    /// Orthographic (directional light) or perspective.
+    pub orthographic: bool,
+    /// The near and far planes' depths along the axis.
+    pub near: f32,
+    /// See `near`.
+    pub far: f32,
+    /// A texel's width: in world units (orthographic), or at unit depth
+    /// (perspective: times d at depth d).
+    pub texel: f32,
+    /// Window depths, `size` × `size`, row 0 at the top; 1.0 where
+    /// nothing was drawn.
+    pub depth: Vec<f32>,
+}
+
+/// One light's shadow map.
+#[derive(Clone, Debug)]
+pub struct LightMap {
+    /// The light's index in the scene.
+    pub light: usize,
+    /// Hard or PCF.
+    pub mode: ShadowMode,
+    /// `[constant, slope]`, in texels.
+    pub bias: [f32; 2],
+    /// Texels on a side.
+    pub size: u32,
+    /// One face, or six for a point light (+x, −x, +y, −y, +z, −z).
+    pub faces: Vec<Face>,
+}
+
+/// The shadow maps of a frame, one per shadowing light in the order of
+/// [`crate::lighting::LightTerms::shadow_slot`].
+#[derive(Clone, Debug)]
+pub struct ShadowMaps {
+    /// By slot.
+    pub maps: Vec<LightMap>,
+    key: Key,
+}
+
+/// What the maps were made from: the lights, and each caster's mesh and
+/// world matrix (a `Weak` keeps the mesh's address from being reused, so a
+/// new mesh never matches an old key).
+#[derive(Clone, Debug)]
+struct Key {
+    lights: Vec<Light>,
+    casters: Vec<(Weak<Mesh>, DMat4)>,
+}
+
+impl Key {
+    fn of(scene: &Scene) -> Key {
+        Key {
+            lights: scene.lights.clone(),
+            casters: scene
+                .objects
+                .iter()
+                .filter(|o| o.options.casts_shadows)
+                .map(|o| (Arc::downgrade(&o.mesh), o.world))
+                .collect(),
+        }
+    }
+
+    fn matches(&self, scene: &Scene) -> bool {
+        let mut casters = scene.objects.iter().filter(|o| o.options.casts_shadows);
+        self.lights == scene.lights
+            && self.casters.iter().all(|(mesh, world)| {
+                casters.next().is_some_and(|o| Weak::ptr_eq(mesh, &Arc::downgrade(&o.mesh)) && *world == o.world)
+            })
+            && casters.next().is_none()
+    }
+}
+
+/// What one lookup found: what `explain` reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookup {
+    /// d: the point's depth along the light camera's axis.
+    pub depth: f32,
+    /// d_s: the depth stored at its texel (infinite where nothing was
+    /// drawn or the point is outside the map).
+    pub stored: f32,
+    /// The bias allowed, in world units.
+    pub bias: f32,
+    /// The samples the point is in front of (1 for hard shadows, of 9 for PCF).
+    pub lit_samples: u32,
+    /// The samples compared.
+    pub samples: u32,
+    /// lit_samples / samples: the share of the light that reaches it.
+    pub lit: f32,
+}
+
+impl ShadowMaps {
+    /// Whether these maps are the ones `scene` would make (the same lights
+    /// and casters; the camera and the image may differ).
+    pub fn matches(&self, scene: &Scene) -> bool {
+        self.key.matches(scene)
+    }
+
+    /// The map of slot `slot`.
+    pub fn map(&self, slot: usize) -> Option<&LightMap> {
+        self.maps.get(slot)
+    }
+
+    /// Each shadowing light's share lit at world point `p` with unit normal
+    /// `n`, by slot (1 for slots without a map).
+    #[inline]
+    pub fn lit(&self, model: &Model, p: Vec3, n: Vec3) -> [f32; MAX_SHADOWED_LIGHTS] {
+        let mut lit = [1.0; MAX_SHADOWED_LIGHTS];
+        for terms in &model.lights {
+            if let (Some(slot), true) = (terms.shadow_slot, terms.light.shadow.is_on()) {
+                if let Some(map) = self.maps.get(slot) {
+                    lit[slot] = map.lookup(&terms.light, p, n).lit;
+                }
+            }
+        }
+        lit
+    }
+}
+
+impl LightMap {
+    /// The shadow test of `light` (this map's) at world point `p` with unit
+    /// normal `n`.
+    #[inline]
+    pub fn lookup(&self, light: &Light, p: Vec3, n: Vec3) -> Lookup {
+        let to_light = match light.kind {
+            LightKind::Directional => light.direction,
+            _ => (light.position - p).normalize_or_zero(),
+        };
+        let face = &self.faces[self.face_for(light, p)];
+        let samples = if self.mode == ShadowMode::Pcf { 9 } else { 1 };
+        let unlit = Lookup { depth: 0.0, stored: f32::INFINITY, bias: 0.0, lit_samples: samples, samples, lit: 1.0 };
+        let c = face.view_proj * p.extend(1.0);
+        if !(c.w > 0.0) || !c.is_finite() {
+            return unlit; // behind a spot or point light's face: not in its map
+        }
+        let depth = (p - face.origin).dot(face.axis);
+        let (u, v) = ((c.x / c.w + 1.0) * 0.5 * self.size as f32, (1.0 - c.y / c.w) * 0.5 * self.size as f32);
+        let cos = n.dot(to_light).abs().max(MIN_COS_THETA);
+        let tan = (1.0 - cos * cos).max(0.0).sqrt() / cos;
+        let texel = if face.orthographic { face.texel } else { face.texel * depth.max(0.0) };
+        let bias = texel * (self.bias[0] + self.bias[1] * tan);
+        let (i, j) = (u.floor(), v.floor());
+        let stored = face.stored(i, j, self.size);
+        let lit_samples = if samples == 1 {
+            (depth - bias <= stored) as u32
+        } else {
+            let mut count = 0;
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    count += (depth - bias <= face.stored(i + di as f32, j + dj as f32, self.size)) as u32;
+                }
+            }
+            count
+        };
+        Lookup { depth, stored, bias, lit_samples, samples, lit: lit_samples as f32 / samples as f32 }
+    }
+
+    /// The face a point light's map reads at `p`: the cube face of the
+    /// largest component of p − position; the one face otherwise.
+    #[inline]
+    fn face_for(&self, light: &Light, p: Vec3) -> usize {
+        if self.faces.len() < 6 {
+            return 0;
+        }
+        let d = p - light.position;
+        let a = d.abs();
+        if a.x >= a.y && a.x >= a.z {
+            (d.x < 0.0) as usize
+        } else if a.y >= a.z {
+            2 + (d.y < 0.0) as usize
+        } else {
+            4 + (d.z < 0.0) as usize
+        }
+    }
+}
+
+impl Face {
+    /// The depth along the axis stored at texel (i, j): infinite outside
+    /// the map or where nothing was drawn.
+    #[inline]
+    fn stored(&self, i: f32, j: f32, size: u32) -> f32 {
+        if !(i >= 0.0 && j >= 0.0 && i < size as f32 && j < size as f32) {
+            return f32::INFINITY;
+        }
+        let z = self.depth[j as usize * size as usize + i as usize];
+        if z >= 1.0 {
+            return f32::INFINITY;
+        }
+        let (n, f) = (self.near, self.far);
+        if self.orthographic {
+            n + z * (f - n)
+        } else {
+            // z = f (d − n) / (d (f − n)), the perspective projection's
+            n * f / (f - z * (f - n))
+        }
+    }
+}
+
+/// A light camera: its matrices and the face's constants.
+struct LightCamera {
+    view: DMat4,
+    proj: DMat4,
+    origin: DVec3,
+    axis: DVec3,
+    orthographic: bool,
+    near: f64,
+    far: f64,
+    texel: f64,
+}
+
+/// The cameras of `light` for a map of `size` texels around the casters'
+/// bounding sphere (`centre`, `radius`).
+fn cameras(light: &Light, centre: DVec3, radius: f64, size: u32) -> Vec<LightCamera> {
+    let r = radius * 1.01;
+    let size = size as f64;
+    match light.kind {
+        LightKind::Directional => {
+            // from outside the sphere, looking along −l, just wide enough
+            let axis = -light.direction.as_dvec3();
+            let origin = centre - axis * 2.0 * r;
+            let (near, far) = (r, 3.0 * r);
+            vec![LightCamera {
+                view: crate::camera::look_at(origin, centre, axis.any_orthonormal_vector()),
+                proj: orthographic(r, near, far),
+                origin,
+                axis,
+                orthographic: true,
+                near,
+                far,
+                texel: 2.0 * r / size,
+            }]
+        }
+        LightKind::Spot => {
+            let origin = light.position.as_dvec3();
+            let axis = light.direction.as_dvec3();
+            let half = (light.cos_outer as f64).clamp(-1.0, 1.0).acos().min(85f64.to_radians()) * 1.01;
+            let (near, far) = depth_range((centre - origin).dot(axis), r);
+            vec![perspective_camera(origin, axis, half.min(89f64.to_radians()), near, far, size)]
+        }
+        LightKind::Point => {
+            let origin = light.position.as_dvec3();
+            let (near, far) = depth_range((centre - origin).length(), r);
+            // a little over 90°, so that PCF's texels across a seam are
+            // in the face too
+            [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z]
+                .into_iter()
+                .map(|axis| perspective_camera(origin, axis, 46f64.to_radians(), near, far, size))
+                .collect()
+        }
+    }
+}
+
+/// Near and far planes around a sphere of radius `r` whose centre lies at
+/// depth `d` along the axis: as tight as the sphere allows, with the near
+/// plane at least 1/1000 of the far one (the light may be inside it).
+fn depth_range(d: f64, r: f64) -> (f64, f64) {
+    let far = (d + r).max(r * 1e-3);
+    let near = (d - r).max(far * 1e-3);
+    (near, far)
+}
+
+fn perspective_camera(origin: DVec3, axis: DVec3, half: f64, near: f64, far: f64, size: f64) -> LightCamera {
+    let t = half.tan();
+    LightCamera {
+        view: crate::camera::look_at(origin, origin + axis, axis.any_orthonormal_vector()),
+        proj: crate::camera::perspective(2.0 * half.to_degrees(), 1.0, near, far),
+        origin,
+        axis,
+        orthographic: false,
+        near,
+        far,
+        texel: 2.0 * t / size,
+    }
+}
+
+/// glOrtho(−r, r, −r, r, near, far).
+fn orthographic(r: f64, near: f64, far: f64) -> DMat4 {
+    DMat4::from_cols(
+        DVec4::new(1.0 / r, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, 1.0 / r, 0.0, 0.0),
+        DVec4::new(0.0, 0.0, -2.0 / (far - near), 0.0),
+        DVec4::new(0.0, 0.0, -(far + near) / (far - near), 1.0),
+    )
+}
+
+/// The shadow maps of `scene`, each the depth pass of `pass` (a renderer
+/// of its own, whose buffers the next frame reuses) from the light.
+pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
+    let casters: Vec<_> = scene.objects.iter().filter(|o| o.options.casts_shadows).cloned().collect();
+    let (centre, radius) = crate::scene::bounding_sphere(&casters);
+    let isa = Isa::detect();
+    let mut maps = Vec::new();
+    for (index, light) in scene.lights.iter().enumerate() {
+        if !light.shadow.is_on() || maps.len() == MAX_SHADOWED_LIGHTS {
+            continue;
+        }
+        let size = light.shadow.resolution.max(1);
+        let faces = cameras(light, centre, radius, size)
+            .into_iter()
+            .map(|cam| {
+                let viewpoint = super::Viewpoint {
+                    view: cam.view,
+                    proj: cam.proj,
+                    eye: cam.origin,
+                    width: size,
+                    height: size,
+                    samples: 1,
+                    depth_only: true,
+                };
+                pass.geometry_from(scene, &super::RenderOptions::default(), &viewpoint, false);
+                pass.bins.reset(size, size);
+                pass.bins.insert_all(&pass.triangles);
+                Face {
+                    view_proj: (cam.proj * cam.view).as_mat4(),
+                    origin: cam.origin.as_vec3(),
+                    axis: cam.axis.as_vec3(),
+                    orthographic: cam.orthographic,
+                    near: cam.near as f32,
+                    far: cam.far as f32,
+                    texel: cam.texel as f32,
+                    depth: depth_buffer(pass, isa, size),
+                }
+            })
+            .collect();
+        maps.push(LightMap { light: index, mode: light.shadow.mode, bias: light.shadow.bias, size, faces });
+    }
+    ShadowMaps { maps, key: Key::of(scene) }
+}
+
+/// The depth buffer of the pass's set-up triangles: the rasterizer's depth
+/// test, tile by tile, a row of tiles per task.
+fn depth_buffer(pass: &super::Renderer, isa: Isa, size: u32) -> Vec<f32> {
+    let size = size as usize;
+    let mut depth = vec![1.0f32; size * size];
+    let (triangles, bins) = (&pass.triangles, &pass.bins);
+    depth.par_chunks_mut(size * TILE).enumerate().for_each_init(
+        || (TileFragments::new(), Vec::new()),
+        |(fragments, scratch), (ty, band)| {
+            let rows = band.len() / size;
+            for tx in 0..bins.tiles_x {
+                let ids = bins.tile(tx, ty, scratch);
+                if ids.is_empty() {
+                    continue;
+                }
+                let (ox, oy) = (tx * TILE, ty * TILE);
+                fragments.clear();
+                raster::rasterize(isa, triangles, ids, ox as i32, oy as i32, fragments);
+                let w = TILE.min(size - ox);
+                for y in 0..rows {
+                    band[y * size + ox..][..w].copy_from_slice(&fragments.depth[y * TILE..][..w]);
+                }
+            }
+        },
+    );
+    depth
+}
