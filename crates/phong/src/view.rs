@@ -99,7 +99,7 @@ impl View {
     /// A view of `scene` from its own camera.
     pub fn new(scene: Scene, options: RenderOptions) -> View {
         let home = scene.camera;
-        let (centre, radius) = crate::scene::bounding_sphere(&scene.objects);
+        let (centre, radius) = crate::scene::bounding_sphere(scene.models());
         View {
             orbit: Orbit::of(&home),
             home,

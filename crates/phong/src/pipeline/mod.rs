@@ -425,6 +425,12 @@ impl Renderer {
         alpha
     }
 
+    /// The shadow maps of the last frame (`None` where no light casts
+    /// shadows).
+    pub fn shadow_maps(&self) -> Option<&ShadowMaps> {
+        self.shadows.as_ref()
+    }
+
     fn take_tile_buffer(&self) -> PooledTileBuffer<'_> {
         let spare = self.tile_buffers.lock().ok().and_then(|mut pool| pool.pop());
         PooledTileBuffer(Some(spare.unwrap_or_else(TileFragments::new)), &self.tile_buffers)

@@ -139,6 +139,12 @@ pub struct Lookup {
 }
 
 impl ShadowMaps {
+    /// Maps made elsewhere (by slot), which no scene's lights match, so a
+    /// renderer never keeps them for a frame.
+    pub fn from_maps(maps: Vec<LightMap>) -> ShadowMaps {
+        ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
+    }
+
     /// Whether these maps are the ones `scene` would make (the same lights
     /// and casters; the camera and the image may differ).
     pub fn matches(&self, scene: &Scene) -> bool {

@@ -6,6 +6,7 @@
 use clap::Args;
 
 use super::look::{self, Look};
+use crate::lighting::ShadowMode;
 
 /// The error of a bad flag: one line naming it.
 type Result<T> = std::result::Result<T, String>;
@@ -56,6 +57,12 @@ pub struct LookArgs {
     /// A transparent background: RGBA PNG, alpha 0 where no fragment covers
     #[arg(long)]
     pub transparent: bool,
+    /// Shadows from every light: hard or pcf (soft-edged), or none
+    #[arg(long, value_name = "MODE")]
+    pub shadow: Option<String>,
+    /// A ground under the model, for its shadow to fall on
+    #[arg(long)]
+    pub ground: bool,
 }
 
 impl LookArgs {
@@ -115,7 +122,16 @@ impl LookArgs {
             }
             None => None,
         };
+        let shadow = match self.shadow.as_deref() {
+            None => None,
+            Some("none") => Some(ShadowMode::None),
+            Some("hard") => Some(ShadowMode::Hard),
+            Some("pcf") => Some(ShadowMode::Pcf),
+            Some(other) => bail!("--shadow {other}: expected none, hard or pcf"),
+        };
         Ok(Look {
+            shadow,
+            ground: self.ground,
             direction,
             up,
             zoom: self.zoom,

@@ -102,6 +102,7 @@ struct LightTable {
 struct GroundTable {
     size: Option<f64>,
     offset: Option<f64>,
+    up: Option<[f64; 3]>,
     diffuse: Option<[f64; 3]>,
     specular: Option<[f64; 3]>,
     ambient: Option<[f64; 3]>,
@@ -506,6 +507,16 @@ fn ground(bad: &Bad, g: GroundTable) -> Result<Ground> {
     Ok(Ground {
         size: length("size", g.size)?,
         offset: length("offset", g.offset)?,
+        up: match g.up {
+            None => None,
+            Some(v) => {
+                let up = vector(bad, "[ground] up", v)?;
+                if !(up.length() > 1e-12 && up.abs().max_element() <= MAX_MAGNITUDE) {
+                    return Err(bad("[ground] up", format!("{up} is out of range: expected a direction, not 0")));
+                }
+                Some(up)
+            }
+        },
         material: Material {
             diffuse: c("diffuse", g.diffuse, m.diffuse)?,
             specular: c("specular", g.specular, m.specular)?,

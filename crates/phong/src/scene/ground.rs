@@ -3,7 +3,7 @@
 //! shadows to fall on.
 //!
 //! ```text
-//! up     = the camera's up, normalised
+//! up     = the ground's `up`, or the camera's, normalised
 //! height = min over the objects' vertices of p·up − offset
 //! centre = the bounding sphere's centre, moved along up to that height
 //! ```
@@ -33,6 +33,8 @@ pub struct Ground {
     /// thousandth of the radius (so that a flat-bottomed model does not
     /// fight the ground for depth).
     pub offset: Option<f64>,
+    /// Which way is up; `None`: the camera's up.
+    pub up: Option<DVec3>,
     /// Its material (no texture): grey and matte by default.
     pub material: Material,
 }
@@ -42,6 +44,7 @@ impl Default for Ground {
         Ground {
             size: None,
             offset: None,
+            up: None,
             material: Material {
                 diffuse: Vec3::splat(0.7),
                 specular: Vec3::ZERO,
@@ -61,7 +64,7 @@ impl Scene {
         }
         self.ground = ground;
         let Some(g) = ground else { return };
-        let object = ground_object(&g, &self.objects, self.camera.up);
+        let object = ground_object(&g, &self.objects, g.up.unwrap_or(self.camera.up));
         self.objects.push(object);
     }
 }

@@ -119,6 +119,10 @@ pub struct Look {
     pub colour: Option<Vec3>,
     /// The direction towards the (first) light.
     pub light_dir: Option<Vec3>,
+    /// Shadows from every light, hard or PCF (`--shadow`).
+    pub shadow: Option<crate::lighting::ShadowMode>,
+    /// A ground under the objects where the scene has none (`--ground`).
+    pub ground: bool,
 }
 
 impl Look {
@@ -133,7 +137,7 @@ impl Look {
         let zoom = self.zoom.unwrap_or(1.0);
         let reframe = self.direction.is_some() || self.up.is_some();
         if reframe || (framed && (self.zoom.is_some() || self.fov_y_deg.is_some())) {
-            let (centre, radius) = bounding_sphere(&scene.objects);
+            let (centre, radius) = bounding_sphere(scene.models());
             let framing = Framing { direction: self.direction, zoom, fov_y_deg };
             let (camera, light) = framing.camera(centre, radius, up, scene.output.width, scene.output.height);
             scene.camera = camera;
@@ -155,13 +159,22 @@ impl Look {
             scene.output.background = b;
         }
         if let Some(m_d) = self.colour {
-            for o in &mut scene.objects {
+            let models = scene.objects.len() - scene.ground.is_some() as usize;
+            for o in &mut scene.objects[..models] {
                 o.material.diffuse = m_d;
             }
         }
         if let (Some(d), Some(l)) = (self.light_dir, scene.lights.first_mut()) {
             l.direction = d.normalize();
         }
+        if let Some(mode) = self.shadow {
+            for l in &mut scene.lights {
+                l.shadow.mode = mode;
+            }
+        }
+        // placed anew: the camera's up may have changed
+        let ground = scene.ground.or(self.ground.then(super::ground::Ground::default));
+        scene.set_ground(ground.map(|g| super::ground::Ground { up: Some(g.up.unwrap_or(up)), ..g }));
     }
 }
 

@@ -180,6 +180,14 @@ pub struct Scene {
     pub ground: Option<ground::Ground>,
 }
 
+impl Scene {
+    /// The objects but the ground: what framing and the shadow maps are
+    /// fitted to.
+    pub fn models(&self) -> &[Object] {
+        &self.objects[..self.objects.len() - self.ground.is_some() as usize]
+    }
+}
+
 /// The centre and radius of a sphere around the objects' bounding box in
 /// world space (every mesh's box corners through its world matrix); the
 /// unit sphere at the origin where no object has a vertex.

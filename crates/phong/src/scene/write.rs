@@ -15,7 +15,8 @@ use std::fmt::Write;
 use glam::{DVec3, Vec3};
 
 use super::{Object, Scene};
-use crate::lighting::{Light, LightKind, SpecularModel};
+use super::ground::Ground;
+use crate::lighting::{Light, LightKind, ShadowMode, SpecularModel};
 use crate::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
 
 /// The scene file of `scene` (file paths as the objects name them).
@@ -49,11 +50,16 @@ pub fn to_toml(scene: &Scene) -> Result<String, String> {
         c.near,
         c.far
     );
-    for (k, object) in scene.objects.iter().enumerate() {
+    // (the ground, the last object where there is one, is its table)
+    let drawn = scene.objects.len() - scene.ground.is_some() as usize;
+    for (k, object) in scene.objects[..drawn].iter().enumerate() {
         write_object(&mut t, k, object, scene)?;
     }
     for light in &scene.lights {
         write_light(&mut t, light);
+    }
+    if let Some(g) = &scene.ground {
+        write_ground(&mut t, g);
     }
     Ok(t)
 }
@@ -121,6 +127,9 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene) -> Result<
     if opts.two_sided {
         t.push_str("two_sided = true\n");
     }
+    if !opts.casts_shadows {
+        t.push_str("casts_shadows = false\n");
+    }
     match opts.filter {
         None => {}
         Some(Filter::Nearest) => t.push_str("filter = \"nearest\"\n"),
@@ -155,6 +164,42 @@ fn write_light(t: &mut String, l: &Light) {
         }
     }
     let _ = writeln!(t, "diffuse = {}\nspecular = {}\nambient = {}", v3(l.diffuse), v3(l.specular), v3(l.ambient));
+    let s = &l.shadow;
+    match s.mode {
+        ShadowMode::None => {}
+        ShadowMode::Hard => t.push_str("shadow = \"hard\"\n"),
+        ShadowMode::Pcf => t.push_str("shadow = \"pcf\"\n"),
+    }
+    if s.is_on() {
+        let _ = writeln!(
+            t,
+            "shadow_resolution = {}\nshadow_bias = [{:?}, {:?}]",
+            s.resolution, s.bias[0] as f64, s.bias[1] as f64
+        );
+    }
+}
+
+fn write_ground(t: &mut String, g: &Ground) {
+    t.push_str("\n[ground]\n");
+    if let Some(size) = g.size {
+        let _ = writeln!(t, "size = {size:?}");
+    }
+    if let Some(offset) = g.offset {
+        let _ = writeln!(t, "offset = {offset:?}");
+    }
+    if let Some(up) = g.up {
+        let _ = writeln!(t, "up = {}", d3(up));
+    }
+    let m = &g.material;
+    let _ = writeln!(
+        t,
+        "diffuse = {}\nspecular = {}\nambient = {}\nemissive = {}\nshininess = {:?}",
+        v3(m.diffuse),
+        v3(m.specular),
+        v3(m.ambient),
+        v3(m.emissive),
+        m.shininess as f64
+    );
 }
 
 fn attenuation(t: &mut String, l: &Light) {

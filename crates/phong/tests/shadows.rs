@@ -1,0 +1,318 @@
+//! Shadow maps against an f64 ray caster: a cube over a floor under a
+//! directional, a spot and a point light. Each floor pixel is classified
+//! lit or shadowed by casting the pixel's ray to the floor and from there a
+//! ray to the light; a lit pixel must be the formula's colour, a shadowed
+//! one the ambient term alone, within 3/255, leaving out pixels within 3
+//! pixels of a shadow edge or of the cube.
+
+mod common;
+
+use common::{camera, pixel_ray, ray_triangle};
+use glam::{DVec3, Vec2, Vec3};
+use phong::lighting::{Shadow, ShadowMode};
+use phong::{Light, Material, Mesh, Renderer, Terms};
+
+const W: u32 = 320;
+const H: u32 = 240;
+
+/// A box from `lo` to `hi`, a normal per face.
+fn cuboid(lo: Vec3, hi: Vec3) -> Mesh {
+    let mut m = Mesh::default();
+    for axis in 0..3 {
+        for side in [-1.0f32, 1.0] {
+            let mut n = Vec3::ZERO;
+            n[axis] = side;
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let base = m.positions.len() as u32;
+            for (a, b) in [(0, 0), (1, 0), (1, 1), (0, 1)] {
+                let mut p = Vec3::ZERO;
+                p[axis] = if side > 0.0 { hi[axis] } else { lo[axis] };
+                p[u] = if a == 0 { lo[u] } else { hi[u] };
+                p[v] = if b == 0 { lo[v] } else { hi[v] };
+                m.positions.push(p);
+                m.normals.push(n);
+            }
+            let (t0, t1) = if side > 0.0 { ([0, 1, 2], [0, 2, 3]) } else { ([0, 2, 1], [0, 3, 2]) };
+            m.triangles.push(t0.map(|i| base + i));
+            m.triangles.push(t1.map(|i| base + i));
+        }
+    }
+    m
+}
+
+/// The floor: y = 0, from −4 to 4 in x and z, facing +y.
+fn floor() -> Mesh {
+    Mesh {
+        positions: vec![
+            Vec3::new(-4.0, 0.0, -4.0),
+            Vec3::new(-4.0, 0.0, 4.0),
+            Vec3::new(4.0, 0.0, 4.0),
+            Vec3::new(4.0, 0.0, -4.0),
+        ],
+        normals: vec![Vec3::Y; 4],
+        texcoords: vec![Vec2::ZERO; 4],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    }
+}
+
+fn floor_material() -> Material {
+    Material {
+        diffuse: Vec3::new(0.8, 0.75, 0.7),
+        specular: Vec3::splat(0.3),
+        ambient: Vec3::splat(0.3),
+        shininess: 16.0,
+        ..Material::default()
+    }
+}
+
+fn lights(mode: ShadowMode) -> [(&'static str, Light); 3] {
+    let shadow = Shadow::new(mode);
+    let directional = Light {
+        shadow,
+        ..Light::directional(Vec3::new(0.4, 1.0, 0.3), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
+    };
+    let at = Vec3::new(0.8, 5.0, 0.6);
+    let spot = Light {
+        shadow,
+        ..Light::spot(at, -at, 25.0, 35.0, Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
+    };
+    let point =
+        Light { shadow, ..Light::point(Vec3::new(0.6, 3.5, 0.4), Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)) };
+    [("directional", directional), ("spot", spot), ("point", point)]
+}
+
+fn cube() -> Mesh {
+    cuboid(Vec3::new(-0.5, 1.0, -0.5), Vec3::new(0.5, 2.0, 0.5))
+}
+
+fn scene(light: Light) -> phong::Scene {
+    let cam = camera(DVec3::new(0.0, 7.0, 6.0), DVec3::ZERO, 45.0, 1.0, 30.0);
+    let cube = common::object(cube(), Material::default());
+    let floor = common::object(floor(), floor_material());
+    common::scene(W, H, cam, vec![cube, floor], vec![light])
+}
+
+/// The nearest hit of the ray among `mesh`'s triangles: distance, and the
+/// hit triangle's index and barycentrics (of its second and third corner).
+fn hit_at(mesh: &Mesh, o: DVec3, d: DVec3) -> Option<(f64, usize, f64, f64)> {
+    mesh.triangles
+        .iter()
+        .enumerate()
+        .filter_map(|(k, t)| {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
+            ray_triangle(o, d, a, b, c).filter(|h| h.0 > 1e-9).map(|(t, u, v)| (t, k, u, v))
+        })
+        .reduce(|a, b| if b.0 < a.0 { b } else { a })
+}
+
+fn hit(mesh: &Mesh, o: DVec3, d: DVec3) -> Option<f64> {
+    hit_at(mesh, o, d).map(|h| h.0)
+}
+
+/// The chapter's v at a point of `mesh`'s triangle `k` (barycentrics u, v):
+/// normalize(eye − corner) at the corners, interpolated (perspective-
+/// correctly: linearly in world space), normalised.
+fn chapter_v(mesh: &Mesh, k: usize, (u, v): (f64, f64), eye: DVec3) -> Vec3 {
+    let [a, b, c] = mesh.triangles[k].map(|i| (eye - mesh.positions[i as usize].as_dvec3()).normalize());
+    (a * (1.0 - u - v) + b * u + c * v).normalize().as_vec3()
+}
+
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Class {
+    Other,
+    Lit(Vec3),
+    Shadowed(Vec3),
+}
+
+/// Each pixel's class and the colour the formula gives it, by ray casting
+/// in f64.
+fn classify(scene: &phong::Scene, light: &Light) -> Vec<Class> {
+    let (cube, floor) = (cube(), floor());
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let (o, d) = pixel_ray(&scene.camera, W, H, x, y);
+            let on_floor = hit_at(&floor, o, d);
+            let on_cube = hit(&cube, o, d);
+            let (t, k, uv) = match (on_floor, on_cube) {
+                (Some(f), Some(c)) if c <= f.0 => {
+                    out.push(Class::Other);
+                    continue;
+                }
+                (Some(f), _) => (f.0, f.1, (f.2, f.3)),
+                (None, _) => {
+                    out.push(Class::Other);
+                    continue;
+                }
+            };
+            let p = o + d * t;
+            let (to_light, reach) = match light.kind {
+                phong::lighting::LightKind::Directional => (light.direction.as_dvec3(), f64::INFINITY),
+                _ => {
+                    let v = light.position.as_dvec3() - p;
+                    (v.normalize(), v.length())
+                }
+            };
+            let blocked = hit(&cube, p, to_light).is_some_and(|t| t < reach);
+            let (n, v) = (Vec3::Y, chapter_v(&floor, k, uv, scene.camera.eye));
+            let m = floor_material();
+            let lit = phong::lighting::phong_one(n, v, p.as_vec3(), m.diffuse, &m, &[*light], Terms::ALL);
+            let ambient = light.ambient * m.ambient;
+            out.push(if blocked { Class::Shadowed(ambient) } else { Class::Lit(lit) });
+        }
+    }
+    out
+}
+
+/// Whether some pixel within `r` of (x, y) has another kind of class.
+fn near_an_edge(classes: &[Class], x: u32, y: u32, r: i64) -> bool {
+    let kind = |c: &Class| std::mem::discriminant(c);
+    let me = kind(&classes[(y * W + x) as usize]);
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+            if xx < 0 || yy < 0 || xx >= W as i64 || yy >= H as i64 {
+                continue;
+            }
+            if kind(&classes[(yy as u32 * W + xx as u32) as usize]) != me {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn rgb8(c: Vec3) -> [i32; 3] {
+    let q = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as i32;
+    [q(c.x), q(c.y), q(c.z)]
+}
+
+/// (pixels compared, of them shadowed, pixels that disagree).
+fn compare(mode: ShadowMode, light: &Light) -> (usize, usize, usize) {
+    let scene = scene(*light);
+    let fb = Renderer::default().render(&scene, &phong::RenderOptions::default());
+    let classes = classify(&scene, light);
+    let (mut compared, mut shadowed, mut wrong) = (0, 0, 0);
+    for y in 0..H {
+        for x in 0..W {
+            let class = classes[(y * W + x) as usize];
+            let want = match class {
+                Class::Other => continue,
+                Class::Lit(c) => c,
+                Class::Shadowed(c) => c,
+            };
+            if near_an_edge(&classes, x, y, 3) {
+                continue;
+            }
+            compared += 1;
+            shadowed += matches!(class, Class::Shadowed(_)) as usize;
+            let got = fb.pixel(x, y).map(|c| c as i32);
+            let want = rgb8(want);
+            if (0..3).any(|i| (got[i] - want[i]).abs() > 3) {
+                wrong += 1;
+                if wrong <= 5 {
+                    eprintln!("{mode:?} {:?} ({x}, {y}): got {got:?}, want {want:?} ({class:?})", light.kind);
+                }
+            }
+        }
+    }
+    (compared, shadowed, wrong)
+}
+
+#[test]
+fn hard_shadows_fall_where_an_f64_ray_cast_finds_the_cube() {
+    for (name, light) in lights(ShadowMode::Hard) {
+        let (compared, shadowed, wrong) = compare(ShadowMode::Hard, &light);
+        eprintln!("{name}: {compared} floor pixels, {shadowed} in shadow, {wrong} disagree");
+        assert!(shadowed > 300, "{name}: the shadow is on the floor ({shadowed} pixels)");
+        assert!(wrong * 1000 <= compared * 2, "{name}: {wrong} of {compared} floor pixels disagree (> 0.2 %)");
+    }
+}
+
+#[test]
+fn pcf_away_from_the_edge_is_the_hard_shadow() {
+    for (name, light) in lights(ShadowMode::Pcf) {
+        let (compared, shadowed, wrong) = compare(ShadowMode::Pcf, &light);
+        eprintln!("{name}: {compared} floor pixels, {shadowed} in shadow, {wrong} disagree");
+        assert!(wrong * 1000 <= compared * 2, "{name}: {wrong} of {compared} floor pixels disagree (> 0.2 %)");
+    }
+}
+
+/// A plane facing the light with nothing above it has no shadowed pixel
+/// (no acne), from overhead to a grazing 80°.
+#[test]
+fn a_lone_plane_has_no_acne() {
+    for deg in [0.0f32, 30.0, 60.0, 80.0] {
+        for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
+            let dir = Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0);
+            let light =
+                Light { shadow: Shadow::new(mode), ..Light::directional(dir, Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap() };
+            let cam = camera(DVec3::new(0.0, 6.0, 6.0), DVec3::ZERO, 45.0, 1.0, 30.0);
+            let m = Material { specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() };
+            let plane = common::object(floor(), m);
+            let s = common::scene(W, H, cam, vec![plane], vec![light]);
+            let without = Light { shadow: Shadow::default(), ..light };
+            let plain = common::scene(W, H, cam, s.objects.clone(), vec![without]);
+            let a = Renderer::default().render(&s, &phong::RenderOptions::default());
+            let b = Renderer::default().render(&plain, &phong::RenderOptions::default());
+            assert!(a.rgb == b.rgb, "{mode:?} at {deg}°: the plane shadows itself");
+        }
+    }
+}
+
+/// Along a line on the floor from the middle of the cube's shadow out into
+/// the light, PCF's share lit rises from 0 to 1 and never falls; hard
+/// shadows jump once.
+#[test]
+fn pcf_softens_the_edge_monotonically() {
+    for mode in [ShadowMode::Pcf, ShadowMode::Hard] {
+        let light = lights(mode)[0].1;
+        let scene = scene(light);
+        let mut r = Renderer::default();
+        r.render(&scene, &phong::RenderOptions::default());
+        let maps = r.shadow_maps().expect("maps for a shadowing light");
+        let map = maps.map(0).expect("slot 0");
+        let mut last = -1.0f32;
+        let mut between = 0;
+        let steps = 2000;
+        for i in 0..=steps {
+            // the shadow's middle is near (−0.6, 0, −0.45); the light at x ≈ 1
+            let x = -0.6 + 1.6 * i as f32 / steps as f32;
+            let lit = map.lookup(&light, Vec3::new(x, 0.0, -0.45), Vec3::Y).lit;
+            assert!(lit >= last, "{mode:?}: the share lit falls from {last} to {lit} at x = {x}");
+            between += (lit > 0.0 && lit < 1.0) as usize;
+            last = lit;
+            if i == 0 {
+                assert_eq!(lit, 0.0, "{mode:?}: the middle of the shadow");
+            }
+        }
+        assert_eq!(last, 1.0, "{mode:?}: out in the light");
+        match mode {
+            ShadowMode::Pcf => assert!(between > 2, "PCF: a soft edge ({between} samples between 0 and 1)"),
+            _ => assert_eq!(between, 0, "hard: no samples between 0 and 1"),
+        }
+    }
+}
+
+/// The shadow map is kept while only the camera moves, and made anew when
+/// a light changes.
+#[test]
+fn the_maps_are_kept_while_only_the_camera_moves() {
+    let light = lights(ShadowMode::Hard)[0].1;
+    let mut scene = scene(light);
+    let mut r = Renderer::default();
+    r.render(&scene, &phong::RenderOptions::default());
+    let first = r.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.as_ptr();
+    scene.camera.eye = DVec3::new(3.0, 5.0, 5.0);
+    r.render(&scene, &phong::RenderOptions::default());
+    assert_eq!(r.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.as_ptr(), first, "kept");
+    scene.lights[0].direction = Vec3::new(-0.4, 1.0, 0.3).normalize();
+    r.render(&scene, &phong::RenderOptions::default());
+    let again = &r.shadow_maps().unwrap().map(0).unwrap().faces[0];
+    let fresh = {
+        let mut f = Renderer::default();
+        f.render(&scene, &phong::RenderOptions::default());
+        f.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.clone()
+    };
+    assert!(again.depth == fresh, "made anew for the new light");
+}
