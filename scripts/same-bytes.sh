@@ -40,6 +40,10 @@ lights='\n[[light]]\nkind = "point"\nposition = [0.3, 0.4, 0.5]\nquadratic = 2.0
 lights+='\n[[light]]\nkind = "spot"\nposition = [-0.2, 0.6, 0.6]\ndirection = [0.3, -0.6, -0.7]\ninner_deg = 12.0\nouter_deg = 40.0\nlinear = 0.5\n'
 lights+='\n[[light]]\ndirection = [-1.0, 0.2, 0.3]\ndiffuse = [0.2, 0.3, 0.9]\nspecular = [0.5, 0.5, 1.0]\nambient = [0.0, 0.0, 0.0]\n'
 
+# shadows (binaries that have them)
+shadows=""
+if "$phong" render --help 2>/dev/null | grep -q -- '--shadow'; then shadows=1; fi
+
 for scene in "$assets"/*/*.toml; do
     name="$(basename "$scene" .toml)"
     for size in "1280 720" "1920 1080"; do
@@ -67,6 +71,13 @@ for scene in "$assets"/*/*.toml; do
     job "$name-aces" render "$(variant "$scene" "$name-aces" 'filter = "trilinear"' 'color = "srgb"\ntone_map = "aces"' "")" $s
     job "$name-maps" render "$(variant "$scene" "$name-maps" "specular_texture = \"$grey_map\"\nemissive_texture = \"$grey_map\"\nemissive = [0.3, 0.1, 0.0]\nnormal_texture = \"$normal_map\"" "" "")" $s
     job "$name-maps-msaa" render "$(variant "$scene" "$name-mapsm" "normal_texture = \"$normal_map\"\nshininess = 7.5" "" "")" $s --samples 4
+    if [ -n "$shadows" ]; then
+        job "$name-shadow-hard" render "$scene" $s --shadow hard --ground
+        job "$name-shadow-pcf-lights" render "$(variant "$scene" "$name-shl" "" "" "$lights")" $s --shadow pcf --ground
+        job "$name-shadow-gouraud" render "$scene" $s --shadow pcf --ground --shading gouraud
+        job "$name-shadow-msaa" render "$scene" $s --shadow hard --ground --samples 4
+        job "$name-shadow-maps" render "$(variant "$scene" "$name-shm" "normal_texture = \"$normal_map\"" "" "")" $s --shadow pcf
+    fi
     job "$name-sheet-terms" terms "$scene" $s
     job "$name-sheet-compare" compare "$scene" $s
 done

@@ -72,10 +72,8 @@ fn lights(mode: ShadowMode) -> [(&'static str, Light); 3] {
         ..Light::directional(Vec3::new(0.4, 1.0, 0.3), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
     };
     let at = Vec3::new(0.8, 5.0, 0.6);
-    let spot = Light {
-        shadow,
-        ..Light::spot(at, -at, 25.0, 35.0, Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
-    };
+    let spot =
+        Light { shadow, ..Light::spot(at, -at, 25.0, 35.0, Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap() };
     let point =
         Light { shadow, ..Light::point(Vec3::new(0.6, 3.5, 0.4), Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)) };
     [("directional", directional), ("spot", spot), ("point", point)]
@@ -245,8 +243,10 @@ fn a_lone_plane_has_no_acne() {
     for deg in [0.0f32, 30.0, 60.0, 80.0] {
         for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
             let dir = Vec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0);
-            let light =
-                Light { shadow: Shadow::new(mode), ..Light::directional(dir, Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap() };
+            let light = Light {
+                shadow: Shadow::new(mode),
+                ..Light::directional(dir, Vec3::ONE, Vec3::ZERO, Vec3::ZERO).unwrap()
+            };
             let cam = camera(DVec3::new(0.0, 6.0, 6.0), DVec3::ZERO, 45.0, 1.0, 30.0);
             let m = Material { specular: Vec3::ZERO, ambient: Vec3::ZERO, ..Material::default() };
             let plane = common::object(floor(), m);

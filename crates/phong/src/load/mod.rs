@@ -364,8 +364,14 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
         objects_out.extend(objects(&meshes[&ob.mesh], &at, &ob.mesh));
     }
     let notes = meshes.values().flat_map(|m| m.notes.iter().cloned()).collect();
-    let mut scene =
-        Scene { output: desc.output, camera: desc.camera, objects: objects_out, lights: desc.lights, notes, ground: None };
+    let mut scene = Scene {
+        output: desc.output,
+        camera: desc.camera,
+        objects: objects_out,
+        lights: desc.lights,
+        notes,
+        ground: None,
+    };
     scene.set_ground(desc.ground);
     crate::pipeline::limits::check_limits(limits, &scene, path)?;
     for o in &scene.objects {

@@ -641,7 +641,12 @@ fn shade_lanes<const N: usize>(
 /// Each shadowing light's share lit at N fragments (positions `p`, unit
 /// normals `n`), the map read lane by lane for the lanes in `lanes`.
 #[inline(never)]
-fn lit_lanes<const N: usize>(u: &FragmentUniforms, p: &V<N>, n: &V<N>, lanes: u32) -> Option<[F<N>; MAX_SHADOWED_LIGHTS]> {
+fn lit_lanes<const N: usize>(
+    u: &FragmentUniforms,
+    p: &V<N>,
+    n: &V<N>,
+    lanes: u32,
+) -> Option<[F<N>; MAX_SHADOWED_LIGHTS]> {
     let mut lit = [F::<N>([1.0; N]); MAX_SHADOWED_LIGHTS];
     for i in (0..N).filter(|i| lanes & (1 << i) != 0) {
         let at = |v: &V<N>| Vec3::new(v.x.0[i], v.y.0[i], v.z.0[i]);
@@ -692,7 +697,47 @@ struct LanesAt<const N: usize> {
 mod tests {
     use super::*;
     use crate::pipeline::output::to_rgb8;
+    use crate::pipeline::shadow::{Face, LightMap, ShadowMaps};
     use glam::{Vec2, Vec3};
+
+    /// An orthographic map looking down −z from z = 10 over the tile test's
+    /// fragments (z from 1 to 3), for each shadowing light, with random
+    /// depths about theirs and some texels empty.
+    fn random_shadow_maps(lights: &[Light], rnd: &mut impl FnMut() -> f32) -> ShadowMaps {
+        let size = 32u32;
+        let (near, far) = (1.0f32, 20.0f32);
+        let proj = glam::Mat4::orthographic_rh_gl(-3.0, 3.0, -3.0, 3.0, near, far);
+        let view = glam::Mat4::look_at_rh(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
+        let maps = lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.shadow.is_on())
+            .map(|(light, l)| {
+                let depth = (0..size * size)
+                    .map(|k| {
+                        if k % 11 == 0 {
+                            return 1.0;
+                        }
+                        // d_s from 6.5 to 9.5, the fragments' d from 7 to 9
+                        let d = 8.0 + 1.5 * rnd();
+                        (d - near) / (far - near)
+                    })
+                    .collect();
+                let face = Face {
+                    view_proj: proj * view,
+                    origin: Vec3::new(0.0, 0.0, 10.0),
+                    axis: Vec3::NEG_Z,
+                    orthographic: true,
+                    near,
+                    far,
+                    texel: 6.0 / size as f32,
+                    depth,
+                };
+                LightMap { light, mode: l.shadow.mode, bias: l.shadow.bias, size, faces: vec![face] }
+            })
+            .collect();
+        ShadowMaps::from_maps(maps)
+    }
 
     /// The whole fragment stage of a tile, SIMD included, against the
     /// one-fragment shader: the same bytes at every pixel.
@@ -754,17 +799,35 @@ mod tests {
             f.varyings[7][k] = rnd() * 3.0;
             f.w[k] = 2.0 + rnd();
         }
-        let cases: [(&Material, &[Light], bool); 4] = [
+        // shadows from the first and third light, read from maps of random
+        // depths around the fragments' (hard, then PCF)
+        let mut shadowed = mixed;
+        shadowed[0].shadow = lighting::Shadow::new(lighting::ShadowMode::Hard);
+        shadowed[2].shadow = lighting::Shadow::new(lighting::ShadowMode::Pcf);
+        let maps = random_shadow_maps(&shadowed, &mut rnd);
+        let model = Model::new(&chapter, &shadowed, Terms::ALL);
+        let (mut dark, mut lit) = (0, 0);
+        for k in 0..TILE * TILE {
+            let p = rays.position((k % TILE) as f32, (k / TILE) as f32, f.w[k]);
+            let share = maps.lit(&model, p, Vec3::Z);
+            dark += (share[0] == 0.0) as usize;
+            lit += (share[0] == 1.0) as usize;
+        }
+        assert!(dark > 500 && lit > 500, "the maps shadow some fragments ({dark}) and not others ({lit})");
+        let cases: [(&Material, &[Light], bool); 6] = [
             (&chapter, &directional, false),
             (&chapter, &mixed, false),
             (&blinn_gated, &mixed, true),
             (&blinn_gated, &directional, false),
+            (&chapter, &shadowed, false),
+            (&blinn_gated, &shadowed, true),
         ];
         for (material, lights, two_sided) in cases {
             for filter in [Filter::Bilinear, Filter::Nearest] {
                 let base = FragmentUniforms {
                     two_sided,
                     rays,
+                    shadows: Some(&maps),
                     ..FragmentUniforms::new(material, Some(&texture), filter, lights)
                 };
                 let u = [base.clone(), FragmentUniforms { texture: None, ..base }];

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3, Vec3};
 use serde::Deserialize;
 
+use super::ground::Ground;
 use super::{Camera, ObjectOptions, Output};
 use crate::error::{Error, Result};
-use super::ground::Ground;
 use crate::lighting::{Light, Material, Shadow, ShadowMode, SpecularModel, MAX_SHADOWED_LIGHTS};
 use crate::options::Cull;
 use crate::options::Filter;
@@ -498,11 +498,16 @@ fn ground(bad: &Bad, g: GroundTable) -> Result<Ground> {
         let Some(v) = v else { return Ok(None) };
         let v = number(bad, &format!("[ground] {name}"), v)?;
         if !(0.0..=MAX_MAGNITUDE).contains(&v) {
-            return Err(bad(&format!("[ground] {name}"), format!("{v} is out of range: expected 0 ..= {MAX_MAGNITUDE:e}")));
+            return Err(bad(
+                &format!("[ground] {name}"),
+                format!("{v} is out of range: expected 0 ..= {MAX_MAGNITUDE:e}"),
+            ));
         }
         Ok(Some(v))
     };
-    let c = |name: &str, v: Option<[f64; 3]>, default: Vec3| colour(bad, &format!("[ground] {name}"), v, default.as_dvec3().to_array());
+    let c = |name: &str, v: Option<[f64; 3]>, default: Vec3| {
+        colour(bad, &format!("[ground] {name}"), v, default.as_dvec3().to_array())
+    };
     let m = d.material;
     Ok(Ground {
         size: length("size", g.size)?,

@@ -14,8 +14,8 @@ use std::fmt::Write;
 
 use glam::{DVec3, Vec3};
 
-use super::{Object, Scene};
 use super::ground::Ground;
+use super::{Object, Scene};
 use crate::lighting::{Light, LightKind, ShadowMode, SpecularModel};
 use crate::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
 
