@@ -316,3 +316,30 @@ fn the_maps_are_kept_while_only_the_camera_moves() {
     };
     assert!(again.depth == fresh, "made anew for the new light");
 }
+
+/// `explain` reports each light's shadow test, and its sum is the pixel
+/// rendered, shadowed or not, on every path (hard and PCF, each light kind).
+#[test]
+fn explain_reports_the_shadow_test_and_gives_the_rendered_pixel() {
+    for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
+        for (name, light) in lights(mode) {
+            let scene = scene(light);
+            let fb = Renderer::default().render(&scene, &phong::RenderOptions::default());
+            let pixels: Vec<(u32, u32)> =
+                (0..H).step_by(5).flat_map(|y| (0..W).step_by(5).map(move |x| (x, y))).collect();
+            let explained = phong::explain::explain(&scene, &phong::RenderOptions::default(), &pixels).unwrap();
+            let (mut dark, mut lit) = (0, 0);
+            for e in &explained {
+                assert_eq!(e.rgb8, fb.pixel(e.x, e.y), "{name} {mode:?} ({}, {})", e.x, e.y);
+                let Some(f) = &e.fragment else { continue };
+                assert_eq!(f.computed_rgb8, e.rgb8, "{name} {mode:?} ({}, {}): explained", e.x, e.y);
+                let s = f.lights[0].shadow.expect("the light's shadow test");
+                assert_eq!(s.samples, if mode == ShadowMode::Pcf { 9 } else { 1 });
+                assert_eq!(s.lit, s.lit_samples as f32 / s.samples as f32);
+                dark += (s.lit == 0.0) as usize;
+                lit += (s.lit == 1.0) as usize;
+            }
+            assert!(dark > 10 && lit > 100, "{name} {mode:?}: {dark} pixels in shadow, {lit} lit");
+        }
+    }
+}

@@ -158,6 +158,29 @@ pub struct LightReport {
     pub specular: [f32; 3],
     /// s_a ⊗ m_a, times the factor.
     pub ambient: [f32; 3],
+    /// Where the light casts shadows: the shadow test at this fragment
+    /// (diffuse and specular above are already times its share lit).
+    pub shadow: Option<ShadowReport>,
+}
+
+/// The shadow test of one light at a fragment.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ShadowReport {
+    /// `hard` or `pcf`.
+    pub mode: &'static str,
+    /// d: the fragment's depth along the light camera's axis (world units).
+    pub light_depth: f32,
+    /// d_s: the depth stored at its texel (`None` where nothing was drawn
+    /// there, or the fragment is outside the map).
+    pub stored_depth: Option<f32>,
+    /// The bias allowed (world units).
+    pub bias: f32,
+    /// Samples the fragment is in front of (d − bias ≤ d_s).
+    pub lit_samples: u32,
+    /// Samples compared: 1 (hard) or 9 (PCF's 3×3).
+    pub samples: u32,
+    /// lit_samples / samples: the light's share that reaches the fragment.
+    pub lit: f32,
 }
 
 /// A vertex's lighting under Gouraud shading.
@@ -181,6 +204,28 @@ pub struct Other {
     /// Why it lost: `depth test` (farther, or as near and drawn later),
     /// `culled` (its facing is culled), `far plane` (depth ≥ 1).
     pub lost: &'static str,
+}
+
+/// The shadow test of `light` at `surface`, where it casts shadows.
+fn shadow_report(
+    u: &crate::pipeline::fragment::FragmentUniforms,
+    light: &lighting::LightTerms,
+    surface: &lighting::Surface<f32>,
+) -> Option<ShadowReport> {
+    let map = u.shadows?.map(light.shadow_slot?)?;
+    let look = map.lookup(&light.light, Vec3::from(surface.p?), Vec3::from(surface.n));
+    Some(ShadowReport {
+        mode: match map.mode {
+            lighting::ShadowMode::Pcf => "pcf",
+            _ => "hard",
+        },
+        light_depth: look.depth,
+        stored_depth: look.stored.is_finite().then_some(look.stored),
+        bias: look.bias,
+        lit_samples: look.lit_samples,
+        samples: look.samples,
+        lit: look.lit,
+    })
 }
 
 /// Explains each of `pixels` of `scene` rendered with `options`.
@@ -375,6 +420,7 @@ fn shade(
                         diffuse: arr(scaled(t.diffuse)),
                         specular: arr(scaled(t.specular)),
                         ambient: arr(scaled(t.ambient)),
+                        shadow: shadow_report(u, light, &surface),
                     }
                 })
                 .collect();

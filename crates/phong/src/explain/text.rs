@@ -68,6 +68,19 @@ fn fragment(t: &mut String, f: &Fragment, sw: &dyn Fn([f32; 3]) -> String) {
         let _ = writeln!(t, "    diffuse   max(n·l, 0) s_d ⊗ m_d    = {} {}", v3(l.diffuse), sw(l.diffuse));
         let _ = writeln!(t, "    specular  max(r·v, 0)^sh s_s ⊗ m_s = {} {}", v3(l.specular), sw(l.specular));
         let _ = writeln!(t, "    ambient   s_a ⊗ m_a                = {} {}", v3(l.ambient), sw(l.ambient));
+        if let Some(s) = &l.shadow {
+            let stored = s.stored_depth.map_or("none (nothing drawn there)".into(), |d| format!("{d:.5}"));
+            let _ = writeln!(
+                t,
+                "    shadow ({}): depth from the light d = {:.5}, stored d_s = {stored}, bias {:.5}",
+                s.mode, s.light_depth, s.bias
+            );
+            let _ = writeln!(
+                t,
+                "      lit where d − bias ≤ d_s: {} of {} samples → diffuse and specular × {:.4}",
+                s.lit_samples, s.samples, s.lit
+            );
+        }
     }
     if f.gouraud_vertices.is_none() {
         let _ = writeln!(t, "  emissive     m_e = {} {}", v3(f.emissive), sw(f.emissive));
