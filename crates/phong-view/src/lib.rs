@@ -13,6 +13,7 @@ use web_time::Instant;
 
 use eframe::egui::{self, Color32, Key, Pos2, Sense, Stroke, TextureHandle, TextureOptions, Vec2};
 use glam::{DVec4, Vec3};
+use phong::lighting::ShadowMode;
 use phong::options::Shading;
 use phong::view::View;
 use phong::{Framebuffer, RenderOptions, Terms};
@@ -259,6 +260,17 @@ impl App {
                     }
                 });
             }
+            let mut shadow = light.shadow.mode;
+            ui.horizontal(|ui| {
+                ui.label("shadow");
+                ui.radio_value(&mut shadow, ShadowMode::None, "none");
+                ui.radio_value(&mut shadow, ShadowMode::Hard, "hard");
+                ui.radio_value(&mut shadow, ShadowMode::Pcf, "pcf");
+            });
+            if shadow != light.shadow.mode {
+                light.shadow.mode = shadow;
+                changed = true;
+            }
             for (name, c) in [("s_d", &mut light.diffuse), ("s_s", &mut light.specular), ("s_a", &mut light.ambient)] {
                 let mut rgb = c.to_array();
                 ui.horizontal(|ui| {
@@ -273,6 +285,13 @@ impl App {
                 self.dirty = true;
                 self.view.selected = None;
             }
+        }
+        let mut ground = self.view.scene.ground.is_some();
+        if ui.checkbox(&mut ground, "ground under the model").on_hover_text("a plane for shadows to fall on").changed()
+        {
+            self.view.set_ground(ground);
+            self.object = self.object.min(self.view.scene.objects.len().saturating_sub(1));
+            self.dirty = true;
         }
         ui.separator();
         let objects = self.view.scene.objects.len();

@@ -133,3 +133,27 @@ fn the_open_dialog_lists_the_models_in_the_folder_of_the_file_shown() {
     assert!(message.starts_with("opened") && message.ends_with("second.obj"), "{message}");
     assert!(h.query_by_label_contains("Open File").is_none(), "the dialog closes");
 }
+
+#[test]
+fn the_ground_and_a_lights_shadow_toggle_change_the_image() {
+    let mut h = harness();
+    let before = h.state().image().expect("an image").clone();
+    h.get_by_label("ground under the model").click();
+    h.run();
+    assert!(h.state().view().scene.ground.is_some(), "the ground is on");
+    let grounded = h.state().image().expect("an image").clone();
+    assert_ne!(before, grounded, "the ground shows");
+    h.get_by_label("pcf").click();
+    h.run();
+    assert_eq!(h.state().view().scene.lights[0].shadow.mode, phong::lighting::ShadowMode::Pcf);
+    let shadowed = h.state().image().expect("an image").clone();
+    assert_ne!(grounded, shadowed, "the shadow shows");
+    // what render gives for the same scene
+    let mut scene = phong::demo::scene(320, 180);
+    scene.lights[0].shadow.mode = phong::lighting::ShadowMode::Pcf;
+    scene.set_ground(Some(phong::scene::ground::Ground { up: Some(h.state().view().orbit.up), ..Default::default() }));
+    assert_eq!(shadowed, phong::render(&scene, &RenderOptions::default()), "and is render's image");
+    h.get_by_label("ground under the model").click();
+    h.run();
+    assert!(h.state().view().scene.ground.is_none(), "the ground is off again");
+}

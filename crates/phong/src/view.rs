@@ -113,6 +113,15 @@ impl View {
         }
     }
 
+    /// Puts the ground under the model (under the orbit's up axis), or
+    /// takes it away.
+    pub fn set_ground(&mut self, on: bool) {
+        let ground = on
+            .then(|| crate::scene::ground::Ground { up: Some(self.orbit.up), ..self.scene.ground.unwrap_or_default() });
+        self.scene.set_ground(ground);
+        self.selected = None;
+    }
+
     /// Turns the camera for a drag of (dx, dy) pixels (x to the right, y
     /// down): the model turns with the mouse.
     pub fn orbit(&mut self, dx: f64, dy: f64) {

@@ -49,15 +49,31 @@ pub fn check_limits(limits: &Limits, scene: &Scene, name: &std::path::Path) -> R
     Ok(())
 }
 
-/// [`memory_estimate`] with the counts already made.
+/// [`memory_estimate`] with the counts already made. Shadows add their
+/// maps (4 B a texel, six faces for a point light) and the maps' own pass,
+/// which holds the casters' vertices and triangles a second time.
 fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
     let pixels = scene.output.width as u64 * scene.output.height as u64;
     let tiles = rayon::current_num_threads() as u64 * super::raster::TILE_BUFFER_BYTES as u64;
+    let shadowing = scene.lights.iter().filter(|l| l.shadow.is_on()).take(crate::lighting::MAX_SHADOWED_LIGHTS);
+    let texels = shadowing
+        .map(|l| {
+            let faces = if l.kind == crate::lighting::LightKind::Point { 6 } else { 1 };
+            faces * (l.shadow.resolution as u64).pow(2)
+        })
+        .fold(0u64, u64::saturating_add);
+    let pass = if texels > 0 {
+        vertices.saturating_mul(BYTES_PER_VERTEX).saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
+    } else {
+        0
+    };
     vertices
         .saturating_mul(BYTES_PER_VERTEX)
         .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
         .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
         .saturating_add(tiles)
+        .saturating_add(texels.saturating_mul(4))
+        .saturating_add(pass)
 }
 
 /// Vertices and triangles drawn per frame.
