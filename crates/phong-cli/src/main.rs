@@ -164,10 +164,14 @@ enum Command {
         /// Timed frames, after one warm-up frame
         #[arg(long, default_value_t = 30)]
         frames: u32,
-        /// Also print the median time of each stage (geometry, binning,
-        /// tiles) to stderr
+        /// Also print the median time of each stage (shadow maps,
+        /// geometry, binning, tiles) to stderr
         #[arg(long)]
         phases: bool,
+        /// Make the shadow maps anew every frame (as when a light moves),
+        /// not once for a camera that moves
+        #[arg(long)]
+        fresh_shadows: bool,
         #[command(flatten)]
         common: CommonArgs,
     },
@@ -440,7 +444,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Bench { input, frames, phases, common } => {
+        Command::Bench { input, frames, phases, fresh_shadows, common } => {
             if frames == 0 {
                 bail!("--frames 0: expected at least 1 frame");
             }
@@ -453,6 +457,9 @@ fn run(cli: Cli) -> Result<()> {
                 let mut fb = renderer.render(&scene, &options); // warm-up
                 (0..frames)
                     .map(|_| {
+                        if fresh_shadows {
+                            renderer.forget_shadow_maps();
+                        }
                         let t = Instant::now();
                         renderer.render_into(&scene, &options, &mut fb);
                         std::hint::black_box(&fb);
@@ -474,7 +481,8 @@ fn run(cli: Cli) -> Result<()> {
             );
             if phases {
                 eprintln!(
-                    "phases_ms median geometry={:.3} binning={:.3} tiles={:.3}",
+                    "phases_ms median shadows={:.3} geometry={:.3} binning={:.3} tiles={:.3}",
+                    median(&ms(|t| t.1.shadows.as_secs_f64() * 1e3)),
                     median(&ms(|t| t.1.geometry.as_secs_f64() * 1e3)),
                     median(&ms(|t| t.1.binning.as_secs_f64() * 1e3)),
                     median(&ms(|t| t.1.tiles.as_secs_f64() * 1e3)),

@@ -793,6 +793,7 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
 
 /// A term times the share of its light that reaches the point.
 #[inline(always)]
+#[allow(clippy::manual_map)] // (no closure: see light_at)
 fn shadowed<T: Real>(term: Option<V3<T>>, lit: T) -> Option<V3<T>> {
     match term {
         Some(t) => Some(t.scale(lit)),

@@ -639,7 +639,7 @@ fn shade_lanes<const N: usize>(
 }
 
 /// Each shadowing light's share lit at N fragments (positions `p`, unit
-/// normals `n`), the map read lane by lane for the lanes in `lanes`.
+/// normals `n`), for the lanes in `lanes`.
 #[inline(never)]
 fn lit_lanes<const N: usize>(
     u: &FragmentUniforms,
@@ -647,13 +647,11 @@ fn lit_lanes<const N: usize>(
     n: &V<N>,
     lanes: u32,
 ) -> Option<[F<N>; MAX_SHADOWED_LIGHTS]> {
+    let maps = u.shadows?;
     let mut lit = [F::<N>([1.0; N]); MAX_SHADOWED_LIGHTS];
-    for i in (0..N).filter(|i| lanes & (1 << i) != 0) {
-        let at = |v: &V<N>| Vec3::new(v.x.0[i], v.y.0[i], v.z.0[i]);
-        if let Some(one) = u.lit(at(p), at(n)) {
-            for (slot, share) in one.into_iter().enumerate() {
-                lit[slot].0[i] = share;
-            }
+    for terms in &u.model.lights {
+        if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
+            lit[slot] = F(map.lit_lanes(&terms.light, [&p.x.0, &p.y.0, &p.z.0], [&n.x.0, &n.y.0, &n.z.0], lanes));
         }
     }
     Some(lit)
@@ -732,6 +730,7 @@ mod tests {
                     far,
                     texel: 6.0 / size as f32,
                     depth,
+                    linear: Vec::new(),
                 };
                 LightMap { light, mode: l.shadow.mode, bias: l.shadow.bias, size, faces: vec![face] }
             })

@@ -135,6 +135,9 @@ impl Viewpoint {
 /// to look first when a frame is slow.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameTimes {
+    /// The shadow maps (zero where they were kept from the last frame, or
+    /// no light casts shadows).
+    pub shadows: std::time::Duration,
     /// Vertex stage, clipping, perspective divide and triangle setup.
     pub geometry: std::time::Duration,
     /// Sorting the set-up triangles into tiles.
@@ -167,15 +170,21 @@ impl Renderer {
     /// after frame, or `phong bench`, does.
     pub fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width, scene.output.height);
-        let start = Instant::now();
+        let begin = Instant::now();
         self.update_shadows(scene);
+        let start = Instant::now();
         self.geometry(scene, options, self.record_sources);
         let set_up = Instant::now();
         self.bins.reset(width, height);
         self.bins.insert_all(&self.triangles);
         let binned = Instant::now();
         self.tiles(scene, options, fb);
-        self.last_frame = FrameTimes { geometry: set_up - start, binning: binned - set_up, tiles: binned.elapsed() };
+        self.last_frame = FrameTimes {
+            shadows: start - begin,
+            geometry: set_up - start,
+            binning: binned - set_up,
+            tiles: binned.elapsed(),
+        };
     }
 
     /// The shadow maps `scene` needs (none without shadowing lights), made
@@ -423,6 +432,12 @@ impl Renderer {
             }
         });
         alpha
+    }
+
+    /// Drops the shadow maps kept, so that the next frame makes them anew
+    /// (what a frame whose light moved costs: `phong bench --fresh-shadows`).
+    pub fn forget_shadow_maps(&mut self) {
+        self.shadows = None;
     }
 
     /// The shadow maps of the last frame (`None` where no light casts

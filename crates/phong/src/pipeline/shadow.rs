@@ -62,6 +62,10 @@ pub struct Face {
     /// Window depths, `size` × `size`, row 0 at the top; 1.0 where
     /// nothing was drawn.
     pub depth: Vec<f32>,
+    /// The same as depths along the axis, with a border of one empty
+    /// (infinite) texel all round, (`size` + 2)² in all: what the test
+    /// reads, PCF's neighbours without bounds checks.
+    pub linear: Vec<f32>,
 }
 
 /// One light's shadow map.
@@ -139,9 +143,15 @@ pub struct Lookup {
 }
 
 impl ShadowMaps {
-    /// Maps made elsewhere (by slot), which no scene's lights match, so a
-    /// renderer never keeps them for a frame.
-    pub fn from_maps(maps: Vec<LightMap>) -> ShadowMaps {
+    /// Maps made elsewhere (by slot; [`Face::linear`] is found here from
+    /// the window depths), which no scene's lights match, so a renderer
+    /// never keeps them for a frame.
+    pub fn from_maps(mut maps: Vec<LightMap>) -> ShadowMaps {
+        for map in &mut maps {
+            for face in &mut map.faces {
+                face.linear = face.linear_depths(map.size);
+            }
+        }
         ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
     }
 
@@ -177,37 +187,124 @@ impl LightMap {
     /// normal `n`.
     #[inline]
     pub fn lookup(&self, light: &Light, p: Vec3, n: Vec3) -> Lookup {
-        let to_light = match light.kind {
-            LightKind::Directional => light.direction,
-            _ => (light.position - p).normalize_or_zero(),
-        };
         let face = &self.faces[self.face_for(light, p)];
         let samples = if self.mode == ShadowMode::Pcf { 9 } else { 1 };
-        let unlit = Lookup { depth: 0.0, stored: f32::INFINITY, bias: 0.0, lit_samples: samples, samples, lit: 1.0 };
-        let c = face.view_proj * p.extend(1.0);
-        if !(c.w > 0.0) || !c.is_finite() {
-            return unlit; // behind a spot or point light's face: not in its map
+        let at = self.prepare(face, light, p.to_array(), n.to_array());
+        let Some(k) = self.texel_index(&at) else {
+            return Lookup {
+                depth: at.depth,
+                stored: f32::INFINITY,
+                bias: at.bias,
+                lit_samples: samples,
+                samples,
+                lit: 1.0,
+            };
+        };
+        let lit_samples = self.count(face, k, at.depth - at.bias);
+        Lookup {
+            depth: at.depth,
+            stored: face.linear[k],
+            bias: at.bias,
+            lit_samples,
+            samples,
+            lit: lit_samples as f32 / samples as f32,
         }
-        let depth = (p - face.origin).dot(face.axis);
-        let (u, v) = ((c.x / c.w + 1.0) * 0.5 * self.size as f32, (1.0 - c.y / c.w) * 0.5 * self.size as f32);
-        let cos = n.dot(to_light).abs().max(MIN_COS_THETA);
+    }
+
+    /// The share lit of N points at once (`p`, `n`: x, y, z lane arrays),
+    /// for the lanes in `lanes` (1 elsewhere): [`LightMap::lookup`]'s
+    /// arithmetic, lane by lane in plain loops the compiler vectorises,
+    /// then the map read lane by lane.
+    #[inline]
+    pub fn lit_lanes<const N: usize>(
+        &self,
+        light: &Light,
+        p: [&[f32; N]; 3],
+        n: [&[f32; N]; 3],
+        lanes: u32,
+    ) -> [f32; N] {
+        let mut lit = [1.0; N];
+        if self.faces.len() != 1 {
+            // a point light's cube: the face may differ from lane to lane
+            for i in (0..N).filter(|i| lanes & (1 << i) != 0) {
+                let at = |v: [&[f32; N]; 3]| Vec3::new(v[0][i], v[1][i], v[2][i]);
+                lit[i] = self.lookup(light, at(p), at(n)).lit;
+            }
+            return lit;
+        }
+        let face = &self.faces[0];
+        let mut at = [Prepared::default(); N];
+        for i in 0..N {
+            at[i] = self.prepare(face, light, [p[0][i], p[1][i], p[2][i]], [n[0][i], n[1][i], n[2][i]]);
+        }
+        let samples = if self.mode == ShadowMode::Pcf { 9.0 } else { 1.0 };
+        for i in (0..N).filter(|i| lanes & (1 << i) != 0) {
+            if let Some(k) = self.texel_index(&at[i]) {
+                lit[i] = self.count(face, k, at[i].depth - at[i].bias) as f32 / samples;
+            }
+        }
+        lit
+    }
+
+    /// d, the bias and the texel coordinates of point `p` (normal `n`) on
+    /// `face`: the one place the test's arithmetic is written (the scalar
+    /// and lane lookups give the same bits).
+    #[inline(always)]
+    fn prepare(&self, face: &Face, light: &Light, p: [f32; 3], n: [f32; 3]) -> Prepared {
+        let m = face.view_proj.to_cols_array();
+        // clip x, y and w of p: the matrix's rows 0, 1 and 3
+        let row = |r: usize| m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r];
+        let (cx, cy, cw) = (row(0), row(1), row(3));
+        let o = face.origin;
+        let a = face.axis;
+        let depth = (p[0] - o.x) * a.x + (p[1] - o.y) * a.y + (p[2] - o.z) * a.z;
+        // l, toward the light
+        let l = match light.kind {
+            LightKind::Directional => light.direction.to_array(),
+            _ => {
+                let d = [light.position.x - p[0], light.position.y - p[1], light.position.z - p[2]];
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let inv = if len > 0.0 { 1.0 / len } else { 0.0 };
+                [d[0] * inv, d[1] * inv, d[2] * inv]
+            }
+        };
+        let cos = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).abs().max(MIN_COS_THETA);
         let tan = (1.0 - cos * cos).max(0.0).sqrt() / cos;
         let texel = if face.orthographic { face.texel } else { face.texel * depth.max(0.0) };
         let bias = texel * (self.bias[0] + self.bias[1] * tan);
-        let (i, j) = (u.floor(), v.floor());
-        let stored = face.stored(i, j, self.size);
-        let lit_samples = if samples == 1 {
-            (depth - bias <= stored) as u32
-        } else {
-            let mut count = 0;
-            for dj in -1..=1 {
-                for di in -1..=1 {
-                    count += (depth - bias <= face.stored(i + di as f32, j + dj as f32, self.size)) as u32;
-                }
+        let size = self.size as f32;
+        let inv_w = 1.0 / cw;
+        Prepared { u: (cx * inv_w + 1.0) * 0.5 * size, v: (1.0 - cy * inv_w) * 0.5 * size, w: cw, depth, bias }
+    }
+
+    /// The index in [`Face::linear`] of the texel under `at`, `None` where
+    /// the point is outside the map or behind the light camera.
+    #[inline(always)]
+    fn texel_index(&self, at: &Prepared) -> Option<usize> {
+        let size = self.size as f32;
+        if !(at.w > 0.0 && at.u >= 0.0 && at.v >= 0.0 && at.u < size && at.v < size) {
+            return None;
+        }
+        let stride = self.size as usize + 2;
+        Some((at.v as usize + 1) * stride + at.u as usize + 1)
+    }
+
+    /// How many of the samples around texel `k` lie at or beyond
+    /// `threshold` (d − bias): the texel itself, or PCF's 3×3.
+    #[inline(always)]
+    fn count(&self, face: &Face, k: usize, threshold: f32) -> u32 {
+        let d = &face.linear;
+        if self.mode != ShadowMode::Pcf {
+            return (threshold <= d[k]) as u32;
+        }
+        let stride = self.size as usize + 2;
+        let mut count = 0;
+        for row in [k - stride, k, k + stride] {
+            for texel in &d[row - 1..=row + 1] {
+                count += (threshold <= *texel) as u32;
             }
-            count
-        };
-        Lookup { depth, stored, bias, lit_samples, samples, lit: lit_samples as f32 / samples as f32 }
+        }
+        count
     }
 
     /// The face a point light's map reads at `p`: the cube face of the
@@ -230,25 +327,39 @@ impl LightMap {
 }
 
 impl Face {
-    /// The depth along the axis stored at texel (i, j): infinite outside
-    /// the map or where nothing was drawn.
-    #[inline]
-    fn stored(&self, i: f32, j: f32, size: u32) -> f32 {
-        if !(i >= 0.0 && j >= 0.0 && i < size as f32 && j < size as f32) {
-            return f32::INFINITY;
-        }
-        let z = self.depth[j as usize * size as usize + i as usize];
-        if z >= 1.0 {
-            return f32::INFINITY;
-        }
+    /// [`Face::linear`] of a window depth buffer `depth` (`size` × `size`).
+    fn linear_depths(&self, size: u32) -> Vec<f32> {
+        let (size, stride) = (size as usize, size as usize + 2);
         let (n, f) = (self.near, self.far);
-        if self.orthographic {
-            n + z * (f - n)
-        } else {
-            // z = f (d − n) / (d (f − n)), the perspective projection's
-            n * f / (f - z * (f - n))
+        let mut out = vec![f32::INFINITY; stride * stride];
+        for (y, row) in self.depth.chunks_exact(size).enumerate() {
+            for (x, &z) in row.iter().enumerate() {
+                out[(y + 1) * stride + x + 1] = if z >= 1.0 {
+                    f32::INFINITY
+                } else if self.orthographic {
+                    n + z * (f - n)
+                } else {
+                    // z = f (d − n) / (d (f − n)), the perspective projection's
+                    n * f / (f - z * (f - n))
+                };
+            }
         }
+        out
     }
+}
+
+/// What the shadow test finds of a point before reading the map.
+#[derive(Clone, Copy, Debug, Default)]
+struct Prepared {
+    /// Texel coordinates (column, row from the top).
+    u: f32,
+    v: f32,
+    /// Clip-space w (≤ 0 behind a perspective light camera).
+    w: f32,
+    /// d.
+    depth: f32,
+    /// The bias, world units.
+    bias: f32,
 }
 
 /// A light camera: its matrices and the face's constants.
@@ -365,7 +476,7 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
                 pass.geometry_from(scene, &super::RenderOptions::default(), &viewpoint, false);
                 pass.bins.reset(size, size);
                 pass.bins.insert_all(&pass.triangles);
-                Face {
+                let mut face = Face {
                     view_proj: (cam.proj * cam.view).as_mat4(),
                     origin: cam.origin.as_vec3(),
                     axis: cam.axis.as_vec3(),
@@ -374,7 +485,10 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
                     far: cam.far as f32,
                     texel: cam.texel as f32,
                     depth: depth_buffer(pass, isa, size),
-                }
+                    linear: Vec::new(),
+                };
+                face.linear = face.linear_depths(size);
+                face
             })
             .collect();
         maps.push(LightMap { light: index, mode: light.shadow.mode, bias: light.shadow.bias, size, faces });
