@@ -185,10 +185,10 @@ fn bench_phases_go_to_stderr() {
     assert_eq!(String::from_utf8(r.stdout).unwrap().lines().count(), 1, "stdout stays one line");
     let err = String::from_utf8(r.stderr).unwrap();
     let line = err.trim_end();
-    assert!(line.starts_with("phases_ms median geometry="), "{line}");
-    // three numbers, each a time in milliseconds
+    assert!(line.starts_with("phases_ms median shadows="), "{line}");
+    // four numbers, each a time in milliseconds
     let values: Vec<f64> = line.split(' ').skip(2).map(|kv| kv.split('=').nth(1).unwrap().parse().unwrap()).collect();
-    assert_eq!(values.len(), 3, "{line}");
+    assert_eq!(values.len(), 4, "{line}");
     assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0), "{line}");
 }
 
@@ -328,4 +328,50 @@ fn explain_prints_a_table_or_json_and_refuses_a_pixel_outside() {
     let r = phong(&["explain", s(&scene), "--pixel", "3"]);
     assert_eq!(r.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&r.stderr).contains("expected X,Y"));
+}
+
+#[test]
+fn shadows_and_the_ground_render_and_bad_values_are_named() {
+    let d = scene_dir(
+        "shadows",
+        "shadow = \"pcf\"\nshadow_resolution = 512\nshadow_bias = [1.0, 2.0]\n[ground]\nsize = 6.0\ndiffuse = [0.5, 0.5, 0.5]\n",
+    );
+    // the light from the left, so the shadow falls in view
+    let text =
+        std::fs::read_to_string(d.join("s.toml")).unwrap().replace("direction = [1, 1, 1]", "direction = [-1, 1, 0.3]");
+    std::fs::write(d.join("s.toml"), &text).unwrap();
+    let (plain, shadowed) = (d.join("plain.png"), d.join("shadowed.png"));
+    let r = phong(&["render", s(&d.join("s.toml")), "-o", s(&shadowed)]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // the same scene without shadows: another image
+    std::fs::write(d.join("none.toml"), text.replace("shadow = \"pcf\"", "shadow = \"none\"")).unwrap();
+    assert!(phong(&["render", s(&d.join("none.toml")), "-o", s(&plain)]).status.success());
+    assert!(std::fs::read(&plain).unwrap() != std::fs::read(&shadowed).unwrap(), "the shadow shows");
+    // a bare mesh with the flags
+    let mesh_out = d.join("mesh.png");
+    let r =
+        phong(&["render", s(&d.join("t.obj")), "--shadow", "hard", "--ground", "--size", "80x60", "-o", s(&mesh_out)]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(png_size(&mesh_out), (80, 60));
+    let r = phong(&["render", s(&d.join("t.obj")), "--shadow", "soft", "-o", s(&d.join("never.png"))]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_ne!(r.status.code(), Some(0));
+    assert!(err.contains("--shadow soft: expected none, hard or pcf"), "{err}");
+    for (from, to, says) in [
+        ("shadow = \"pcf\"", "shadow = \"soft\"", "[[light]] #1 shadow: unknown value \"soft\""),
+        ("shadow_resolution = 512", "shadow_resolution = 100000", "shadow_resolution: 100000 is out of range"),
+        ("shadow_bias = [1.0, 2.0]", "shadow_bias = [1.0, -2.0]", "shadow_bias: -2 is out of range"),
+        ("size = 6.0", "size = -1.0", "[ground] size: -1 is out of range"),
+        ("size = 6.0", "colour = 1", "unknown field `colour`"),
+        (
+            "[ground]",
+            "[[light]]\ndirection = [0, 1, 0]\nshadow = \"hard\"\n[[light]]\ndirection = [0, 1, 1]\nshadow = \"hard\"\n\
+             [[light]]\ndirection = [1, 1, 0]\nshadow = \"hard\"\n[[light]]\ndirection = [1, 1, 1]\nshadow = \"hard\"\n[ground]",
+            "[[light]] #5 shadow: a light beyond the first 4 that cast shadows",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        std::fs::write(d.join("bad.toml"), text.replace(from, to)).unwrap();
+        refused(&d, &d.join("bad.toml"), "bad.toml", says);
+    }
 }
