@@ -172,10 +172,9 @@ impl ShadowMaps {
     pub fn lit(&self, model: &Model, p: Vec3, n: Vec3) -> [f32; MAX_SHADOWED_LIGHTS] {
         let mut lit = [1.0; MAX_SHADOWED_LIGHTS];
         for terms in &model.lights {
-            if let (Some(slot), true) = (terms.shadow_slot, terms.light.shadow.is_on()) {
-                if let Some(map) = self.maps.get(slot) {
-                    lit[slot] = map.lookup(&terms.light, p, n).lit;
-                }
+            // (a light has a slot only if it casts shadows)
+            if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, self.maps.get(s)?))) {
+                lit[slot] = map.lookup(&terms.light, p, n).lit;
             }
         }
         lit
@@ -452,8 +451,7 @@ fn orthographic(r: f64, near: f64, far: f64) -> DMat4 {
 /// The shadow maps of `scene`, each the depth pass of `pass` (a renderer
 /// of its own, whose buffers the next frame reuses) from the light.
 pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
-    let casters: Vec<_> = scene.objects.iter().filter(|o| o.options.casts_shadows).cloned().collect();
-    let (centre, radius) = crate::scene::bounding_sphere(&casters);
+    let (centre, radius) = crate::scene::bounding_sphere_of(scene.objects.iter().filter(|o| o.options.casts_shadows));
     let isa = Isa::detect();
     let mut maps = Vec::new();
     for (index, light) in scene.lights.iter().enumerate() {

@@ -159,7 +159,7 @@ impl Look {
             scene.output.background = b;
         }
         if let Some(m_d) = self.colour {
-            let models = scene.objects.len() - scene.ground.is_some() as usize;
+            let models = scene.models().len();
             for o in &mut scene.objects[..models] {
                 o.material.diffuse = m_d;
             }

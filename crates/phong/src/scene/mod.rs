@@ -192,8 +192,14 @@ impl Scene {
 /// world space (every mesh's box corners through its world matrix); the
 /// unit sphere at the origin where no object has a vertex.
 pub fn bounding_sphere(objects: &[Object]) -> (DVec3, f64) {
+    bounding_sphere_of(objects)
+}
+
+/// [`bounding_sphere`] of any objects (the shadow maps': those that cast
+/// shadows).
+pub fn bounding_sphere_of<'a>(objects: impl IntoIterator<Item = &'a Object>) -> (DVec3, f64) {
     let (lo, hi) = objects
-        .iter()
+        .into_iter()
         .filter_map(|o| {
             let (lo, hi) = o.mesh.bounds()?;
             // the eight corners of the box, in world space

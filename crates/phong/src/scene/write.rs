@@ -16,7 +16,7 @@ use glam::{DVec3, Vec3};
 
 use super::ground::Ground;
 use super::{Object, Scene};
-use crate::lighting::{Light, LightKind, ShadowMode, SpecularModel};
+use crate::lighting::{Light, LightKind, Material, ShadowMode, SpecularModel};
 use crate::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
 
 /// The scene file of `scene` (file paths as the objects name them).
@@ -51,8 +51,7 @@ pub fn to_toml(scene: &Scene) -> Result<String, String> {
         c.far
     );
     // (the ground, the last object where there is one, is its table)
-    let drawn = scene.objects.len() - scene.ground.is_some() as usize;
-    for (k, object) in scene.objects[..drawn].iter().enumerate() {
+    for (k, object) in scene.models().iter().enumerate() {
         write_object(&mut t, k, object, scene)?;
     }
     for light in &scene.lights {
@@ -93,15 +92,7 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene) -> Result<
         (None, _) => {}
     }
     let m = &ob.material;
-    let _ = writeln!(
-        t,
-        "diffuse = {}\nspecular = {}\nambient = {}\nemissive = {}\nshininess = {:?}",
-        v3(m.diffuse),
-        v3(m.specular),
-        v3(m.ambient),
-        v3(m.emissive),
-        m.shininess as f64
-    );
+    write_material(t, m);
     let w = ob.world.to_cols_array();
     if ob.world != glam::DMat4::IDENTITY {
         let numbers: Vec<String> = w.iter().map(|x| format!("{x:?}")).collect();
@@ -190,7 +181,11 @@ fn write_ground(t: &mut String, g: &Ground) {
     if let Some(up) = g.up {
         let _ = writeln!(t, "up = {}", d3(up));
     }
-    let m = &g.material;
+    write_material(t, &g.material);
+}
+
+/// A material's m_d, m_s, m_a, m_e and sh.
+fn write_material(t: &mut String, m: &Material) {
     let _ = writeln!(
         t,
         "diffuse = {}\nspecular = {}\nambient = {}\nemissive = {}\nshininess = {:?}",
