@@ -519,3 +519,53 @@ fn the_simd_fragment_path_gives_the_scalar_shaders_bytes_for_every_option() {
         );
     }
 }
+
+/// Mesa's 4-sample positions (llvmpipe's `lp_sample_pos_4x`), from a
+/// pixel's lower-left corner in GL's window coordinates, y up.
+const GL_SAMPLES_4X: [(f64, f64); 4] = [(0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875)];
+
+#[test]
+fn four_samples_lie_where_gl_puts_them_in_its_y_up_window() {
+    // a 16 × 16 image of the square [-1, 1]² (90° at distance 1), one
+    // pixel 1/8 wide; pixel (8, 8) has its centre at (1/16, −1/16)
+    let (w, h) = (16u32, 16u32);
+    let px = 2.0 / w as f32;
+    let centre = glam::Vec2::new(-1.0 + 8.5 * px, 1.0 - 8.5 * px);
+    let cam = camera(DVec3::new(0.0, 0.0, 1.0), DVec3::ZERO, 90.0, 0.1, 10.0);
+    // a right-angled corner at `corner` (in pixels from the centre, y up),
+    // opening right and `up` or down
+    let corner_scene = |corner: (f32, f32), up: bool| {
+        let c = centre + glam::Vec2::new(corner.0, corner.1) * px;
+        let dy = if up { 3.0 * px } else { -3.0 * px };
+        let mut m = Mesh::default();
+        m.positions =
+            vec![c.extend(0.0), (c + glam::Vec2::new(3.0 * px, 0.0)).extend(0.0), Vec3::new(c.x, c.y + dy, 0.0)];
+        m.normals = vec![Vec3::Z; 3];
+        m.triangles = vec![if up { [0, 1, 2] } else { [0, 2, 1] }];
+        let mut s = scene(w, h, cam.clone(), vec![object(m, flat(Vec3::ONE))], vec![white_light(Vec3::Z)]);
+        s.output.samples = 4;
+        s
+    };
+    for corner in [(0.0, 0.0), (0.1875, 0.0), (-0.25, 0.25), (0.0, -0.25), (-0.4, 0.05)] {
+        for up in [true, false] {
+            // the samples of GL's pattern inside the corner's quarter plane
+            let inside = GL_SAMPLES_4X
+                .iter()
+                .filter(|&&(sx, sy)| {
+                    let (dx, dy) = (sx - 0.5 - corner.0 as f64, sy - 0.5 - corner.1 as f64);
+                    dx > 0.0 && if up { dy > 0.0 } else { dy < 0.0 }
+                })
+                .count() as u32;
+            let s = corner_scene(corner, up);
+            let mut r = phong::Renderer::default();
+            r.render(&s, &RenderOptions::default());
+            let alpha = r.coverage(&s)[(8 * w + 8) as usize] as u32;
+            assert_eq!(
+                alpha,
+                (inside * 255 + 2) / 4,
+                "corner {corner:?} opening right and {}",
+                if up { "up" } else { "down" }
+            );
+        }
+    }
+}

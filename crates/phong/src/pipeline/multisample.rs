@@ -8,8 +8,11 @@
 //! pixel colour:              Σ_t (samples won by t / S) · colour_t   colour_t shaded once, at the pixel centre
 //! ```
 //!
-//! The sample positions are the standard ones of Direct3D and most GL
-//! drivers. As in GL without `centroid`, a triangle's varyings are taken at
+//! The sample positions are the standard pattern (Direct3D's, Mesa's) in
+//! GL's window coordinates, whose y axis points up: mirrored in y against
+//! the image rows phong walks down. (Taken in y-down rows, as Direct3D
+//! has them, the 4-sample image differs from llvmpipe's by 54 dB against
+//! 68 dB here.) As in GL without `centroid`, a triangle's varyings are taken at
 //! the pixel centre even when only an off-centre sample is covered.
 //!
 //! Coverage is tested plainly, edge functions in i64 per sample, one
@@ -28,12 +31,13 @@ use super::setup::{Triangles, ONE, TILE};
 use super::vertex::Varyings;
 use crate::simd::Isa;
 
-/// Sample offsets from the pixel centre, in 1/16 pixel, y down.
+/// Sample offsets from the pixel centre, in 1/16 pixel, in image rows (y
+/// down): the standard positions of GL's y-up window, mirrored.
 pub fn sample_offsets(samples: u32) -> &'static [(i64, i64)] {
     match samples {
-        2 => &[(4, 4), (-4, -4)],
-        4 => &[(-2, -6), (6, -2), (-6, 2), (2, 6)],
-        8 => &[(1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)],
+        2 => &[(4, -4), (-4, 4)],
+        4 => &[(-2, 6), (6, 2), (-6, -2), (2, -6)],
+        8 => &[(1, 3), (-1, -3), (5, -1), (-3, 5), (-5, -5), (-7, 1), (3, -7), (7, 7)],
         _ => &[(0, 0)],
     }
 }
