@@ -16,12 +16,21 @@ pub struct Mesh {
     pub texcoords: Vec<Vec2>,
     /// Counter-clockwise triangles, as indices into the vertex arrays.
     pub triangles: Vec<[u32; 3]>,
+    /// One linear RGB colour per position, or empty when the file has
+    /// none (scans, `v x y z r g b`, glTF's `COLOR_0`): m_d at each vertex
+    /// where the object draws them ([`crate::scene::ObjectOptions::vertex_colours`]).
+    pub colours: Vec<Vec3>,
 }
 
 impl Mesh {
     /// Whether every vertex has a texture coordinate.
     pub fn has_texcoords(&self) -> bool {
         !self.texcoords.is_empty()
+    }
+
+    /// Whether every vertex has a colour.
+    pub fn has_colours(&self) -> bool {
+        !self.colours.is_empty()
     }
 
     /// The smallest and largest corner of the box around the referenced
@@ -41,6 +50,9 @@ impl Mesh {
         }
         if !self.texcoords.is_empty() && self.texcoords.len() != n {
             return Err(format!("{} texture coordinates for {} vertices", self.texcoords.len(), n));
+        }
+        if !self.colours.is_empty() && self.colours.len() != n {
+            return Err(format!("{} vertex colours for {} vertices", self.colours.len(), n));
         }
         if self.triangles.is_empty() {
             return Err("the mesh has no triangles".into());

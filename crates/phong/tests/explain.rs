@@ -160,6 +160,7 @@ fn the_losers_are_listed_with_why() {
             normals: vec![Vec3::Z; 4],
             texcoords: vec![],
             triangles: vec![[0, 1, 2], [0, 2, 3]],
+            colours: Vec::new(),
         };
         m.normals = vec![Vec3::Z; 4];
         m

@@ -232,7 +232,7 @@ fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
         setup_projected(
             tri.map(|i| &projected[i as usize]),
             None,
-            Draw { call: 0, cull, multisample: false },
+            Draw { call: 0, cull, multisample: false, colours: false },
             w,
             h,
             &mut out,
@@ -537,12 +537,17 @@ fn four_samples_lie_where_gl_puts_them_in_its_y_up_window() {
     let corner_scene = |corner: (f32, f32), up: bool| {
         let c = centre + glam::Vec2::new(corner.0, corner.1) * px;
         let dy = if up { 3.0 * px } else { -3.0 * px };
-        let mut m = Mesh::default();
-        m.positions =
-            vec![c.extend(0.0), (c + glam::Vec2::new(3.0 * px, 0.0)).extend(0.0), Vec3::new(c.x, c.y + dy, 0.0)];
-        m.normals = vec![Vec3::Z; 3];
-        m.triangles = vec![if up { [0, 1, 2] } else { [0, 2, 1] }];
-        let mut s = scene(w, h, cam.clone(), vec![object(m, flat(Vec3::ONE))], vec![white_light(Vec3::Z)]);
+        let m = Mesh {
+            positions: vec![
+                c.extend(0.0),
+                (c + glam::Vec2::new(3.0 * px, 0.0)).extend(0.0),
+                Vec3::new(c.x, c.y + dy, 0.0),
+            ],
+            normals: vec![Vec3::Z; 3],
+            triangles: vec![if up { [0, 1, 2] } else { [0, 2, 1] }],
+            ..Mesh::default()
+        };
+        let mut s = scene(w, h, cam, vec![object(m, flat(Vec3::ONE))], vec![white_light(Vec3::Z)]);
         s.output.samples = 4;
         s
     };

@@ -38,6 +38,7 @@ fn mesh() -> impl Strategy<Value = Mesh> {
                 normals,
                 texcoords,
                 triangles,
+                colours: Vec::new(),
             })
     })
 }
@@ -85,6 +86,7 @@ fn a_finite_triangle_among_hostile_ones_still_shows() {
         texcoords: vec![Vec2::splat(1e9); 6],
         triangles: vec![[3, 4, 5], [0, 1, 2], [0, 3, 4], [5, 4, 0], [1, 1, 1]],
         positions,
+        colours: Vec::new(),
     };
     let fb = render(&scene(mesh, true), &RenderOptions::default());
     let background = [26u8, 51, 76];
@@ -105,13 +107,14 @@ fn copies_of_one_triangle_render_as_the_triangle_and_explain_lists_them() {
         normals: normals.clone(),
         texcoords: Vec::new(),
         triangles: vec![[0, 1, 2]],
+        colours: Vec::new(),
     };
     // the fan's triangles: (1 2 3) (1 3 1) (1 1 2) (1 2 3) …, and a back face's copies
     let mut triangles = Vec::new();
     for _ in 0..300 {
         triangles.extend([[0, 1, 2], [0, 2, 0], [0, 0, 1]]);
     }
-    let fan = Mesh { positions, normals, texcoords: Vec::new(), triangles: triangles.clone() };
+    let fan = Mesh { positions, normals, texcoords: Vec::new(), triangles: triangles.clone(), colours: Vec::new() };
     let reversed: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
     let back = Mesh { triangles: reversed.clone(), ..fan.clone() };
     let back_one = Mesh { triangles: vec![[0, 2, 1]], ..one.clone() };

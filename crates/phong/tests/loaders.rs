@@ -301,3 +301,25 @@ fn obj_line_continuations_join_lines_and_errors_keep_the_files_line_numbers() {
     let e = load::mesh(&out).unwrap_err().to_string();
     assert!(e.contains("out.obj:5: face index 9 is out of range"), "{e}");
 }
+
+#[test]
+fn obj_groups_without_normals_share_smooth_normals_across_their_seams() {
+    let d = dir("groups");
+    let (p, t) = bumps();
+    let mut text = String::new();
+    for v in &p {
+        text += &format!("v {} {} {}\n", v.x, v.y, v.z);
+    }
+    let faces: Vec<String> = t.iter().map(|f| format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1)).collect();
+    let one = d.join("one.obj");
+    std::fs::write(&one, format!("{text}{}", faces.concat())).unwrap();
+    // the same faces in three groups (and a material change) that meet
+    let (a, b) = faces.split_at(faces.len() / 3);
+    let (b, c) = b.split_at(b.len() / 2);
+    let grouped = d.join("grouped.obj");
+    let body = format!("{text}o first\n{}g second\nusemtl x\n{}g third\n{}", a.concat(), b.concat(), c.concat());
+    std::fs::write(&grouped, body).unwrap();
+    let (img_one, img_grouped) = (render_file(&one), render_file(&grouped));
+    let differ = img_one.rgb.chunks(3).zip(img_grouped.rgb.chunks(3)).filter(|(x, y)| x != y).count();
+    assert_eq!(differ, 0, "{differ} pixels differ where the groups meet");
+}

@@ -18,7 +18,7 @@ fn light(direction: Vec3) -> Light {
 
 fn shade(material: &Material, lights: &[Light], normal: Vec3, view: Vec3) -> Vec3 {
     let u = FragmentUniforms::new(material, None, Filter::Bilinear, lights);
-    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO }, &At::default())
+    shade_fragment(&u, &Varyings { normal, view, uv: Vec2::ZERO, colour: glam::Vec3::ZERO }, &At::default())
 }
 
 fn material(shininess: f32) -> Material {
@@ -205,7 +205,7 @@ proptest! {
             } else {
                 (normal, view)
             };
-            let c = shade_fragment(&u, &Varyings { normal, view, uv }, &At { position: p, back_facing: back, ..At::default() });
+            let c = shade_fragment(&u, &Varyings { normal, view, uv, colour: glam::Vec3::ZERO }, &At { position: p, back_facing: back, ..At::default() });
             prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
         }
     }

@@ -26,7 +26,14 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
             position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.0, 1.0),
             ..Default::default()
         });
-        setup_polygon(&poly, None, Draw { call: 0, cull: Cull::None, multisample: false }, w, h, &mut set_up);
+        setup_polygon(
+            &poly,
+            None,
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            w,
+            h,
+            &mut set_up,
+        );
     }
     let set_up = Triangles { chunks: vec![set_up] };
     let mut bins = Bins::default();
@@ -202,6 +209,7 @@ fn check_against_ray_cast(p: [DVec3; 3], uv: [Vec2; 3], cam: phong::scene::Camer
         normals: vec![Vec3::Z; 3],
         texcoords: uv.to_vec(),
         triangles: vec![[0, 1, 2]],
+        colours: Vec::new(),
     };
     let mut obj = object(mesh, phong::Material::default());
     obj.texture = Some(gradient());
@@ -284,6 +292,7 @@ fn depth_order_does_not_depend_on_draw_order() {
         normals: vec![Vec3::Z; 3],
         texcoords: vec![],
         triangles: vec![[0, 1, 2]],
+        colours: Vec::new(),
     };
     let red = object(tri(a), flat(Vec3::new(1.0, 0.0, 0.0)));
     let blue = object(tri(b), flat(Vec3::new(0.0, 0.0, 1.0)));
@@ -322,12 +331,20 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
                         normal: if i % 2 == 0 { face } else { Vec3::new(rng.next(), rng.next(), rng.next()) },
                         view: Vec3::new(rng.next(), rng.next(), rng.next()),
                         uv: Vec2::new(rng.next(), rng.next()),
+                        colour: glam::Vec3::ZERO,
                     },
                 }
             })
             .collect();
         let flat = (i % 2 == 0).then_some(face);
-        setup_polygon(&poly, flat, Draw { call: i % 3, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+        setup_polygon(
+            &poly,
+            flat,
+            Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false },
+            w,
+            h,
+            &mut chunk,
+        );
     }
     let covered = simd_matches_portable(Triangles { chunks: vec![chunk] }, w, h);
     assert!(covered > 5000, "{covered}");
@@ -344,10 +361,15 @@ fn a_flat_normal_reaches_every_pixel_unchanged() {
     let face = Vec3::new(0.3, -0.7, 0.1);
     let vertex = |x: f32, y: f32, wc: f32, normal: Vec3| ClipVertex {
         position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, 0.3 * wc, wc),
-        varyings: phong::pipeline::vertex::Varyings { normal, view: Vec3::Y, uv: Vec2::new(x, y) },
+        varyings: phong::pipeline::vertex::Varyings {
+            normal,
+            view: Vec3::Y,
+            uv: Vec2::new(x, y),
+            colour: glam::Vec3::ZERO,
+        },
     };
     let mut chunk = Chunk::default();
-    let draw = Draw { call: 0, cull: Cull::None, multisample: false };
+    let draw = Draw { call: 0, cull: Cull::None, multisample: false, colours: false };
     // a flat triangle over the left of the image, strong perspective
     let flat = [vertex(-5.0, -5.0, 1.0, face), vertex(70.0, -5.0, 4.0, face), vertex(-5.0, 105.0, 2.5, face)];
     setup_polygon(&flat, Some(face), draw, w, h, &mut chunk);
@@ -402,10 +424,15 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
     let (w, h) = (200u32, 130u32);
     let mut rng = Lcg(7);
     let mut chunk = Chunk::default();
-    let draw = |i: u32| Draw { call: i % 3, cull: Cull::None, multisample: false };
+    let draw = |i: u32| Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false };
     let vertex = |x: f32, y: f32, z: f32, wc: f32| ClipVertex {
         position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, z * wc, wc),
-        varyings: phong::pipeline::vertex::Varyings { normal: Vec3::X, view: Vec3::Y, uv: Vec2::new(x, y) },
+        varyings: phong::pipeline::vertex::Varyings {
+            normal: Vec3::X,
+            view: Vec3::Y,
+            uv: Vec2::new(x, y),
+            colour: glam::Vec3::ZERO,
+        },
     };
     // the wall: normalized depth 0.2 everywhere, with perspective
     let wall = 0.2f32;
@@ -468,7 +495,14 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
                 }
             })
             .collect();
-        setup_polygon(&poly, None, Draw { call: 0, cull: Cull::None, multisample: false }, w, h, &mut chunk);
+        setup_polygon(
+            &poly,
+            None,
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            w,
+            h,
+            &mut chunk,
+        );
     }
     let triangles = Triangles { chunks: vec![chunk] };
     let backs = triangles.iter().filter(|(_, t)| t.back).count();

@@ -52,6 +52,7 @@ fn floor() -> Mesh {
         normals: vec![Vec3::Y; 4],
         texcoords: vec![Vec2::ZERO; 4],
         triangles: vec![[0, 1, 2], [0, 2, 3]],
+        colours: Vec::new(),
     }
 }
 

@@ -93,7 +93,10 @@ pub struct Fragment {
     pub texcoord: Option<[f32; 2]>,
     /// The texels read on level 0, with their weights.
     pub texels: Vec<Texel>,
-    /// m_d: the filtered texture, or the material's diffuse colour.
+    /// The interpolated vertex colour, where the object draws them.
+    pub vertex_colour: Option<[f32; 3]>,
+    /// m_d: the filtered texture, or the material's diffuse colour (times
+    /// the vertex colour, where there is one).
     pub m_d: [f32; 3],
     /// m_s as used (a specular map's grey level included).
     pub m_s: [f32; 3],
@@ -369,7 +372,9 @@ fn shade(
     let u = &uniforms[c.object];
     let object = &scene.objects[c.object];
     let tri = r.triangles.interpolants(c.id);
-    let varyings = tri.interpolate(c.l);
+    let mut varyings = tri.interpolate(c.l);
+    let vertex_colour = r.triangles.colour(c.id, c.l).filter(|_| u.vertex_colours);
+    varyings.colour = vertex_colour.unwrap_or_default();
     let w = 1.0 / tri.at(c.l)[0];
     let at = fragment::at_fragment(u, &r.triangles, c.id, c.l, (x as usize, y as usize), w, varyings.normal);
     let p = u.rays.position(x as f32, y as f32, w);
@@ -468,6 +473,7 @@ fn shade(
         view: arr(v),
         texcoord: textured.map(|_| varyings.uv.to_array()),
         texels,
+        vertex_colour: vertex_colour.map(arr),
         m_d: arr(m_d),
         m_s: arr(m_s),
         m_a: arr(object.material.ambient),

@@ -49,6 +49,9 @@ fn fragment(t: &mut String, f: &Fragment, sw: &dyn Fn([f32; 3]) -> String) {
             let _ = writeln!(t, "    texel ({}, {}) × {:.4} = {:?}", x.x, x.y, x.weight, x.rgb8);
         }
     }
+    if let Some(c) = f.vertex_colour {
+        let _ = writeln!(t, "  colour       {} {}  (vertex colour, interpolated; m_d's factor)", v3(c), sw(c));
+    }
     let _ = writeln!(t, "  m_d          {} {}", v3(f.m_d), sw(f.m_d));
     if f.gouraud_vertices.is_none() {
         let _ = writeln!(t, "  m_s {}  m_a {}  sh {}", v3(f.m_s), v3(f.m_a), f.shininess);

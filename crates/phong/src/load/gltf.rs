@@ -297,6 +297,10 @@ fn check_type(ctx: &Context, accessor: &gltf::Accessor, semantic: &gltf::Semanti
     let (ok, expected) = match semantic {
         S::Positions | S::Normals => (ty == T::F32 && dims == D::Vec3, "float VEC3"),
         S::TexCoords(_) => (matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec2, "float, ubyte or ushort VEC2"),
+        S::Colors(_) => (
+            matches!(ty, T::F32 | T::U8 | T::U16) && matches!(dims, D::Vec3 | D::Vec4),
+            "float, ubyte or ushort VEC3 or VEC4",
+        ),
         _ => return Ok(()), // not read
     };
     if !ok {
@@ -382,6 +386,14 @@ fn primitive(
     if !texcoords.is_empty() && texcoords.len() != n {
         texcoords.clear();
     }
+    // COLOR_0 multiplies the base colour (its alpha is not drawn)
+    let mut colours: Vec<Vec3> = match reader.read_colors(0) {
+        Some(c) => c.into_rgb_f32().map(Vec3::from).collect(),
+        None => Vec::new(),
+    };
+    if colours.len() != n {
+        colours.clear();
+    }
     let [r, g, b, _] = pbr.base_color_factor();
     let factor = Vec3::new(r, g, b);
     let texture = match info {
@@ -407,7 +419,7 @@ fn primitive(
         _ => None,
     };
     Ok(Some(Part {
-        mesh: Arc::new(Mesh { positions, normals, texcoords, triangles }),
+        mesh: Arc::new(Mesh { positions, normals, texcoords, triangles, colours }),
         base_colour: Some(BaseColour { factor, texture }),
         emissive,
         normal_map,

@@ -397,7 +397,9 @@ pub fn mesh_scene(path: &Path, width: u32, height: u32) -> Result<Scene> {
 }
 
 /// A scene around a mesh file alone: the default material, the camera framed
-/// on its bounding box, one light from the viewer's upper front right.
+/// on its bounding box, one light from the viewer's upper front right. Its
+/// vertex colours, where it has them, are drawn (m_d = colour ⊗ white, or
+/// ⊗ a glTF base colour).
 pub fn mesh_scene_with(path: &Path, width: u32, height: u32, limits: &Limits, options: ObjectOptions) -> Result<Scene> {
     mesh_scene_from(path, &FileSystem, width, height, limits, options)
 }
@@ -413,7 +415,17 @@ pub fn mesh_scene_from(
     options: ObjectOptions,
 ) -> Result<Scene> {
     let file = mesh_from(path, files, limits)?;
-    let objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
+    let mut objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
+    // a coloured scan is seen in its colours, as they are: white m_d
+    // under them where the file gives no base colour
+    for (o, part) in objects.iter_mut().zip(&file.parts) {
+        if o.mesh.has_colours() {
+            o.options.vertex_colours = true;
+            if part.base_colour.is_none() {
+                o.material.diffuse = glam::Vec3::ONE;
+            }
+        }
+    }
     let mut scene = Scene::framing(objects, file.up, width, height);
     scene.notes = file.notes;
     crate::pipeline::limits::check_limits(limits, &scene, path)?;

@@ -4,7 +4,10 @@
 //! indices relative); materials (`mtllib`, `usemtl`) are ignored, the scene
 //! gives the material. Unique (position, texcoord, normal) corners become
 //! vertices. A mesh without normals gets smooth area-weighted ones, computed
-//! per `v` line before the corners are split.
+//! per `v` line before the corners are split, across the file's `o` and
+//! `g` groups (tobj splits the groups, so a file without normals is read
+//! again as one group: seams would show where groups meet). Vertex colours
+//! (`v x y z r g b`) are kept, one per `v` line.
 
 use std::collections::HashMap;
 use std::io::{BufRead, Read};
@@ -24,17 +27,27 @@ pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
     let bytes = joined.as_deref().unwrap_or(bytes);
     // a line number of the joined text is the file's line where it began
     let original = |l: usize| lines.as_ref().and_then(|m| m.get(l.saturating_sub(1)).copied()).unwrap_or(l);
-    let mut reader = LineCounter::new(bytes);
-    let options = tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
-    let result = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure));
-    let models = match result {
-        Ok((models, _materials)) => models,
-        Err(e) => return Err(locate(path, bytes, e, reader.line(), original)),
+    let read = |bytes: &[u8]| {
+        let mut reader = LineCounter::new(bytes);
+        let options =
+            tobj::LoadOptions { triangulate: true, single_index: false, ignore_points: true, ignore_lines: true };
+        match tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::GenericFailure)) {
+            Ok((models, _materials)) => Ok(models),
+            Err(e) => Err(locate(path, bytes, e, reader.line(), original)),
+        }
     };
+    let mut models = read(bytes)?;
+    if models.len() > 1 && !models.iter().any(|m| has_normals(&m.mesh)) {
+        // smooth normals shared across groups: the groups made one
+        models = read(&ungrouped(bytes))?;
+    }
     let mut mesh = Mesh::default();
     let any_texcoords = models.iter().any(|m| uses_texcoords(&m.mesh));
     for model in &models {
         append(&mut mesh, &model.mesh, any_texcoords);
+    }
+    if mesh.colours.len() != mesh.positions.len() {
+        mesh.colours.clear(); // some groups without: none
     }
     Ok(mesh)
 }
@@ -70,6 +83,24 @@ fn join_continuations(bytes: &[u8]) -> (Option<Vec<u8>>, Option<Vec<usize>>) {
     (Some(out), Some(starts))
 }
 
+/// The text with its `o`, `g` and `usemtl` lines made comments (the line
+/// numbers kept), so that tobj reads one group.
+fn ungrouped(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len() + 64);
+    for line in bytes.split_inclusive(|&b| b == b'\n') {
+        let word = line.trim_ascii_start().split(|b| b.is_ascii_whitespace()).next().unwrap_or_default();
+        if matches!(word, b"o" | b"g" | b"usemtl") {
+            out.push(b'#');
+        }
+        out.extend_from_slice(line);
+    }
+    out
+}
+
+fn has_normals(m: &tobj::Mesh) -> bool {
+    !m.normals.is_empty() && m.normal_indices.len() == m.indices.len()
+}
+
 fn uses_texcoords(m: &tobj::Mesh) -> bool {
     !m.texcoords.is_empty() && m.texcoord_indices.len() == m.indices.len()
 }
@@ -77,8 +108,9 @@ fn uses_texcoords(m: &tobj::Mesh) -> bool {
 /// Adds one tobj model's triangles to `out`, one vertex per distinct corner.
 fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
     let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
-    let has_normals = !m.normals.is_empty() && m.normal_indices.len() == m.indices.len();
+    let has_normals = has_normals(m);
     let has_texcoords = uses_texcoords(m);
+    let has_colours = m.vertex_color.len() == m.positions.len() && !m.positions.is_empty();
     let tris: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
     let smooth = if has_normals { Vec::new() } else { smooth_normals(&positions, &tris) };
     let mut corner_to_vertex: HashMap<(u32, u32, u32), u32> = HashMap::new();
@@ -94,6 +126,9 @@ fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
             } else {
                 smooth[p as usize]
             });
+            if has_colours {
+                out.colours.push(Vec3::from_slice(&m.vertex_color[p as usize * 3..p as usize * 3 + 3]));
+            }
             if want_texcoords {
                 out.texcoords.push(if has_texcoords {
                     Vec2::from_slice(&m.texcoords[t as usize * 2..t as usize * 2 + 2])

@@ -8,6 +8,10 @@
 //! reads GL_TRIANGLE_STRIP: every third index a triangle, the winding
 //! turning each time, −1 restarting the strip, degenerate triangles (two
 //! indices alike) dropped.
+//!
+//! Vertex colours (`red green blue`, or `diffuse_red …`; an `alpha` is
+//! ignored) are read as the file stores them: unsigned bytes and shorts
+//! as their fraction of 255 or 65535, floats as they are.
 
 use std::io::Read;
 use std::io::{BufRead, Cursor, Seek, SeekFrom};
@@ -75,6 +79,9 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
     let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from_array(v.position)).collect();
     let has_normals = first & NORMAL == NORMAL;
     let has_uv = first & UV == UV;
+    let has_colours = first & COLOUR == COLOUR;
+    let colours: Vec<Vec3> =
+        if has_colours { vertices.iter().map(|v| Vec3::from_array(v.colour)).collect() } else { Vec::new() };
     let texcoords: Vec<Vec2> =
         if has_uv { vertices.iter().map(|v| Vec2::from_array(v.uv)).collect() } else { Vec::new() };
     let mut normals: Vec<Vec3> =
@@ -112,7 +119,7 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
     if !has_normals {
         normals = smooth_normals(&positions, &triangles);
     }
-    Ok(Mesh { positions, normals, texcoords, triangles })
+    Ok(Mesh { positions, normals, texcoords, triangles, colours })
 }
 
 /// GL_TRIANGLE_STRIP with primitive restart at −1: triangle j of a strip is
@@ -131,9 +138,11 @@ fn strip_triangles(indices: &[i64], out: &mut Vec<[u32; 3]>) {
     }
 }
 
-/// Bits of [`Vertex::has`]: x, y, z, then the normal, then u, v.
-const NORMAL: u8 = 0b111 << 3;
-const UV: u8 = 0b11 << 6;
+/// Bits of [`Vertex::has`]: x, y, z, then the normal, then u, v, then
+/// red, green, blue.
+const NORMAL: u16 = 0b111 << 3;
+const UV: u16 = 0b11 << 6;
+const COLOUR: u16 = 0b111 << 8;
 
 /// The properties of a `vertex` that phong uses.
 #[derive(Clone, Copy, Default)]
@@ -141,8 +150,9 @@ struct Vertex {
     position: [f32; 3],
     normal: [f32; 3],
     uv: [f32; 2],
+    colour: [f32; 3],
     /// Which of the above the file gave.
-    has: u8,
+    has: u16,
 }
 
 impl PropertyAccess for Vertex {
@@ -160,9 +170,18 @@ impl PropertyAccess for Vertex {
             "nz" => (&mut self.normal[2], 5),
             "s" | "u" | "texture_u" => (&mut self.uv[0], 6),
             "t" | "v" | "texture_v" => (&mut self.uv[1], 7),
+            "red" | "diffuse_red" => (&mut self.colour[0], 8),
+            "green" | "diffuse_green" => (&mut self.colour[1], 9),
+            "blue" | "diffuse_blue" => (&mut self.colour[2], 10),
             _ => return PropertyAccessResult::Ignored,
         };
-        match property.to_f32_lossy() {
+        // a colour's integers are fractions of their type's largest value
+        let scale = match (bit >= 8, &property) {
+            (true, Property::UChar(_)) => 1.0 / 255.0,
+            (true, Property::UShort(_)) => 1.0 / 65535.0,
+            _ => 1.0,
+        };
+        match property.to_f32_lossy().map(|v| v * scale) {
             Some(v) => {
                 *slot = v;
                 self.has |= 1 << bit;

@@ -35,7 +35,7 @@ pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
     let positions: Vec<Vec3> = stl.vertices.iter().map(|v| Vec3::from_array(v.0)).collect();
     let triangles: Vec<[u32; 3]> = stl.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect();
     let normals = smooth_normals(&positions, &triangles);
-    Ok(Mesh { positions, normals, texcoords: Vec::new(), triangles })
+    Ok(Mesh { positions, normals, texcoords: Vec::new(), triangles, colours: Vec::new() })
 }
 
 /// A binary STL's header declares its triangle count: checked against the

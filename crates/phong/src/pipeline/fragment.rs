@@ -65,6 +65,9 @@ pub struct FragmentUniforms<'a> {
     pub normal_map: Option<&'a Texture>,
     /// The frame's shadow maps, where lights cast shadows.
     pub shadows: Option<&'a ShadowMaps>,
+    /// m_d multiplied by the interpolated vertex colour
+    /// ([`Triangles::colour`]).
+    pub vertex_colours: bool,
 }
 
 impl<'a> FragmentUniforms<'a> {
@@ -85,6 +88,7 @@ impl<'a> FragmentUniforms<'a> {
             emissive_map: None,
             normal_map: None,
             shadows: None,
+            vertex_colours: false,
         }
     }
 
@@ -113,7 +117,12 @@ impl<'a> FragmentUniforms<'a> {
             None => true,
             Some(_) => self.filter != Filter::Trilinear && self.output.colour == ColourSpace::Linear,
         };
-        if self.model.is_chapter() && !self.two_sided && sampled_in_lanes && self.output.is_identity() {
+        if self.model.is_chapter()
+            && !self.two_sided
+            && !self.vertex_colours
+            && sampled_in_lanes
+            && self.output.is_identity()
+        {
             if self.shading == Shading::Phong {
                 return Path::Fused;
             }
@@ -358,6 +367,9 @@ pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
         Some(t) => t.sample(f.uv, u.filter),
         None => u.material.diffuse,
     };
+    // beyond the chapter: the vertex colour scales m_d, as glTF's COLOR_0
+    // scales its base colour
+    let m_d = if u.vertex_colours { m_d * f.colour } else { m_d };
     let (p, back) = (at.position, at.back_facing);
     if u.shading == Shading::Gouraud {
         // the vertex stage's D and S, interpolated (maps of m_s and m_e,
@@ -553,7 +565,17 @@ fn lanes_at<const N: usize>(
         }
         _ => None,
     };
-    LanesAt { position, back_facing: is_back_facing(draw), m_d }
+    // beyond the chapter: each fragment's vertex colour, m_d's factor
+    let colour = u.vertex_colours.then(|| {
+        let mut c = V::<N>::default();
+        for i in (0..N).filter(|i| mine & (1 << i) != 0) {
+            let l = [f.lambda1[k + i], f.lambda2[k + i]];
+            let rgb = triangles.colour(f.triangle[k + i], l).unwrap_or_default();
+            (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
+        }
+        c
+    });
+    LanesAt { position, back_facing: is_back_facing(draw), m_d, colour }
 }
 
 /// Where a group of fragments is, for [`shade_lanes_scalar`].
@@ -580,13 +602,14 @@ fn shade_lanes_scalar<const N: usize>(u: &FragmentUniforms, g: &Group, varyings:
             continue;
         }
         let v = |j: usize| varyings[j].0[i];
+        let k = g.k + i;
+        let l = [f.lambda1[k], f.lambda2[k]];
         let vary = Varyings {
             normal: Vec3::new(v(0), v(1), v(2)),
             view: Vec3::new(v(3), v(4), v(5)),
             uv: glam::Vec2::new(v(6), v(7)),
+            colour: g.triangles.colour(f.triangle[k], l).unwrap_or_default(),
         };
-        let k = g.k + i;
-        let l = [f.lambda1[k], f.lambda2[k]];
         let at = at_fragment(u, g.triangles, f.triangle[k], l, (g.x + i, g.y), f.w[k], vary.normal);
         let rgb = shade_fragment(u, &vary, &at);
         (c.x.0[i], c.y.0[i], c.z.0[i]) = (rgb.x, rgb.y, rgb.z);
@@ -621,6 +644,10 @@ fn shade_lanes<const N: usize>(
         (_, Some(m)) => m,
         (None, None) => V3::splat(s, u.material.diffuse),
         (Some(t), None) => sample_lanes::<N>(isa, u, t, v, lanes),
+    };
+    let m_d = match at.and_then(|a| a.colour) {
+        Some(c) => V3 { x: m_d.x * c.x, y: m_d.y * c.y, z: m_d.z * c.z },
+        None => m_d,
     };
     let (n, v) = (crate::math::normalize(s, normal), crate::math::normalize(s, view));
     match at {
@@ -689,6 +716,8 @@ struct LanesAt<const N: usize> {
     back_facing: bool,
     /// m_d already sampled lane by lane (trilinear or sRGB textures).
     m_d: Option<V<N>>,
+    /// Each fragment's vertex colour, where the draw call has them.
+    colour: Option<V<N>>,
 }
 
 #[cfg(test)]
@@ -857,6 +886,7 @@ mod tests {
                             normal: Vec3::new(v(0), v(1), v(2)),
                             view: Vec3::new(v(3), v(4), v(5)),
                             uv: Vec2::new(v(6), v(7)),
+                            colour: Vec3::ZERO,
                         };
                         let at = At {
                             position: rays.position(x as f32, y as f32, f.w[k]),

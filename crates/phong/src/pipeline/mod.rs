@@ -252,7 +252,8 @@ impl Renderer {
             let object = &scene.objects[o];
             let mesh = &object.mesh;
             let cull = if from.depth_only { crate::options::Cull::None } else { object.options.cull };
-            let draw = Draw { call: o as u32, cull, multisample: from.samples > 1 };
+            let colours = object.draws_colours() && !from.depth_only;
+            let draw = Draw { call: o as u32, cull, multisample: from.samples > 1, colours };
             let flat = shading(object) == Shading::Flat && !from.depth_only;
             // A face's own normal needs corners of its own, so a mesh with
             // fewer vertices than triangles shares its corners between
@@ -476,6 +477,7 @@ pub(crate) fn fragment_uniforms<'a>(
             emissive_map: o.maps.emissive.as_deref(),
             normal_map: o.maps.normal.as_deref(),
             shadows,
+            vertex_colours: o.draws_colours(),
         })
         .collect()
 }

@@ -161,6 +161,8 @@ impl Interpolants {
             normal: if self.flat_normal() { normal } else { normal * w },
             view: glam::Vec3::new(a[4], a[5], a[6]) * w,
             uv: glam::Vec2::new(a[7], a[8]) * w,
+            // kept by the chunk, where there are any: Triangles::colour
+            colour: glam::Vec3::ZERO,
         }
     }
 
@@ -191,6 +193,9 @@ pub struct Triangle {
     pub coverage: Coverage,
     /// What interpolation reads.
     pub interpolants: Interpolants,
+    /// The vertex colour over w: at vertex 0, and its differences to
+    /// vertices 1 and 2 (as `attrs`).
+    pub colours: [[f32; 3]; 3],
 }
 
 /// A vertex in window coordinates, after the perspective divide.
@@ -201,6 +206,9 @@ pub struct WindowVertex {
     z: f32,
     /// 1/w and the varyings over w.
     attrs: [f32; ATTRS],
+    /// The vertex colour over w (beyond the chapter; kept apart from
+    /// `attrs`, which every draw call interpolates).
+    colour: [f32; 3],
 }
 
 /// A vertex after the vertex stage, ready for setup: which clip planes it is
@@ -241,6 +249,8 @@ pub struct Draw {
     /// Multisampling: keep triangles that cover a sample anywhere in a
     /// pixel, not only its centre.
     pub multisample: bool,
+    /// Keep each triangle's vertex colour planes ([`Chunk::colours`]).
+    pub colours: bool,
 }
 
 /// Set in a fragment's object id when its triangle faces away from the
@@ -298,6 +308,9 @@ fn set_up(v: [WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32
     };
     if let Some(t) = t {
         out.flat |= flat.is_some();
+        if draw.colours {
+            out.colours.push(t.colours);
+        }
         out.push(t);
     }
 }
@@ -322,6 +335,7 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
         z: (zn * 0.5 + 0.5).clamp(0.0, 1.0),
         attrs: [1.0, f.normal.x, f.normal.y, f.normal.z, f.view.x, f.view.y, f.view.z, f.uv.x, f.uv.y]
             .map(|a| a * inv_w),
+        colour: f.colour.to_array().map(|c| c * inv_w),
     }
 }
 
@@ -427,6 +441,10 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
             back,
         },
         interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], draw },
+        colours: {
+            let d = |k: usize| std::array::from_fn(|j| v[k].colour[j] - v[0].colour[j]);
+            [v[0].colour, d(1), d(2)]
+        },
     })
 }
 
@@ -465,6 +483,9 @@ pub struct Chunk {
     /// Each triangle's index in its mesh, kept only where asked for
     /// (`Renderer::geometry` with `sources`: for `phong explain`).
     pub sources: Vec<u32>,
+    /// Each triangle's vertex colour planes ([`Triangle::colours`]), kept
+    /// where its draw call has vertex colours (empty otherwise).
+    pub colours: Vec<[[f32; 3]; 3]>,
 }
 
 impl Chunk {
@@ -503,6 +524,7 @@ impl Chunk {
         self.coverage.clear();
         self.interpolants.clear();
         self.sources.clear();
+        self.colours.clear();
         self.flat = false;
     }
 
@@ -574,6 +596,19 @@ impl Triangles {
     /// Triangles set up.
     pub fn len(&self) -> usize {
         self.chunks.iter().map(Chunk::len).sum()
+    }
+
+    /// The perspective-correct vertex colour of triangle `id` at
+    /// (λ_1, λ_2), as [`Interpolants::interpolate`] finds the varyings;
+    /// `None` where its draw call has no vertex colours.
+    #[inline]
+    pub fn colour(&self, id: u32, l: [f32; 2]) -> Option<glam::Vec3> {
+        let chunk = &self.chunks[(id >> 16) as usize];
+        let [base, d1, d2] = chunk.colours.get((id & 0xffff) as usize)?;
+        let i = &chunk.interpolants[(id & 0xffff) as usize];
+        let w = 1.0 / plane_at(i.attrs[0][0], i.attrs[1][0], i.attrs[2][0], l[0], l[1]);
+        let c: [f32; 3] = std::array::from_fn(|k| plane_at(base[k], d1[k], d2[k], l[0], l[1]) * w);
+        Some(glam::Vec3::from(c))
     }
 
     /// Whether no triangle was set up.

@@ -15,6 +15,9 @@
 //! For Gouraud shading (not the chapter's) the lighting is done here, per
 //! vertex: `v_normal` and `v_view` then carry D and S of
 //! [`lighting::phong_split`], and the fragment stage computes D ⊗ m_d + S.
+//!
+//! A mesh's vertex colours (not the chapter's) pass through like
+//! `v_texCoord`, as the varying `colour`.
 
 use std::ops::{Add, Mul};
 
@@ -36,13 +39,21 @@ pub struct Varyings {
     pub view: Vec3,
     /// `v_texCoord`.
     pub uv: Vec2,
+    /// Beyond the chapter: the vertex colour (m_d's factor), where the
+    /// draw call has them; zero otherwise.
+    pub colour: Vec3,
 }
 
 impl Add for Varyings {
     type Output = Varyings;
     #[inline]
     fn add(self, o: Varyings) -> Varyings {
-        Varyings { normal: self.normal + o.normal, view: self.view + o.view, uv: self.uv + o.uv }
+        Varyings {
+            normal: self.normal + o.normal,
+            view: self.view + o.view,
+            uv: self.uv + o.uv,
+            colour: self.colour + o.colour,
+        }
     }
 }
 
@@ -50,7 +61,7 @@ impl Mul<f32> for Varyings {
     type Output = Varyings;
     #[inline]
     fn mul(self, k: f32) -> Varyings {
-        Varyings { normal: self.normal * k, view: self.view * k, uv: self.uv * k }
+        Varyings { normal: self.normal * k, view: self.view * k, uv: self.uv * k, colour: self.colour * k }
     }
 }
 
@@ -113,6 +124,7 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
             normal: (u.normal_matrix * normal).normalize_or_zero(),
             view: (u.eye - world_pos).normalize_or_zero(),
             uv,
+            colour: Vec3::ZERO,
         },
     }
 }
@@ -165,7 +177,9 @@ pub fn run_gouraud(
     };
     fill_parallel(out, mesh.positions.len(), |k| {
         let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-        shade_vertex_gouraud(u, model, shadows, mesh.positions[k], mesh.normals[k], uv)
+        let mut v = shade_vertex_gouraud(u, model, shadows, mesh.positions[k], mesh.normals[k], uv);
+        v.varyings.colour = mesh.colours.get(k).copied().unwrap_or_default();
+        v
     });
 }
 
@@ -173,7 +187,10 @@ pub fn run_gouraud(
 pub fn run(u: &Uniforms, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
     fill_parallel(out, mesh.positions.len(), |k| {
         let uv = mesh.texcoords.get(k).copied().unwrap_or(Vec2::ZERO);
-        shade_vertex(u, mesh.positions[k], mesh.normals[k], uv)
+        let mut v = shade_vertex(u, mesh.positions[k], mesh.normals[k], uv);
+        // beyond the chapter: a vertex colour, passed through as uv is
+        v.varyings.colour = mesh.colours.get(k).copied().unwrap_or_default();
+        v
     });
 }
 

@@ -63,6 +63,12 @@ pub struct LookArgs {
     /// A ground under the model, for its shadow to fall on
     #[arg(long)]
     pub ground: bool,
+    /// Draw the meshes' vertex colours as m_d (a mesh file alone does where it has them)
+    #[arg(long, conflicts_with = "no_vertex_colors")]
+    pub vertex_colors: bool,
+    /// Leave the meshes' vertex colours out
+    #[arg(long)]
+    pub no_vertex_colors: bool,
 }
 
 impl LookArgs {
@@ -130,6 +136,11 @@ impl LookArgs {
             Some(other) => bail!("--shadow {other}: expected none, hard or pcf"),
         };
         Ok(Look {
+            vertex_colours: match (self.vertex_colors, self.no_vertex_colors) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
             shadow,
             ground: self.ground,
             direction,

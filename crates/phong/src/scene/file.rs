@@ -75,6 +75,7 @@ struct ObjectTable {
     filter: Option<String>,
     gltf_maps: Option<bool>,
     casts_shadows: Option<bool>,
+    vertex_colors: Option<bool>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -310,6 +311,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             two_sided: ob.two_sided.unwrap_or(false),
             gltf_maps: ob.gltf_maps.unwrap_or(false),
             casts_shadows: ob.casts_shadows.unwrap_or(true),
+            vertex_colours: ob.vertex_colors.unwrap_or(false),
             filter: match ob.filter.as_deref() {
                 None => None,
                 Some(f) => Some(choice(

@@ -91,6 +91,7 @@ fn ground_object(g: &Ground, objects: &[Object], up: DVec3) -> Object {
         normals: vec![up.as_vec3(); 4],
         texcoords: corners.iter().map(|&(s, t)| Vec2::new((s as f32 + 1.0) / 2.0, (t as f32 + 1.0) / 2.0)).collect(),
         triangles: vec![[0, 1, 2], [0, 2, 3]],
+        colours: Vec::new(),
     };
     let mut object = Object::new(Arc::new(mesh), DMat4::IDENTITY, g.material, None);
     object.options.casts_shadows = false;
@@ -109,6 +110,7 @@ mod tests {
             normals: vec![Vec3::Z; 3],
             texcoords: Vec::new(),
             triangles: vec![[0, 1, 2]],
+            colours: Vec::new(),
         };
         let world = DMat4::from_translation(DVec3::new(0.0, -5.0, 0.0));
         let object = Object::new(Arc::new(mesh), world, Material::default(), None);

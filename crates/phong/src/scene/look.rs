@@ -123,6 +123,9 @@ pub struct Look {
     pub shadow: Option<crate::lighting::ShadowMode>,
     /// A ground under the objects where the scene has none (`--ground`).
     pub ground: bool,
+    /// Draw the meshes' vertex colours, or not (`--vertex-colors`,
+    /// `--no-vertex-colors`).
+    pub vertex_colours: Option<bool>,
 }
 
 impl Look {
@@ -166,6 +169,17 @@ impl Look {
         }
         if let (Some(d), Some(l)) = (self.light_dir, scene.lights.first_mut()) {
             l.direction = d.normalize();
+        }
+        if let Some(on) = self.vertex_colours {
+            let models = scene.models().len();
+            for o in &mut scene.objects[..models] {
+                o.options.vertex_colours = on;
+                // a bare mesh's white m_d under its colours goes back to
+                // the default grey without them
+                if framed && !on && self.colour.is_none() && o.mesh.has_colours() && o.material.diffuse == Vec3::ONE {
+                    o.material.diffuse = crate::Material::default().diffuse;
+                }
+            }
         }
         if let Some(mode) = self.shadow {
             for l in &mut scene.lights {

@@ -126,6 +126,12 @@ impl Object {
             texture_source: None,
         }
     }
+
+    /// Whether its fragments take m_d from the mesh's vertex colours: asked
+    /// for, and the mesh has them.
+    pub fn draws_colours(&self) -> bool {
+        self.options.vertex_colours && self.mesh.has_colours()
+    }
 }
 
 /// Per-object choices beyond the chapter; each default is the chapter's.
@@ -146,6 +152,11 @@ pub struct ObjectOptions {
     /// Whether it is drawn into the shadow maps (on by default; the ground
     /// receives shadows only).
     pub casts_shadows: bool,
+    /// Draw the mesh's vertex colours: m_d = colour ⊗ (the texture, or
+    /// `diffuse`), the colour interpolated perspective-correctly like a
+    /// texture coordinate. Off by default in scene files (the chapter has
+    /// none); on for a bare mesh file that has them.
+    pub vertex_colours: bool,
 }
 
 impl Default for ObjectOptions {
@@ -157,6 +168,7 @@ impl Default for ObjectOptions {
             filter: None,
             gltf_maps: false,
             casts_shadows: true,
+            vertex_colours: false,
         }
     }
 }

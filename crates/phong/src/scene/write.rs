@@ -121,6 +121,9 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene) -> Result<
     if !opts.casts_shadows {
         t.push_str("casts_shadows = false\n");
     }
+    if opts.vertex_colours {
+        t.push_str("vertex_colors = true\n");
+    }
     match opts.filter {
         None => {}
         Some(Filter::Nearest) => t.push_str("filter = \"nearest\"\n"),
