@@ -3,10 +3,17 @@
 //!
 //! Every mesh node of the default scene is drawn with its world transform
 //! (the node hierarchy's matrices, applied to positions, and to normals by
-//! their inverse transpose). Each triangle primitive becomes a [`Part`]. Of
-//! the material only the base colour is Phong's: factor × texture gives
-//! m_d. glTF puts texture coordinate (0, 0) at the top-left of the image, so
-//! v is flipped to OpenGL's bottom-left origin.
+//! their inverse transpose), in its static pose: morph targets blended by
+//! the default weights (the node's, else the mesh's), and a skinned mesh
+//! placed by its joints (Σ weight × joint's world matrix × inverse bind
+//! matrix, per vertex; the mesh node's own transform is then not used).
+//! Each triangle primitive becomes a [`Part`]. Of the material only the
+//! base colour is Phong's: factor × texture × COLOR_0 gives m_d. glTF puts
+//! texture coordinate (0, 0) at the top-left of the image, so v is flipped
+//! to OpenGL's bottom-left origin, after `KHR_texture_transform`'s offset,
+//! rotation and scale. `KHR_materials_emissive_strength` scales m_e.
+//! Sparse accessors are read (their indices checked to rise and stay in
+//! range).
 //!
 //! A glTF file is an index of byte ranges, and a hostile one points them
 //! anywhere: every count is checked against the limits, every buffer against
@@ -69,6 +76,10 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
     // shared child would otherwise repeat, or never end)
     let mut reached = vec![false; doc.nodes().len()];
     let mut skipped: std::collections::BTreeMap<String, usize> = Default::default();
+    // every reached node's world matrix (skins need their joints'), and
+    // the mesh nodes in the order they are drawn
+    let mut globals: Vec<Option<DMat4>> = vec![None; doc.nodes().len()];
+    let mut mesh_nodes = Vec::new();
     while let Some((node, parent, depth)) = stack.pop() {
         let seen = reached.get_mut(node.index()).map(|r| std::mem::replace(r, true));
         if seen != Some(false) {
@@ -80,22 +91,35 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
         over(path, "nesting", &format!("levels deep (node {})", node.index()), depth, limits.nesting)?;
         let local = glam::Mat4::from_cols_array_2d(&node.transform().matrix()).as_dmat4();
         let world = parent * local;
-        if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                let mode = prim.mode();
-                if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
-                    *skipped.entry(format!("{mode:?}").to_ascii_uppercase()).or_insert(0usize) += 1;
-                }
-                let ctx = Context { path, limits, buffers: &buffers, base, files };
-                if let Some(part) = primitive(&ctx, mesh.index(), &prim, world, &mut textures)? {
-                    parts.push(part);
-                }
-            }
+        globals[node.index()] = Some(world);
+        if node.mesh().is_some() {
+            mesh_nodes.push((node.clone(), world));
         }
         // children are pushed in reverse so they are visited in file order
         let children: Vec<_> = node.children().collect();
         for c in children.into_iter().rev() {
             stack.push((c, world, depth + 1));
+        }
+    }
+    let ctx = Context { path, limits, buffers: &buffers, base, files };
+    let mut blended = 0;
+    for (node, world) in mesh_nodes {
+        let Some(mesh) = node.mesh() else { continue };
+        let skin = match node.skin() {
+            Some(skin) => Some(joint_matrices(&ctx, &skin, &globals)?),
+            None => None,
+        };
+        let weights = node.weights().or(mesh.weights()).unwrap_or_default();
+        for prim in mesh.primitives() {
+            let mode = prim.mode();
+            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                *skipped.entry(format!("{mode:?}").to_ascii_uppercase()).or_insert(0usize) += 1;
+            }
+            let pose = Pose { world, weights, skin: skin.as_deref() };
+            if let Some(part) = primitive(&ctx, mesh.index(), &prim, &pose, &mut textures)? {
+                blended += (prim.material().alpha_mode() == gltf::material::AlphaMode::Blend) as usize;
+                parts.push(part);
+            }
         }
     }
     let skipped: Vec<String> =
@@ -112,6 +136,13 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
     }
     if !skipped.is_empty() {
         notes.push(format!("{}: {} not drawn (phong draws triangles only)", path.display(), skipped.join(", ")));
+    }
+    if blended > 0 {
+        notes.push(format!(
+            "{}: {blended} primitive{} with alphaMode BLEND drawn opaque (phong does not blend)",
+            path.display(),
+            if blended == 1 { "" } else { "s" }
+        ));
     }
     Ok(parts)
 }
@@ -134,7 +165,8 @@ fn check_root(root: &gltf::json::Root, path: &Path, limits: &Limits) -> Result<(
     // a required extension changes what the file means (Draco or meshopt
     // compressed geometry, KTX2 textures…): drawn without it, it would be
     // wrong, so it is refused, named
-    if let Some(ext) = root.extensions_used.iter().find(|e| root.extensions_required.contains(e)) {
+    const DRAWN: [&str; 2] = ["KHR_texture_transform", "KHR_materials_emissive_strength"];
+    if let Some(ext) = root.extensions_required.iter().find(|e| !DRAWN.contains(&e.as_str())) {
         return Err(Error::input(
             path,
             format!(
@@ -158,7 +190,9 @@ fn check_root(root: &gltf::json::Root, path: &Path, limits: &Limits) -> Result<(
     }
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
-            for index in prim.attributes.values().chain(prim.indices.as_ref()) {
+            let targets = prim.targets.iter().flatten();
+            let in_targets = targets.flat_map(|t| [t.positions, t.normals, t.tangents]).flatten();
+            for index in prim.attributes.values().copied().chain(prim.indices).chain(in_targets) {
                 if index.value() >= root.accessors.len() {
                     return Err(Error::input(
                         path,
@@ -263,26 +297,74 @@ struct Context<'a> {
 fn check_accessor(ctx: &Context, accessor: &gltf::Accessor, limit: &str, max: u64) -> Result<()> {
     let i = accessor.index();
     let bad = |m: String| Error::input(ctx.path, format!("accessor {i}: {m}"));
-    if accessor.sparse().is_some() {
-        return Err(bad("sparse accessors are not supported: expected plain arrays".into()));
-    }
     let count = accessor.count() as u64;
     over(ctx.path, limit, &format!("elements in accessor {i}"), count, max)?;
-    let Some(view) = accessor.view() else {
-        return Err(bad("it has no buffer view: expected its data in a buffer".into()));
-    };
     if count == 0 {
-        return Ok(());
+        return Err(bad("it has no elements: expected a count of at least 1".into()));
     }
     let size = accessor.size() as u64;
+    match accessor.view() {
+        Some(view) => fits(view, accessor.offset(), size, count).map_err(bad)?,
+        // only a sparse accessor may leave its base out (zeros)
+        None if accessor.sparse().is_some() => {}
+        None => return Err(bad("it has no buffer view: expected its data in a buffer".into())),
+    }
+    if let Some(sparse) = accessor.sparse() {
+        check_sparse(ctx, &sparse, size, count).map_err(|m| bad(format!("sparse: {m}")))?;
+    }
+    Ok(())
+}
+
+/// Whether `count` elements of `size` bytes from `offset` lie in `view`
+/// (whose own range in its buffer is already checked).
+fn fits(view: gltf::buffer::View, offset: usize, size: u64, count: u64) -> std::result::Result<(), String> {
     let stride = view.stride().map_or(size, |s| s as u64);
-    let needed = (accessor.offset() as u64).saturating_add(stride.saturating_mul(count - 1)).saturating_add(size);
+    let needed = (offset as u64).saturating_add(stride.saturating_mul(count - 1)).saturating_add(size);
     if needed > view.length() as u64 {
-        return Err(bad(format!(
+        return Err(format!(
             "{count} elements need {needed} bytes of buffer view {}, which has {}",
             view.index(),
             view.length()
-        )));
+        ));
+    }
+    Ok(())
+}
+
+/// A sparse accessor's indices and values lie in their views, and the
+/// indices rise strictly and stay below the accessor's count (the gltf
+/// crate's reader assumes both: an index out of order or range would be
+/// dropped without a word).
+fn check_sparse(
+    ctx: &Context,
+    sparse: &gltf::accessor::sparse::Sparse,
+    size: u64,
+    count: u64,
+) -> std::result::Result<(), String> {
+    use gltf::accessor::sparse::IndexType;
+    let n = sparse.count() as u64;
+    if n == 0 || n > count {
+        return Err(format!("{n} values: expected 1 ..= {count}"));
+    }
+    let (indices, values) = (sparse.indices(), sparse.values());
+    let index_size = indices.index_type().size() as u64;
+    fits(values.view(), values.offset(), size, n)?;
+    fits(indices.view(), indices.offset(), index_size, n)?;
+    let view = indices.view();
+    let stride = view.stride().map_or(index_size as usize, |s| s);
+    let bytes = &ctx.buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+    let mut last: Option<u64> = None;
+    for k in 0..n as usize {
+        let at = indices.offset() + k * stride;
+        let b = &bytes[at..at + index_size as usize];
+        let index = match indices.index_type() {
+            IndexType::U8 => b[0] as u64,
+            IndexType::U16 => u16::from_le_bytes([b[0], b[1]]) as u64,
+            IndexType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64,
+        };
+        if index >= count || last.is_some_and(|l| index <= l) {
+            return Err(format!("index {k} is {index}: expected indices rising, each below {count}"));
+        }
+        last = Some(index);
     }
     Ok(())
 }
@@ -297,6 +379,8 @@ fn check_type(ctx: &Context, accessor: &gltf::Accessor, semantic: &gltf::Semanti
     let (ok, expected) = match semantic {
         S::Positions | S::Normals => (ty == T::F32 && dims == D::Vec3, "float VEC3"),
         S::TexCoords(_) => (matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec2, "float, ubyte or ushort VEC2"),
+        S::Joints(_) => (matches!(ty, T::U8 | T::U16) && dims == D::Vec4, "ubyte or ushort VEC4"),
+        S::Weights(_) => (matches!(ty, T::F32 | T::U8 | T::U16) && dims == D::Vec4, "float, ubyte or ushort VEC4"),
         S::Colors(_) => (
             matches!(ty, T::F32 | T::U8 | T::U16) && matches!(dims, D::Vec3 | D::Vec4),
             "float, ubyte or ushort VEC3 or VEC4",
@@ -312,11 +396,58 @@ fn check_type(ctx: &Context, accessor: &gltf::Accessor, semantic: &gltf::Semanti
     Ok(())
 }
 
+/// Where a mesh is drawn and in which pose: its node's world matrix, the
+/// morph targets' weights and, for a skinned mesh, each joint's world
+/// matrix × inverse bind matrix.
+struct Pose<'a> {
+    world: DMat4,
+    weights: &'a [f32],
+    skin: Option<&'a [DMat4]>,
+}
+
+/// Each joint's world matrix times its inverse bind matrix (identity where
+/// the skin gives none).
+fn joint_matrices(ctx: &Context, skin: &gltf::Skin, globals: &[Option<DMat4>]) -> Result<Vec<DMat4>> {
+    let bad = |m: String| Error::input(ctx.path, format!("skin {}: {m}", skin.index()));
+    let joints: Vec<gltf::Node> = skin.joints().collect();
+    let inverse_binds: Vec<DMat4> = match skin.inverse_bind_matrices() {
+        Some(accessor) => {
+            check_accessor(ctx, &accessor, "vertices", ctx.limits.vertices)?;
+            use gltf::accessor::{DataType as T, Dimensions as D};
+            if accessor.data_type() != T::F32 || accessor.dimensions() != D::Mat4 {
+                return Err(bad(format!("accessor {}: inverseBindMatrices must be float MAT4", accessor.index())));
+            }
+            if accessor.count() < joints.len() {
+                return Err(bad(format!(
+                    "{} inverse bind matrices for {} joints: expected one each",
+                    accessor.count(),
+                    joints.len()
+                )));
+            }
+            let reader = skin.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
+            reader
+                .read_inverse_bind_matrices()
+                .ok_or_else(|| bad("its inverseBindMatrices cannot be read".into()))?
+                .map(|m| glam::Mat4::from_cols_array_2d(&m).as_dmat4())
+                .collect()
+        }
+        None => vec![DMat4::IDENTITY; joints.len()],
+    };
+    joints
+        .iter()
+        .zip(inverse_binds)
+        .map(|(joint, inverse_bind)| match globals.get(joint.index()).copied().flatten() {
+            Some(g) => Ok(g * inverse_bind),
+            None => Err(bad(format!("joint node {} is not in the default scene: expected it there", joint.index()))),
+        })
+        .collect()
+}
+
 fn primitive(
     ctx: &Context,
     mesh_index: usize,
     prim: &gltf::Primitive,
-    world: DMat4,
+    pose: &Pose,
     textures: &mut HashMap<(usize, [u32; 3]), Arc<Texture>>,
 ) -> Result<Option<Part>> {
     let path = ctx.path;
@@ -329,6 +460,16 @@ fn primitive(
         check_accessor(ctx, &accessor, "vertices", limits.vertices)?;
         check_type(ctx, &accessor, &semantic)?;
     }
+    for target in prim.morph_targets() {
+        for (accessor, semantic) in
+            [(target.positions(), gltf::Semantic::Positions), (target.normals(), gltf::Semantic::Normals)]
+        {
+            if let Some(accessor) = accessor {
+                check_accessor(ctx, &accessor, "vertices", limits.vertices)?;
+                check_type(ctx, &accessor, &semantic)?;
+            }
+        }
+    }
     if let Some(indices) = prim.indices() {
         check_accessor(ctx, &indices, "triangles", limits.triangles.saturating_mul(3))?;
         use gltf::accessor::{DataType as T, Dimensions as D};
@@ -339,15 +480,47 @@ fn primitive(
             ));
         }
     }
+    let where_ = format!("mesh {} primitive {}", mesh_index, prim.index());
     let reader = prim.reader(|b| ctx.buffers.get(b.index()).map(|d| &d[..]));
     let Some(positions) = reader.read_positions() else {
-        return Err(Error::input(
-            path,
-            format!("mesh {} primitive {}: no POSITION: expected vertex positions", mesh_index, prim.index()),
-        ));
+        return Err(Error::input(path, format!("{where_}: no POSITION: expected vertex positions")));
     };
-    let positions: Vec<Vec3> = positions.map(|p| world.transform_point3(Vec3::from(p).as_dvec3()).as_vec3()).collect();
+    let mut positions: Vec<Vec3> = positions.map(Vec3::from).collect();
     let n = positions.len();
+    let mut normals: Option<Vec<Vec3>> = reader.read_normals().map(|ns| ns.map(Vec3::from).collect());
+    if normals.as_ref().is_some_and(|ns| ns.len() != n) {
+        return Err(Error::input(path, format!("{where_}: normals and positions differ in number: expected one each")));
+    }
+    // the static pose: morph targets by their default weights
+    for ((positions_delta, normals_delta, _), &w) in reader.read_morph_targets().zip(pose.weights) {
+        if w == 0.0 {
+            continue;
+        }
+        if let Some(deltas) = positions_delta {
+            add_scaled(&mut positions, deltas, w, &where_, path)?;
+        }
+        if let (Some(deltas), Some(ns)) = (normals_delta, normals.as_mut()) {
+            add_scaled(ns, deltas, w, &where_, path)?;
+        }
+    }
+    // then the skin, or the node's transform
+    let skinning = match pose.skin {
+        Some(joints) => {
+            let indices = reader.read_joints(0).map(|j| j.into_u16().collect());
+            let weights = reader.read_weights(0).map(|w| w.into_f32().collect());
+            Some(vertex_skins(ctx, indices, weights, joints, n, &where_)?)
+        }
+        None => None,
+    };
+    let normal_matrix = DMat3::from_mat4(pose.world).inverse().transpose();
+    let positions: Vec<Vec3> = positions
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| {
+            let m = skinning.as_ref().map_or(pose.world, |s| s[k]);
+            m.transform_point3(p.as_dvec3()).as_vec3()
+        })
+        .collect();
     let indices: Vec<u32> = match reader.read_indices() {
         Some(i) => i.into_u32().collect(),
         None => (0..n as u32).collect(),
@@ -368,19 +541,45 @@ fn primitive(
         Mode::TriangleFan => (2..indices.len()).map(|k| [indices[0], indices[k - 1], indices[k]]).collect(),
         _ => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
     };
-    let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
-    let normals: Vec<Vec3> = match reader.read_normals() {
-        Some(ns) => ns.map(|v| (normal_matrix * Vec3::from(v).as_dvec3()).as_vec3()).collect(),
+    let normals: Vec<Vec3> = match normals {
+        Some(ns) => ns
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let m = match &skinning {
+                    Some(s) => DMat3::from_mat4(s[k]).inverse().transpose(),
+                    None => normal_matrix,
+                };
+                let v = (m * v.as_dvec3()).as_vec3();
+                if v.is_finite() {
+                    v
+                } else {
+                    Vec3::ZERO // a joint matrix without an inverse
+                }
+            })
+            .collect(),
         None => smooth_normals(&positions, &triangles),
     };
-    if normals.len() != n {
-        return Err(Error::input(path, format!("{} normals for {n} positions: expected one each", normals.len())));
-    }
-    let pbr = prim.material().pbr_metallic_roughness();
+    let material = prim.material();
+    let pbr = material.pbr_metallic_roughness();
     let info = pbr.base_color_texture();
-    let set = info.as_ref().map_or(0, |i| i.tex_coord());
+    let transform = info.as_ref().and_then(|i| i.texture_transform());
+    let set = transform.as_ref().and_then(|t| t.tex_coord()).or(info.as_ref().map(|i| i.tex_coord())).unwrap_or(0);
+    let uv_matrix = transform.as_ref().map(|t| {
+        // KHR_texture_transform: translation × rotation × scale
+        let (s, c) = t.rotation().sin_cos();
+        let ([ox, oy], [sx, sy]) = (t.offset(), t.scale());
+        glam::Mat3::from_cols(Vec3::new(c * sx, -s * sx, 0.0), Vec3::new(s * sy, c * sy, 0.0), Vec3::new(ox, oy, 1.0))
+    });
     let mut texcoords: Vec<Vec2> = match reader.read_tex_coords(set) {
-        Some(t) => t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect(),
+        Some(t) => t
+            .into_f32()
+            .map(|uv| {
+                let uv = Vec2::from(uv);
+                let uv = uv_matrix.map_or(uv, |m| m.transform_point2(uv));
+                Vec2::new(uv.x, 1.0 - uv.y)
+            })
+            .collect(),
         None => Vec::new(),
     };
     if !texcoords.is_empty() && texcoords.len() != n {
@@ -400,12 +599,21 @@ fn primitive(
         None => None,
         Some(info) => Some(cached_texture(ctx, textures, &info.texture().source(), factor)?),
     };
-    // m_e = emissive factor ⊗ emissive texture (read at the same
-    // texture coordinates as the base colour, when it uses the same set)
-    let material = prim.material();
-    let emissive_factor = Vec3::from(material.emissive_factor());
+    // m_e = emissive factor ⊗ strength ⊗ emissive texture (read at the
+    // same texture coordinates as the base colour, when it uses the same
+    // set and transform)
+    let same_uv = |info_set: u32, t: Option<gltf::texture::TextureTransform>| {
+        let t = t.map(|t| (t.offset(), t.rotation(), t.scale()));
+        info_set == set && t == transform.as_ref().map(|t| (t.offset(), t.rotation(), t.scale()))
+    };
+    let emissive_factor = Vec3::from(material.emissive_factor()) * material.emissive_strength().unwrap_or(1.0);
     let emissive_texture = match material.emissive_texture() {
-        Some(info) if info.tex_coord() == set => {
+        Some(info)
+            if same_uv(
+                info.texture_transform().and_then(|t| t.tex_coord()).unwrap_or(info.tex_coord()),
+                info.texture_transform(),
+            ) =>
+        {
             Some(cached_texture(ctx, textures, &info.texture().source(), Vec3::ONE)?)
         }
         _ => None,
@@ -424,6 +632,63 @@ fn primitive(
         emissive,
         normal_map,
     }))
+}
+
+/// `values[k] += w · deltas[k]`: a morph target's displacements, one per
+/// vertex.
+fn add_scaled(
+    values: &mut [Vec3],
+    deltas: impl ExactSizeIterator<Item = [f32; 3]>,
+    w: f32,
+    at: &str,
+    path: &Path,
+) -> Result<()> {
+    if deltas.len() != values.len() {
+        return Err(Error::input(
+            path,
+            format!(
+                "{at}: a morph target has {} values for {} vertices: expected one each",
+                deltas.len(),
+                values.len()
+            ),
+        ));
+    }
+    for (v, d) in values.iter_mut().zip(deltas) {
+        *v += Vec3::from(d) * w;
+    }
+    Ok(())
+}
+
+/// Each vertex's skinning matrix: Σ_k WEIGHTS_0[k] · joint[JOINTS_0[k]].
+fn vertex_skins(
+    ctx: &Context,
+    indices: Option<Vec<[u16; 4]>>,
+    weights: Option<Vec<[f32; 4]>>,
+    joints: &[DMat4],
+    n: usize,
+    at: &str,
+) -> Result<Vec<DMat4>> {
+    let bad = |m: String| Error::input(ctx.path, format!("{at}: {m}"));
+    let (Some(indices), Some(weights)) = (indices, weights) else {
+        return Err(bad("a skinned mesh without JOINTS_0 and WEIGHTS_0: expected both".into()));
+    };
+    if indices.len() != n || weights.len() != n {
+        return Err(bad(format!("JOINTS_0 and WEIGHTS_0 need {n} values each: expected one per vertex")));
+    }
+    indices
+        .iter()
+        .zip(&weights)
+        .map(|(j, w)| {
+            let mut m = DMat4::ZERO;
+            for (&j, &w) in j.iter().zip(w).filter(|(_, &w)| w != 0.0) {
+                let joint = joints.get(j as usize).ok_or_else(|| {
+                    bad(format!("joint {j} of {}: expected 0 ..= {}", joints.len(), joints.len() as i64 - 1))
+                })?;
+                m += *joint * w as f64;
+            }
+            Ok(m)
+        })
+        .collect()
 }
 
 /// Image `image` with `factor` multiplied in, decoded once per file for each
