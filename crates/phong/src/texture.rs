@@ -464,3 +464,30 @@ mod tests {
         assert_eq!(t.sample(Vec2::new(0.5, 0.9), Filter::Nearest), Vec3::new(1.0, 0.0, 0.0));
     }
 }
+
+/// glTF's `alphaMode` MASK (beyond the chapter): a fragment whose alpha,
+/// `factor` × the texture's alpha, is below `cutoff` is discarded before
+/// the depth test, as GL's `discard` in the fragment shader drops it
+/// (foliage, fences, decals).
+#[derive(Clone, Debug)]
+pub struct AlphaMask {
+    /// glTF `alphaCutoff` (0.5 by default).
+    pub cutoff: f32,
+    /// The base colour factor's alpha.
+    pub factor: f32,
+    /// The base colour texture's alpha, as a grey texture (r = g = b = a),
+    /// read at the fragment's texture coordinate with the object's filter.
+    pub alpha: Option<std::sync::Arc<Texture>>,
+}
+
+impl AlphaMask {
+    /// Whether a fragment at texture coordinate `uv` is kept.
+    #[inline]
+    pub fn keeps(&self, uv: Vec2, filter: Filter) -> bool {
+        let a = match &self.alpha {
+            Some(t) => self.factor * t.sample(uv, filter).x,
+            None => self.factor,
+        };
+        a >= self.cutoff
+    }
+}

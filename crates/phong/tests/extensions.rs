@@ -564,7 +564,7 @@ fn four_samples_lie_where_gl_puts_them_in_its_y_up_window() {
             let s = corner_scene(corner, up);
             let mut r = phong::Renderer::default();
             r.render(&s, &RenderOptions::default());
-            let alpha = r.coverage(&s)[(8 * w + 8) as usize] as u32;
+            let alpha = r.coverage(&s, &RenderOptions::default())[(8 * w + 8) as usize] as u32;
             assert_eq!(
                 alpha,
                 (inside * 255 + 2) / 4,

@@ -359,3 +359,106 @@ fn colour_0_is_read_as_normalised_integers_or_floats() {
         );
     }
 }
+
+/// A quad in z = `z` from (-1, -1) to (1, 1), texture coordinates (0, 0) to
+/// (1, 1): positions, uv, indices accessors.
+fn quad(g: &mut Gltf, z: f32) -> (usize, usize, usize) {
+    let p = [Vec3::new(-1.0, -1.0, z), Vec3::new(1.0, -1.0, z), Vec3::new(1.0, 1.0, z), Vec3::new(-1.0, 1.0, z)];
+    let pos = g.positions(&p);
+    let uv = g.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], "VEC2", "");
+    let ind = g.indices(&[[0, 1, 2], [0, 2, 3]]);
+    (pos, uv, ind)
+}
+
+/// A masked (or `mode`) quad in front of an opaque red one; its texture's
+/// alpha is 0 on the left half and 255 on the right.
+fn masked_quads(path: &Path, mode: &str) {
+    let mut g = Gltf::default();
+    let (p0, uv0, i0) = quad(&mut g, 0.0);
+    let (p1, uv1, i1) = quad(&mut g, -0.5);
+    let png = {
+        let mut img = image::RgbaImage::new(4, 1);
+        for (x, _, px) in img.enumerate_pixels_mut() {
+            *px = image::Rgba([200, 200, 255, if x < 2 { 0 } else { 255 }]);
+        }
+        let mut out = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png).unwrap();
+        out
+    };
+    let iv = g.view(&png);
+    let rest = format!(
+        r#","meshes":[{{"primitives":[{{"attributes":{{"POSITION":{p0},"TEXCOORD_0":{uv0}}},"indices":{i0},"material":0}}]}},
+{{"primitives":[{{"attributes":{{"POSITION":{p1},"TEXCOORD_0":{uv1}}},"indices":{i1},"material":1}}]}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},"alphaMode":"{mode}","alphaCutoff":0.5}},
+{{"pbrMetallicRoughness":{{"baseColorFactor":[1,0,0,1]}}}}],
+"textures":[{{"source":0}}],"images":[{{"bufferView":{iv},"mimeType":"image/png"}}],"nodes":[{{"mesh":0}},{{"mesh":1}}]"#
+    );
+    g.write(path, "[0, 1]", &rest);
+}
+
+#[test]
+fn alpha_mask_discards_fragments_so_what_is_behind_shows_and_blend_is_said() {
+    let d = dir("alpha");
+    let (masked, opaque, blend) = (d.join("mask.gltf"), d.join("opaque.gltf"), d.join("blend.gltf"));
+    masked_quads(&masked, "MASK");
+    masked_quads(&opaque, "OPAQUE");
+    masked_quads(&blend, "BLEND");
+    let options = phong::RenderOptions::default();
+    let grid: Vec<(u32, u32)> = (0..16).flat_map(|i| (0..12).map(move |j| (5 + i * 10, 5 + j * 10))).collect();
+    let winners = |path: &Path| {
+        let scene = load::mesh_scene(path, 160, 120).unwrap_or_else(|e| panic!("{e}"));
+        let found = phong::explain::explain(&scene, &options, &grid).unwrap();
+        let (mut front, mut behind, mut masked) = (0, 0, 0);
+        for e in &found {
+            let Some(f) = &e.fragment else { continue };
+            assert_eq!(f.computed_rgb8, e.rgb8, "the image and the explanation differ");
+            masked += e.others.iter().any(|o| o.lost == "alpha mask") as usize;
+            // the front quad is the textured one
+            if let Some([u, _]) = f.texcoord {
+                // kept: alpha ≥ 0.5, where the right half's texels weigh in
+                assert!(!path.ends_with("mask.gltf") || u > 0.3, "a fragment at u = {u} was kept");
+                front += 1;
+            } else {
+                behind += 1;
+            }
+        }
+        (front, behind, masked, scene)
+    };
+    let (front, behind, masked_count, scene) = winners(&masked);
+    assert!(
+        front > 20 && masked_count > 10 && masked_count <= behind,
+        "{front} in front, {behind} behind, {masked_count}"
+    );
+    let (front_o, behind_o, masked_o, _) = winners(&opaque);
+    assert!(
+        front_o > front && behind_o == behind - masked_count && masked_o == 0,
+        "opaque: {front_o} {behind_o} {masked_o}"
+    );
+    // four samples: the discarded pixels show the quad behind, as with one
+    let mut four = scene.clone();
+    four.output.samples = 4;
+    let (one, four) = (phong::render(&scene, &options), phong::render(&four, &options));
+    let found = phong::explain::explain(&scene, &options, &grid).unwrap();
+    let mut same = 0;
+    for e in found.iter().filter(|e| e.fragment.as_ref().is_some_and(|f| f.texcoord.is_none())) {
+        let (x, y) = (e.x, e.y);
+        let interior =
+            (x.saturating_sub(2)..=x + 2).all(|x| (y - 2..=y + 2).all(|y| one.pixel(x, y) == one.pixel(e.x, e.y)));
+        if interior {
+            assert_eq!(four.pixel(x, y), one.pixel(x, y), "({x}, {y}) with 4 samples");
+            same += 1;
+        }
+    }
+    assert!(same >= 5, "{same} interior pixels compared");
+    // BLEND: drawn opaque, and said
+    let blended = load::mesh_scene(&blend, 160, 120).unwrap();
+    assert!(
+        blended.notes.iter().any(|n| n.contains("1 primitive with alphaMode BLEND drawn opaque")),
+        "{:?}",
+        blended.notes
+    );
+    assert_eq!(
+        phong::render(&blended, &options).rgb,
+        phong::render(&load::mesh_scene(&opaque, 160, 120).unwrap(), &options).rgb
+    );
+}

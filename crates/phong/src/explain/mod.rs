@@ -205,7 +205,8 @@ pub struct Other {
     /// Its window depth (none for a culled triangle, which is never set up).
     pub depth: Option<f32>,
     /// Why it lost: `depth test` (farther, or as near and drawn later),
-    /// `culled` (its facing is culled), `far plane` (depth ≥ 1).
+    /// `culled` (its facing is culled), `far plane` (depth ≥ 1), `alpha
+    /// mask` (discarded: its alpha is below the cutoff).
     pub lost: &'static str,
 }
 
@@ -257,12 +258,19 @@ pub fn explain(scene: &Scene, options: &RenderOptions, pixels: &[(u32, u32)]) ->
     }
     let rays = PixelRays::new(&scene.camera, w, h);
     let uniforms = crate::pipeline::fragment_uniforms(scene, options, rays, renderer.shadows.as_ref());
+    let masks = crate::pipeline::alpha_masks(scene, options);
+    let alpha_test = masks.as_deref().map(|masks| crate::pipeline::fragment::AlphaTest { masks });
     let mut out = Vec::with_capacity(pixels.len());
     for &(x, y) in pixels {
-        let covering = covering_in(&renderer, x, y);
+        let mut covering = covering_in(&renderer, x, y);
+        if let Some(test) = alpha_test {
+            for c in &mut covering {
+                c.discarded = !test.keeps(&renderer.triangles, c.id, c.l);
+            }
+        }
         let winner = covering
             .iter()
-            .filter(|c| c.depth < 1.0)
+            .filter(|c| c.depth < 1.0 && !c.discarded)
             .min_by(|a, b| (a.depth, a.id).partial_cmp(&(b.depth, b.id)).unwrap_or(std::cmp::Ordering::Equal));
         let mut others: Vec<Other> = covering
             .iter()
@@ -271,7 +279,13 @@ pub fn explain(scene: &Scene, options: &RenderOptions, pixels: &[(u32, u32)]) ->
                 object: c.object,
                 triangle: c.source,
                 depth: Some(c.depth),
-                lost: if c.depth >= 1.0 { "far plane" } else { "depth test" },
+                lost: if c.discarded {
+                    "alpha mask"
+                } else if c.depth >= 1.0 {
+                    "far plane"
+                } else {
+                    "depth test"
+                },
             })
             .collect();
         if uncull.is_some() {
@@ -322,6 +336,8 @@ struct Covering {
     source: u32,
     depth: f32,
     l: [f32; 2],
+    /// Discarded by its alpha mask.
+    discarded: bool,
 }
 
 /// The set-up triangles of `r`'s last geometry that cover pixel (x, y)'s
@@ -344,7 +360,8 @@ fn covering_in(r: &Renderer, x: u32, y: u32) -> Vec<Covering> {
         }
         let l = c.barycentrics(e);
         let object = draw_call(r.triangles.interpolants(id).draw) as usize;
-        out.push(Covering { id, object, source: source_of(&r.triangles, id), depth: c.depth(l), l });
+        let source = source_of(&r.triangles, id);
+        out.push(Covering { id, object, source, depth: c.depth(l), l, discarded: false });
     }
     out
 }

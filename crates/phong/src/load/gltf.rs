@@ -32,7 +32,7 @@ use super::{BaseColour, Emissive, Files, Part};
 use crate::error::{Error, Result};
 use crate::limits::{over, Limits};
 use crate::mesh::{smooth_normals, Mesh};
-use crate::texture::Texture;
+use crate::texture::{AlphaMask, Texture};
 
 /// The triangle meshes of a glTF or GLB file, with their materials and node transforms.
 /// Primitives of other modes (points, lines) are not drawn; `notes` gets a
@@ -593,8 +593,19 @@ fn primitive(
     if colours.len() != n {
         colours.clear();
     }
-    let [r, g, b, _] = pbr.base_color_factor();
+    let [r, g, b, a] = pbr.base_color_factor();
     let factor = Vec3::new(r, g, b);
+    let alpha_mask = match material.alpha_mode() {
+        gltf::material::AlphaMode::Mask => Some(Arc::new(AlphaMask {
+            cutoff: material.alpha_cutoff().unwrap_or(0.5),
+            factor: a,
+            alpha: match &info {
+                Some(info) => Some(alpha_texture(ctx, textures, &info.texture().source())?),
+                None => None,
+            },
+        })),
+        _ => None,
+    };
     let texture = match info {
         None => None,
         Some(info) => Some(cached_texture(ctx, textures, &info.texture().source(), factor)?),
@@ -631,7 +642,29 @@ fn primitive(
         base_colour: Some(BaseColour { factor, texture }),
         emissive,
         normal_map,
+        alpha_mask,
     }))
+}
+
+/// Image `image`'s alpha as a grey texture, decoded once per file (the
+/// factor's place in the cache key holds NaN bits, which no factor has).
+fn alpha_texture(
+    ctx: &Context,
+    textures: &mut HashMap<(usize, [u32; 3]), Arc<Texture>>,
+    image: &gltf::Image,
+) -> Result<Arc<Texture>> {
+    let key = (image.index(), [u32::MAX; 3]);
+    if let Some(t) = textures.get(&key) {
+        return Ok(t.clone());
+    }
+    let what = format!("image {}", image.index());
+    let rgba = decoded(ctx, image)?;
+    let grey: Vec<u8> = rgba.pixels().flat_map(|p| [p.0[3], p.0[3], p.0[3], 255]).collect();
+    let t = Texture::from_rgba8_top_down(rgba.width(), rgba.height(), &grey)
+        .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))?;
+    let t = Arc::new(t);
+    textures.insert(key, t.clone());
+    Ok(t)
 }
 
 /// `values[k] += w · deltas[k]`: a morph target's displacements, one per
@@ -712,6 +745,22 @@ fn cached_texture(
 /// base colour factor multiplied in.
 fn image_texture(ctx: &Context, image: &gltf::Image, factor: Vec3) -> Result<Texture> {
     let what = format!("image {}", image.index());
+    let mut rgba = decoded(ctx, image)?;
+    if factor != Vec3::ONE {
+        let f = [factor.x, factor.y, factor.z, 1.0];
+        for px in rgba.pixels_mut() {
+            for (c, f) in px.0.iter_mut().zip(f) {
+                *c = ((*c as f32 / 255.0 * f).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            }
+        }
+    }
+    Texture::from_rgba8_top_down(rgba.width(), rgba.height(), rgba.as_raw())
+        .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))
+}
+
+/// A glTF image decoded by the texture loader (with its size checks).
+fn decoded(ctx: &Context, image: &gltf::Image) -> Result<image::RgbaImage> {
+    let what = format!("image {}", image.index());
     let owned;
     let bytes: &[u8] = match image.source() {
         gltf::image::Source::View { view, .. } => {
@@ -724,16 +773,5 @@ fn image_texture(ctx: &Context, image: &gltf::Image, factor: Vec3) -> Result<Tex
         }
     };
     let name = PathBuf::from(format!("{}: {what}", ctx.path.display()));
-    let img = super::image::decode_bytes(bytes, &name, ctx.limits)?;
-    let mut rgba = img.into_rgba8();
-    if factor != Vec3::ONE {
-        let f = [factor.x, factor.y, factor.z, 1.0];
-        for px in rgba.pixels_mut() {
-            for (c, f) in px.0.iter_mut().zip(f) {
-                *c = ((*c as f32 / 255.0 * f).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-            }
-        }
-    }
-    Texture::from_rgba8_top_down(rgba.width(), rgba.height(), rgba.as_raw())
-        .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))
+    Ok(super::image::decode_bytes(bytes, &name, ctx.limits)?.into_rgba8())
 }

@@ -42,6 +42,8 @@ pub struct Part {
     pub emissive: Option<Emissive>,
     /// glTF's normal texture, unless the scene gives one.
     pub normal_map: Option<Arc<Texture>>,
+    /// glTF's `alphaMode` MASK.
+    pub alpha_mask: Option<Arc<crate::texture::AlphaMask>>,
 }
 
 /// A glTF material's emissive colour: factor ⊗ texture.
@@ -202,7 +204,7 @@ pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Mesh
 }
 
 fn plain(mesh: Mesh) -> Part {
-    Part { mesh: Arc::new(mesh), base_colour: None, emissive: None, normal_map: None }
+    Part { mesh: Arc::new(mesh), base_colour: None, emissive: None, normal_map: None, alpha_mask: None }
 }
 
 /// Loads a texture image (PNG or JPEG) with the default [`Limits`].
@@ -281,6 +283,11 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
             if !uv {
                 maps = Maps::default();
             }
+            // a mask's texture needs the coordinates too; its factor not
+            maps.alpha = part.alpha_mask.clone().map(|m| match (&m.alpha, uv) {
+                (Some(_), false) => Arc::new(crate::texture::AlphaMask { alpha: None, ..(*m).clone() }),
+                _ => m,
+            });
             Object {
                 texture: tex.filter(|_| uv),
                 mesh: part.mesh.clone(),
@@ -350,6 +357,7 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
             specular: texture(&ob.specular_texture)?,
             emissive: texture(&ob.emissive_texture)?,
             normal: texture(&ob.normal_texture)?,
+            alpha: None,
         };
         let at = Placement {
             material: ob.material,

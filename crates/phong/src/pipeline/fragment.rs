@@ -132,6 +132,29 @@ impl<'a> FragmentUniforms<'a> {
     }
 }
 
+/// Beyond the chapter: glTF's alpha masks, the fragment shader's
+/// `discard`, tested where the rasterizer hands a fragment to the depth
+/// test (so that what lies behind a discarded fragment shows through, as
+/// in GL, where a shader that discards is not tested early): each draw
+/// call's mask, if any, with its texture filter.
+#[derive(Clone, Copy, Debug)]
+pub struct AlphaTest<'a> {
+    /// Indexed by draw call.
+    pub masks: &'a [Option<(&'a crate::texture::AlphaMask, Filter)>],
+}
+
+impl AlphaTest<'_> {
+    /// Whether triangle `id`'s fragment at (λ_1, λ_2) = `l` is kept.
+    #[inline]
+    pub fn keeps(&self, triangles: &Triangles, id: u32, l: [f32; 2]) -> bool {
+        let tri = triangles.interpolants(id);
+        match self.masks.get(tri.draw_call() as usize) {
+            Some(Some((mask, filter))) => mask.keeps(tri.interpolate(l).uv, *filter),
+            _ => true,
+        }
+    }
+}
+
 /// The ways a draw call's fragments are shaded, all giving the same bytes
 /// (the tests hold them to it): what [`FragmentUniforms::path`] chooses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -316,7 +316,7 @@ impl Renderer {
     /// pixels without the clear colour's share: [`output::with_alpha`]).
     pub fn render_rgba(&mut self, scene: &Scene, options: &RenderOptions) -> Vec<u8> {
         let fb = self.render(scene, options);
-        let alpha = self.coverage(scene);
+        let alpha = self.coverage(scene, options);
         output::with_alpha(&fb, &alpha, to_rgb8(self.background(scene)))
     }
 
@@ -335,6 +335,8 @@ impl Renderer {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         let rays = PixelRays::new(&scene.camera, scene.output.width, scene.output.height);
         let uniforms = fragment_uniforms(scene, options, rays, self.shadows.as_ref());
+        let masks = alpha_masks(scene, options);
+        let alpha_test = masks.as_deref().map(|masks| fragment::AlphaTest { masks });
         let triangles = &self.triangles;
         let bins = &self.bins;
         let samples = scene.output.samples;
@@ -381,7 +383,8 @@ impl Renderer {
                 }
                 if let Some(buffers) = state.sample_buffers.as_mut() {
                     multisample::render_tile(
-                        isa, &uniforms, triangles, ids, samples, target, background, want_w, buffers, &mut rows,
+                        isa, &uniforms, triangles, ids, samples, target, background, want_w, alpha_test, buffers,
+                        &mut rows,
                     );
                     return;
                 }
@@ -390,11 +393,12 @@ impl Renderer {
                 fragments.want_w = want_w;
                 #[cfg(target_arch = "x86_64")]
                 if let Some(kernels) = kernels {
-                    raster::rasterize(isa, triangles, ids, ox as i32, oy as i32, fragments);
+                    raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
                     fused::shade_tile(kernels, triangles, fragments, target, clear, &mut rows);
                     return;
                 }
-                raster::resolve_tile(isa, triangles, ids, ox as i32, oy as i32, fragments);
+                raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
+                raster::interpolate(isa, triangles, fragments);
                 fragment::shade_tile(isa, &uniforms, triangles, fragments, target, &mut rows);
             },
         );
@@ -404,8 +408,11 @@ impl Renderer {
     /// share of its samples that some fragment covers (255 where every
     /// sample is covered, 0 where none is), for a transparent background.
     /// It reads the frame's set-up triangles and bins, so the frame must
-    /// be the last one rendered.
-    pub fn coverage(&self, scene: &Scene) -> Vec<u8> {
+    /// be the last one rendered (with `options`: alpha-masked fragments
+    /// are tested with its texture filter).
+    pub fn coverage(&self, scene: &Scene, options: &RenderOptions) -> Vec<u8> {
+        let masks = alpha_masks(scene, options);
+        let alpha_test = masks.as_deref().map(|masks| fragment::AlphaTest { masks });
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         let samples = scene.output.samples.max(1);
         let s_count = multisample::sample_offsets(samples).len();
@@ -423,7 +430,15 @@ impl Renderer {
                 if ids.is_empty() {
                     continue;
                 }
-                multisample::covered_samples(&self.triangles, ids, samples, target, &mut depth, &mut counts);
+                multisample::covered_samples(
+                    &self.triangles,
+                    ids,
+                    samples,
+                    target,
+                    alpha_test,
+                    &mut depth,
+                    &mut counts,
+                );
                 for y in 0..target.tile_h {
                     for x in 0..target.tile_w {
                         let n = counts[y * TILE + x] as usize;
@@ -480,6 +495,20 @@ pub(crate) fn fragment_uniforms<'a>(
             vertex_colours: o.draws_colours(),
         })
         .collect()
+}
+
+/// Each draw call's alpha mask and filter, or `None` where no object of
+/// the scene has one (the frame then runs no alpha test).
+pub(crate) fn alpha_masks<'a>(
+    scene: &'a Scene,
+    options: &RenderOptions,
+) -> Option<Vec<Option<(&'a crate::texture::AlphaMask, crate::options::Filter)>>> {
+    let masks: Vec<_> = scene
+        .objects
+        .iter()
+        .map(|o| o.maps.alpha.as_deref().map(|m| (m, o.options.filter.unwrap_or(options.filter))))
+        .collect();
+    masks.iter().any(Option::is_some).then_some(masks)
 }
 
 /// What a thread keeps from one tile to the next.

@@ -24,7 +24,7 @@
 
 use glam::Vec3;
 
-use super::fragment::{self, FragmentUniforms, TileTarget};
+use super::fragment::{self, AlphaTest, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8, TileRows};
 use super::raster::{interpolate, TileFragments};
 use super::setup::{Triangles, ONE, TILE};
@@ -71,8 +71,19 @@ impl SampleBuffers {
 /// Every sample of `target` that triangle `id` covers: `sample(i, z)` with
 /// `i` = (tile pixel index) · samples + the sample's number and `z` its
 /// depth there.
+///
+/// With an alpha test, a masked triangle's pixels are tested at their
+/// centre first (as GL runs the shader, and its `discard`, once per pixel):
+/// a discarded pixel gets none of its samples.
 #[inline]
-fn each_sample(triangles: &Triangles, id: u32, samples: u32, target: TileTarget, mut sample: impl FnMut(usize, f32)) {
+fn each_sample(
+    triangles: &Triangles,
+    id: u32,
+    samples: u32,
+    target: TileTarget,
+    alpha_test: Option<AlphaTest>,
+    mut sample: impl FnMut(usize, f32),
+) {
     let offsets = sample_offsets(samples);
     let s_count = offsets.len();
     let (ox, oy) = (target.ox as i64, target.oy as i64);
@@ -97,7 +108,8 @@ fn each_sample(triangles: &Triangles, id: u32, samples: u32, target: TileTarget,
         let mut e = row;
         for x in x0..=x1 {
             let k = ((y - oy) as usize * TILE + (x - ox) as usize) * s_count;
-            for (s, d) in shift[..s_count].iter().enumerate() {
+            let discarded = alpha_test.is_some_and(|t| !t.keeps(triangles, id, c.barycentrics(e)));
+            for (s, d) in shift[..s_count].iter().enumerate().filter(|_| !discarded) {
                 let es = [e[0] + d[0], e[1] + d[1], e[2] + d[2]];
                 if es[0] < 0 || es[1] < 0 || es[2] < 0 {
                     continue;
@@ -124,13 +136,14 @@ pub fn covered_samples(
     ids: &[u32],
     samples: u32,
     target: TileTarget,
+    alpha_test: Option<AlphaTest>,
     depth: &mut [f32],
     counts: &mut [u8],
 ) {
     let s_count = sample_offsets(samples).len();
     depth.fill(1.0);
     for &id in ids {
-        each_sample(triangles, id, samples, target, |i, z| depth[i] = depth[i].min(z));
+        each_sample(triangles, id, samples, target, alpha_test, |i, z| depth[i] = depth[i].min(z));
     }
     for (k, count) in counts.iter_mut().enumerate() {
         *count = depth[k * s_count..(k + 1) * s_count].iter().filter(|&&z| z < 1.0).count() as u8;
@@ -148,6 +161,7 @@ pub fn render_tile(
     target: TileTarget,
     background: Vec3,
     want_w: bool,
+    alpha_test: Option<AlphaTest>,
     buffers: &mut SampleBuffers,
     rows: &mut TileRows,
 ) {
@@ -155,7 +169,7 @@ pub fn render_tile(
     buffers.depth.fill(1.0);
     // coverage and depth, sample by sample, triangles in draw order
     for &id in ids {
-        each_sample(triangles, id, samples, target, |i, z| {
+        each_sample(triangles, id, samples, target, alpha_test, |i, z| {
             if depth_test(z, buffers.depth[i]) {
                 buffers.depth[i] = z;
                 buffers.triangle[i] = id;

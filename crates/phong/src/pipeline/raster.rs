@@ -458,6 +458,52 @@ pub fn rasterize(isa: Isa, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32,
     rasterize_tile(triangles, ids, ox, oy, out);
 }
 
+/// A sink that first runs the alpha test ([`super::fragment::AlphaTest`]):
+/// the fragments it discards never reach `inner`'s depth test.
+pub struct AlphaTested<'a, S> {
+    /// Where kept fragments go.
+    pub inner: &'a mut S,
+    /// The draw calls' masks.
+    pub test: super::fragment::AlphaTest<'a>,
+    /// The set-up triangles (their texture coordinates).
+    pub triangles: &'a Triangles,
+}
+
+impl<S: FragmentSink> FragmentSink for AlphaTested<'_, S> {
+    #[inline(always)]
+    fn begin_tile(&mut self) {
+        self.inner.begin_tile();
+    }
+
+    #[inline(always)]
+    fn hidden(&mut self, bx: i32, by: i32, least: f32) -> bool {
+        self.inner.hidden(bx, by, least)
+    }
+
+    #[inline(always)]
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+        if self.test.keeps(self.triangles, id, l) {
+            self.inner.fragment(k, id, z, l);
+        }
+    }
+}
+
+/// [`rasterize`], the fragments of masked draw calls alpha-tested first
+/// (in the portable rasterizer: frames with masks only).
+pub fn rasterize_tested(
+    isa: Isa,
+    triangles: &Triangles,
+    ids: &[u32],
+    (ox, oy): (i32, i32),
+    test: Option<super::fragment::AlphaTest>,
+    out: &mut TileFragments,
+) {
+    match test {
+        Some(test) => rasterize_tile(triangles, ids, ox, oy, &mut AlphaTested { inner: out, test, triangles }),
+        None => rasterize(isa, triangles, ids, ox, oy, out),
+    }
+}
+
 /// Rasterizes a whole tile: coverage and the depth test, then the varyings
 /// of the fragments that won.
 pub fn resolve_tile(isa: Isa, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {

@@ -453,6 +453,9 @@ fn orthographic(r: f64, near: f64, far: f64) -> DMat4 {
 pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
     let (centre, radius) = crate::scene::bounding_sphere_of(scene.objects.iter().filter(|o| o.options.casts_shadows));
     let isa = Isa::detect();
+    // alpha-masked casters cast the shadow of what they keep
+    let masks = super::alpha_masks(scene, &super::RenderOptions::default());
+    let alpha_test = masks.as_deref().map(|masks| super::fragment::AlphaTest { masks });
     let mut maps = Vec::new();
     for (index, light) in scene.lights.iter().enumerate() {
         if !light.shadow.is_on() || maps.len() == MAX_SHADOWED_LIGHTS {
@@ -482,7 +485,7 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
                     near: cam.near as f32,
                     far: cam.far as f32,
                     texel: cam.texel as f32,
-                    depth: depth_buffer(pass, isa, size),
+                    depth: depth_buffer(pass, isa, size, alpha_test),
                     linear: Vec::new(),
                 };
                 face.linear = face.linear_depths(size);
@@ -496,7 +499,12 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
 
 /// The depth buffer of the pass's set-up triangles: the rasterizer's depth
 /// test, tile by tile, a row of tiles per task.
-fn depth_buffer(pass: &super::Renderer, isa: Isa, size: u32) -> Vec<f32> {
+fn depth_buffer(
+    pass: &super::Renderer,
+    isa: Isa,
+    size: u32,
+    alpha_test: Option<super::fragment::AlphaTest>,
+) -> Vec<f32> {
     let size = size as usize;
     let mut depth = vec![1.0f32; size * size];
     let (triangles, bins) = (&pass.triangles, &pass.bins);
@@ -511,7 +519,7 @@ fn depth_buffer(pass: &super::Renderer, isa: Isa, size: u32) -> Vec<f32> {
                 }
                 let (ox, oy) = (tx * TILE, ty * TILE);
                 fragments.clear();
-                raster::rasterize(isa, triangles, ids, ox as i32, oy as i32, fragments);
+                raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
                 let w = TILE.min(size - ox);
                 for y in 0..rows {
                     band[y * size + ox..][..w].copy_from_slice(&fragments.depth[y * TILE..][..w]);

@@ -102,6 +102,9 @@ pub struct Object {
 /// coordinates.
 #[derive(Clone, Debug, Default)]
 pub struct Maps {
+    /// glTF's alpha mask: fragments below its cutoff are discarded (used
+    /// without `gltf_maps`: it is the shape of leaves and fences).
+    pub alpha: Option<Arc<crate::texture::AlphaMask>>,
     /// m_s is multiplied by the map's grey level (the mean of r, g, b).
     pub specular: Option<Arc<Texture>>,
     /// m_e is multiplied by the map.
