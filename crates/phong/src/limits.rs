@@ -39,6 +39,11 @@ pub struct Limits {
     pub text_bytes: u64,
     /// `memory`: bytes a render may need, by [`crate::pipeline::limits::memory_estimate`].
     pub memory: u64,
+    /// `fragments`: pixels the frame's triangles cover, summed over the
+    /// triangles (each counted at most as the image), by
+    /// [`crate::pipeline::limits::covered_pixels`]: the rasterizer's work,
+    /// which layer upon layer of hidden triangles makes unbounded.
+    pub fragments: u64,
 }
 
 /// The largest texture width or height (GL_MAX_TEXTURE_SIZE of common
@@ -62,6 +67,9 @@ impl Default for Limits {
             nesting: 256,
             text_bytes: 64 << 20,
             memory: 16 * GIB,
+            // a few seconds of depth tests on two cores at worst (every
+            // layer tied with the last, none found hidden a block at a time)
+            fragments: 4_000_000_000,
         }
     }
 }
@@ -78,10 +86,11 @@ impl Limits {
         nesting: u64::MAX,
         text_bytes: u64::MAX,
         memory: u64::MAX,
+        fragments: u64::MAX,
     };
 
     /// The names `--limit` takes, with what each bounds.
-    pub const NAMES: [(&'static str, &'static str); 9] = [
+    pub const NAMES: [(&'static str, &'static str); 10] = [
         ("file-bytes", "bytes in any one file read"),
         ("triangles", "triangles drawn per frame"),
         ("vertices", "vertices shaded per frame"),
@@ -91,6 +100,7 @@ impl Limits {
         ("nesting", "depth of a glTF node tree"),
         ("text-bytes", "bytes of a scene file or of a glTF file's JSON"),
         ("memory", "bytes a render may need"),
+        ("fragments", "pixels the triangles of a frame cover, summed"),
     ];
 
     /// Sets the limit called `name`; `Err` says which names there are.
@@ -105,6 +115,7 @@ impl Limits {
             "nesting" => &mut self.nesting,
             "text-bytes" => &mut self.text_bytes,
             "memory" => &mut self.memory,
+            "fragments" => &mut self.fragments,
             _ => {
                 let names: Vec<&str> = Self::NAMES.iter().map(|(n, _)| *n).collect();
                 return Err(format!("unknown limit `{name}`: expected one of {}", names.join(", ")));

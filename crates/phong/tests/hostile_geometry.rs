@@ -132,3 +132,38 @@ fn copies_of_one_triangle_render_as_the_triangle_and_explain_lists_them() {
     let e = phong::explain::explain(&scene, &RenderOptions::default(), &[(32, 24)]).unwrap();
     assert_eq!(e[0].others.len(), 299, "every copy but the winner, listed as lost");
 }
+
+#[test]
+fn layer_upon_layer_of_hidden_triangles_is_refused_by_the_fragments_limit() {
+    // the square [-1, 1]² at distance 1 under a 90° field of view fills
+    // the image's height
+    let square = Mesh {
+        positions: vec![
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, 0.0),
+        ],
+        normals: vec![Vec3::Z; 4],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        ..Mesh::default()
+    };
+    let cam = camera(DVec3::new(0.0, 0.0, 1.0), DVec3::ZERO, 90.0, 0.1, 10.0);
+    let one = common::scene(64, 48, cam, vec![object(square.clone(), flat(Vec3::ONE))], vec![white_light(Vec3::Z)]);
+    let covered = phong::pipeline::limits::covered_pixels(&one);
+    // (the 4:3 image is 48 pixels high: the square covers 48 × 48, once)
+    assert!(covered.abs_diff(48 * 48) <= 2, "{covered}");
+    // the square 5,000 times over itself, in two alternating halves (which
+    // the repeat check does not catch): refused, naming the limit
+    let tri = square.triangles.clone();
+    let layers = Mesh { triangles: (0..5000).flat_map(|_| tri.clone()).collect(), ..square };
+    let mut many = one.clone();
+    many.objects[0].mesh = Arc::new(layers);
+    let limits = phong::Limits { fragments: 1_000_000, ..phong::Limits::default() };
+    let e = phong::pipeline::limits::check_limits(&limits, &many, std::path::Path::new("layers.obj")).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "layers.obj: 11520000 pixels covered by the triangles, summed: expected at most 1000000 (raise with --limit fragments=N)"
+    );
+    assert!(phong::pipeline::limits::check_limits(&limits, &one, std::path::Path::new("one.obj")).is_ok());
+}

@@ -46,7 +46,50 @@ pub fn check_limits(limits: &Limits, scene: &Scene, name: &std::path::Path) -> R
     for (limit, what, value, max) in checks {
         over(name, limit, what, value, max)?;
     }
-    Ok(())
+    // the vertex counts first: this walks the vertices
+    over(name, "fragments", "pixels covered by the triangles, summed", covered_pixels(scene), limits.fragments)
+}
+
+/// The pixels the triangles of a frame of `scene` cover, summed over the
+/// triangles: each one's area in the image (at most its bounding box's
+/// part of the image; the whole image for one that crosses the plane of
+/// the eye), culling not counted. A closed mesh in view covers about twice
+/// its silhouette; a file of thousands of layers over one another covers
+/// the image thousands of times, and so costs the rasterizer as much.
+pub fn covered_pixels(scene: &Scene) -> u64 {
+    let (w, h) = (scene.output.width as f64, scene.output.height as f64);
+    let (view, proj) = (scene.camera.view_matrix(), scene.camera.projection_matrix(w / h));
+    let mut total = 0f64;
+    for o in &scene.objects {
+        let m = (proj * view * o.world).as_mat4();
+        // window coordinates, or None behind the plane of the eye
+        let window: Vec<Option<(f64, f64)>> = o
+            .mesh
+            .positions
+            .iter()
+            .map(|&p| {
+                let c = m * p.extend(1.0);
+                (c.w > 0.0).then(|| (((c.x / c.w) as f64 + 1.0) * 0.5 * w, ((c.y / c.w) as f64 + 1.0) * 0.5 * h))
+            })
+            .collect();
+        for t in &o.mesh.triangles {
+            let v = t.map(|i| window.get(i as usize).copied().flatten());
+            let [Some(a), Some(b), Some(c)] = v else {
+                if v.iter().any(Option::is_some) {
+                    total += w * h; // crosses the eye's plane
+                }
+                continue;
+            };
+            let area = ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)).abs() / 2.0;
+            let x = (a.0.min(b.0).min(c.0).max(0.0), a.0.max(b.0).max(c.0).min(w));
+            let y = (a.1.min(b.1).min(c.1).max(0.0), a.1.max(b.1).max(c.1).min(h));
+            let boxed = (x.1 - x.0).max(0.0) * (y.1 - y.0).max(0.0);
+            if area.is_finite() {
+                total += area.min(boxed);
+            }
+        }
+    }
+    total.min(u64::MAX as f64) as u64
 }
 
 /// [`memory_estimate`] with the counts already made. Shadows add their
