@@ -333,6 +333,9 @@ impl App {
                     changed = true;
                 }
             }
+            if o.mesh.has_colours() {
+                changed |= ui.checkbox(&mut o.options.vertex_colours, "vertex colours scale m_d").changed();
+            }
             let m = &mut o.material;
             ui.horizontal(|ui| {
                 use phong::lighting::SpecularModel;
