@@ -234,11 +234,63 @@ struct CommonArgs {
     #[arg(long, value_enum)]
     shading: Option<ShadingArg>,
     /// Raise or lower a limit on the input (repeatable): file-bytes, triangles, vertices,
-    /// texture-pixels, output-pixels, gltf-items, nesting, text-bytes, memory; N a number or `max`
+    /// texture-pixels, output-pixels, gltf-items, nesting, text-bytes, memory, fragments;
+    /// N a number or `max`
     #[arg(long = "limit", value_name = "NAME=N")]
     limits: Vec<String>,
+    /// Where frames are rendered: cpu (phong's own pipeline) or gpu (the chapter's shaders
+    /// through wgpu: Vulkan, Metal, DX12 or GL, or Mesa's software Vulkan where there is no GPU)
+    #[arg(long, value_enum, default_value_t = BackendArg::Cpu)]
+    backend: BackendArg,
     #[command(flatten)]
     look: phong::scene::args::LookArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum BackendArg {
+    Cpu,
+    Gpu,
+}
+
+/// The renderer a command draws its frames with.
+enum Backend {
+    Cpu(Renderer),
+    #[cfg(feature = "gpu")]
+    Gpu(Box<phong_gpu::Gpu>),
+}
+
+impl Backend {
+    /// The backend `--backend` names (the GPU's adapter found now).
+    fn new(arg: BackendArg) -> Result<Backend> {
+        match arg {
+            BackendArg::Cpu => Ok(Backend::Cpu(Renderer::default())),
+            #[cfg(feature = "gpu")]
+            BackendArg::Gpu => Ok(Backend::Gpu(Box::new(phong_gpu::Gpu::new()?))),
+            #[cfg(not(feature = "gpu"))]
+            BackendArg::Gpu => {
+                bail!("--backend gpu: this phong was built without the GPU backend (cargo feature `gpu`)")
+            }
+        }
+    }
+
+    /// One frame of `scene`.
+    fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Result<phong::Framebuffer> {
+        match self {
+            Backend::Cpu(r) => Ok(r.render(scene, options)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(g) => Ok(g.render(scene, options)?),
+        }
+    }
+
+    /// `render` into `fb` (the CPU backend reuses its memory).
+    fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut phong::Framebuffer) -> Result<()> {
+        match self {
+            Backend::Cpu(r) => r.render_into(scene, options, fb),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(g) => *fb = g.render(scene, options)?,
+        }
+        Ok(())
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -312,6 +364,13 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
             let transparent = common.look.transparent;
+            if common.backend == BackendArg::Gpu {
+                if transparent {
+                    bail!("--transparent is not supported by --backend gpu yet: expected an opaque image (use --backend cpu)");
+                }
+                let fb = Backend::new(common.backend)?.render(&scene, &options)?;
+                return save(&fb, &out.output);
+            }
             let picture =
                 with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
             save_picture(&picture, &out.output)
@@ -320,16 +379,16 @@ fn run(cli: Cli) -> Result<()> {
             common.opaque("terms")?;
             let scene = load(&input, &common)?;
             let base = common.options();
-            let panels = with_threads(common.threads, || {
-                let mut renderer = Renderer::default();
+            let mut renderer = Backend::new(common.backend)?;
+            let panels = with_threads(common.threads, || -> Result<_> {
                 let mut panels = Vec::new();
                 for name in Terms::NAMES {
                     let terms = Terms::only(name).unwrap_or(Terms::ALL);
-                    panels.push((name, renderer.render(&scene, &RenderOptions { terms, ..base })));
+                    panels.push((name, renderer.render(&scene, &RenderOptions { terms, ..base })?));
                 }
-                panels.push(("sum", renderer.render(&scene, &RenderOptions { terms: Terms::ALL, ..base })));
-                panels
-            })?;
+                panels.push(("sum", renderer.render(&scene, &RenderOptions { terms: Terms::ALL, ..base })?));
+                Ok(panels)
+            })??;
             let refs: Vec<(&str, &phong::Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
             save(&phong::sheet::contact_sheet(&refs), &out.output)
         }
@@ -341,10 +400,13 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let base = common.options();
             let modes = [("flat", Shading::Flat), ("gouraud", Shading::Gouraud), ("phong", Shading::Phong)];
-            let panels = with_threads(common.threads, || {
-                let mut renderer = Renderer::default();
-                modes.map(|(name, s)| (name, renderer.render(&scene, &RenderOptions { shading: Some(s), ..base })))
-            })?;
+            let mut renderer = Backend::new(common.backend)?;
+            let panels = with_threads(common.threads, || -> Result<Vec<_>> {
+                modes
+                    .iter()
+                    .map(|&(name, s)| Ok((name, renderer.render(&scene, &RenderOptions { shading: Some(s), ..base })?)))
+                    .collect()
+            })??;
             let refs: Vec<(&str, &phong::Framebuffer)> = panels.iter().map(|(n, fb)| (*n, fb)).collect();
             save(&phong::sheet::contact_sheet(&refs), &out.output)
         }
@@ -352,11 +414,19 @@ fn run(cli: Cli) -> Result<()> {
             let scene = demo_scene(&common)?;
             let options = common.options();
             let transparent = common.look.transparent;
+            if common.backend == BackendArg::Gpu {
+                if transparent {
+                    bail!("--transparent is not supported by --backend gpu yet: expected an opaque image (use --backend cpu)");
+                }
+                let fb = Backend::new(common.backend)?.render(&scene, &options)?;
+                return save(&fb, &out.output);
+            }
             let picture =
                 with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
             save_picture(&picture, &out.output)
         }
         Command::Explain { input, pixels, json, terms, common } => {
+            common.cpu_only("explain")?;
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let pixels = pixels.iter().map(|p| parse_pixel(p)).collect::<Result<Vec<_>>>()?;
             common.opaque("explain")?;
@@ -374,6 +444,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Batch { inputs, output, format, jobs, skip_existing, manifest, shard, common } => {
+            common.cpu_only("batch")?;
             let shard = shard.shard(|name| std::env::var(name).ok())?;
             let format = match format {
                 FormatArg::Png => phong::ImageFormat::Png,
@@ -394,6 +465,7 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Thumbnail { input, output, pixels, common } => {
+            common.0.cpu_only("thumbnail")?;
             let mut common = common.0;
             if common.size_given() {
                 bail!("--width/--height: a thumbnail is square: expected --size N");
@@ -412,6 +484,7 @@ fn run(cli: Cli) -> Result<()> {
             save_picture(&picture, &output)
         }
         Command::Turntable { input, output, frames, seconds, assemble, shard, common } => {
+            common.cpu_only("turntable")?;
             if let Some(folder) = assemble {
                 return turntable::assemble(&folder, &output, seconds);
             }
@@ -452,21 +525,34 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
-            let frames_timed = with_threads(Some(threads), || {
-                let mut renderer = Renderer::default();
-                let mut fb = renderer.render(&scene, &options); // warm-up
+            if common.backend == BackendArg::Gpu && (phases || fresh_shadows) {
+                bail!("--phases and --fresh-shadows are not supported by --backend gpu yet: expected neither");
+            }
+            let mut renderer = Backend::new(common.backend)?;
+            #[cfg(feature = "gpu")]
+            if let Backend::Gpu(g) = &renderer {
+                eprintln!("phong: GPU adapter {}", g.adapter());
+            }
+            let frames_timed = with_threads(Some(threads), || -> Result<_> {
+                let mut fb = renderer.render(&scene, &options)?; // warm-up (and the GPU's uploads)
                 (0..frames)
                     .map(|_| {
-                        if fresh_shadows {
-                            renderer.forget_shadow_maps();
+                        if let (true, Backend::Cpu(r)) = (fresh_shadows, &mut renderer) {
+                            r.forget_shadow_maps();
                         }
+                        // a frame: submitted to read back on the GPU
                         let t = Instant::now();
-                        renderer.render_into(&scene, &options, &mut fb);
+                        renderer.render_into(&scene, &options, &mut fb)?;
                         std::hint::black_box(&fb);
-                        (t.elapsed().as_secs_f64() * 1e3, renderer.last_frame)
+                        let phases = match &renderer {
+                            Backend::Cpu(r) => r.last_frame,
+                            #[cfg(feature = "gpu")]
+                            Backend::Gpu(_) => Default::default(),
+                        };
+                        Ok((t.elapsed().as_secs_f64() * 1e3, phases))
                     })
-                    .collect::<Vec<_>>()
-            })?;
+                    .collect::<Result<Vec<_>>>()
+            })??;
             let ms = |f: fn(&(f64, phong::pipeline::FrameTimes)) -> f64| {
                 let mut v: Vec<f64> = frames_timed.iter().map(f).collect();
                 v.sort_by(f64::total_cmp);
@@ -545,6 +631,14 @@ impl CommonArgs {
     }
 
     /// Refuses --transparent for a `command` that writes no such image.
+    /// Refuses `--backend gpu` for a command the GPU backend does not run yet.
+    fn cpu_only(&self, command: &str) -> Result<()> {
+        if self.backend == BackendArg::Gpu {
+            bail!("--backend gpu: {command} runs on the CPU only for now; expected --backend cpu");
+        }
+        Ok(())
+    }
+
     fn opaque(&self, command: &str) -> Result<()> {
         if self.look.transparent {
             bail!(

@@ -77,6 +77,12 @@ impl Texture {
         Some(Texture { width, height, texels, mips: Default::default(), srgb_mips: Default::default() })
     }
 
+    /// Level 0's texels, rows from the bottom of the image up (GL's
+    /// texture coordinate (0, 0) is the first): what a GPU upload takes.
+    pub fn texels(&self) -> &[[u8; 3]] {
+        &self.texels[..self.width as usize * self.height as usize]
+    }
+
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
         let mut texels = vec![rgb];

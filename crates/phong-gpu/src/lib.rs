@@ -1,0 +1,536 @@
+//! The chapter's shaders on a GPU: phong's wgpu backend.
+//!
+//! The same scene renders here as on the CPU (`phong::render`), through the
+//! GPU's own pipeline: the meshes and textures go to the GPU once, each
+//! frame sets the uniforms, draws every object into an RGBA8 texture with a
+//! 32-bit depth buffer (GL_LESS, cleared to 1), copies it to a buffer
+//! (rows padded to 256 bytes) and reads it back. The shaders are
+//! `chapter.wgsl`, the chapter's GLSL written in WGSL (docs/GPU.md puts
+//! them side by side).
+//!
+//! What it draws is the chapter's model: directional lights (any number),
+//! the four terms and `--terms`, m_d from a bilinear, repeating texture or
+//! the material, Phong shading. Anything else a scene asks for is refused
+//! with a one-line error naming it ([`unsupported`]), never drawn
+//! differently.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+use phong::lighting::{LightKind, ShadowMode, SpecularModel};
+use phong::options::{Cull, Filter, Shading};
+use phong::{Framebuffer, Mesh, RenderOptions, Scene};
+use wgpu::util::DeviceExt;
+
+/// Why the GPU backend cannot render.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter: no GPU, and no software Vulkan or GL either.
+    #[error("no GPU adapter found ({tried} tried); use --backend cpu")]
+    NoAdapter {
+        /// The backends asked for.
+        tried: String,
+    },
+    /// The adapter refused a device.
+    #[error("the GPU adapter {adapter} gave no device: {message}; use --backend cpu")]
+    NoDevice {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's reason.
+        message: String,
+    },
+    /// The scene asks for what this backend does not draw.
+    #[error("{0} is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)")]
+    Unsupported(String),
+    /// The frame could not be read back.
+    #[error("the GPU frame could not be read back: {0}")]
+    Readback(String),
+}
+
+/// The first option of `scene` (and `options`) that the GPU backend does
+/// not draw, named as the scene file or the command line names it.
+pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
+    if options.filter == Filter::Trilinear {
+        return Some("--filter trilinear".into());
+    }
+    if options.filter == Filter::Nearest {
+        return Some("--filter nearest".into());
+    }
+    if let Some(s) = options.shading.filter(|s| *s != Shading::Phong) {
+        return Some(format!("--shading {}", format!("{s:?}").to_lowercase()));
+    }
+    let out = &scene.output;
+    if out.samples > 1 {
+        return Some(format!("samples = {}", out.samples));
+    }
+    if !out.transform.is_identity() {
+        return Some("an output colour transform (color_space, exposure, tone_map)".into());
+    }
+    for (i, l) in scene.lights.iter().enumerate() {
+        if l.kind != LightKind::Directional {
+            return Some(format!("light {i}: kind = \"{}\"", format!("{:?}", l.kind).to_lowercase()));
+        }
+        if l.shadow.mode != ShadowMode::None {
+            return Some(format!("light {i}: shadow"));
+        }
+    }
+    if scene.ground.is_some() {
+        return Some("[ground]".into());
+    }
+    for (i, o) in scene.objects.iter().enumerate() {
+        let m = &o.material;
+        let named = [
+            (m.specular_model != SpecularModel::Phong, "specular_model = \"blinn-phong\""),
+            (m.gate_specular, "gate_specular"),
+            (o.options.shading != Shading::Phong, "shading"),
+            (o.options.cull != Cull::None, "cull"),
+            (o.options.two_sided, "two_sided"),
+            (o.options.filter.is_some_and(|f| f != Filter::Bilinear), "filter"),
+            (o.draws_colours(), "vertex_colors"),
+            (o.maps.specular.is_some(), "specular_texture"),
+            (o.maps.emissive.is_some(), "emissive_texture"),
+            (o.maps.normal.is_some(), "normal_texture"),
+            (o.maps.alpha.is_some(), "a glTF alphaMode MASK"),
+        ];
+        if let Some((_, what)) = named.iter().find(|(on, _)| *on) {
+            return Some(format!("object {i}: {what}"));
+        }
+    }
+    None
+}
+
+/// One vertex as the vertex shader reads it: `position`, `normal`, `texCoord`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    tex_coord: [f32; 2],
+}
+
+/// The shader's `Object` block (chapter.wgsl), laid out as WGSL lays it.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ObjectBlock {
+    world_mat: [f32; 16],
+    view_mat: [f32; 16],
+    proj_mat: [f32; 16],
+    normal_mat: [[f32; 4]; 3],
+    eye_pos: [f32; 3],
+    mat_sh: f32,
+    mat_diff: [f32; 3],
+    use_texture: u32,
+    mat_spec: [f32; 3],
+    terms: u32,
+    mat_ambi: [f32; 3],
+    light_count: u32,
+    mat_emit: [f32; 3],
+    _pad: f32,
+}
+
+/// The shader's `Light`: each vec3 takes 16 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct LightBlock {
+    light_dir: [f32; 4],
+    src_diff: [f32; 4],
+    src_spec: [f32; 4],
+    src_ambi: [f32; 4],
+}
+
+/// A mesh on the GPU.
+struct GpuMesh {
+    /// Keeps the pointer the cache is keyed by alive.
+    _mesh: Arc<Mesh>,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// A texture on the GPU.
+struct GpuTexture {
+    _texture: Arc<phong::texture::Texture>,
+    view: wgpu::TextureView,
+}
+
+/// Where the frame is drawn, for one image size.
+struct Target {
+    size: (u32, u32),
+    colour: wgpu::Texture,
+    depth: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// The GPU, its pipeline, and what a scene has uploaded.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::RenderPipeline,
+    sampler: wgpu::Sampler,
+    /// A 1×1 texture bound where an object has none (`useTexture` = 0).
+    blank: wgpu::TextureView,
+    /// Keyed by the mesh's address (each entry holds its `Arc`, so the
+    /// address stays its own).
+    meshes: HashMap<usize, GpuMesh>,
+    textures: HashMap<usize, GpuTexture>,
+    target: Option<Target>,
+    adapter: String,
+}
+
+const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl Gpu {
+    /// The first adapter wgpu finds (a GPU, else a software one such as
+    /// lavapipe), with the chapter's pipeline built. `PHONG_GPU=none` makes
+    /// it find none (for tests of the error).
+    pub fn new() -> Result<Gpu, GpuError> {
+        let backends = wgpu::Backends::VULKAN | wgpu::Backends::GL | wgpu::Backends::METAL | wgpu::Backends::DX12;
+        let tried = if cfg!(target_os = "macos") { "Metal" } else { "Vulkan, GL" }.to_string();
+        if std::env::var("PHONG_GPU").is_ok_and(|v| v == "none") {
+            return Err(GpuError::NoAdapter { tried });
+        }
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            flags: wgpu::InstanceFlags::empty(),
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|_| GpuError::NoAdapter { tried })?;
+        let info = adapter.get_info();
+        let name = format!("{} ({:?})", info.name, info.backend);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("phong"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::NoDevice { adapter: name.clone(), message: e.to_string() })?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("chapter.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("chapter.wgsl").into()),
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("chapter"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOUR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        // GL_LINEAR with GL_REPEAT, one level: the chapter's sampler
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("s_tex0"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]]);
+        Ok(Gpu {
+            device,
+            queue,
+            pipeline,
+            sampler,
+            blank,
+            meshes: HashMap::new(),
+            textures: HashMap::new(),
+            target: None,
+            adapter: name,
+        })
+    }
+
+    /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
+    pub fn adapter(&self) -> &str {
+        &self.adapter
+    }
+
+    /// One frame of `scene`: submitted, finished and read back. Meshes and
+    /// textures already uploaded (by an earlier frame of the same scene)
+    /// are not uploaded again.
+    pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Result<Framebuffer, GpuError> {
+        if let Some(what) = unsupported(scene, options) {
+            return Err(GpuError::Unsupported(what));
+        }
+        let (w, h) = (scene.output.width, scene.output.height);
+        self.upload(scene);
+        if self.target.as_ref().is_none_or(|t| t.size != (w, h)) {
+            self.target = Some(make_target(&self.device, w, h));
+        }
+        let target = self.target.as_ref().expect("made above");
+        let view = scene.camera.view_matrix();
+        let proj = scene.camera.projection_matrix(w as f64 / h as f64);
+        let mut lights: Vec<LightBlock> = scene
+            .lights
+            .iter()
+            .map(|l| LightBlock {
+                light_dir: l.direction.extend(0.0).to_array(),
+                src_diff: l.diffuse.extend(0.0).to_array(),
+                src_spec: l.specular.extend(0.0).to_array(),
+                src_ambi: l.ambient.extend(0.0).to_array(),
+            })
+            .collect();
+        if lights.is_empty() {
+            lights.push(LightBlock::zeroed()); // a storage buffer is never empty
+        }
+        let lights = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("lights"),
+            contents: bytemuck::cast_slice(&lights),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let t = options.terms;
+        let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
+        let layout = self.pipeline.get_bind_group_layout(0);
+        let mut draws = Vec::new();
+        for o in &scene.objects {
+            // the vertex stage's uniforms, made as the CPU backend makes them
+            let u = phong::pipeline::vertex::Uniforms::new(o.world, view, proj, scene.camera.eye);
+            let n = u.normal_matrix;
+            let m = &o.material;
+            let texture = o.texture.as_ref().filter(|_| o.mesh.has_texcoords());
+            let block = ObjectBlock {
+                world_mat: u.world.to_cols_array(),
+                view_mat: view.as_mat4().to_cols_array(),
+                proj_mat: proj.as_mat4().to_cols_array(),
+                normal_mat: [
+                    n.x_axis.extend(0.0).to_array(),
+                    n.y_axis.extend(0.0).to_array(),
+                    n.z_axis.extend(0.0).to_array(),
+                ],
+                eye_pos: u.eye.to_array(),
+                mat_sh: m.shininess,
+                mat_diff: m.diffuse.to_array(),
+                use_texture: texture.is_some() as u32,
+                mat_spec: m.specular.to_array(),
+                terms,
+                mat_ambi: m.ambient.to_array(),
+                light_count: scene.lights.len() as u32,
+                mat_emit: m.emissive.to_array(),
+                _pad: 0.0,
+            };
+            let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("object"),
+                contents: bytemuck::bytes_of(&block),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let view = match texture {
+                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize)].view,
+                None => &self.blank,
+            };
+            let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("object"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(view) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                ],
+            });
+            draws.push((Arc::as_ptr(&o.mesh) as usize, bind));
+        }
+        let colour_view = target.colour.create_view(&Default::default());
+        let bg = scene.output.background.clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &colour_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg.x as f64,
+                            g: bg.y as f64,
+                            b: bg.z as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &target.depth,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            for (mesh, bind) in &draws {
+                let m = &self.meshes[mesh];
+                pass.set_bind_group(0, bind, &[]);
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.index_count, 0, 0..1);
+            }
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &target.colour,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &target.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(target.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+        self.queue.submit([encoder.finish()]);
+        let slice = target.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mut fb = Framebuffer::new(w, h, [0, 0, 0]);
+        {
+            let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
+            for (y, row) in fb.rgb.chunks_exact_mut(w as usize * 3).enumerate() {
+                let src = &data[y * target.padded_row as usize..][..w as usize * 4];
+                for (dst, px) in row.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
+                    dst.copy_from_slice(&px[..3]);
+                }
+            }
+        }
+        target.readback.unmap();
+        Ok(fb)
+    }
+
+    /// Uploads the meshes and textures of `scene` not yet on the GPU.
+    fn upload(&mut self, scene: &Scene) {
+        for o in &scene.objects {
+            let key = Arc::as_ptr(&o.mesh) as usize;
+            if !self.meshes.contains_key(&key) {
+                let m = &o.mesh;
+                let vertices: Vec<Vertex> = (0..m.positions.len())
+                    .map(|k| Vertex {
+                        position: m.positions[k].to_array(),
+                        normal: m.normals[k].to_array(),
+                        tex_coord: m.texcoords.get(k).map_or([0.0; 2], |t| t.to_array()),
+                    })
+                    .collect();
+                let indices: Vec<u32> = m.triangles.iter().flatten().copied().collect();
+                let vertices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vertices"),
+                    contents: bytemuck::cast_slice(&vertices),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+                let index_count = indices.len() as u32;
+                let indices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("indices"),
+                    contents: bytemuck::cast_slice(&indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                });
+                self.meshes.insert(key, GpuMesh { _mesh: m.clone(), vertices, indices, index_count });
+            }
+            if let Some(t) = &o.texture {
+                let key = Arc::as_ptr(t) as usize;
+                if !self.textures.contains_key(&key) {
+                    let view = upload_texture(&self.device, &self.queue, t.width(), t.height(), t.texels());
+                    self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
+                }
+            }
+        }
+    }
+}
+
+/// An RGBA8 texture of `texels` (RGB, rows from the bottom up: GL's
+/// texture coordinate (0, 0) is the first texel, as wgpu's is).
+fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, w: u32, h: u32, texels: &[[u8; 3]]) -> wgpu::TextureView {
+    let rgba: Vec<u8> = texels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]).collect();
+    let texture = device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("s_tex0"),
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &rgba,
+    );
+    texture.create_view(&Default::default())
+}
+
+/// The colour and depth textures of a `w` × `h` frame and the buffer it is
+/// read back through.
+fn make_target(device: &wgpu::Device, w: u32, h: u32) -> Target {
+    let texture = |format, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("frame"),
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let colour = texture(COLOUR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+    let depth = texture(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+    let padded_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: padded_row as u64 * h as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    Target { size: (w, h), colour, depth, readback, padded_row }
+}
