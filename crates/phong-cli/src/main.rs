@@ -254,7 +254,7 @@ enum BackendArg {
 
 /// The renderer a command draws its frames with.
 enum Backend {
-    Cpu(Renderer),
+    Cpu(Box<Renderer>),
     #[cfg(feature = "gpu")]
     Gpu(Box<phong_gpu::Gpu>),
 }
@@ -263,7 +263,7 @@ impl Backend {
     /// The backend `--backend` names (the GPU's adapter found now).
     fn new(arg: BackendArg) -> Result<Backend> {
         match arg {
-            BackendArg::Cpu => Ok(Backend::Cpu(Renderer::default())),
+            BackendArg::Cpu => Ok(Backend::Cpu(Box::default())),
             #[cfg(feature = "gpu")]
             BackendArg::Gpu => Ok(Backend::Gpu(Box::new(phong_gpu::Gpu::new()?))),
             #[cfg(not(feature = "gpu"))]

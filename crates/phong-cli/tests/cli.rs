@@ -375,3 +375,24 @@ fn shadows_and_the_ground_render_and_bad_values_are_named() {
         refused(&d, &d.join("bad.toml"), "bad.toml", says);
     }
 }
+
+#[test]
+fn backend_gpu_without_an_adapter_says_so_in_one_line() {
+    let out = Command::new(env!("CARGO_BIN_EXE_phong"))
+        .args(["render", "demo", "--backend", "gpu", "-o", "/nonexistent/never-written.png"])
+        .env("PHONG_GPU", "none")
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "phong: no GPU adapter found (Vulkan, GL tried); use --backend cpu\n"
+    );
+    // the commands that stay on the CPU say so
+    let out = phong(&["explain", "demo", "--pixel", "1,1", "--backend", "gpu"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "phong: --backend gpu: explain runs on the CPU only for now; expected --backend cpu\n"
+    );
+}

@@ -280,6 +280,11 @@ impl Gpu {
         })
     }
 
+    /// How many meshes and textures are on the GPU.
+    pub fn uploaded(&self) -> (usize, usize) {
+        (self.meshes.len(), self.textures.len())
+    }
+
     /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
     pub fn adapter(&self) -> &str {
         &self.adapter

@@ -1,0 +1,147 @@
+//! The GPU backend against the CPU backend, on scenes made here: a lit
+//! sphere, a textured plane, many coloured lights, every `--terms` subset.
+//! Both backends compute the chapter's formula; they differ where
+//! rasterization rules and float order do (edge pixels, the last bit of a
+//! sum). Tolerance: PSNR ≥ 50 dB, and at least 99.5 % of pixels within 2
+//! levels of 255.
+//!
+//! Where no adapter exists the tests say `skip:` and pass, unless
+//! `PHONG_GPU_TESTS=require` (set by .ci/run, which installs Mesa's
+//! software Vulkan, lavapipe): then a missing adapter fails them.
+
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3, Vec3};
+use phong::scene::{Camera, Object, Output};
+use phong::{Light, Material, RenderOptions, Scene, Terms};
+use phong_gpu::{Gpu, GpuError};
+
+fn gpu() -> Option<Gpu> {
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    match Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("PHONG_GPU_TESTS").is_ok_and(|v| v == "require") => panic!("{e}"),
+        Err(e) => {
+            eprintln!("skip: {e}");
+            None
+        }
+    }
+}
+
+/// PSNR in dB and the share of pixels within 2 levels, of two RGB8 images.
+fn compare(a: &[u8], b: &[u8]) -> (f64, f64) {
+    assert_eq!(a.len(), b.len());
+    let se: f64 = a.iter().zip(b).map(|(&x, &y)| (x as f64 - y as f64).powi(2)).sum();
+    let mse = se / a.len() as f64;
+    let psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64.powi(2) / mse).log10() };
+    let close =
+        a.chunks(3).zip(b.chunks(3)).filter(|(p, q)| p.iter().zip(*q).all(|(x, y)| x.abs_diff(*y) <= 2)).count();
+    (psnr, close as f64 / (a.len() / 3) as f64)
+}
+
+fn scene(objects: Vec<Object>, lights: Vec<Light>) -> Scene {
+    let camera = Camera {
+        eye: DVec3::new(0.5, 1.0, 3.5),
+        target: DVec3::ZERO,
+        up: DVec3::Y,
+        fov_y_deg: 45.0,
+        near: 0.1,
+        far: 20.0,
+    };
+    Scene { output: Output::new(320, 240, Vec3::splat(0.1)), camera, objects, lights, notes: Vec::new(), ground: None }
+}
+
+fn light(d: Vec3, c: Vec3) -> Light {
+    Light::directional(d, c, c, c * 0.1).expect("a direction")
+}
+
+fn sphere() -> Object {
+    let material = Material { diffuse: Vec3::new(0.8, 0.3, 0.2), shininess: 24.0, ..Material::default() };
+    Object::new(Arc::new(phong::demo::uv_sphere(48, 96)), DMat4::IDENTITY, material, None)
+}
+
+/// A plane with a checkered texture repeated 3 × 3 times.
+fn textured_plane() -> Object {
+    let mut rgba = Vec::new();
+    for y in 0..8 {
+        for x in 0..8 {
+            let on = (x + y) % 2 == 0;
+            rgba.extend_from_slice(&if on { [230, 200, 40, 255] } else { [30, 60, 200, 255] });
+        }
+    }
+    let texture = phong::texture::Texture::from_rgba8_top_down(8, 8, &rgba).expect("8 × 8");
+    let mesh = phong::Mesh {
+        positions: vec![
+            Vec3::new(-2.0, -1.0, -2.0),
+            Vec3::new(2.0, -1.0, -2.0),
+            Vec3::new(2.0, -1.0, 2.0),
+            Vec3::new(-2.0, -1.0, 2.0),
+        ],
+        normals: vec![Vec3::Y; 4],
+        texcoords: vec![
+            glam::Vec2::new(0.0, 3.0),
+            glam::Vec2::new(3.0, 3.0),
+            glam::Vec2::new(3.0, 0.0),
+            glam::Vec2::ZERO,
+        ],
+        triangles: vec![[0, 2, 1], [0, 3, 2]],
+        ..phong::Mesh::default()
+    };
+    Object::new(Arc::new(mesh), DMat4::IDENTITY, Material::default(), Some(Arc::new(texture)))
+}
+
+fn check(gpu: &mut Gpu, s: &Scene, options: &RenderOptions, what: &str) {
+    let cpu = phong::render(s, options);
+    let on_gpu = gpu.render(s, options).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let (psnr, close) = compare(&cpu.rgb, &on_gpu.rgb);
+    eprintln!("{what}: {psnr:.1} dB, {:.3} % within 2 levels ({})", close * 100.0, gpu.adapter());
+    assert!(psnr >= 50.0 && close >= 0.995, "{what}: {psnr:.1} dB, {:.3} % within 2", close * 100.0);
+}
+
+#[test]
+fn the_gpu_draws_the_cpus_images_of_a_sphere_a_textured_plane_and_many_lights() {
+    let Some(mut gpu) = gpu() else { return };
+    let one = vec![light(Vec3::new(0.4, 0.7, 0.6), Vec3::ONE)];
+    check(&mut gpu, &scene(vec![sphere()], one.clone()), &RenderOptions::default(), "sphere");
+    check(&mut gpu, &scene(vec![textured_plane(), sphere()], one), &RenderOptions::default(), "textured plane");
+    let many: Vec<Light> = (0..7)
+        .map(|i| {
+            let a = i as f32 * 0.9;
+            light(Vec3::new(a.cos(), 0.6, a.sin()), Vec3::new(0.3 + 0.1 * i as f32, 0.5, 0.9 - 0.1 * i as f32) * 0.5)
+        })
+        .collect();
+    check(&mut gpu, &scene(vec![textured_plane(), sphere()], many), &RenderOptions::default(), "7 lights");
+}
+
+#[test]
+fn every_terms_subset_matches_and_the_sphere_uploads_once() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut s = scene(vec![sphere(), textured_plane()], vec![light(Vec3::new(-0.3, 0.8, 0.5), Vec3::ONE)]);
+    s.objects[0].material.emissive = Vec3::new(0.1, 0.0, 0.2);
+    for bits in 0..16u32 {
+        let names: Vec<&str> =
+            Terms::NAMES.iter().enumerate().filter(|(i, _)| bits & (1 << i) != 0).map(|(_, n)| *n).collect();
+        let terms = if names.is_empty() { Terms::ALL } else { Terms::parse_list(&names.join(",")).expect("names") };
+        check(&mut gpu, &s, &RenderOptions { terms, ..Default::default() }, &format!("--terms {}", names.join(",")));
+    }
+    // sixteen frames, one upload: the two meshes and the texture
+    assert_eq!(gpu.uploaded(), (2, 1));
+}
+
+#[test]
+fn what_the_gpu_does_not_draw_is_refused_by_name() {
+    let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()), None);
+    s.lights.push(Light::point(Vec3::Y, Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::ZERO));
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("light 1: kind = \"point\""));
+    s.lights.pop();
+    s.output.samples = 4;
+    let e = GpuError::Unsupported(phong_gpu::unsupported(&s, &RenderOptions::default()).expect("refused"));
+    assert_eq!(
+        e.to_string(),
+        "samples = 4 is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
+    );
+    s.output.samples = 1;
+    s.objects[0].options.two_sided = true;
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: two_sided"));
+}
