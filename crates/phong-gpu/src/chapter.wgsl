@@ -21,16 +21,25 @@ struct Object {
     matAmbi: vec3<f32>,  // m_a
     lightCount: u32,
     matEmit: vec3<f32>,  // m_e
-    _pad: f32,
+    // beyond the chapter: 1 Blinn-Phong (n·h for r·v), 2 the gate (no
+    // specular where n·l ≤ 0), 4 two-sided (n flipped on back faces)
+    extensions: u32,
 }
 
-// One directional light: the fragment shader's lightDir, srcDiff, srcSpec
-// and srcAmbi (s_d, s_s, s_a), for as many lights as the scene has.
+// One light: the fragment shader's lightDir, srcDiff, srcSpec and srcAmbi
+// (s_d, s_s, s_a), for as many lights as the scene has; beyond the
+// chapter, point (kind 1) and spot (kind 2) lights at `position`, their
+// terms scaled by 1 / (k_c + k_l d + k_q d²) and the spot's cone.
 struct Light {
-    lightDir: vec3<f32>,
+    lightDir: vec3<f32>,   // toward the light (directional), or the spot's axis
+    kind: u32,
     srcDiff: vec3<f32>,
+    cosInner: f32,
     srcSpec: vec3<f32>,
+    cosOuter: f32,
     srcAmbi: vec3<f32>,
+    position: vec3<f32>,
+    attenuation: vec3<f32>,
 }
 
 @group(0) @binding(0) var<uniform> object: Object;
@@ -43,6 +52,8 @@ struct VertexOut {
     @location(0) v_normal: vec3<f32>,
     @location(1) v_view: vec3<f32>,
     @location(2) v_texCoord: vec2<f32>,
+    // beyond the chapter: p, for point and spot lights
+    @location(3) v_world: vec3<f32>,
 }
 
 // normalize(), but zero for a zero vector (GLSL's gives NaN; phong's CPU
@@ -63,15 +74,48 @@ fn vs_main(
     let worldPos = (object.worldMat * vec4<f32>(position, 1.0)).xyz;
     out.v_view = normalize0(object.eyePos - worldPos);
     out.v_texCoord = texCoord;
+    out.v_world = worldPos;
     let clip = object.projMat * object.viewMat * object.worldMat * vec4<f32>(position, 1.0);
-    // GL's clip depth runs from -w to w, wgpu's from 0 to w
-    out.gl_Position = vec4<f32>(clip.xy, (clip.z + clip.w) * 0.5, clip.w);
+    // GL's clip depth runs from -w to w, wgpu's from 0 to w. And y is
+    // turned over: the frame is drawn bottom row first, as GL draws into a
+    // framebuffer object, so that the rasterizer's top-left rule and the
+    // standard sample positions (both in framebuffer rows) fall where GL
+    // puts them; it is read back the right way up.
+    out.gl_Position = vec4<f32>(clip.x, -clip.y, (clip.z + clip.w) * 0.5, clip.w);
     return out;
 }
 
+// Beyond the chapter: l at p and the factor a point or spot light's terms
+// are scaled by (1 for a directional light), as phong's Light::toward.
+fn toward(light: Light, p: vec3<f32>) -> vec4<f32> {
+    if light.kind == 0u {
+        return vec4<f32>(light.lightDir, 1.0);
+    }
+    let toLight = light.position - p;
+    let d = length(toLight);
+    let l = select(vec3<f32>(0.0), toLight / d, d > 0.0);
+    let a = light.attenuation;
+    var factor = 1.0 / max(a.x + a.y * d + a.z * d * d, 1e-6);
+    if light.kind == 2u {
+        let cosTheta = -dot(l, light.lightDir);
+        let lo = light.cosOuter;
+        let hi = light.cosInner;
+        var cone = select(0.0, 1.0, cosTheta >= lo);
+        if hi > lo {
+            let t = (cosTheta - lo) / (hi - lo);
+            cone = select(select(0.0, t * t * (3.0 - 2.0 * t), cosTheta >= lo), 1.0, cosTheta >= hi);
+        }
+        factor *= cone;
+    }
+    return vec4<f32>(l, factor);
+}
+
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    let normal = normalize0(in.v_normal);
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    var normal = normalize0(in.v_normal);
+    if (object.extensions & 4u) != 0u && !front {
+        normal = -normal; // two-sided: a back face lit as its front
+    }
     let view = normalize0(in.v_view);
     // the texture is sampled in uniform control flow (WGSL asks it), then
     // used where the object has one
@@ -79,26 +123,36 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let matDiff = select(object.matDiff, texel, object.useTexture != 0u);
     var fragColor = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
-        let light = lights[i].lightDir; // normalised once, with the scene
+        // normalised once, with the scene (a directional light's)
+        let toward_p = toward(lights[i], in.v_world);
+        let light = toward_p.xyz;
+        var sum = vec3<f32>(0.0);
         // diffuse term
         if (object.terms & 1u) != 0u {
             let diff = max(dot(normal, light), 0.0) * lights[i].srcDiff * matDiff;
-            fragColor += diff;
+            sum += diff;
         }
         // specular term
         if (object.terms & 2u) != 0u {
             let refl = 2.0 * normal * dot(normal, light) - light;
+            var base = max(dot(refl, view), 0.0);
+            if (object.extensions & 1u) != 0u {
+                base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
+            }
             // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
-            let base = max(dot(refl, view), 0.0);
             let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
-            let spec = power * lights[i].srcSpec * object.matSpec;
-            fragColor += spec;
+            var spec = power * lights[i].srcSpec * object.matSpec;
+            if (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
+                spec = vec3<f32>(0.0); // the gate
+            }
+            sum += spec;
         }
         // ambient term
         if (object.terms & 4u) != 0u {
             let ambi = lights[i].srcAmbi * object.matAmbi;
-            fragColor += ambi;
+            sum += ambi;
         }
+        fragColor += sum * toward_p.w;
     }
     if (object.terms & 8u) != 0u {
         fragColor += object.matEmit;

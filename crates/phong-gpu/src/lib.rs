@@ -54,23 +54,14 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
     if options.filter == Filter::Trilinear {
         return Some("--filter trilinear".into());
     }
-    if options.filter == Filter::Nearest {
-        return Some("--filter nearest".into());
-    }
     if let Some(s) = options.shading.filter(|s| *s != Shading::Phong) {
         return Some(format!("--shading {}", format!("{s:?}").to_lowercase()));
     }
     let out = &scene.output;
-    if out.samples > 1 {
-        return Some(format!("samples = {}", out.samples));
-    }
     if !out.transform.is_identity() {
         return Some("an output colour transform (color_space, exposure, tone_map)".into());
     }
     for (i, l) in scene.lights.iter().enumerate() {
-        if l.kind != LightKind::Directional {
-            return Some(format!("light {i}: kind = \"{}\"", format!("{:?}", l.kind).to_lowercase()));
-        }
         if l.shadow.mode != ShadowMode::None {
             return Some(format!("light {i}: shadow"));
         }
@@ -79,14 +70,9 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
         return Some("[ground]".into());
     }
     for (i, o) in scene.objects.iter().enumerate() {
-        let m = &o.material;
         let named = [
-            (m.specular_model != SpecularModel::Phong, "specular_model = \"blinn-phong\""),
-            (m.gate_specular, "gate_specular"),
             (o.options.shading != Shading::Phong, "shading"),
-            (o.options.cull != Cull::None, "cull"),
-            (o.options.two_sided, "two_sided"),
-            (o.options.filter.is_some_and(|f| f != Filter::Bilinear), "filter"),
+            (o.options.filter == Some(Filter::Trilinear), "filter = \"trilinear\""),
             (o.draws_colours(), "vertex_colors"),
             (o.maps.specular.is_some(), "specular_texture"),
             (o.maps.emissive.is_some(), "emissive_texture"),
@@ -126,17 +112,22 @@ struct ObjectBlock {
     mat_ambi: [f32; 3],
     light_count: u32,
     mat_emit: [f32; 3],
-    _pad: f32,
+    extensions: u32,
 }
 
 /// The shader's `Light`: each vec3 takes 16 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct LightBlock {
-    light_dir: [f32; 4],
-    src_diff: [f32; 4],
-    src_spec: [f32; 4],
+    light_dir: [f32; 3],
+    kind: u32,
+    src_diff: [f32; 3],
+    cos_inner: f32,
+    src_spec: [f32; 3],
+    cos_outer: f32,
     src_ambi: [f32; 4],
+    position: [f32; 4],
+    attenuation: [f32; 4],
 }
 
 /// A mesh on the GPU.
@@ -154,10 +145,13 @@ struct GpuTexture {
     view: wgpu::TextureView,
 }
 
-/// Where the frame is drawn, for one image size.
+/// Where the frame is drawn, for one image size and sample count.
 struct Target {
-    size: (u32, u32),
+    size: (u32, u32, u32),
+    /// The single-sampled image (the multisampled one resolves into it).
     colour: wgpu::Texture,
+    /// The multisampled colour, with more than one sample.
+    samples: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
@@ -167,8 +161,16 @@ struct Target {
 pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::RenderPipeline,
-    sampler: wgpu::Sampler,
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    /// The chapter's pipeline, one per face culling and sample count.
+    pipelines: HashMap<(Cull, u32), wgpu::RenderPipeline>,
+    /// The sample counts the adapter can draw RGBA8 and depth with.
+    sample_counts: Vec<u32>,
+    /// GL_LINEAR and GL_NEAREST, both with GL_REPEAT.
+    bilinear: wgpu::Sampler,
+    nearest: wgpu::Sampler,
     /// A 1×1 texture bound where an object has none (`useTexture` = 0).
     blank: wgpu::TextureView,
     /// Keyed by the mesh's address (each entry holds its `Arc`, so the
@@ -216,67 +218,123 @@ impl Gpu {
             label: Some("chapter.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("chapter.wgsl").into()),
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty,
+            count: None,
+        };
+        let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("object"),
+            entries: &[
+                entry(0, buffer(wgpu::BufferBindingType::Uniform)),
+                entry(1, buffer(wgpu::BufferBindingType::Storage { read_only: true })),
+                entry(
+                    2,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                ),
+                entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("chapter"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOUR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
         });
+        let (colour, depth) =
+            (adapter.get_texture_format_features(COLOUR_FORMAT), adapter.get_texture_format_features(DEPTH_FORMAT));
+        let sample_counts = [1, 2, 4, 8, 16]
+            .into_iter()
+            .filter(|&n| colour.flags.sample_count_supported(n) && depth.flags.sample_count_supported(n))
+            .collect();
         // GL_LINEAR with GL_REPEAT, one level: the chapter's sampler
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("s_tex0"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            ..Default::default()
-        });
+        let sampler = |filter| {
+            device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("s_tex0"),
+                address_mode_u: wgpu::AddressMode::Repeat,
+                address_mode_v: wgpu::AddressMode::Repeat,
+                mag_filter: filter,
+                min_filter: filter,
+                ..Default::default()
+            })
+        };
+        let (bilinear, nearest) = (sampler(wgpu::FilterMode::Linear), sampler(wgpu::FilterMode::Nearest));
         let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]]);
         Ok(Gpu {
             device,
             queue,
-            pipeline,
-            sampler,
+            module,
+            layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+            sample_counts,
+            bilinear,
+            nearest,
             blank,
             meshes: HashMap::new(),
             textures: HashMap::new(),
             target: None,
             adapter: name,
+        })
+    }
+
+    /// The chapter's pipeline culling `cull` and drawing `samples` samples a
+    /// pixel, made the first time it is asked for.
+    fn pipeline(&mut self, cull: Cull, samples: u32) -> &wgpu::RenderPipeline {
+        let (device, module, layout) = (&self.device, &self.module, &self.pipeline_layout);
+        self.pipelines.entry((cull, samples)).or_insert_with(|| {
+            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("chapter"),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // counter-clockwise on screen is the front, as in GL:
+                    // clockwise in the frame, which is drawn upside down
+                    front_face: wgpu::FrontFace::Cw,
+                    cull_mode: match cull {
+                        Cull::None => None,
+                        Cull::Back => Some(wgpu::Face::Back),
+                        Cull::Front => Some(wgpu::Face::Front),
+                    },
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         })
     }
 
@@ -298,9 +356,19 @@ impl Gpu {
             return Err(GpuError::Unsupported(what));
         }
         let (w, h) = (scene.output.width, scene.output.height);
+        let samples = scene.output.samples.max(1);
+        if !self.sample_counts.contains(&samples) {
+            return Err(GpuError::Unsupported(format!(
+                "samples = {samples} on this adapter (it draws {:?})",
+                self.sample_counts
+            )));
+        }
         self.upload(scene);
-        if self.target.as_ref().is_none_or(|t| t.size != (w, h)) {
-            self.target = Some(make_target(&self.device, w, h));
+        for o in &scene.objects {
+            self.pipeline(o.options.cull, samples);
+        }
+        if self.target.as_ref().is_none_or(|t| t.size != (w, h, samples)) {
+            self.target = Some(make_target(&self.device, w, h, samples));
         }
         let target = self.target.as_ref().expect("made above");
         let view = scene.camera.view_matrix();
@@ -309,10 +377,19 @@ impl Gpu {
             .lights
             .iter()
             .map(|l| LightBlock {
-                light_dir: l.direction.extend(0.0).to_array(),
-                src_diff: l.diffuse.extend(0.0).to_array(),
-                src_spec: l.specular.extend(0.0).to_array(),
+                light_dir: l.direction.to_array(),
+                kind: match l.kind {
+                    LightKind::Directional => 0,
+                    LightKind::Point => 1,
+                    LightKind::Spot => 2,
+                },
+                src_diff: l.diffuse.to_array(),
+                cos_inner: l.cos_inner,
+                src_spec: l.specular.to_array(),
+                cos_outer: l.cos_outer,
                 src_ambi: l.ambient.extend(0.0).to_array(),
+                position: l.position.extend(0.0).to_array(),
+                attenuation: l.attenuation.extend(0.0).to_array(),
             })
             .collect();
         if lights.is_empty() {
@@ -325,7 +402,7 @@ impl Gpu {
         });
         let t = options.terms;
         let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
-        let layout = self.pipeline.get_bind_group_layout(0);
+        let layout = &self.layout;
         let mut draws = Vec::new();
         for o in &scene.objects {
             // the vertex stage's uniforms, made as the CPU backend makes them
@@ -351,7 +428,9 @@ impl Gpu {
                 mat_ambi: m.ambient.to_array(),
                 light_count: scene.lights.len() as u32,
                 mat_emit: m.emissive.to_array(),
-                _pad: 0.0,
+                extensions: (m.specular_model == SpecularModel::BlinnPhong) as u32
+                    | (m.gate_specular as u32) << 1
+                    | (o.options.two_sided as u32) << 2,
             };
             let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("object"),
@@ -362,17 +441,21 @@ impl Gpu {
                 Some(t) => &self.textures[&(Arc::as_ptr(t) as usize)].view,
                 None => &self.blank,
             };
+            let sampler = match o.options.filter.unwrap_or(options.filter) {
+                Filter::Nearest => &self.nearest,
+                _ => &self.bilinear,
+            };
             let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("object"),
-                layout: &layout,
+                layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(view) },
-                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             });
-            draws.push((Arc::as_ptr(&o.mesh) as usize, bind));
+            draws.push((Arc::as_ptr(&o.mesh) as usize, o.options.cull, bind));
         }
         let colour_view = target.colour.create_view(&Default::default());
         let bg = scene.output.background.clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
@@ -381,9 +464,11 @@ impl Gpu {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frame"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &colour_view,
+                    // with samples, drawn multisampled and resolved (each
+                    // pixel the average of its samples) into the image
+                    view: target.samples.as_ref().unwrap_or(&colour_view),
                     depth_slice: None,
-                    resolve_target: None,
+                    resolve_target: target.samples.as_ref().map(|_| &colour_view),
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: bg.x as f64,
@@ -403,9 +488,9 @@ impl Gpu {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
-            for (mesh, bind) in &draws {
+            for (mesh, cull, bind) in &draws {
                 let m = &self.meshes[mesh];
+                pass.set_pipeline(&self.pipelines[&(*cull, samples)]);
                 pass.set_bind_group(0, bind, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -442,7 +527,8 @@ impl Gpu {
         let mut fb = Framebuffer::new(w, h, [0, 0, 0]);
         {
             let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
-            for (y, row) in fb.rgb.chunks_exact_mut(w as usize * 3).enumerate() {
+            // the frame's rows from the bottom up: the image's from the top
+            for (y, row) in fb.rgb.chunks_exact_mut(w as usize * 3).rev().enumerate() {
                 let src = &data[y * target.padded_row as usize..][..w as usize * 4];
                 for (dst, px) in row.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
                     dst.copy_from_slice(&px[..3]);
@@ -515,21 +601,24 @@ fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, w: u32, h: u32, te
 
 /// The colour and depth textures of a `w` × `h` frame and the buffer it is
 /// read back through.
-fn make_target(device: &wgpu::Device, w: u32, h: u32) -> Target {
-    let texture = |format, usage| {
+fn make_target(device: &wgpu::Device, w: u32, h: u32, samples: u32) -> Target {
+    let texture = |format, usage, sample_count| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some("frame"),
             size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
             mip_level_count: 1,
-            sample_count: 1,
+            sample_count,
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
             view_formats: &[],
         })
     };
-    let colour = texture(COLOUR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-    let depth = texture(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT).create_view(&Default::default());
+    let colour = texture(COLOUR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC, 1);
+    let multisampled = (samples > 1).then(|| {
+        texture(COLOUR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT, samples).create_view(&Default::default())
+    });
+    let depth = texture(DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT, samples).create_view(&Default::default());
     let padded_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let readback = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
@@ -537,5 +626,5 @@ fn make_target(device: &wgpu::Device, w: u32, h: u32) -> Target {
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
-    Target { size: (w, h), colour, depth, readback, padded_row }
+    Target { size: (w, h, samples), colour, samples: multisampled, depth, readback, padded_row }
 }

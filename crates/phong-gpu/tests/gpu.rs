@@ -129,19 +129,62 @@ fn every_terms_subset_matches_and_the_sphere_uploads_once() {
 }
 
 #[test]
+fn point_and_spot_lights_blinn_phong_the_gate_culling_two_sided_nearest_and_msaa_match() {
+    let Some(mut gpu) = gpu() else { return };
+    let lights = vec![
+        light(Vec3::new(0.4, 0.7, 0.6), Vec3::splat(0.5)),
+        Light::point(
+            Vec3::new(1.2, 1.0, 1.5),
+            Vec3::new(1.0, 0.1, 0.05),
+            Vec3::new(0.9, 0.6, 0.3),
+            Vec3::ONE,
+            Vec3::splat(0.05),
+        ),
+        Light::spot(
+            Vec3::new(-1.0, 2.0, 1.0),
+            Vec3::new(0.5, -1.0, -0.5),
+            12.0,
+            25.0,
+            Vec3::new(1.0, 0.0, 0.02),
+            Vec3::new(0.2, 0.5, 1.0),
+            Vec3::ONE,
+            Vec3::ZERO,
+        )
+        .expect("a spot"),
+    ];
+    let base = scene(vec![textured_plane(), sphere()], lights);
+    check(&mut gpu, &base, &RenderOptions::default(), "point and spot lights");
+    let mut blinn = base.clone();
+    blinn.objects[1].material.specular_model = phong::lighting::SpecularModel::BlinnPhong;
+    blinn.objects[1].material.gate_specular = true;
+    check(&mut gpu, &blinn, &RenderOptions::default(), "Blinn-Phong and the gate");
+    // the plane seen from below: culled, or lit as its front
+    let mut below = base.clone();
+    below.camera.eye = DVec3::new(0.3, -2.5, 3.0);
+    for cull in [phong::Cull::Back, phong::Cull::Front] {
+        let mut s = below.clone();
+        s.objects[0].options.cull = cull;
+        check(&mut gpu, &s, &RenderOptions::default(), &format!("cull {cull:?}"));
+    }
+    below.objects[0].options.two_sided = true;
+    check(&mut gpu, &below, &RenderOptions::default(), "two-sided");
+    check(&mut gpu, &base, &RenderOptions { filter: phong::Filter::Nearest, ..Default::default() }, "nearest");
+    let mut four = base.clone();
+    four.output.samples = 4;
+    check(&mut gpu, &four, &RenderOptions::default(), "4 samples");
+}
+
+#[test]
 fn what_the_gpu_does_not_draw_is_refused_by_name() {
     let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
     assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()), None);
-    s.lights.push(Light::point(Vec3::Y, Vec3::X, Vec3::ONE, Vec3::ONE, Vec3::ZERO));
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("light 1: kind = \"point\""));
-    s.lights.pop();
-    s.output.samples = 4;
+    s.lights[0].shadow.mode = phong::lighting::ShadowMode::Pcf;
     let e = GpuError::Unsupported(phong_gpu::unsupported(&s, &RenderOptions::default()).expect("refused"));
     assert_eq!(
         e.to_string(),
-        "samples = 4 is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
+        "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
     );
-    s.output.samples = 1;
-    s.objects[0].options.two_sided = true;
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: two_sided"));
+    s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
+    s.objects[0].options.shading = phong::Shading::Gouraud;
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: shading"));
 }

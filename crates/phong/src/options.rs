@@ -19,7 +19,7 @@ pub enum Shading {
 
 /// Which faces a draw call culls (glCullFace); none by default, as the
 /// scene format says.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Cull {
     /// Nothing culled: the chapter's (and the format's default).
     #[default]
