@@ -22,8 +22,16 @@ struct Object {
     lightCount: u32,
     matEmit: vec3<f32>,  // m_e
     // beyond the chapter: 1 Blinn-Phong (n·h for r·v), 2 the gate (no
-    // specular where n·l ≤ 0), 4 two-sided (n flipped on back faces)
+    // specular where n·l ≤ 0), 4 two-sided (n flipped on back faces), 8
+    // vertex colours (m_d's factor)
     extensions: u32,
+    // beyond the chapter: the output transform, as phong's
+    // OutputTransform::apply: exposure, then tone map (0 none, 1 Reinhard,
+    // 2 ACES), then sRGB encoding where `srgb` is 1
+    exposure: f32,
+    toneMap: u32,
+    srgb: u32,
+    _pad: u32,
 }
 
 // One light: the fragment shader's lightDir, srcDiff, srcSpec and srcAmbi
@@ -52,8 +60,10 @@ struct VertexOut {
     @location(0) v_normal: vec3<f32>,
     @location(1) v_view: vec3<f32>,
     @location(2) v_texCoord: vec2<f32>,
-    // beyond the chapter: p, for point and spot lights
+    // beyond the chapter: p, for point and spot lights, and the vertex
+    // colour
     @location(3) v_world: vec3<f32>,
+    @location(4) v_colour: vec3<f32>,
 }
 
 // normalize(), but zero for a zero vector (GLSL's gives NaN; phong's CPU
@@ -68,6 +78,7 @@ fn vs_main(
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) texCoord: vec2<f32>,
+    @location(3) colour: vec3<f32>,
 ) -> VertexOut {
     var out: VertexOut;
     out.v_normal = normalize0(object.normalMat * normal);
@@ -75,6 +86,7 @@ fn vs_main(
     out.v_view = normalize0(object.eyePos - worldPos);
     out.v_texCoord = texCoord;
     out.v_world = worldPos;
+    out.v_colour = colour;
     let clip = object.projMat * object.viewMat * object.worldMat * vec4<f32>(position, 1.0);
     // GL's clip depth runs from -w to w, wgpu's from 0 to w. And y is
     // turned over: the frame is drawn bottom row first, as GL draws into a
@@ -120,7 +132,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // the texture is sampled in uniform control flow (WGSL asks it), then
     // used where the object has one
     let texel = textureSample(s_tex0, s_tex0_sampler, in.v_texCoord).rgb;
-    let matDiff = select(object.matDiff, texel, object.useTexture != 0u);
+    var matDiff = select(object.matDiff, texel, object.useTexture != 0u);
+    if (object.extensions & 8u) != 0u {
+        matDiff *= in.v_colour; // beyond the chapter: vertex colours
+    }
     var fragColor = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
         // normalised once, with the scene (a directional light's)
@@ -157,5 +172,22 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (object.terms & 8u) != 0u {
         fragColor += object.matEmit;
     }
-    return vec4<f32>(clamp(fragColor, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    return vec4<f32>(clamp(output(fragColor), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+}
+
+// Beyond the chapter: exposure, tone map and sRGB encoding.
+fn output(colour: vec3<f32>) -> vec3<f32> {
+    var c = colour * object.exposure;
+    if object.toneMap == 1u {
+        c = max(c, vec3<f32>(0.0));
+        c = c / (vec3<f32>(1.0) + c);
+    } else if object.toneMap == 2u {
+        c = max(c, vec3<f32>(0.0));
+        c = min((c * (2.51 * c + 0.03)) / (c * (2.43 * c + 0.59) + 0.14), vec3<f32>(1.0));
+    }
+    if object.srgb == 1u {
+        c = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+        c = select(1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * c, c <= vec3<f32>(0.0031308));
+    }
+    return c;
 }

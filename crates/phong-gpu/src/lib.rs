@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 use phong::lighting::{LightKind, ShadowMode, SpecularModel};
-use phong::options::{Cull, Filter, Shading};
+use phong::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
 use phong::{Framebuffer, Mesh, RenderOptions, Scene};
 use wgpu::util::DeviceExt;
 
@@ -57,10 +57,6 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
     if let Some(s) = options.shading.filter(|s| *s != Shading::Phong) {
         return Some(format!("--shading {}", format!("{s:?}").to_lowercase()));
     }
-    let out = &scene.output;
-    if !out.transform.is_identity() {
-        return Some("an output colour transform (color_space, exposure, tone_map)".into());
-    }
     for (i, l) in scene.lights.iter().enumerate() {
         if l.shadow.mode != ShadowMode::None {
             return Some(format!("light {i}: shadow"));
@@ -73,7 +69,6 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
         let named = [
             (o.options.shading != Shading::Phong, "shading"),
             (o.options.filter == Some(Filter::Trilinear), "filter = \"trilinear\""),
-            (o.draws_colours(), "vertex_colors"),
             (o.maps.specular.is_some(), "specular_texture"),
             (o.maps.emissive.is_some(), "emissive_texture"),
             (o.maps.normal.is_some(), "normal_texture"),
@@ -93,6 +88,7 @@ struct Vertex {
     position: [f32; 3],
     normal: [f32; 3],
     tex_coord: [f32; 2],
+    colour: [f32; 3],
 }
 
 /// The shader's `Object` block (chapter.wgsl), laid out as WGSL lays it.
@@ -113,6 +109,10 @@ struct ObjectBlock {
     light_count: u32,
     mat_emit: [f32; 3],
     extensions: u32,
+    exposure: f32,
+    tone_map: u32,
+    srgb: u32,
+    _pad: u32,
 }
 
 /// The shader's `Light`: each vec3 takes 16 bytes.
@@ -176,7 +176,8 @@ pub struct Gpu {
     /// Keyed by the mesh's address (each entry holds its `Arc`, so the
     /// address stays its own).
     meshes: HashMap<usize, GpuMesh>,
-    textures: HashMap<usize, GpuTexture>,
+    /// Keyed by the texture's address and whether it is read as sRGB.
+    textures: HashMap<(usize, bool), GpuTexture>,
     target: Option<Target>,
     adapter: String,
 }
@@ -264,7 +265,7 @@ impl Gpu {
             })
         };
         let (bilinear, nearest) = (sampler(wgpu::FilterMode::Linear), sampler(wgpu::FilterMode::Nearest));
-        let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]]);
+        let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]], false);
         Ok(Gpu {
             device,
             queue,
@@ -288,7 +289,7 @@ impl Gpu {
     fn pipeline(&mut self, cull: Cull, samples: u32) -> &wgpu::RenderPipeline {
         let (device, module, layout) = (&self.device, &self.module, &self.pipeline_layout);
         self.pipelines.entry((cull, samples)).or_insert_with(|| {
-            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
+            let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("chapter"),
                 layout: Some(layout),
@@ -363,7 +364,7 @@ impl Gpu {
                 self.sample_counts
             )));
         }
-        self.upload(scene);
+        self.upload(scene, scene.output.transform.colour == ColourSpace::Srgb);
         for o in &scene.objects {
             self.pipeline(o.options.cull, samples);
         }
@@ -403,6 +404,8 @@ impl Gpu {
         let t = options.terms;
         let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
         let layout = &self.layout;
+        let transform = scene.output.transform;
+        let srgb = transform.colour == ColourSpace::Srgb;
         let mut draws = Vec::new();
         for o in &scene.objects {
             // the vertex stage's uniforms, made as the CPU backend makes them
@@ -430,7 +433,16 @@ impl Gpu {
                 mat_emit: m.emissive.to_array(),
                 extensions: (m.specular_model == SpecularModel::BlinnPhong) as u32
                     | (m.gate_specular as u32) << 1
-                    | (o.options.two_sided as u32) << 2,
+                    | (o.options.two_sided as u32) << 2
+                    | (o.draws_colours() as u32) << 3,
+                exposure: transform.exposure,
+                tone_map: match transform.tone_map {
+                    ToneMap::None => 0,
+                    ToneMap::Reinhard => 1,
+                    ToneMap::Aces => 2,
+                },
+                srgb: srgb as u32,
+                _pad: 0,
             };
             let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("object"),
@@ -438,7 +450,7 @@ impl Gpu {
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             let view = match texture {
-                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize)].view,
+                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb)].view,
                 None => &self.blank,
             };
             let sampler = match o.options.filter.unwrap_or(options.filter) {
@@ -458,7 +470,8 @@ impl Gpu {
             draws.push((Arc::as_ptr(&o.mesh) as usize, o.options.cull, bind));
         }
         let colour_view = target.colour.create_view(&Default::default());
-        let bg = scene.output.background.clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
+        // the clear colour after the output transform, as the CPU's
+        let bg = transform.apply(scene.output.background).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -540,7 +553,7 @@ impl Gpu {
     }
 
     /// Uploads the meshes and textures of `scene` not yet on the GPU.
-    fn upload(&mut self, scene: &Scene) {
+    fn upload(&mut self, scene: &Scene, srgb: bool) {
         for o in &scene.objects {
             let key = Arc::as_ptr(&o.mesh) as usize;
             if !self.meshes.contains_key(&key) {
@@ -550,6 +563,7 @@ impl Gpu {
                         position: m.positions[k].to_array(),
                         normal: m.normals[k].to_array(),
                         tex_coord: m.texcoords.get(k).map_or([0.0; 2], |t| t.to_array()),
+                        colour: m.colours.get(k).map_or([1.0; 3], |c| c.to_array()),
                     })
                     .collect();
                 let indices: Vec<u32> = m.triangles.iter().flatten().copied().collect();
@@ -567,9 +581,9 @@ impl Gpu {
                 self.meshes.insert(key, GpuMesh { _mesh: m.clone(), vertices, indices, index_count });
             }
             if let Some(t) = &o.texture {
-                let key = Arc::as_ptr(t) as usize;
+                let key = (Arc::as_ptr(t) as usize, srgb);
                 if !self.textures.contains_key(&key) {
-                    let view = upload_texture(&self.device, &self.queue, t.width(), t.height(), t.texels());
+                    let view = upload_texture(&self.device, &self.queue, t.width(), t.height(), t.texels(), srgb);
                     self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
                 }
             }
@@ -579,7 +593,16 @@ impl Gpu {
 
 /// An RGBA8 texture of `texels` (RGB, rows from the bottom up: GL's
 /// texture coordinate (0, 0) is the first texel, as wgpu's is).
-fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, w: u32, h: u32, texels: &[[u8; 3]]) -> wgpu::TextureView {
+/// With `srgb`, an sRGB texture: decoded to linear before it is filtered,
+/// as GL's SRGB8_ALPHA8 and phong's CPU backend decode it.
+fn upload_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    w: u32,
+    h: u32,
+    texels: &[[u8; 3]],
+    srgb: bool,
+) -> wgpu::TextureView {
     let rgba: Vec<u8> = texels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]).collect();
     let texture = device.create_texture_with_data(
         queue,
@@ -589,7 +612,7 @@ fn upload_texture(device: &wgpu::Device, queue: &wgpu::Queue, w: u32, h: u32, te
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
+            format: if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         },

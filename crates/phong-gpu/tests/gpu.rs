@@ -175,6 +175,28 @@ fn point_and_spot_lights_blinn_phong_the_gate_culling_two_sided_nearest_and_msaa
 }
 
 #[test]
+fn vertex_colours_and_the_output_transforms_match() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut ball = sphere();
+    let mesh = Arc::make_mut(&mut ball.mesh);
+    mesh.colours = mesh.positions.iter().map(|p| (*p + Vec3::ONE) * 0.5).collect();
+    ball.options.vertex_colours = true;
+    ball.material.diffuse = Vec3::ONE;
+    let base = scene(vec![textured_plane(), ball], vec![light(Vec3::new(0.4, 0.7, 0.6), Vec3::ONE)]);
+    check(&mut gpu, &base, &RenderOptions::default(), "vertex colours");
+    use phong::options::{ColourSpace, ToneMap};
+    for (colour, exposure, tone_map) in [
+        (ColourSpace::Srgb, 1.0, ToneMap::None),
+        (ColourSpace::Srgb, 1.7, ToneMap::Reinhard),
+        (ColourSpace::Linear, 2.5, ToneMap::Aces),
+    ] {
+        let mut s = base.clone();
+        s.output.transform = phong::options::OutputTransform { colour, exposure, tone_map };
+        check(&mut gpu, &s, &RenderOptions::default(), &format!("{colour:?}, exposure {exposure}, {tone_map:?}"));
+    }
+}
+
+#[test]
 fn what_the_gpu_does_not_draw_is_refused_by_name() {
     let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
     assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()), None);
