@@ -525,8 +525,8 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
-            if common.backend == BackendArg::Gpu && (phases || fresh_shadows) {
-                bail!("--phases and --fresh-shadows are not supported by --backend gpu yet: expected neither");
+            if common.backend == BackendArg::Gpu && fresh_shadows {
+                bail!("--fresh-shadows is not supported by --backend gpu (it draws no shadows yet): expected no --fresh-shadows");
             }
             let mut renderer = Backend::new(common.backend)?;
             #[cfg(feature = "gpu")]
@@ -544,16 +544,16 @@ fn run(cli: Cli) -> Result<()> {
                         let t = Instant::now();
                         renderer.render_into(&scene, &options, &mut fb)?;
                         std::hint::black_box(&fb);
-                        let phases = match &renderer {
-                            Backend::Cpu(r) => r.last_frame,
+                        let (phases, gpu_ms) = match &renderer {
+                            Backend::Cpu(r) => (r.last_frame, None),
                             #[cfg(feature = "gpu")]
-                            Backend::Gpu(_) => Default::default(),
+                            Backend::Gpu(g) => (Default::default(), g.last_gpu_ms),
                         };
-                        Ok((t.elapsed().as_secs_f64() * 1e3, phases))
+                        Ok((t.elapsed().as_secs_f64() * 1e3, phases, gpu_ms))
                     })
                     .collect::<Result<Vec<_>>>()
             })??;
-            let ms = |f: fn(&(f64, phong::pipeline::FrameTimes)) -> f64| {
+            let ms = |f: fn(&(f64, phong::pipeline::FrameTimes, Option<f64>)) -> f64| {
                 let mut v: Vec<f64> = frames_timed.iter().map(f).collect();
                 v.sort_by(f64::total_cmp);
                 v
@@ -565,7 +565,17 @@ fn run(cli: Cli) -> Result<()> {
                 times[0],
                 times[times.len() - 1]
             );
-            if phases {
+            if phases && common.backend == BackendArg::Gpu {
+                // the draw pass on the GPU, from timestamp queries
+                let gpu: Vec<f64> = frames_timed.iter().filter_map(|t| t.2).collect();
+                if gpu.is_empty() {
+                    eprintln!("phases_ms gpu: this adapter has no timestamp queries");
+                } else {
+                    let mut gpu = gpu;
+                    gpu.sort_by(f64::total_cmp);
+                    eprintln!("phases_ms median gpu_draw={:.3} (timestamp queries around the draw pass)", median(&gpu));
+                }
+            } else if phases {
                 eprintln!(
                     "phases_ms median shadows={:.3} geometry={:.3} binning={:.3} tiles={:.3}",
                     median(&ms(|t| t.1.shadows.as_secs_f64() * 1e3)),

@@ -180,6 +180,11 @@ pub struct Gpu {
     textures: HashMap<(usize, bool), GpuTexture>,
     target: Option<Target>,
     adapter: String,
+    /// Two timestamps around the draw pass, and where they are resolved
+    /// and read back: where the adapter has timestamp queries.
+    timestamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+    /// The last frame's draw pass on the GPU, in ms (timestamp queries).
+    pub last_gpu_ms: Option<f64>,
 }
 
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -209,9 +214,11 @@ impl Gpu {
         .map_err(|_| GpuError::NoAdapter { tried })?;
         let info = adapter.get_info();
         let name = format!("{} ({:?})", info.name, info.backend);
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("phong"),
             required_limits: adapter.limits(),
+            required_features: if timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() },
             ..Default::default()
         }))
         .map_err(|e| GpuError::NoDevice { adapter: name.clone(), message: e.to_string() })?;
@@ -266,6 +273,26 @@ impl Gpu {
         };
         let (bilinear, nearest) = (sampler(wgpu::FilterMode::Linear), sampler(wgpu::FilterMode::Nearest));
         let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]], false);
+        let timestamps = timestamps.then(|| {
+            let set = device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("draw pass"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            });
+            let buffer = |usage| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamps"),
+                    size: 16,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            (
+                set,
+                buffer(wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+                buffer(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+            )
+        });
         Ok(Gpu {
             device,
             queue,
@@ -281,6 +308,8 @@ impl Gpu {
             textures: HashMap::new(),
             target: None,
             adapter: name,
+            timestamps,
+            last_gpu_ms: None,
         })
     }
 
@@ -497,7 +526,11 @@ impl Gpu {
                     depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: None,
+                timestamp_writes: self.timestamps.as_ref().map(|(set, _, _)| wgpu::RenderPassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
@@ -527,12 +560,22 @@ impl Gpu {
             },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
+        if let Some((set, resolved, read)) = &self.timestamps {
+            encoder.resolve_query_set(set, 0..2, resolved, 0);
+            encoder.copy_buffer_to_buffer(resolved, 0, read, 0, 16);
+        }
         self.queue.submit([encoder.finish()]);
         let slice = target.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
+        let (ttx, trx) = std::sync::mpsc::channel();
+        if let Some((_, _, read)) = &self.timestamps {
+            read.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = ttx.send(r);
+            });
+        }
         self.device
             .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map_err(|e| GpuError::Readback(e.to_string()))?;
@@ -549,6 +592,15 @@ impl Gpu {
             }
         }
         target.readback.unmap();
+        self.last_gpu_ms = None;
+        if let (Some((_, _, read)), Ok(Ok(()))) = (&self.timestamps, trx.recv()) {
+            if let Ok(data) = read.slice(..).get_mapped_range() {
+                let t: [u64; 2] = bytemuck::pod_read_unaligned(&data[..16]);
+                let ns = t[1].saturating_sub(t[0]) as f64 * self.queue.get_timestamp_period() as f64;
+                self.last_gpu_ms = Some(ns / 1e6);
+            }
+            read.unmap();
+        }
         Ok(fb)
     }
 
