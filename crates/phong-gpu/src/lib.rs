@@ -51,9 +51,6 @@ pub enum GpuError {
 /// The first option of `scene` (and `options`) that the GPU backend does
 /// not draw, named as the scene file or the command line names it.
 pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
-    if options.filter == Filter::Trilinear {
-        return Some("--filter trilinear".into());
-    }
     if let Some(s) = options.shading.filter(|s| *s != Shading::Phong) {
         return Some(format!("--shading {}", format!("{s:?}").to_lowercase()));
     }
@@ -62,13 +59,9 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
             return Some(format!("light {i}: shadow"));
         }
     }
-    if scene.ground.is_some() {
-        return Some("[ground]".into());
-    }
     for (i, o) in scene.objects.iter().enumerate() {
         let named = [
             (o.options.shading != Shading::Phong, "shading"),
-            (o.options.filter == Some(Filter::Trilinear), "filter = \"trilinear\""),
             (o.maps.specular.is_some(), "specular_texture"),
             (o.maps.emissive.is_some(), "emissive_texture"),
             (o.maps.normal.is_some(), "normal_texture"),
@@ -168,16 +161,18 @@ pub struct Gpu {
     pipelines: HashMap<(Cull, u32), wgpu::RenderPipeline>,
     /// The sample counts the adapter can draw RGBA8 and depth with.
     sample_counts: Vec<u32>,
-    /// GL_LINEAR and GL_NEAREST, both with GL_REPEAT.
+    /// GL_LINEAR, GL_NEAREST and GL_LINEAR_MIPMAP_LINEAR, with GL_REPEAT.
     bilinear: wgpu::Sampler,
     nearest: wgpu::Sampler,
+    trilinear: wgpu::Sampler,
     /// A 1×1 texture bound where an object has none (`useTexture` = 0).
     blank: wgpu::TextureView,
     /// Keyed by the mesh's address (each entry holds its `Arc`, so the
     /// address stays its own).
     meshes: HashMap<usize, GpuMesh>,
-    /// Keyed by the texture's address and whether it is read as sRGB.
-    textures: HashMap<(usize, bool), GpuTexture>,
+    /// Keyed by the texture's address, whether it is read as sRGB, and
+    /// whether it has its mip levels (trilinear filtering).
+    textures: HashMap<(usize, bool, bool), GpuTexture>,
     target: Option<Target>,
     adapter: String,
     /// Two timestamps around the draw pass, and where they are resolved
@@ -261,18 +256,22 @@ impl Gpu {
             .filter(|&n| colour.flags.sample_count_supported(n) && depth.flags.sample_count_supported(n))
             .collect();
         // GL_LINEAR with GL_REPEAT, one level: the chapter's sampler
-        let sampler = |filter| {
+        let sampler = |filter, mipmap_filter| {
             device.create_sampler(&wgpu::SamplerDescriptor {
                 label: Some("s_tex0"),
                 address_mode_u: wgpu::AddressMode::Repeat,
                 address_mode_v: wgpu::AddressMode::Repeat,
                 mag_filter: filter,
                 min_filter: filter,
+                mipmap_filter,
                 ..Default::default()
             })
         };
-        let (bilinear, nearest) = (sampler(wgpu::FilterMode::Linear), sampler(wgpu::FilterMode::Nearest));
-        let blank = upload_texture(&device, &queue, 1, 1, &[[255, 255, 255]], false);
+        let (linear, nearest) = (wgpu::FilterMode::Linear, wgpu::FilterMode::Nearest);
+        let bilinear = sampler(linear, wgpu::MipmapFilterMode::Nearest);
+        let trilinear = sampler(linear, wgpu::MipmapFilterMode::Linear);
+        let nearest = sampler(nearest, wgpu::MipmapFilterMode::Nearest);
+        let blank = upload_texture(&device, &queue, &[(1, 1, &[[255, 255, 255]])], false);
         let timestamps = timestamps.then(|| {
             let set = device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("draw pass"),
@@ -303,6 +302,7 @@ impl Gpu {
             sample_counts,
             bilinear,
             nearest,
+            trilinear,
             blank,
             meshes: HashMap::new(),
             textures: HashMap::new(),
@@ -393,7 +393,7 @@ impl Gpu {
                 self.sample_counts
             )));
         }
-        self.upload(scene, scene.output.transform.colour == ColourSpace::Srgb);
+        self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
         for o in &scene.objects {
             self.pipeline(o.options.cull, samples);
         }
@@ -478,13 +478,15 @@ impl Gpu {
                 contents: bytemuck::bytes_of(&block),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
+            let filter = o.options.filter.unwrap_or(options.filter);
             let view = match texture {
-                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb)].view,
+                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, filter == Filter::Trilinear)].view,
                 None => &self.blank,
             };
-            let sampler = match o.options.filter.unwrap_or(options.filter) {
+            let sampler = match filter {
                 Filter::Nearest => &self.nearest,
-                _ => &self.bilinear,
+                Filter::Bilinear => &self.bilinear,
+                Filter::Trilinear => &self.trilinear,
             };
             let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("object"),
@@ -605,7 +607,7 @@ impl Gpu {
     }
 
     /// Uploads the meshes and textures of `scene` not yet on the GPU.
-    fn upload(&mut self, scene: &Scene, srgb: bool) {
+    fn upload(&mut self, scene: &Scene, options: &RenderOptions, srgb: bool) {
         for o in &scene.objects {
             let key = Arc::as_ptr(&o.mesh) as usize;
             if !self.meshes.contains_key(&key) {
@@ -633,9 +635,15 @@ impl Gpu {
                 self.meshes.insert(key, GpuMesh { _mesh: m.clone(), vertices, indices, index_count });
             }
             if let Some(t) = &o.texture {
-                let key = (Arc::as_ptr(t) as usize, srgb);
+                let mipped = o.options.filter.unwrap_or(options.filter) == Filter::Trilinear;
+                let key = (Arc::as_ptr(t) as usize, srgb, mipped);
                 if !self.textures.contains_key(&key) {
-                    let view = upload_texture(&self.device, &self.queue, t.width(), t.height(), t.texels(), srgb);
+                    // the CPU's own box-filtered levels, so that both read the same texels
+                    let mut levels = vec![(t.width(), t.height(), t.texels())];
+                    if mipped {
+                        levels.extend(t.mip_levels(srgb));
+                    }
+                    let view = upload_texture(&self.device, &self.queue, &levels, srgb);
                     self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
                 }
             }
@@ -646,28 +654,29 @@ impl Gpu {
 /// An RGBA8 texture of `texels` (RGB, rows from the bottom up: GL's
 /// texture coordinate (0, 0) is the first texel, as wgpu's is).
 /// With `srgb`, an sRGB texture: decoded to linear before it is filtered,
-/// as GL's SRGB8_ALPHA8 and phong's CPU backend decode it.
+/// as GL's SRGB8_ALPHA8 and phong's CPU backend decode it. `levels`: level
+/// 0, then the mip levels if any (width, height, texels).
 fn upload_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
-    w: u32,
-    h: u32,
-    texels: &[[u8; 3]],
+    levels: &[(u32, u32, &[[u8; 3]])],
     srgb: bool,
 ) -> wgpu::TextureView {
-    let rgba: Vec<u8> = texels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]).collect();
+    let (w, h) = (levels[0].0, levels[0].1);
+    let rgba: Vec<u8> = levels.iter().flat_map(|l| l.2.iter()).flat_map(|&[r, g, b]| [r, g, b, 255]).collect();
     let texture = device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
             label: Some("s_tex0"),
             size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-            mip_level_count: 1,
+            mip_level_count: levels.len() as u32,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: if srgb { wgpu::TextureFormat::Rgba8UnormSrgb } else { wgpu::TextureFormat::Rgba8Unorm },
             usage: wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         },
+        // level after level, each whole
         wgpu::util::TextureDataOrder::LayerMajor,
         &rgba,
     );

@@ -172,6 +172,17 @@ fn point_and_spot_lights_blinn_phong_the_gate_culling_two_sided_nearest_and_msaa
     let mut four = base.clone();
     four.output.samples = 4;
     check(&mut gpu, &four, &RenderOptions::default(), "4 samples");
+    // trilinear on a plane whose texture repeats 60 times: minified
+    let mut far = base.clone();
+    let plane = Arc::make_mut(&mut far.objects[0].mesh);
+    plane.texcoords.iter_mut().for_each(|t| *t *= 20.0);
+    let trilinear = RenderOptions { filter: phong::Filter::Trilinear, ..Default::default() };
+    let (mipped, level_0) = (phong::render(&far, &trilinear), phong::render(&far, &RenderOptions::default()));
+    let (apart, _) = compare(&mipped.rgb, &level_0.rgb);
+    assert!(apart < 40.0, "the plane is minified: trilinear and bilinear differ ({apart:.1} dB)");
+    check(&mut gpu, &far, &trilinear, "trilinear");
+    far.output.transform.colour = phong::options::ColourSpace::Srgb;
+    check(&mut gpu, &far, &trilinear, "trilinear, sRGB");
 }
 
 #[test]

@@ -83,6 +83,13 @@ impl Texture {
         &self.texels[..self.width as usize * self.height as usize]
     }
 
+    /// Mip levels 1, 2, … down to 1×1, as trilinear filtering reads them
+    /// (averaged in linear light with `srgb`): width, height and texels,
+    /// rows from the bottom up. What a GPU upload of the mip chain takes.
+    pub fn mip_levels(&self, srgb: bool) -> Vec<(u32, u32, &[[u8; 3]])> {
+        self.mips(srgb).iter().map(|l| (l.width as u32, l.height as u32, &l.texels[..])).collect()
+    }
+
     /// A texture of one colour: handy for tests.
     pub fn solid(rgb: [u8; 3]) -> Texture {
         let mut texels = vec![rgb];
