@@ -80,6 +80,12 @@ fn vs_main(
     @location(2) texCoord: vec2<f32>,
     @location(3) colour: vec3<f32>,
 ) -> VertexOut {
+    return chapter_vertex(position, normal, texCoord, colour);
+}
+
+// The chapter's vertex shader (an entry point cannot be called, and the
+// Gouraud one below starts with it).
+fn chapter_vertex(position: vec3<f32>, normal: vec3<f32>, texCoord: vec2<f32>, colour: vec3<f32>) -> VertexOut {
     var out: VertexOut;
     out.v_normal = normalize0(object.normalMat * normal);
     let worldPos = (object.worldMat * vec4<f32>(position, 1.0)).xyz;
@@ -122,13 +128,51 @@ fn toward(light: Light, p: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(l, factor);
 }
 
-@fragment
-fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    var normal = normalize0(in.v_normal);
-    if (object.extensions & 4u) != 0u && !front {
-        normal = -normal; // two-sided: a back face lit as its front
+// One light's terms at a surface point: the diffuse light max(n·l, 0) s_d
+// (times m_d it is the diffuse term), the specular and ambient terms, and
+// the factor they are scaled by (1 for a directional light). The chapter's
+// fragment shader computes these for its one light; here they are written
+// once for every light, and for the Gouraud vertex shader too.
+struct Terms {
+    diffuseLight: vec3<f32>,
+    spec: vec3<f32>,
+    ambi: vec3<f32>,
+    factor: f32,
+}
+
+fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>) -> Terms {
+    var t: Terms;
+    // normalised once, with the scene (a directional light's)
+    let toward_p = toward(lights[i], p);
+    let light = toward_p.xyz;
+    t.factor = toward_p.w;
+    // diffuse term (its light; m_d is the caller's)
+    if (object.terms & 1u) != 0u {
+        t.diffuseLight = max(dot(normal, light), 0.0) * lights[i].srcDiff;
     }
-    let view = normalize0(in.v_view);
+    // specular term
+    if (object.terms & 2u) != 0u {
+        let refl = 2.0 * normal * dot(normal, light) - light;
+        var base = max(dot(refl, view), 0.0);
+        if (object.extensions & 1u) != 0u {
+            base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
+        }
+        // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
+        let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
+        t.spec = power * lights[i].srcSpec * object.matSpec;
+        if (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
+            t.spec = vec3<f32>(0.0); // the gate
+        }
+    }
+    // ambient term
+    if (object.terms & 4u) != 0u {
+        t.ambi = lights[i].srcAmbi * object.matAmbi;
+    }
+    return t;
+}
+
+// m_d: the texture, or the material; times the vertex colour where drawn.
+fn mat_diff(in: VertexOut) -> vec3<f32> {
     // the texture is sampled in uniform control flow (WGSL asks it), then
     // used where the object has one
     let texel = textureSample(s_tex0, s_tex0_sampler, in.v_texCoord).rgb;
@@ -136,43 +180,66 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (object.extensions & 8u) != 0u {
         matDiff *= in.v_colour; // beyond the chapter: vertex colours
     }
+    return matDiff;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let matDiff = mat_diff(in);
+    var normal = normalize0(in.v_normal);
+    if (object.extensions & 16u) != 0u {
+        // flat shading (beyond the chapter): the face's own normal, from
+        // how p changes across the pixel quad, turned to the side the
+        // vertex normals face
+        let face = normalize0(cross(dpdx(in.v_world), dpdy(in.v_world)));
+        normal = select(face, -face, dot(face, in.v_normal) < 0.0);
+    }
+    if (object.extensions & 4u) != 0u && !front {
+        normal = -normal; // two-sided: a back face lit as its front
+    }
+    let view = normalize0(in.v_view);
     var fragColor = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
-        // normalised once, with the scene (a directional light's)
-        let toward_p = toward(lights[i], in.v_world);
-        let light = toward_p.xyz;
-        var sum = vec3<f32>(0.0);
-        // diffuse term
-        if (object.terms & 1u) != 0u {
-            let diff = max(dot(normal, light), 0.0) * lights[i].srcDiff * matDiff;
-            sum += diff;
-        }
-        // specular term
-        if (object.terms & 2u) != 0u {
-            let refl = 2.0 * normal * dot(normal, light) - light;
-            var base = max(dot(refl, view), 0.0);
-            if (object.extensions & 1u) != 0u {
-                base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
-            }
-            // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
-            let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
-            var spec = power * lights[i].srcSpec * object.matSpec;
-            if (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
-                spec = vec3<f32>(0.0); // the gate
-            }
-            sum += spec;
-        }
-        // ambient term
-        if (object.terms & 4u) != 0u {
-            let ambi = lights[i].srcAmbi * object.matAmbi;
-            sum += ambi;
-        }
-        fragColor += sum * toward_p.w;
+        let t = light_terms(i, normal, view, in.v_world);
+        let diff = t.diffuseLight * matDiff;
+        fragColor += (diff + t.spec + t.ambi) * t.factor;
     }
     if (object.terms & 8u) != 0u {
         fragColor += object.matEmit;
     }
     return vec4<f32>(clamp(output(fragColor), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+}
+
+// Beyond the chapter: Gouraud shading. The model at each vertex, its
+// diffuse light D and the rest S carried in v_normal and v_view; per
+// fragment D ⊗ m_d + S (GL_MODULATE).
+@vertex
+fn vs_gouraud(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) texCoord: vec2<f32>,
+    @location(3) colour: vec3<f32>,
+) -> VertexOut {
+    var out = chapter_vertex(position, normal, texCoord, colour);
+    var d = vec3<f32>(0.0);
+    var rest = vec3<f32>(0.0);
+    for (var i = 0u; i < object.lightCount; i++) {
+        let t = light_terms(i, out.v_normal, out.v_view, out.v_world);
+        d += t.diffuseLight * t.factor;
+        rest += (t.spec + t.ambi) * t.factor;
+    }
+    if (object.terms & 8u) != 0u {
+        rest += object.matEmit;
+    }
+    out.v_normal = d;
+    out.v_view = rest;
+    return out;
+}
+
+@fragment
+fn fs_gouraud(in: VertexOut) -> @location(0) vec4<f32> {
+    let colour = in.v_normal * mat_diff(in) + in.v_view;
+    return vec4<f32>(clamp(output(colour), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
 }
 
 // Beyond the chapter: exposure, tone map and sRGB encoding.

@@ -50,10 +50,7 @@ pub enum GpuError {
 
 /// The first option of `scene` (and `options`) that the GPU backend does
 /// not draw, named as the scene file or the command line names it.
-pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
-    if let Some(s) = options.shading.filter(|s| *s != Shading::Phong) {
-        return Some(format!("--shading {}", format!("{s:?}").to_lowercase()));
-    }
+pub fn unsupported(scene: &Scene, _options: &RenderOptions) -> Option<String> {
     for (i, l) in scene.lights.iter().enumerate() {
         if l.shadow.mode != ShadowMode::None {
             return Some(format!("light {i}: shadow"));
@@ -61,7 +58,6 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
     }
     for (i, o) in scene.objects.iter().enumerate() {
         let named = [
-            (o.options.shading != Shading::Phong, "shading"),
             (o.maps.specular.is_some(), "specular_texture"),
             (o.maps.emissive.is_some(), "emissive_texture"),
             (o.maps.normal.is_some(), "normal_texture"),
@@ -157,8 +153,9 @@ pub struct Gpu {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    /// The chapter's pipeline, one per face culling and sample count.
-    pipelines: HashMap<(Cull, u32), wgpu::RenderPipeline>,
+    /// The chapter's pipeline, one per face culling, sample count and
+    /// shading (Gouraud has its own entry points).
+    pipelines: HashMap<(Cull, u32, bool), wgpu::RenderPipeline>,
     /// The sample counts the adapter can draw RGBA8 and depth with.
     sample_counts: Vec<u32>,
     /// GL_LINEAR, GL_NEAREST and GL_LINEAR_MIPMAP_LINEAR, with GL_REPEAT.
@@ -315,16 +312,17 @@ impl Gpu {
 
     /// The chapter's pipeline culling `cull` and drawing `samples` samples a
     /// pixel, made the first time it is asked for.
-    fn pipeline(&mut self, cull: Cull, samples: u32) -> &wgpu::RenderPipeline {
+    fn pipeline(&mut self, cull: Cull, samples: u32, gouraud: bool) -> &wgpu::RenderPipeline {
         let (device, module, layout) = (&self.device, &self.module, &self.pipeline_layout);
-        self.pipelines.entry((cull, samples)).or_insert_with(|| {
+        let (vs, fs) = if gouraud { ("vs_gouraud", "fs_gouraud") } else { ("vs_main", "fs_main") };
+        self.pipelines.entry((cull, samples, gouraud)).or_insert_with(|| {
             let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("chapter"),
                 layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(vs),
                     compilation_options: Default::default(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -354,7 +352,7 @@ impl Gpu {
                 multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(fs),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOUR_FORMAT,
@@ -394,8 +392,9 @@ impl Gpu {
             )));
         }
         self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
+        let shading = |o: &phong::scene::Object| options.shading.unwrap_or(o.options.shading);
         for o in &scene.objects {
-            self.pipeline(o.options.cull, samples);
+            self.pipeline(o.options.cull, samples, shading(o) == Shading::Gouraud);
         }
         if self.target.as_ref().is_none_or(|t| t.size != (w, h, samples)) {
             self.target = Some(make_target(&self.device, w, h, samples));
@@ -463,7 +462,8 @@ impl Gpu {
                 extensions: (m.specular_model == SpecularModel::BlinnPhong) as u32
                     | (m.gate_specular as u32) << 1
                     | (o.options.two_sided as u32) << 2
-                    | (o.draws_colours() as u32) << 3,
+                    | (o.draws_colours() as u32) << 3
+                    | ((shading(o) == Shading::Flat) as u32) << 4,
                 exposure: transform.exposure,
                 tone_map: match transform.tone_map {
                     ToneMap::None => 0,
@@ -498,7 +498,7 @@ impl Gpu {
                     wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
                 ],
             });
-            draws.push((Arc::as_ptr(&o.mesh) as usize, o.options.cull, bind));
+            draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud), bind));
         }
         let colour_view = target.colour.create_view(&Default::default());
         // the clear colour after the output transform, as the CPU's
@@ -536,9 +536,9 @@ impl Gpu {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for (mesh, cull, bind) in &draws {
+            for (mesh, (cull, gouraud), bind) in &draws {
                 let m = &self.meshes[mesh];
-                pass.set_pipeline(&self.pipelines[&(*cull, samples)]);
+                pass.set_pipeline(&self.pipelines[&(*cull, samples, *gouraud)]);
                 pass.set_bind_group(0, bind, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);

@@ -129,7 +129,7 @@ fn every_terms_subset_matches_and_the_sphere_uploads_once() {
 }
 
 #[test]
-fn point_and_spot_lights_blinn_phong_the_gate_culling_two_sided_nearest_and_msaa_match() {
+fn lights_specular_models_culling_two_sided_filters_msaa_and_shading_modes_match() {
     let Some(mut gpu) = gpu() else { return };
     let lights = vec![
         light(Vec3::new(0.4, 0.7, 0.6), Vec3::splat(0.5)),
@@ -172,6 +172,10 @@ fn point_and_spot_lights_blinn_phong_the_gate_culling_two_sided_nearest_and_msaa
     let mut four = base.clone();
     four.output.samples = 4;
     check(&mut gpu, &four, &RenderOptions::default(), "4 samples");
+    for shading in [phong::Shading::Flat, phong::Shading::Gouraud] {
+        let options = RenderOptions { shading: Some(shading), ..Default::default() };
+        check(&mut gpu, &base, &options, &format!("{shading:?} shading"));
+    }
     // trilinear on a plane whose texture repeats 60 times: minified
     let mut far = base.clone();
     let plane = Arc::make_mut(&mut far.objects[0].mesh);
@@ -218,6 +222,6 @@ fn what_the_gpu_does_not_draw_is_refused_by_name() {
         "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
     );
     s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
-    s.objects[0].options.shading = phong::Shading::Gouraud;
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: shading"));
+    s.objects[0].maps.specular = Some(Arc::new(phong::texture::Texture::solid([255, 255, 255])));
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: specular_texture"));
 }

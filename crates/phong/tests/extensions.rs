@@ -574,3 +574,16 @@ fn four_samples_lie_where_gl_puts_them_in_its_y_up_window() {
         }
     }
 }
+
+#[test]
+fn gouraud_interpolates_a_point_lights_vertex_colours_across_a_face_of_one_normal() {
+    // the floor's two triangles share one normal; a point light near one
+    // corner lights its vertices differently, and Gouraud must blend them
+    // (a face of equal normals was once taken as flat: one vertex's D)
+    let light = Light::point(Vec3::new(0.9, 0.3, 0.9), Vec3::new(1.0, 0.0, 2.0), Vec3::ONE, Vec3::ZERO, Vec3::ZERO);
+    let mut s = floor_scene(light);
+    s.objects[0].options.shading = Shading::Gouraud;
+    let fb = render(&s, &RenderOptions::default());
+    let reds: std::collections::BTreeSet<u8> = fb.rgb.chunks(3).map(|p| p[0]).filter(|&r| r > 0).collect();
+    assert!(reds.len() > 50, "{} distinct levels across the floor", reds.len());
+}

@@ -258,8 +258,12 @@ impl Renderer {
             // A face's own normal needs corners of its own, so a mesh with
             // fewer vertices than triangles shares its corners between
             // faces: smooth (or nearly all smooth). Only other meshes are
-            // looked at for faces with one normal.
-            let maybe_flat = mesh.positions.len() >= mesh.triangles.len() && !from.depth_only;
+            // looked at for faces with one normal. (Not under Gouraud, whose
+            // v_normal is the vertex's diffuse light D: equal normals do not
+            // make it equal where a point or spot light, or a shadow, is
+            // nearer one corner than another.)
+            let gouraud = shading(object) == Shading::Gouraud;
+            let maybe_flat = mesh.positions.len() >= mesh.triangles.len() && !from.depth_only && !gouraud;
             let (verts, projected) = (&clip_vertices[o], &projected[o]);
             let mut poly = Polygon::default();
             let end = (start + SETUP_CHUNK).min(mesh.triangles.len());
