@@ -4,11 +4,12 @@
 # (the explanation panel and the n, l, r, v arrows), takes a screenshot,
 # and quits with Ctrl+Q, checking the exit status is 0. Needs Debian's xvfb,
 # xdotool and imagemagick, and a release build of phong-view:
-#   cargo build --release -p phong-view && scripts/viewer-screenshot.sh [SCENE|MESH] [OUT.png]
+#   cargo build --release -p phong-view && scripts/viewer-screenshot.sh [SCENE|MESH] [OUT.png] [VIEWER FLAGS...]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 input="${1:-}"
 out="${2:-$here/docs/viewer.png}"
+shift $(( $# > 2 ? 2 : $# ))
 display=":$((90 + RANDOM % 9))"
 Xvfb "$display" -screen 0 1400x800x24 -nolisten tcp > /dev/null 2>&1 &
 xvfb=$!
@@ -17,7 +18,7 @@ export DISPLAY="$display"
 export LIBGL_ALWAYS_SOFTWARE=1
 sleep 1
 start=$(date +%s.%N)
-"$here/target/release/phong-view" ${input:+"$input"} &
+"$here/target/release/phong-view" ${input:+"$input"} "$@" &
 viewer=$!
 window=""
 for _ in $(seq 100); do

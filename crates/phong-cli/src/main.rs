@@ -156,6 +156,9 @@ enum Command {
         /// Where the viewer starts: the camera and look options
         #[command(flatten)]
         look: phong::scene::args::LookArgs,
+        /// Render on the cpu or the gpu (passed on to the viewer)
+        #[arg(long, value_enum, default_value_t = BackendArg::Cpu)]
+        backend: BackendArg,
     },
     /// Time frames of a scene: prints `ms_per_frame median=X min=Y max=Z frames=N threads=T`
     Bench {
@@ -492,7 +495,7 @@ fn run(cli: Cli) -> Result<()> {
             let shard = shard.shard(|name| std::env::var(name).ok())?;
             turntable::Turntable { frames, seconds, out: &output, common: &common }.render(&input, shard)
         }
-        Command::View { input: _, look } => {
+        Command::View { input: _, look, backend: _ } => {
             // checked here, so that a bad flag is one line before any window
             look.look().map_err(anyhow::Error::msg)?;
             look.size().map_err(anyhow::Error::msg)?;

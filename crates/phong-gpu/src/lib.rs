@@ -712,3 +712,14 @@ fn make_target(device: &wgpu::Device, w: u32, h: u32, samples: u32) -> Target {
     });
     Target { size: (w, h, samples), colour, samples: multisampled, depth, readback, padded_row }
 }
+
+/// The viewer's frames from the GPU (`phong view --backend gpu`).
+impl phong::view::Backend for Gpu {
+    fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Result<Framebuffer, String> {
+        Gpu::render(self, scene, options).map_err(|e| e.to_string())
+    }
+
+    fn name(&self) -> String {
+        format!("GPU: {}", self.adapter)
+    }
+}

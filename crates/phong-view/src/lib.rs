@@ -783,10 +783,14 @@ impl eframe::App for App {
         egui::Panel::bottom("status").show(ui, |ui| {
             let tris: usize = self.view.scene.objects.iter().map(|o| o.mesh.triangles.len()).sum();
             let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
+            let backend = match (self.view.backend_name(), &self.view.backend_error) {
+                (None, _) => format!("{} threads", threads()),
+                (Some(name), None) => name,
+                (Some(_), Some(e)) => format!("this frame on the CPU: {e}"),
+            };
             ui.label(format!(
-                "{:.1} ms/frame · {tris} triangles · {w}×{h} pixels · {} threads{}",
+                "{:.1} ms/frame · {tris} triangles · {w}×{h} pixels · {backend}{}",
                 self.last_ms,
-                threads(),
                 if self.coarse { " · coarse while dragging" } else { "" }
             ));
         });

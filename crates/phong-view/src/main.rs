@@ -19,6 +19,9 @@ struct Args {
     /// Where the viewer starts
     #[command(flatten)]
     look: phong::scene::args::LookArgs,
+    /// Render on the cpu (phong's pipeline) or the gpu (the chapter's shaders through wgpu)
+    #[arg(long, default_value = "cpu", value_parser = ["cpu", "gpu"])]
+    backend: String,
 }
 
 fn main() -> std::process::ExitCode {
@@ -37,11 +40,18 @@ fn main() -> std::process::ExitCode {
         look.0.apply(&mut scene, false);
         View::new(scene, RenderOptions::default())
     };
-    let (view, error) = match arg.as_deref().map(|p| open_with(p, &look.0, look.1)) {
+    let (mut view, mut error) = match arg.as_deref().map(|p| open_with(p, &look.0, look.1)) {
         None => (demo(), None),
         Some(Ok(v)) => (v, None),
         Some(Err(e)) => (demo(), Some(e)),
     };
+    if args.backend == "gpu" {
+        // no adapter: said in the panel, and the CPU renders
+        match phong_gpu::Gpu::new() {
+            Ok(gpu) => view.set_backend(Box::new(gpu)),
+            Err(e) => error = error.or(Some(e.to_string())),
+        }
+    }
     let title = match &arg {
         Some(p) if error.is_none() => format!("phong — {}", p.display()),
         _ => "phong — demo".to_string(),

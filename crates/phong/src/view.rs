@@ -93,6 +93,20 @@ pub struct View {
     /// render`'s).
     at_home: bool,
     renderer: Renderer,
+    /// Another backend's frames (the GPU's), where one is set.
+    backend: Option<Box<dyn Backend>>,
+    /// Why the last frame is the CPU's though another backend is set (an
+    /// option it does not draw): for the viewer to say.
+    pub backend_error: Option<String>,
+}
+
+/// Where a [`View`] can have its frames rendered instead of phong's CPU
+/// pipeline (phong-gpu's `Gpu`): an error names what it cannot draw.
+pub trait Backend: Send {
+    /// One frame of `scene`.
+    fn render(&mut self, scene: &Scene, options: &RenderOptions) -> std::result::Result<Framebuffer, String>;
+    /// Its name, for the viewer's status line.
+    fn name(&self) -> String;
 }
 
 impl View {
@@ -110,7 +124,20 @@ impl View {
             selected: None,
             at_home: true,
             renderer: Renderer::default(),
+            backend: None,
+            backend_error: None,
         }
+    }
+
+    /// Renders with `backend` from now on (explanations stay the CPU's:
+    /// they are its pipeline's own record of a pixel).
+    pub fn set_backend(&mut self, backend: Box<dyn Backend>) {
+        self.backend = Some(backend);
+    }
+
+    /// The backend's name, where one is set.
+    pub fn backend_name(&self) -> Option<String> {
+        self.backend.as_ref().map(|b| b.name())
     }
 
     /// Puts the ground under the model (under the orbit's up axis), or
@@ -194,8 +221,21 @@ impl View {
 
     /// The image of the current state (the renderer keeps its buffers from
     /// frame to frame; meshes and textures are shared, never reloaded).
+    ///
+    /// With a backend set, it renders; where it cannot draw the state (an
+    /// option it does not have), the frame is the CPU's and
+    /// [`View::backend_error`] says why.
     pub fn render(&mut self) -> Framebuffer {
         self.scene.camera = self.camera();
+        if let Some(b) = self.backend.as_mut() {
+            match b.render(&self.scene, &self.options) {
+                Ok(fb) => {
+                    self.backend_error = None;
+                    return fb;
+                }
+                Err(e) => self.backend_error = Some(e),
+            }
+        }
         self.renderer.render(&self.scene, &self.options)
     }
 
