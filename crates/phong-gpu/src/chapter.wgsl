@@ -207,7 +207,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (object.terms & 8u) != 0u {
         fragColor += object.matEmit;
     }
-    return vec4<f32>(clamp(output(fragColor), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    return to_target(fragColor);
 }
 
 // Beyond the chapter: Gouraud shading. The model at each vertex, its
@@ -239,6 +239,12 @@ fn vs_gouraud(
 @fragment
 fn fs_gouraud(in: VertexOut) -> @location(0) vec4<f32> {
     let colour = in.v_normal * mat_diff(in) + in.v_view;
+    return to_target(colour);
+}
+
+// fragColor as the RGBA8 target takes it: after the output transform,
+// clamped to [0, 1] (the clamp a UNORM target makes anyway, written out).
+fn to_target(colour: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(clamp(output(colour), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
 }
 
