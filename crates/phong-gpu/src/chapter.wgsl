@@ -54,6 +54,10 @@ struct Light {
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
 @group(0) @binding(2) var s_tex0: texture_2d<f32>;
 @group(0) @binding(3) var s_tex0_sampler: sampler;
+// beyond the chapter: the specular and emissive maps, read at v_texCoord
+// with the same sampler (white where the object has none)
+@group(0) @binding(4) var s_specular: texture_2d<f32>;
+@group(0) @binding(5) var s_emissive: texture_2d<f32>;
 
 struct VertexOut {
     @builtin(position) gl_Position: vec4<f32>,
@@ -140,7 +144,7 @@ struct Terms {
     factor: f32,
 }
 
-fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>) -> Terms {
+fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>, matSpec: vec3<f32>) -> Terms {
     var t: Terms;
     // normalised once, with the scene (a directional light's)
     let toward_p = toward(lights[i], p);
@@ -159,7 +163,7 @@ fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>) -> Term
         }
         // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
         let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
-        t.spec = power * lights[i].srcSpec * object.matSpec;
+        t.spec = power * lights[i].srcSpec * matSpec;
         if (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
             t.spec = vec3<f32>(0.0); // the gate
         }
@@ -186,6 +190,18 @@ fn mat_diff(in: VertexOut) -> vec3<f32> {
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let matDiff = mat_diff(in);
+    // beyond the chapter: m_s times the specular map's grey level, m_e
+    // times the emissive map
+    let grey = textureSample(s_specular, s_tex0_sampler, in.v_texCoord).rgb;
+    let glow = textureSample(s_emissive, s_tex0_sampler, in.v_texCoord).rgb;
+    var matSpec = object.matSpec;
+    if (object.extensions & 32u) != 0u {
+        matSpec *= (grey.r + grey.g + grey.b) / 3.0;
+    }
+    var matEmit = object.matEmit;
+    if (object.extensions & 64u) != 0u {
+        matEmit *= glow;
+    }
     var normal = normalize0(in.v_normal);
     if (object.extensions & 16u) != 0u {
         // flat shading (beyond the chapter): the face's own normal, from
@@ -200,12 +216,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let view = normalize0(in.v_view);
     var fragColor = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
-        let t = light_terms(i, normal, view, in.v_world);
+        let t = light_terms(i, normal, view, in.v_world, matSpec);
         let diff = t.diffuseLight * matDiff;
         fragColor += (diff + t.spec + t.ambi) * t.factor;
     }
     if (object.terms & 8u) != 0u {
-        fragColor += object.matEmit;
+        fragColor += matEmit;
     }
     return to_target(fragColor);
 }
@@ -224,7 +240,7 @@ fn vs_gouraud(
     var d = vec3<f32>(0.0);
     var rest = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
-        let t = light_terms(i, out.v_normal, out.v_view, out.v_world);
+        let t = light_terms(i, out.v_normal, out.v_view, out.v_world, object.matSpec);
         d += t.diffuseLight * t.factor;
         rest += (t.spec + t.ambi) * t.factor;
     }

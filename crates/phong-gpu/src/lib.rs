@@ -50,7 +50,7 @@ pub enum GpuError {
 
 /// The first option of `scene` (and `options`) that the GPU backend does
 /// not draw, named as the scene file or the command line names it.
-pub fn unsupported(scene: &Scene, _options: &RenderOptions) -> Option<String> {
+pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
     for (i, l) in scene.lights.iter().enumerate() {
         if l.shadow.mode != ShadowMode::None {
             return Some(format!("light {i}: shadow"));
@@ -58,8 +58,11 @@ pub fn unsupported(scene: &Scene, _options: &RenderOptions) -> Option<String> {
     }
     for (i, o) in scene.objects.iter().enumerate() {
         let named = [
-            (o.maps.specular.is_some(), "specular_texture"),
-            (o.maps.emissive.is_some(), "emissive_texture"),
+            (
+                (o.maps.specular.is_some() || o.maps.emissive.is_some())
+                    && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear,
+                "a specular or emissive map filtered trilinearly",
+            ),
             (o.maps.normal.is_some(), "normal_texture"),
             (o.maps.alpha.is_some(), "a glTF alphaMode MASK"),
         ];
@@ -225,20 +228,20 @@ impl Gpu {
             count: None,
         };
         let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
+        let texture2d = wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("object"),
             entries: &[
                 entry(0, buffer(wgpu::BufferBindingType::Uniform)),
                 entry(1, buffer(wgpu::BufferBindingType::Storage { read_only: true })),
-                entry(
-                    2,
-                    wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                ),
+                entry(2, texture2d),
                 entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
+                entry(4, texture2d),
+                entry(5, texture2d),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -441,6 +444,10 @@ impl Gpu {
             let n = u.normal_matrix;
             let m = &o.material;
             let texture = o.texture.as_ref().filter(|_| o.mesh.has_texcoords());
+            let mut maps = o.maps.clone();
+            if !o.mesh.has_texcoords() {
+                maps = Default::default(); // (as the CPU: maps need coordinates)
+            }
             let block = ObjectBlock {
                 world_mat: u.world.to_cols_array(),
                 view_mat: view.as_mat4().to_cols_array(),
@@ -463,7 +470,9 @@ impl Gpu {
                     | (m.gate_specular as u32) << 1
                     | (o.options.two_sided as u32) << 2
                     | (o.draws_colours() as u32) << 3
-                    | ((shading(o) == Shading::Flat) as u32) << 4,
+                    | ((shading(o) == Shading::Flat) as u32) << 4
+                    | (maps.specular.is_some() as u32) << 5
+                    | (maps.emissive.is_some() as u32) << 6,
                 exposure: transform.exposure,
                 tone_map: match transform.tone_map {
                     ToneMap::None => 0,
@@ -483,6 +492,12 @@ impl Gpu {
                 Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, filter == Filter::Trilinear)].view,
                 None => &self.blank,
             };
+            // a grey level is data, never sRGB; the emissive map is a colour
+            let map = |t: &Option<Arc<phong::texture::Texture>>, srgb: bool| match t {
+                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, false)].view,
+                None => &self.blank,
+            };
+            let (specular, emissive) = (map(&maps.specular, false), map(&maps.emissive, srgb));
             let sampler = match filter {
                 Filter::Nearest => &self.nearest,
                 Filter::Bilinear => &self.bilinear,
@@ -496,6 +511,8 @@ impl Gpu {
                     wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(view) },
                     wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
+                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(specular) },
+                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(emissive) },
                 ],
             });
             draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud), bind));
@@ -633,6 +650,23 @@ impl Gpu {
                     usage: wgpu::BufferUsages::INDEX,
                 });
                 self.meshes.insert(key, GpuMesh { _mesh: m.clone(), vertices, indices, index_count });
+            }
+            if o.mesh.has_texcoords() {
+                // the maps at level 0 (with trilinear filtering they are refused)
+                for (map, map_srgb) in [(&o.maps.specular, false), (&o.maps.emissive, srgb)] {
+                    if let Some(t) = map {
+                        let key = (Arc::as_ptr(t) as usize, map_srgb, false);
+                        if !self.textures.contains_key(&key) {
+                            let view = upload_texture(
+                                &self.device,
+                                &self.queue,
+                                &[(t.width(), t.height(), t.texels())],
+                                map_srgb,
+                            );
+                            self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
+                        }
+                    }
+                }
             }
             if let Some(t) = &o.texture {
                 let mipped = o.options.filter.unwrap_or(options.filter) == Filter::Trilinear;

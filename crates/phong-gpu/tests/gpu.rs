@@ -209,6 +209,22 @@ fn vertex_colours_and_the_output_transforms_match() {
         s.output.transform = phong::options::OutputTransform { colour, exposure, tone_map };
         check(&mut gpu, &s, &RenderOptions::default(), &format!("{colour:?}, exposure {exposure}, {tone_map:?}"));
     }
+    // specular and emissive maps on the plane: stripes of grey and of glow
+    let stripes = |a: [u8; 3], b: [u8; 3]| {
+        let rgba: Vec<u8> = (0..64)
+            .flat_map(|i| if (i / 2) % 2 == 0 { [a[0], a[1], a[2], 255] } else { [b[0], b[1], b[2], 255] })
+            .collect();
+        Arc::new(phong::texture::Texture::from_rgba8_top_down(8, 8, &rgba).expect("8 × 8"))
+    };
+    let mut mapped = base.clone();
+    let plane = &mut mapped.objects[0];
+    plane.material.specular = Vec3::ONE;
+    plane.material.emissive = Vec3::new(0.4, 0.3, 0.1);
+    plane.maps.specular = Some(stripes([255, 255, 255], [40, 40, 40]));
+    plane.maps.emissive = Some(stripes([0, 0, 0], [255, 128, 0]));
+    check(&mut gpu, &mapped, &RenderOptions::default(), "specular and emissive maps");
+    mapped.output.transform.colour = ColourSpace::Srgb;
+    check(&mut gpu, &mapped, &RenderOptions::default(), "specular and emissive maps, sRGB");
 }
 
 #[test]
@@ -222,6 +238,6 @@ fn what_the_gpu_does_not_draw_is_refused_by_name() {
         "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
     );
     s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
-    s.objects[0].maps.specular = Some(Arc::new(phong::texture::Texture::solid([255, 255, 255])));
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: specular_texture"));
+    s.objects[0].maps.normal = Some(Arc::new(phong::texture::Texture::solid([128, 128, 255])));
+    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: normal_texture"));
 }
