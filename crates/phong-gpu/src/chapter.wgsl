@@ -58,6 +58,8 @@ struct Light {
 // with the same sampler (white where the object has none)
 @group(0) @binding(4) var s_specular: texture_2d<f32>;
 @group(0) @binding(5) var s_emissive: texture_2d<f32>;
+// and the normal map: tangent-space normals, (r, g, b) = (x, y, z), 128 = 0
+@group(0) @binding(6) var s_normal: texture_2d<f32>;
 
 struct VertexOut {
     @builtin(position) gl_Position: vec4<f32>,
@@ -209,6 +211,26 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         // vertex normals face
         let face = normalize0(cross(dpdx(in.v_world), dpdy(in.v_world)));
         normal = select(face, -face, dot(face, in.v_normal) < 0.0);
+    }
+    if (object.extensions & 128u) != 0u {
+        // beyond the chapter: a normal map in the cotangent frame
+        // (Schüler's) of p and v_texCoord; the frame is drawn bottom row
+        // first, so dpdy is GL's dFdy
+        let c = textureSample(s_normal, s_tex0_sampler, in.v_texCoord).rgb;
+        let m = clamp((c * 255.0 - vec3<f32>(128.0)) / 127.0, vec3<f32>(-1.0), vec3<f32>(1.0));
+        let dp1 = dpdx(in.v_world);
+        let dp2 = dpdy(in.v_world);
+        let duv1 = dpdx(in.v_texCoord);
+        let duv2 = dpdy(in.v_texCoord);
+        let dp2perp = cross(dp2, normal);
+        let dp1perp = cross(normal, dp1);
+        let t = dp2perp * duv1.x + dp1perp * duv2.x;
+        let b = dp2perp * duv1.y + dp1perp * duv2.y;
+        let scale = max(dot(t, t), dot(b, b));
+        if scale > 0.0 {
+            let inv = inverseSqrt(scale);
+            normal = normalize0(t * inv * m.x + b * inv * m.y + normal * m.z);
+        }
     }
     if (object.extensions & 4u) != 0u && !front {
         normal = -normal; // two-sided: a back face lit as its front

@@ -59,11 +59,10 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
     for (i, o) in scene.objects.iter().enumerate() {
         let named = [
             (
-                (o.maps.specular.is_some() || o.maps.emissive.is_some())
+                (o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some())
                     && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear,
-                "a specular or emissive map filtered trilinearly",
+                "a specular, emissive or normal map filtered trilinearly",
             ),
-            (o.maps.normal.is_some(), "normal_texture"),
             (o.maps.alpha.is_some(), "a glTF alphaMode MASK"),
         ];
         if let Some((_, what)) = named.iter().find(|(on, _)| *on) {
@@ -242,6 +241,7 @@ impl Gpu {
                 entry(3, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)),
                 entry(4, texture2d),
                 entry(5, texture2d),
+                entry(6, texture2d),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -472,7 +472,8 @@ impl Gpu {
                     | (o.draws_colours() as u32) << 3
                     | ((shading(o) == Shading::Flat) as u32) << 4
                     | (maps.specular.is_some() as u32) << 5
-                    | (maps.emissive.is_some() as u32) << 6,
+                    | (maps.emissive.is_some() as u32) << 6
+                    | (maps.normal.is_some() as u32) << 7,
                 exposure: transform.exposure,
                 tone_map: match transform.tone_map {
                     ToneMap::None => 0,
@@ -498,6 +499,7 @@ impl Gpu {
                 None => &self.blank,
             };
             let (specular, emissive) = (map(&maps.specular, false), map(&maps.emissive, srgb));
+            let normal = map(&maps.normal, false);
             let sampler = match filter {
                 Filter::Nearest => &self.nearest,
                 Filter::Bilinear => &self.bilinear,
@@ -513,6 +515,7 @@ impl Gpu {
                     wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
                     wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(specular) },
                     wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(emissive) },
+                    wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(normal) },
                 ],
             });
             draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud), bind));
@@ -653,7 +656,7 @@ impl Gpu {
             }
             if o.mesh.has_texcoords() {
                 // the maps at level 0 (with trilinear filtering they are refused)
-                for (map, map_srgb) in [(&o.maps.specular, false), (&o.maps.emissive, srgb)] {
+                for (map, map_srgb) in [(&o.maps.specular, false), (&o.maps.emissive, srgb), (&o.maps.normal, false)] {
                     if let Some(t) = map {
                         let key = (Arc::as_ptr(t) as usize, map_srgb, false);
                         if !self.textures.contains_key(&key) {

@@ -225,6 +225,13 @@ fn vertex_colours_and_the_output_transforms_match() {
     check(&mut gpu, &mapped, &RenderOptions::default(), "specular and emissive maps");
     mapped.output.transform.colour = ColourSpace::Srgb;
     check(&mut gpu, &mapped, &RenderOptions::default(), "specular and emissive maps, sRGB");
+    // a normal map of tilted stripes on the plane
+    let mut bumpy = base.clone();
+    bumpy.objects[0].maps.normal = Some(stripes([200, 128, 230], [70, 150, 230]));
+    let (flat_plane, bumped) =
+        (phong::render(&base, &RenderOptions::default()), phong::render(&bumpy, &RenderOptions::default()));
+    assert!(compare(&flat_plane.rgb, &bumped.rgb).0 < 40.0, "the normal map shows");
+    check(&mut gpu, &bumpy, &RenderOptions::default(), "normal map");
 }
 
 #[test]
@@ -238,6 +245,9 @@ fn what_the_gpu_does_not_draw_is_refused_by_name() {
         "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
     );
     s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
-    s.objects[0].maps.normal = Some(Arc::new(phong::texture::Texture::solid([128, 128, 255])));
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(), Some("object 0: normal_texture"));
+    s.objects[0].maps.alpha = Some(Arc::new(phong::texture::AlphaMask { cutoff: 0.5, factor: 1.0, alpha: None }));
+    assert_eq!(
+        phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(),
+        Some("object 0: a glTF alphaMode MASK")
+    );
 }
