@@ -32,6 +32,12 @@ struct Object {
     toneMap: u32,
     srgb: u32,
     _pad: u32,
+    // beyond the chapter: glTF's alpha mask (extensions 256; 512 where it
+    // reads s_alpha): alphaFactor × the texture's alpha below alphaCutoff
+    // discards the fragment
+    alphaFactor: f32,
+    alphaCutoff: f32,
+    _pad2: vec2<f32>,
 }
 
 // One light: the fragment shader's lightDir, srcDiff, srcSpec and srcAmbi
@@ -60,6 +66,8 @@ struct Light {
 @group(0) @binding(5) var s_emissive: texture_2d<f32>;
 // and the normal map: tangent-space normals, (r, g, b) = (x, y, z), 128 = 0
 @group(0) @binding(6) var s_normal: texture_2d<f32>;
+// and the alpha mask's alpha, as grey
+@group(0) @binding(7) var s_alpha: texture_2d<f32>;
 
 struct VertexOut {
     @builtin(position) gl_Position: vec4<f32>,
@@ -189,8 +197,20 @@ fn mat_diff(in: VertexOut) -> vec3<f32> {
     return matDiff;
 }
 
+// Beyond the chapter: glTF's MASK, GL's `discard` before the depth write.
+fn alpha_test(in: VertexOut) {
+    let a = textureSample(s_alpha, s_tex0_sampler, in.v_texCoord).r;
+    if (object.extensions & 256u) != 0u {
+        let alpha = select(object.alphaFactor, object.alphaFactor * a, (object.extensions & 512u) != 0u);
+        if alpha < object.alphaCutoff {
+            discard;
+        }
+    }
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    alpha_test(in);
     let matDiff = mat_diff(in);
     // beyond the chapter: m_s times the specular map's grey level, m_e
     // times the emissive map
@@ -276,6 +296,7 @@ fn vs_gouraud(
 
 @fragment
 fn fs_gouraud(in: VertexOut) -> @location(0) vec4<f32> {
+    alpha_test(in);
     let colour = in.v_normal * mat_diff(in) + in.v_view;
     return to_target(colour);
 }

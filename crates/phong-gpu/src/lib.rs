@@ -57,14 +57,11 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
         }
     }
     for (i, o) in scene.objects.iter().enumerate() {
-        let named = [
-            (
-                (o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some())
-                    && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear,
-                "a specular, emissive or normal map filtered trilinearly",
-            ),
-            (o.maps.alpha.is_some(), "a glTF alphaMode MASK"),
-        ];
+        let named = [(
+            (o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some())
+                && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear,
+            "a specular, emissive or normal map filtered trilinearly",
+        )];
         if let Some((_, what)) = named.iter().find(|(on, _)| *on) {
             return Some(format!("object {i}: {what}"));
         }
@@ -104,6 +101,9 @@ struct ObjectBlock {
     tone_map: u32,
     srgb: u32,
     _pad: u32,
+    alpha_factor: f32,
+    alpha_cutoff: f32,
+    _pad2: [f32; 2],
 }
 
 /// The shader's `Light`: each vec3 takes 16 bytes.
@@ -242,6 +242,7 @@ impl Gpu {
                 entry(4, texture2d),
                 entry(5, texture2d),
                 entry(6, texture2d),
+                entry(7, texture2d),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -448,6 +449,8 @@ impl Gpu {
             if !o.mesh.has_texcoords() {
                 maps = Default::default(); // (as the CPU: maps need coordinates)
             }
+            // the mask's texture needs coordinates; its factor does not
+            let alpha_texture = o.maps.alpha.as_ref().and_then(|m| m.alpha.clone()).filter(|_| o.mesh.has_texcoords());
             let block = ObjectBlock {
                 world_mat: u.world.to_cols_array(),
                 view_mat: view.as_mat4().to_cols_array(),
@@ -473,7 +476,9 @@ impl Gpu {
                     | ((shading(o) == Shading::Flat) as u32) << 4
                     | (maps.specular.is_some() as u32) << 5
                     | (maps.emissive.is_some() as u32) << 6
-                    | (maps.normal.is_some() as u32) << 7,
+                    | (maps.normal.is_some() as u32) << 7
+                    | (o.maps.alpha.is_some() as u32) << 8
+                    | (alpha_texture.is_some() as u32) << 9,
                 exposure: transform.exposure,
                 tone_map: match transform.tone_map {
                     ToneMap::None => 0,
@@ -482,6 +487,9 @@ impl Gpu {
                 },
                 srgb: srgb as u32,
                 _pad: 0,
+                alpha_factor: o.maps.alpha.as_ref().map_or(1.0, |m| m.factor),
+                alpha_cutoff: o.maps.alpha.as_ref().map_or(0.0, |m| m.cutoff),
+                _pad2: [0.0; 2],
             };
             let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("object"),
@@ -500,6 +508,7 @@ impl Gpu {
             };
             let (specular, emissive) = (map(&maps.specular, false), map(&maps.emissive, srgb));
             let normal = map(&maps.normal, false);
+            let alpha = map(&alpha_texture, false);
             let sampler = match filter {
                 Filter::Nearest => &self.nearest,
                 Filter::Bilinear => &self.bilinear,
@@ -516,6 +525,7 @@ impl Gpu {
                     wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(specular) },
                     wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(emissive) },
                     wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(normal) },
+                    wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(alpha) },
                 ],
             });
             draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud), bind));
@@ -656,7 +666,10 @@ impl Gpu {
             }
             if o.mesh.has_texcoords() {
                 // the maps at level 0 (with trilinear filtering they are refused)
-                for (map, map_srgb) in [(&o.maps.specular, false), (&o.maps.emissive, srgb), (&o.maps.normal, false)] {
+                let alpha = o.maps.alpha.as_ref().and_then(|m| m.alpha.clone());
+                for (map, map_srgb) in
+                    [(&o.maps.specular, false), (&o.maps.emissive, srgb), (&o.maps.normal, false), (&alpha, false)]
+                {
                     if let Some(t) = map {
                         let key = (Arc::as_ptr(t) as usize, map_srgb, false);
                         if !self.textures.contains_key(&key) {

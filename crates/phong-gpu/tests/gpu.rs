@@ -232,6 +232,15 @@ fn vertex_colours_and_the_output_transforms_match() {
         (phong::render(&base, &RenderOptions::default()), phong::render(&bumpy, &RenderOptions::default()));
     assert!(compare(&flat_plane.rgb, &bumped.rgb).0 < 40.0, "the normal map shows");
     check(&mut gpu, &bumpy, &RenderOptions::default(), "normal map");
+    // an alpha mask: the plane's dark stripes discarded, with 1 and 4 samples
+    let mut cut = base.clone();
+    let alpha = stripes([255, 255, 255], [0, 0, 0]);
+    cut.objects[0].maps.alpha =
+        Some(Arc::new(phong::texture::AlphaMask { cutoff: 0.5, factor: 1.0, alpha: Some(alpha) }));
+    assert!(compare(&flat_plane.rgb, &phong::render(&cut, &RenderOptions::default()).rgb).0 < 40.0, "the mask cuts");
+    check(&mut gpu, &cut, &RenderOptions::default(), "alpha mask");
+    cut.output.samples = 4;
+    check(&mut gpu, &cut, &RenderOptions::default(), "alpha mask, 4 samples");
 }
 
 #[test]
@@ -245,9 +254,10 @@ fn what_the_gpu_does_not_draw_is_refused_by_name() {
         "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
     );
     s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
-    s.objects[0].maps.alpha = Some(Arc::new(phong::texture::AlphaMask { cutoff: 0.5, factor: 1.0, alpha: None }));
+    s.objects[0].maps.normal = Some(Arc::new(phong::texture::Texture::solid([128, 128, 255])));
     assert_eq!(
-        phong_gpu::unsupported(&s, &RenderOptions::default()).as_deref(),
-        Some("object 0: a glTF alphaMode MASK")
+        phong_gpu::unsupported(&s, &RenderOptions { filter: phong::Filter::Trilinear, ..Default::default() })
+            .as_deref(),
+        Some("object 0: a specular, emissive or normal map filtered trilinearly")
     );
 }

@@ -104,6 +104,22 @@ fn colours_are_off_unless_asked_for_and_then_every_path_agrees() {
     scalar.objects[0].mesh = Arc::new(Mesh { texcoords: vec![Vec2::ZERO; 3], ..leaning() });
     let (a, b) = (render(&lanes, &RenderOptions::default()), render(&scalar, &RenderOptions::default()));
     assert_eq!(a.rgb, b.rgb, "the lanes and the scalar shader differ");
+    // four samples change edge pixels only: the colour reaches the
+    // pixels where triangles meet too (it was once black there)
+    let mut ball = phong::demo::uv_sphere(24, 48);
+    ball.colours = ball.positions.iter().map(|p| (*p + Vec3::ONE) * 0.5).collect();
+    let mut sphere = plain.clone();
+    sphere.objects[0].mesh = Arc::new(ball);
+    let mut four = sphere.clone();
+    four.output.samples = 4;
+    let (one, four) = (render(&sphere, &RenderOptions::default()), render(&four, &RenderOptions::default()));
+    let differ = one
+        .rgb
+        .chunks(3)
+        .zip(four.rgb.chunks(3))
+        .filter(|(a, b)| a.iter().zip(*b).any(|(x, y)| x.abs_diff(*y) > 24))
+        .count();
+    assert!(differ < 200, "{differ} pixels differ by more than 24 levels with 4 samples");
     // explain's sum is the pixel, under Phong, Gouraud and 4 samples
     for (shading, samples) in [(Shading::Phong, 1), (Shading::Gouraud, 1), (Shading::Phong, 4)] {
         let mut s = lanes.clone();

@@ -248,7 +248,9 @@ fn shade_at_centre(uniforms: &[FragmentUniforms], triangles: &Triangles, id: u32
     let e = c.edges_at(x as i32, y as i32);
     let l = c.barycentrics(e);
     let u = &uniforms[tri.draw_call() as usize];
-    let v: Varyings = tri.interpolate(l);
+    let mut v: Varyings = tri.interpolate(l);
+    // the vertex colour, kept by the chunk where the draw call has them
+    v.colour = triangles.colour(id, l).unwrap_or_default();
     let w = 1.0 / tri.at(l)[0];
     let at = fragment::at_fragment(u, triangles, id, l, (x as usize, y as usize), w, v.normal);
     let colour = fragment::shade_fragment(u, &v, &at);
