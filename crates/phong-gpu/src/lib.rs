@@ -57,13 +57,9 @@ pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
         }
     }
     for (i, o) in scene.objects.iter().enumerate() {
-        let named = [(
-            (o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some())
-                && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear,
-            "a specular, emissive or normal map filtered trilinearly",
-        )];
-        if let Some((_, what)) = named.iter().find(|(on, _)| *on) {
-            return Some(format!("object {i}: {what}"));
+        let maps = o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some();
+        if maps && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear {
+            return Some(format!("object {i}: a specular, emissive or normal map filtered trilinearly"));
         }
     }
     None
@@ -497,15 +493,9 @@ impl Gpu {
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             let filter = o.options.filter.unwrap_or(options.filter);
-            let view = match texture {
-                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, filter == Filter::Trilinear)].view,
-                None => &self.blank,
-            };
+            let view = self.view_of(texture, srgb, filter == Filter::Trilinear);
             // a grey level is data, never sRGB; the emissive map is a colour
-            let map = |t: &Option<Arc<phong::texture::Texture>>, srgb: bool| match t {
-                Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, false)].view,
-                None => &self.blank,
-            };
+            let map = |t: &Option<Arc<phong::texture::Texture>>, srgb: bool| self.view_of(t.as_ref(), srgb, false);
             let (specular, emissive) = (map(&maps.specular, false), map(&maps.emissive, srgb));
             let normal = map(&maps.normal, false);
             let alpha = map(&alpha_texture, false);
@@ -671,32 +661,37 @@ impl Gpu {
                     [(&o.maps.specular, false), (&o.maps.emissive, srgb), (&o.maps.normal, false), (&alpha, false)]
                 {
                     if let Some(t) = map {
-                        let key = (Arc::as_ptr(t) as usize, map_srgb, false);
-                        if !self.textures.contains_key(&key) {
-                            let view = upload_texture(
-                                &self.device,
-                                &self.queue,
-                                &[(t.width(), t.height(), t.texels())],
-                                map_srgb,
-                            );
-                            self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
-                        }
+                        self.upload_texture_once(t, map_srgb, false);
                     }
                 }
             }
             if let Some(t) = &o.texture {
-                let mipped = o.options.filter.unwrap_or(options.filter) == Filter::Trilinear;
-                let key = (Arc::as_ptr(t) as usize, srgb, mipped);
-                if !self.textures.contains_key(&key) {
-                    // the CPU's own box-filtered levels, so that both read the same texels
-                    let mut levels = vec![(t.width(), t.height(), t.texels())];
-                    if mipped {
-                        levels.extend(t.mip_levels(srgb));
-                    }
-                    let view = upload_texture(&self.device, &self.queue, &levels, srgb);
-                    self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
-                }
+                self.upload_texture_once(t, srgb, o.options.filter.unwrap_or(options.filter) == Filter::Trilinear);
             }
+        }
+    }
+
+    /// Uploads `t` (read as sRGB or not, with its mip levels or not) unless
+    /// it is on the GPU already.
+    fn upload_texture_once(&mut self, t: &Arc<phong::texture::Texture>, srgb: bool, mipped: bool) {
+        let key = (Arc::as_ptr(t) as usize, srgb, mipped);
+        if !self.textures.contains_key(&key) {
+            // the CPU's own box-filtered levels, so that both read the same texels
+            let mut levels = vec![(t.width(), t.height(), t.texels())];
+            if mipped {
+                levels.extend(t.mip_levels(srgb));
+            }
+            let view = upload_texture(&self.device, &self.queue, &levels, srgb);
+            self.textures.insert(key, GpuTexture { _texture: t.clone(), view });
+        }
+    }
+
+    /// The view of `t` as [`Gpu::upload_texture_once`] put it on the GPU,
+    /// or the blank white texture where there is none.
+    fn view_of(&self, t: Option<&Arc<phong::texture::Texture>>, srgb: bool, mipped: bool) -> &wgpu::TextureView {
+        match t {
+            Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, mipped)].view,
+            None => &self.blank,
         }
     }
 }

@@ -149,7 +149,7 @@ impl AlphaTest<'_> {
     pub fn keeps(&self, triangles: &Triangles, id: u32, l: [f32; 2]) -> bool {
         let tri = triangles.interpolants(id);
         match self.masks.get(tri.draw_call() as usize) {
-            Some(Some((mask, filter))) => mask.keeps(tri.interpolate(l).uv, *filter),
+            Some(Some((mask, filter))) => mask.keeps(tri.uv(l), *filter),
             _ => true,
         }
     }

@@ -61,7 +61,8 @@ pub fn covered_pixels(scene: &Scene) -> u64 {
     let (view, proj) = (scene.camera.view_matrix(), scene.camera.projection_matrix(w / h));
     let mut total = 0f64;
     for o in &scene.objects {
-        let m = (proj * view * o.world).as_mat4();
+        // the vertex stage's own gl_Position matrix
+        let m = super::vertex::Uniforms::new(o.world, view, proj, scene.camera.eye).world_view_proj;
         // window coordinates, or None behind the plane of the eye
         let window: Vec<Option<(f64, f64)>> = o
             .mesh

@@ -166,6 +166,16 @@ impl Interpolants {
         }
     }
 
+    /// The perspective-correct texture coordinate alone at (λ_1, λ_2): the
+    /// `uv` of [`Interpolants::interpolate`], bit for bit, for those that
+    /// need no other varying (the alpha test, per fragment).
+    #[inline]
+    pub fn uv(&self, l: [f32; 2]) -> glam::Vec2 {
+        let [base, d1, d2] = &self.attrs;
+        let a = |k: usize| plane_at(base[k], d1[k], d2[k], l[0], l[1]);
+        glam::Vec2::new(a(7), a(8)) * (1.0 / a(0))
+    }
+
     /// 1/w and the varyings over w at (λ_1, λ_2), linear in screen space.
     #[inline]
     pub fn at(&self, l: [f32; 2]) -> [f32; ATTRS] {
