@@ -132,6 +132,24 @@ struct GpuTexture {
     view: wgpu::TextureView,
 }
 
+/// What one object's draw call binds, kept from frame to frame: its
+/// uniform block, written each frame, and its bind group, made again only
+/// when what it binds changes.
+struct Binding {
+    uniforms: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    key: BindKey,
+}
+
+/// What a bind group binds: the textures' cache keys (diffuse, specular,
+/// emissive, normal, alpha; `None` for the blank one), the sampler, and the
+/// lights buffer's generation.
+type BindKey = ([Option<TextureKey>; 5], Filter, u64);
+
+/// A texture's cache key: its address, whether it is read as sRGB, and
+/// whether it has its mip levels.
+type TextureKey = (usize, bool, bool);
+
 /// Where the frame is drawn, for one image size and sample count.
 struct Target {
     size: (u32, u32, u32),
@@ -167,7 +185,14 @@ pub struct Gpu {
     meshes: HashMap<usize, GpuMesh>,
     /// Keyed by the texture's address, whether it is read as sRGB, and
     /// whether it has its mip levels (trilinear filtering).
-    textures: HashMap<(usize, bool, bool), GpuTexture>,
+    textures: HashMap<TextureKey, GpuTexture>,
+    /// The lights' storage buffer, the lights it has room for, and its
+    /// generation (counted up each time it is made larger).
+    lights: (wgpu::Buffer, usize, u64),
+    /// Each object's binding, by its index in the scene.
+    bindings: Vec<Binding>,
+    /// How many bind groups have been made, in all.
+    bind_groups_made: usize,
     target: Option<Target>,
     adapter: String,
     /// Two timestamps around the draw pass, and where they are resolved
@@ -289,6 +314,7 @@ impl Gpu {
                 buffer(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
             )
         });
+        let lights = lights_buffer(&device, 1);
         Ok(Gpu {
             device,
             queue,
@@ -303,6 +329,9 @@ impl Gpu {
             blank,
             meshes: HashMap::new(),
             textures: HashMap::new(),
+            lights: (lights, 1, 0),
+            bindings: Vec::new(),
+            bind_groups_made: 0,
             target: None,
             adapter: name,
             timestamps,
@@ -371,6 +400,13 @@ impl Gpu {
         (self.meshes.len(), self.textures.len())
     }
 
+    /// How many bind groups the frames so far have made: one per object,
+    /// and one more each time what an object binds changes (a texture, the
+    /// filter, more lights than before).
+    pub fn bind_groups_made(&self) -> usize {
+        self.bind_groups_made
+    }
+
     /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
     pub fn adapter(&self) -> &str {
         &self.adapter
@@ -424,18 +460,17 @@ impl Gpu {
         if lights.is_empty() {
             lights.push(LightBlock::zeroed()); // a storage buffer is never empty
         }
-        let lights = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("lights"),
-            contents: bytemuck::cast_slice(&lights),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        if lights.len() > self.lights.1 {
+            let generation = self.lights.2 + 1;
+            self.lights = (lights_buffer(&self.device, lights.len()), lights.len(), generation);
+        }
+        self.queue.write_buffer(&self.lights.0, 0, bytemuck::cast_slice(&lights));
         let t = options.terms;
         let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
-        let layout = &self.layout;
         let transform = scene.output.transform;
         let srgb = transform.colour == ColourSpace::Srgb;
         let mut draws = Vec::new();
-        for o in &scene.objects {
+        for (i, o) in scene.objects.iter().enumerate() {
             // the vertex stage's uniforms, made as the CPU backend makes them
             let u = phong::pipeline::vertex::Uniforms::new(o.world, view, proj, scene.camera.eye);
             let n = u.normal_matrix;
@@ -487,38 +522,30 @@ impl Gpu {
                 alpha_cutoff: o.maps.alpha.as_ref().map_or(0.0, |m| m.cutoff),
                 _pad2: [0.0; 2],
             };
-            let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("object"),
-                contents: bytemuck::bytes_of(&block),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
             let filter = o.options.filter.unwrap_or(options.filter);
-            let view = self.view_of(texture, srgb, filter == Filter::Trilinear);
+            let trilinear = filter == Filter::Trilinear;
             // a grey level is data, never sRGB; the emissive map is a colour
-            let map = |t: &Option<Arc<phong::texture::Texture>>, srgb: bool| self.view_of(t.as_ref(), srgb, false);
-            let (specular, emissive) = (map(&maps.specular, false), map(&maps.emissive, srgb));
-            let normal = map(&maps.normal, false);
-            let alpha = map(&alpha_texture, false);
-            let sampler = match filter {
-                Filter::Nearest => &self.nearest,
-                Filter::Bilinear => &self.bilinear,
-                Filter::Trilinear => &self.trilinear,
+            let key_of = |t: Option<&Arc<phong::texture::Texture>>, srgb: bool, mipped: bool| {
+                t.map(|t| (Arc::as_ptr(t) as usize, srgb, mipped))
             };
-            let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("object"),
-                layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: lights.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(view) },
-                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
-                    wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(specular) },
-                    wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(emissive) },
-                    wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(normal) },
-                    wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(alpha) },
-                ],
-            });
-            draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud), bind));
+            let textures = [
+                key_of(texture, srgb, trilinear),
+                key_of(maps.specular.as_ref(), false, false),
+                key_of(maps.emissive.as_ref(), srgb, false),
+                key_of(maps.normal.as_ref(), false, false),
+                key_of(alpha_texture.as_ref(), false, false),
+            ];
+            let key = (textures, filter, self.lights.2);
+            if self.bindings.get(i).is_none_or(|b| b.key != key) {
+                let binding = self.binding(key);
+                self.bind_groups_made += 1;
+                match self.bindings.get_mut(i) {
+                    Some(b) => *b = binding,
+                    None => self.bindings.push(binding),
+                }
+            }
+            self.queue.write_buffer(&self.bindings[i].uniforms, 0, bytemuck::bytes_of(&block));
+            draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud)));
         }
         let colour_view = target.colour.create_view(&Default::default());
         // the clear colour after the output transform, as the CPU's
@@ -556,10 +583,10 @@ impl Gpu {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for (mesh, (cull, gouraud), bind) in &draws {
+            for (i, (mesh, (cull, gouraud))) in draws.iter().enumerate() {
                 let m = &self.meshes[mesh];
                 pass.set_pipeline(&self.pipelines[&(*cull, samples, *gouraud)]);
-                pass.set_bind_group(0, bind, &[]);
+                pass.set_bind_group(0, &self.bindings[i].group, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.index_count, 0, 0..1);
@@ -686,14 +713,59 @@ impl Gpu {
         }
     }
 
-    /// The view of `t` as [`Gpu::upload_texture_once`] put it on the GPU,
-    /// or the blank white texture where there is none.
-    fn view_of(&self, t: Option<&Arc<phong::texture::Texture>>, srgb: bool, mipped: bool) -> &wgpu::TextureView {
-        match t {
-            Some(t) => &self.textures[&(Arc::as_ptr(t) as usize, srgb, mipped)].view,
+    /// The view of the texture cached under `key` by
+    /// [`Gpu::upload_texture_once`], or the blank white one for `None`.
+    fn view_of(&self, key: Option<TextureKey>) -> &wgpu::TextureView {
+        match key {
+            Some(key) => &self.textures[&key].view,
             None => &self.blank,
         }
     }
+
+    /// A uniform block and a bind group for what `key` names.
+    fn binding(&self, key: BindKey) -> Binding {
+        let ([diffuse, specular, emissive, normal, alpha], filter, _) = key;
+        let uniforms = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("object"),
+            size: std::mem::size_of::<ObjectBlock>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let sampler = match filter {
+            Filter::Nearest => &self.nearest,
+            Filter::Bilinear => &self.bilinear,
+            Filter::Trilinear => &self.trilinear,
+        };
+        let view = |binding, key| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(self.view_of(key)),
+        };
+        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("object"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: self.lights.0.as_entire_binding() },
+                view(2, diffuse),
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(sampler) },
+                view(4, specular),
+                view(5, emissive),
+                view(6, normal),
+                view(7, alpha),
+            ],
+        });
+        Binding { uniforms, group, key }
+    }
+}
+
+/// A storage buffer for `count` lights, written each frame.
+fn lights_buffer(device: &wgpu::Device, count: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("lights"),
+        size: (count * std::mem::size_of::<LightBlock>()) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }
 
 /// An RGBA8 texture of `texels` (RGB, rows from the bottom up: GL's

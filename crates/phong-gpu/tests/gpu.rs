@@ -114,7 +114,7 @@ fn the_gpu_draws_the_cpus_images_of_a_sphere_a_textured_plane_and_many_lights() 
 }
 
 #[test]
-fn every_terms_subset_matches_and_the_sphere_uploads_once() {
+fn every_terms_subset_matches_and_a_frame_changes_only_uniforms() {
     let Some(mut gpu) = gpu() else { return };
     let mut s = scene(vec![sphere(), textured_plane()], vec![light(Vec3::new(-0.3, 0.8, 0.5), Vec3::ONE)]);
     s.objects[0].material.emissive = Vec3::new(0.1, 0.0, 0.2);
@@ -124,8 +124,13 @@ fn every_terms_subset_matches_and_the_sphere_uploads_once() {
         let terms = if names.is_empty() { Terms::ALL } else { Terms::parse_list(&names.join(",")).expect("names") };
         check(&mut gpu, &s, &RenderOptions { terms, ..Default::default() }, &format!("--terms {}", names.join(",")));
     }
-    // sixteen frames, one upload: the two meshes and the texture
+    // sixteen frames, one upload: the two meshes and the texture; and a
+    // bind group per object, the frames writing only their uniforms
     assert_eq!(gpu.uploaded(), (2, 1));
+    assert_eq!(gpu.bind_groups_made(), 2);
+    // a filter binds another sampler: the textured plane's group is made again
+    check(&mut gpu, &s, &RenderOptions { filter: phong::Filter::Nearest, ..Default::default() }, "nearest");
+    assert_eq!(gpu.bind_groups_made(), 4);
 }
 
 #[test]
