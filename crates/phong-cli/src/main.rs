@@ -285,6 +285,20 @@ impl Backend {
         }
     }
 
+    /// One frame of `scene` as written: RGB, or RGBA with a transparent
+    /// background.
+    fn picture(&mut self, scene: &Scene, options: &RenderOptions, transparent: bool) -> Result<Picture> {
+        match self {
+            Backend::Cpu(r) => Ok(picture(r, scene, options, transparent)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(g) => {
+                let (width, height) = (scene.output.width, scene.output.height);
+                let pixels = if transparent { g.render_rgba(scene, options)? } else { g.render(scene, options)?.rgb };
+                Ok(Picture { width, height, pixels })
+            }
+        }
+    }
+
     /// `render` into `fb` (the CPU backend reuses its memory).
     fn render_into(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut phong::Framebuffer) -> Result<()> {
         match self {
@@ -366,16 +380,9 @@ fn run(cli: Cli) -> Result<()> {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
+            let mut backend = Backend::new(common.backend)?;
             let transparent = common.look.transparent;
-            if common.backend == BackendArg::Gpu {
-                if transparent {
-                    bail!("--transparent is not supported by --backend gpu yet: expected an opaque image (use --backend cpu)");
-                }
-                let fb = Backend::new(common.backend)?.render(&scene, &options)?;
-                return save(&fb, &out.output);
-            }
-            let picture =
-                with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
             save_picture(&picture, &out.output)
         }
         Command::Terms { input, out, common } => {
@@ -416,16 +423,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { out, common } => {
             let scene = demo_scene(&common)?;
             let options = common.options();
+            let mut backend = Backend::new(common.backend)?;
             let transparent = common.look.transparent;
-            if common.backend == BackendArg::Gpu {
-                if transparent {
-                    bail!("--transparent is not supported by --backend gpu yet: expected an opaque image (use --backend cpu)");
-                }
-                let fb = Backend::new(common.backend)?.render(&scene, &options)?;
-                return save(&fb, &out.output);
-            }
-            let picture =
-                with_threads(common.threads, || picture(&mut Renderer::default(), &scene, &options, transparent))?;
+            let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
             save_picture(&picture, &out.output)
         }
         Command::Explain { input, pixels, json, terms, common } => {

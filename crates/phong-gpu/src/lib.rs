@@ -416,6 +416,28 @@ impl Gpu {
     /// textures already uploaded (by an earlier frame of the same scene)
     /// are not uploaded again.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Result<Framebuffer, GpuError> {
+        Ok(self.draw(scene, options, false)?.0)
+    }
+
+    /// One frame of `scene` as 8-bit RGBA with a transparent background,
+    /// as the CPU's `Renderer::render_rgba`: alpha is the share of each
+    /// pixel's samples some fragment covers (every fragment writes alpha 1
+    /// over a clear alpha of 0, and the resolve averages the samples), and
+    /// a partly covered pixel's colour loses the clear colour's share
+    /// (`phong::pipeline::output::with_alpha`).
+    pub fn render_rgba(&mut self, scene: &Scene, options: &RenderOptions) -> Result<Vec<u8>, GpuError> {
+        let (fb, alpha) = self.draw(scene, options, true)?;
+        let background = scene.output.transform.apply(scene.output.background);
+        Ok(phong::pipeline::output::with_alpha(&fb, &alpha, phong::colour::to_rgb8(background)))
+    }
+
+    /// The frame, and its alpha where `want_alpha`.
+    fn draw(
+        &mut self,
+        scene: &Scene,
+        options: &RenderOptions,
+        want_alpha: bool,
+    ) -> Result<(Framebuffer, Vec<u8>), GpuError> {
         if let Some(what) = unsupported(scene, options) {
             return Err(GpuError::Unsupported(what));
         }
@@ -565,7 +587,7 @@ impl Gpu {
                             r: bg.x as f64,
                             g: bg.y as f64,
                             b: bg.z as f64,
-                            a: 1.0,
+                            a: 0.0, // (alpha: coverage, for a transparent background)
                         }),
                         store: wgpu::StoreOp::Store,
                     },
@@ -630,6 +652,7 @@ impl Gpu {
             .map_err(|e| GpuError::Readback(e.to_string()))?;
         rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
         let mut fb = Framebuffer::new(w, h, [0, 0, 0]);
+        let mut alpha = vec![0u8; if want_alpha { (w * h) as usize } else { 0 }];
         {
             let data = slice.get_mapped_range().map_err(|e| GpuError::Readback(e.to_string()))?;
             // the frame's rows from the bottom up: the image's from the top
@@ -637,6 +660,12 @@ impl Gpu {
                 let src = &data[y * target.padded_row as usize..][..w as usize * 4];
                 for (dst, px) in row.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
                     dst.copy_from_slice(&px[..3]);
+                }
+                if want_alpha {
+                    let row_alpha = &mut alpha[(h as usize - 1 - y) * w as usize..][..w as usize];
+                    for (a, px) in row_alpha.iter_mut().zip(src.chunks_exact(4)) {
+                        *a = px[3];
+                    }
                 }
             }
         }
@@ -650,7 +679,7 @@ impl Gpu {
             }
             read.unmap();
         }
-        Ok(fb)
+        Ok((fb, alpha))
     }
 
     /// Uploads the meshes and textures of `scene` not yet on the GPU.

@@ -249,6 +249,29 @@ fn vertex_colours_and_the_output_transforms_match() {
 }
 
 #[test]
+fn a_transparent_background_has_the_cpus_alpha() {
+    let Some(mut gpu) = gpu() else { return };
+    let mut s = scene(vec![sphere()], vec![light(Vec3::new(0.4, 0.7, 0.6), Vec3::ONE)]);
+    for samples in [1, 4] {
+        s.output.samples = samples;
+        let cpu = phong::Renderer::default().render_rgba(&s, &RenderOptions::default());
+        let on_gpu = gpu.render_rgba(&s, &RenderOptions::default()).expect("a frame");
+        let alpha = |rgba: &[u8]| rgba.chunks(4).map(|p| p[3]).collect::<Vec<u8>>();
+        let (a, b) = (alpha(&cpu), alpha(&on_gpu));
+        let partly = a.iter().filter(|&&x| x != 0 && x != 255).count();
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        let rgb = |rgba: &[u8]| rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+        let (psnr, close) = compare(&rgb(&cpu), &rgb(&on_gpu));
+        eprintln!(
+            "transparent, {samples} samples: {differ} alpha values differ ({partly} partly covered), {psnr:.1} dB"
+        );
+        // the edges' coverage is the rasterization rule's: one pixel in a thousand may differ
+        assert!(differ * 1000 <= a.len() && (samples == 1 || partly > 100), "{differ} of {} differ", a.len());
+        assert!(psnr >= 50.0 && close >= 0.995, "{psnr:.1} dB, {:.3} % within 2", close * 100.0);
+    }
+}
+
+#[test]
 fn what_the_gpu_does_not_draw_is_refused_by_name() {
     let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
     assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()), None);
