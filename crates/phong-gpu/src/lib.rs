@@ -50,16 +50,10 @@ pub enum GpuError {
 
 /// The first option of `scene` (and `options`) that the GPU backend does
 /// not draw, named as the scene file or the command line names it.
-pub fn unsupported(scene: &Scene, options: &RenderOptions) -> Option<String> {
+pub fn unsupported(scene: &Scene, _options: &RenderOptions) -> Option<String> {
     for (i, l) in scene.lights.iter().enumerate() {
         if l.shadow.mode != ShadowMode::None {
             return Some(format!("light {i}: shadow"));
-        }
-    }
-    for (i, o) in scene.objects.iter().enumerate() {
-        let maps = o.maps.specular.is_some() || o.maps.emissive.is_some() || o.maps.normal.is_some();
-        if maps && o.options.filter.unwrap_or(options.filter) == Filter::Trilinear {
-            return Some(format!("object {i}: a specular, emissive or normal map filtered trilinearly"));
         }
     }
     None
@@ -552,9 +546,9 @@ impl Gpu {
             };
             let textures = [
                 key_of(texture, srgb, trilinear),
-                key_of(maps.specular.as_ref(), false, false),
-                key_of(maps.emissive.as_ref(), srgb, false),
-                key_of(maps.normal.as_ref(), false, false),
+                key_of(maps.specular.as_ref(), false, trilinear),
+                key_of(maps.emissive.as_ref(), srgb, trilinear),
+                key_of(maps.normal.as_ref(), false, trilinear),
                 key_of(alpha_texture.as_ref(), false, false),
             ];
             let key = (textures, filter, self.lights.2);
@@ -710,19 +704,25 @@ impl Gpu {
                 });
                 self.meshes.insert(key, GpuMesh { _mesh: m.clone(), vertices, indices, index_count });
             }
+            let trilinear = o.options.filter.unwrap_or(options.filter) == Filter::Trilinear;
             if o.mesh.has_texcoords() {
-                // the maps at level 0 (with trilinear filtering they are refused)
+                // the maps with their mip levels under trilinear filtering (each
+                // its own level of detail, as on the CPU); the alpha mask at
+                // level 0, as the CPU's alpha test reads it
                 let alpha = o.maps.alpha.as_ref().and_then(|m| m.alpha.clone());
-                for (map, map_srgb) in
-                    [(&o.maps.specular, false), (&o.maps.emissive, srgb), (&o.maps.normal, false), (&alpha, false)]
-                {
+                for (map, map_srgb, mipped) in [
+                    (&o.maps.specular, false, trilinear),
+                    (&o.maps.emissive, srgb, trilinear),
+                    (&o.maps.normal, false, trilinear),
+                    (&alpha, false, false),
+                ] {
                     if let Some(t) = map {
-                        self.upload_texture_once(t, map_srgb, false);
+                        self.upload_texture_once(t, map_srgb, mipped);
                     }
                 }
             }
             if let Some(t) = &o.texture {
-                self.upload_texture_once(t, srgb, o.options.filter.unwrap_or(options.filter) == Filter::Trilinear);
+                self.upload_texture_once(t, srgb, trilinear);
             }
         }
     }

@@ -190,8 +190,34 @@ fn lights_specular_models_culling_two_sided_filters_msaa_and_shading_modes_match
     let (apart, _) = compare(&mipped.rgb, &level_0.rgb);
     assert!(apart < 40.0, "the plane is minified: trilinear and bilinear differ ({apart:.1} dB)");
     check(&mut gpu, &far, &trilinear, "trilinear");
+    // maps minified too, each at its own level of detail: a 32 × 32 map
+    // (four times the diffuse texture's size) of fine stripes, the normal
+    // map on the plane and a specular map on a plane without a texture
+    let stripes = |a: [u8; 3], b: [u8; 3]| {
+        let rgba: Vec<u8> = (0..32 * 32)
+            .flat_map(|i| if i % 2 == 0 { [a[0], a[1], a[2], 255] } else { [b[0], b[1], b[2], 255] })
+            .collect();
+        Arc::new(phong::texture::Texture::from_rgba8_top_down(32, 32, &rgba).expect("32 × 32"))
+    };
+    let mut mapped = far.clone();
+    mapped.objects[0].material.specular = Vec3::ONE;
+    mapped.objects[0].maps.normal = Some(stripes([220, 128, 200], [40, 128, 200]));
+    mapped.objects[0].maps.emissive = Some(stripes([255, 255, 255], [0, 0, 0]));
+    mapped.objects[0].material.emissive = Vec3::new(0.3, 0.1, 0.0);
+    let mut bare = mapped.objects[0].clone();
+    bare.texture = None;
+    bare.maps.normal = None;
+    bare.maps.specular = Some(stripes([255, 255, 255], [0, 0, 0]));
+    bare.world = DMat4::from_translation(DVec3::new(0.0, 0.0, -4.0));
+    mapped.objects.push(bare);
+    let levels = |s: &Scene| phong::render(s, &trilinear);
+    let (mipped, level_0) = (levels(&mapped), phong::render(&mapped, &RenderOptions::default()));
+    assert!(compare(&mipped.rgb, &level_0.rgb).0 < 40.0, "the maps are minified");
+    check(&mut gpu, &mapped, &trilinear, "trilinear maps");
     far.output.transform.colour = phong::options::ColourSpace::Srgb;
     check(&mut gpu, &far, &trilinear, "trilinear, sRGB");
+    mapped.output.transform.colour = phong::options::ColourSpace::Srgb;
+    check(&mut gpu, &mapped, &trilinear, "trilinear maps, sRGB");
 }
 
 #[test]
@@ -280,12 +306,5 @@ fn what_the_gpu_does_not_draw_is_refused_by_name() {
     assert_eq!(
         e.to_string(),
         "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
-    );
-    s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
-    s.objects[0].maps.normal = Some(Arc::new(phong::texture::Texture::solid([128, 128, 255])));
-    assert_eq!(
-        phong_gpu::unsupported(&s, &RenderOptions { filter: phong::Filter::Trilinear, ..Default::default() })
-            .as_deref(),
-        Some("object 0: a specular, emissive or normal map filtered trilinearly")
     );
 }

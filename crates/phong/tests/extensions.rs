@@ -456,6 +456,33 @@ fn specular_and_emissive_maps_scale_m_s_and_give_m_e() {
 }
 
 #[test]
+fn a_map_filtered_trilinearly_reads_its_own_level_of_detail() {
+    use std::sync::Arc;
+    // an emissive map of one-texel black and white columns, 64 × 64,
+    // repeated 8 times across the floor seen from above (no diffuse
+    // texture): about 5 texels a pixel, λ ≈ 2.4; from level 1 on, every
+    // texel is the columns' mean, 128
+    let light = Light::directional(Vec3::Y, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO).unwrap();
+    let mut s = floor_scene(light);
+    let mut m = floor(2);
+    m.texcoords = m.positions.iter().map(|p| glam::Vec2::new(p.x, p.z) * 4.0).collect();
+    s.objects[0] = object(m, flat(Vec3::ONE));
+    let rgba: Vec<u8> = (0..64 * 64).flat_map(|i| if i % 2 == 0 { [255; 4] } else { [0, 0, 0, 255] }).collect();
+    s.objects[0].maps.emissive = Some(Arc::new(phong::Texture::from_rgba8_top_down(64, 64, &rgba).unwrap()));
+    let trilinear = render(&s, &RenderOptions { filter: phong::Filter::Trilinear, ..Default::default() });
+    let bilinear = render(&s, &RenderOptions::default());
+    let (mut worst, mut aliased) = (0, 0);
+    for y in 24..72 {
+        for x in 24..72 {
+            worst = worst.max((trilinear.pixel(x, y)[0] as i32 - 128).abs());
+            aliased = aliased.max((bilinear.pixel(x, y)[0] as i32 - 128).abs());
+        }
+    }
+    assert!(aliased > 40, "the map is minified: level 0 aliases ({aliased})");
+    assert!(worst <= 2, "trilinear reads the map's own levels: {worst} levels from the mean");
+}
+
+#[test]
 fn a_flat_normal_map_changes_nothing_and_a_tilted_one_turns_n_along_the_tangent() {
     use std::sync::Arc;
     // the floor from above, u along +x, v along +z; light from +x or −x

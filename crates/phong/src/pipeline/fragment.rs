@@ -20,7 +20,7 @@
 //! interpolated clip-space w (no extra varyings); two-sided lighting flips
 //! n on back faces.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::output::TileRows;
 use super::raster::TileFragments;
@@ -184,8 +184,10 @@ pub struct At {
     pub position: Vec3,
     /// Whether its triangle faces away from the viewer.
     pub back_facing: bool,
-    /// The texture's level of detail λ (trilinear filtering).
-    pub lod: f32,
+    /// How v_texCoord changes across the pixel quad, along x and y
+    /// ([`texcoord_steps_at`]; zero unless filtering is trilinear): each
+    /// texture's level of detail ([`level_of_detail`]).
+    pub texcoord_steps: [Vec2; 2],
     /// The tangent and bitangent for a normal map ([`cotangent_frame`]).
     pub tangents: Option<[Vec3; 2]>,
 }
@@ -237,25 +239,33 @@ impl PixelRays {
 /// quad, the texture coordinates at the quad's pixels (extrapolated on the
 /// fragment's triangle, as GL's helper invocations are) differenced along x
 /// and y, in texels; λ = log2 of the longer of the two.
-fn level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: &Texture) -> f32 {
+fn fragment_level_of_detail(triangles: &Triangles, f: &TileFragments, k: usize, texture: &Texture) -> f32 {
     let l = [f.lambda1[k], f.lambda2[k]];
-    level_of_detail_at(triangles, f.triangle[k], l, k % TILE, k / TILE, texture)
+    level_of_detail(texcoord_steps_at(triangles, f.triangle[k], l, k % TILE, k / TILE), texture)
 }
 
-/// GL's level of detail for triangle `id` at pixel (x, y) (any origin with
-/// even coordinates: only the quad matters), λ_1, λ_2 = `l` there.
-pub fn level_of_detail_at(triangles: &Triangles, id: u32, l: [f32; 2], x: usize, y: usize, texture: &Texture) -> f32 {
+/// How v_texCoord changes from one pixel to the next over the 2×2 quad of
+/// triangle `id`'s fragment at pixel (x, y) (any origin with even
+/// coordinates: only the quad matters), λ_1, λ_2 = `l` there: along x, and
+/// along y. GL's derivatives, in texture coordinates, whatever the texture.
+pub fn texcoord_steps_at(triangles: &Triangles, id: u32, l: [f32; 2], x: usize, y: usize) -> [Vec2; 2] {
     let (cov, tri) = (triangles.coverage(id), triangles.interpolants(id));
     let [[l1x, l1y], [l2x, l2y]] = cov.barycentric_steps();
     let (qx, qy) = ((x & !1) as f32, (y & !1) as f32);
     let (x, y) = (x as f32, y as f32);
     let (l1, l2) = (l[0] + l1x * (qx - x) + l1y * (qy - y), l[1] + l2x * (qx - x) + l2y * (qy - y));
     let uv = |dx: f32, dy: f32| tri.interpolate([l1 + l1x * dx + l1y * dy, l2 + l2x * dx + l2y * dy]).uv;
-    let size = glam::Vec2::new(texture.width() as f32, texture.height() as f32);
     let o = uv(0.0, 0.0);
-    let ddx = (uv(1.0, 0.0) - o) * size;
-    let ddy = (uv(0.0, 1.0) - o) * size;
-    let rho = ddx.length().max(ddy.length());
+    [uv(1.0, 0.0) - o, uv(0.0, 1.0) - o]
+}
+
+/// GL's level of detail λ of `texture` for texture coordinate steps
+/// `steps` ([`texcoord_steps_at`]): log2 of the longer step, in this
+/// texture's texels (each texture its own: a map of another size than the
+/// diffuse texture has another λ).
+pub fn level_of_detail(steps: [Vec2; 2], texture: &Texture) -> f32 {
+    let size = Vec2::new(texture.width() as f32, texture.height() as f32);
+    let rho = (steps[0] * size).length().max((steps[1] * size).length());
     if rho.is_finite() && rho > 0.0 {
         rho.log2()
     } else {
@@ -330,9 +340,9 @@ pub fn at_fragment(
     At {
         position: if needs_position(u.lights) { u.rays.position(px, py, w) } else { Vec3::ZERO },
         back_facing: is_back_facing(triangles.interpolants(id).draw),
-        lod: match (u.filter, u.texture) {
-            (Filter::Trilinear, Some(t)) => level_of_detail_at(triangles, id, l, x, y, t),
-            _ => 0.0,
+        texcoord_steps: match u.filter {
+            Filter::Trilinear => texcoord_steps_at(triangles, id, l, x, y),
+            _ => [Vec2::ZERO; 2],
         },
         tangents: u.normal_map.and_then(|_| cotangent_frame(triangles, &u.rays, id, l, (px, py), normal)),
     }
@@ -386,7 +396,9 @@ pub enum Inputs {
 pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
     let srgb = u.output.colour == ColourSpace::Srgb;
     let m_d = match u.texture {
-        Some(t) if srgb || u.filter == Filter::Trilinear => t.sample_lod(f.uv, u.filter, at.lod, srgb),
+        Some(t) if srgb || u.filter == Filter::Trilinear => {
+            t.sample_lod(f.uv, u.filter, level_of_detail(at.texcoord_steps, t), srgb)
+        }
         Some(t) => t.sample(f.uv, u.filter),
         None => u.material.diffuse,
     };
@@ -405,11 +417,11 @@ pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
         let mut m = *u.material;
         if let Some(t) = u.specular_map {
             // a grey level is data, never sRGB-encoded
-            let c = t.sample_lod(f.uv, u.filter, at.lod, false);
+            let c = t.sample_lod(f.uv, u.filter, level_of_detail(at.texcoord_steps, t), false);
             m.specular *= (c.x + c.y + c.z) / 3.0;
         }
         if let Some(t) = u.emissive_map {
-            m.emissive *= t.sample_lod(f.uv, u.filter, at.lod, srgb);
+            m.emissive *= t.sample_lod(f.uv, u.filter, level_of_detail(at.texcoord_steps, t), srgb);
         }
         Some(Maps {
             m_s: m.specular,
@@ -421,7 +433,7 @@ pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
     let n = crate::math::normalize_vec3(f.normal);
     let n = match (u.normal_map, at.tangents) {
         (Some(t), Some([tangent, bitangent])) => {
-            let m = decode_normal(t.sample_lod(f.uv, u.filter, at.lod, false));
+            let m = decode_normal(t.sample_lod(f.uv, u.filter, level_of_detail(at.texcoord_steps, t), false));
             crate::math::normalize_vec3(tangent * m.x + bitangent * m.y + n * m.z)
         }
         _ => n,
@@ -579,8 +591,9 @@ fn lanes_at<const N: usize>(
         Some(t) if srgb || u.filter == Filter::Trilinear => {
             let mut m = V::<N>::default();
             for i in (0..N).filter(|i| mine & (1 << i) != 0) {
-                let lod = if u.filter == Filter::Trilinear { level_of_detail(triangles, f, k + i, t) } else { 0.0 };
-                let uv = glam::Vec2::new(f.varyings[6][k + i], f.varyings[7][k + i]);
+                let lod =
+                    if u.filter == Filter::Trilinear { fragment_level_of_detail(triangles, f, k + i, t) } else { 0.0 };
+                let uv = Vec2::new(f.varyings[6][k + i], f.varyings[7][k + i]);
                 let c = t.sample_lod(uv, u.filter, lod, srgb);
                 (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
             }
@@ -630,7 +643,7 @@ fn shade_lanes_scalar<const N: usize>(u: &FragmentUniforms, g: &Group, varyings:
         let vary = Varyings {
             normal: Vec3::new(v(0), v(1), v(2)),
             view: Vec3::new(v(3), v(4), v(5)),
-            uv: glam::Vec2::new(v(6), v(7)),
+            uv: Vec2::new(v(6), v(7)),
             colour: g.triangles.colour(f.triangle[k], l).unwrap_or_default(),
         };
         let at = at_fragment(u, g.triangles, f.triangle[k], l, (g.x + i, g.y), f.w[k], vary.normal);
@@ -726,7 +739,7 @@ fn sample_lanes<const N: usize>(isa: Isa, u: &FragmentUniforms, t: &Texture, v: 
     let _ = isa;
     for i in 0..N {
         if lanes & (1 << i) != 0 {
-            let c = t.sample(glam::Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
+            let c = t.sample(Vec2::new(v[6].0[i], v[7].0[i]), u.filter);
             (m.x.0[i], m.y.0[i], m.z.0[i]) = (c.x, c.y, c.z);
         }
     }
