@@ -172,7 +172,8 @@ enum Command {
         #[arg(long)]
         phases: bool,
         /// Make the shadow maps anew every frame (as when a light moves),
-        /// not once for a camera that moves
+        /// not once for a camera that moves (`--backend gpu` draws them
+        /// every frame anyway)
         #[arg(long)]
         fresh_shadows: bool,
         #[command(flatten)]
@@ -528,9 +529,6 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
-            if common.backend == BackendArg::Gpu && fresh_shadows {
-                bail!("--fresh-shadows is not supported by --backend gpu (it draws no shadows yet): expected no --fresh-shadows");
-            }
             let mut renderer = Backend::new(common.backend)?;
             #[cfg(feature = "gpu")]
             if let Backend::Gpu(g) = &renderer {
@@ -576,7 +574,10 @@ fn run(cli: Cli) -> Result<()> {
                 } else {
                     let mut gpu = gpu;
                     gpu.sort_by(f64::total_cmp);
-                    eprintln!("phases_ms median gpu_draw={:.3} (timestamp queries around the draw pass)", median(&gpu));
+                    eprintln!(
+                        "phases_ms median gpu_draw={:.3} (timestamp queries around the shadow and draw passes)",
+                        median(&gpu)
+                    );
                 }
             } else if phases {
                 eprintln!(

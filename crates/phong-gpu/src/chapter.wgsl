@@ -54,6 +54,25 @@ struct Light {
     srcAmbi: vec3<f32>,
     position: vec3<f32>,
     attenuation: vec3<f32>,
+    // beyond the chapter: its shadow map, where it casts shadows: x its
+    // first face in `faces` + 1 (0: none), y its faces (1, or 6 for a
+    // point light's cube), z texels on a side, w 1 for PCF's 3×3
+    shadow: vec4<u32>,
+    // the bias, [constant, slope] in texels
+    shadowBias: vec4<f32>,
+}
+
+// Beyond the chapter: one shadow camera (phong's pipeline::shadow::Face):
+// world to its clip space, its eye o and axis a, and the constants that
+// take a stored depth back to a distance along a.
+struct ShadowFace {
+    viewProj: mat4x4<f32>,
+    origin: vec3<f32>,
+    orthographic: u32,
+    axis: vec3<f32>,
+    near: f32,
+    far: f32,
+    texel: f32,     // a texel's width: world units, or at unit depth
 }
 
 @group(0) @binding(0) var<uniform> object: Object;
@@ -68,6 +87,10 @@ struct Light {
 @group(0) @binding(6) var s_normal: texture_2d<f32>;
 // and the alpha mask's alpha, as grey
 @group(0) @binding(7) var s_alpha: texture_2d<f32>;
+// and the shadow cameras, and their depth buffers (one layer a face; bound
+// only in the frame's pass, the shadow passes draw into them)
+@group(0) @binding(8) var<storage, read> faces: array<ShadowFace>;
+@group(1) @binding(0) var s_shadow: texture_depth_2d_array;
 
 struct VertexOut {
     @builtin(position) gl_Position: vec4<f32>,
@@ -140,6 +163,79 @@ fn toward(light: Light, p: vec3<f32>) -> vec4<f32> {
         factor *= cone;
     }
     return vec4<f32>(l, factor);
+}
+
+// Beyond the chapter: the shadow test (phong's LightMap::lookup), the
+// share of light i that reaches p, normal n: 1 where p is no farther along
+// the light camera's axis than the stored depth plus a bias, 0 where it
+// is (PCF: the mean of the 3×3 texels around), 1 outside the map.
+//   d = (p − o)·a    bias = t (constant + slope tan θ)    cos θ = max(|n·l|, 0.1)
+fn shadow_lit(i: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
+    let light = lights[i];
+    if light.shadow.x == 0u {
+        return 1.0;
+    }
+    // a point light's cube: the face of p − position's largest component
+    var k = light.shadow.x - 1u;
+    if light.shadow.y == 6u {
+        let d = p - light.position;
+        let a = abs(d);
+        if a.x >= a.y && a.x >= a.z {
+            k += select(0u, 1u, d.x < 0.0);
+        } else if a.y >= a.z {
+            k += select(2u, 3u, d.y < 0.0);
+        } else {
+            k += select(4u, 5u, d.z < 0.0);
+        }
+    }
+    let face = faces[k];
+    let clip = face.viewProj * vec4<f32>(p, 1.0);
+    let depth = dot(p - face.origin, face.axis);
+    let l = select(normalize0(light.position - p), light.lightDir, light.kind == 0u);
+    let cosTheta = max(abs(dot(n, l)), 0.1);
+    let tanTheta = sqrt(max(1.0 - cosTheta * cosTheta, 0.0)) / cosTheta;
+    let texel = select(face.texel * max(depth, 0.0), face.texel, face.orthographic != 0u);
+    let bias = texel * (light.shadowBias.x + light.shadowBias.y * tanTheta);
+    let size = f32(light.shadow.z);
+    let invW = 1.0 / clip.w;
+    let u = (clip.x * invW + 1.0) * 0.5 * size;
+    let v = (1.0 - clip.y * invW) * 0.5 * size;
+    if !(clip.w > 0.0 && u >= 0.0 && v >= 0.0 && u < size && v < size) {
+        return 1.0;
+    }
+    let threshold = depth - bias;
+    let at = vec2<i32>(i32(u), i32(v));
+    if light.shadow.w == 0u {
+        return select(0.0, 1.0, threshold <= stored_depth(face, k, at, light.shadow.z));
+    }
+    var count = 0.0;
+    for (var dy = -1; dy <= 1; dy++) {
+        for (var dx = -1; dx <= 1; dx++) {
+            count += select(0.0, 1.0, threshold <= stored_depth(face, k, at + vec2<i32>(dx, dy), light.shadow.z));
+        }
+    }
+    return count / 9.0;
+}
+
+// d_s: the depth stored at texel t of face k, taken back to a distance
+// along its axis; beyond any depth outside the map or where nothing was
+// drawn.
+fn stored_depth(face: ShadowFace, k: u32, t: vec2<i32>, size: u32) -> f32 {
+    let nothing = 3.0e38;
+    if any(t < vec2<i32>(0)) || any(t >= vec2<i32>(i32(size))) {
+        return nothing;
+    }
+    let z = textureLoad(s_shadow, t, k, 0);
+    if z >= 1.0 {
+        return nothing;
+    }
+    let n = face.near;
+    let f = face.far;
+    if face.orthographic != 0u {
+        return n + z * (f - n);
+    }
+    // z = f (d − n) / (d (f − n)), the perspective projection's
+    return n * f / (f - z * (f - n));
 }
 
 // One light's terms at a surface point: the diffuse light max(n·l, 0) s_d
@@ -260,7 +356,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     for (var i = 0u; i < object.lightCount; i++) {
         let t = light_terms(i, normal, view, in.v_world, matSpec);
         let diff = t.diffuseLight * matDiff;
-        fragColor += (diff + t.spec + t.ambi) * t.factor;
+        // beyond the chapter: a shadow takes the diffuse and specular
+        // terms, never the ambient one
+        let lit = shadow_lit(i, in.v_world, normal);
+        fragColor += ((diff + t.spec) * lit + t.ambi) * t.factor;
     }
     if (object.terms & 8u) != 0u {
         fragColor += matEmit;
@@ -283,8 +382,9 @@ fn vs_gouraud(
     var rest = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {
         let t = light_terms(i, out.v_normal, out.v_view, out.v_world, object.matSpec);
-        d += t.diffuseLight * t.factor;
-        rest += (t.spec + t.ambi) * t.factor;
+        let lit = shadow_lit(i, out.v_world, out.v_normal);
+        d += t.diffuseLight * lit * t.factor;
+        rest += (t.spec * lit + t.ambi) * t.factor;
     }
     if (object.terms & 8u) != 0u {
         rest += object.matEmit;
@@ -292,6 +392,27 @@ fn vs_gouraud(
     out.v_normal = d;
     out.v_view = rest;
     return out;
+}
+
+// Beyond the chapter: the shadow pass, the casters' depth seen from light
+// camera `face` (drawn as instance `face`): no colour, the alpha mask's
+// discard only. Not turned over: the map's row 0 is its top, as the CPU's.
+@vertex
+fn vs_shadow(
+    @location(0) position: vec3<f32>,
+    @location(2) texCoord: vec2<f32>,
+    @builtin(instance_index) face: u32,
+) -> VertexOut {
+    var out: VertexOut;
+    out.v_texCoord = texCoord;
+    let clip = faces[face].viewProj * object.worldMat * vec4<f32>(position, 1.0);
+    out.gl_Position = vec4<f32>(clip.x, clip.y, (clip.z + clip.w) * 0.5, clip.w);
+    return out;
+}
+
+@fragment
+fn fs_shadow(in: VertexOut) {
+    alpha_test(in);
 }
 
 @fragment

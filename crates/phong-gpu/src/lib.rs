@@ -20,6 +20,7 @@ use std::sync::Arc;
 use bytemuck::{Pod, Zeroable};
 use phong::lighting::{LightKind, ShadowMode, SpecularModel};
 use phong::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
+use phong::pipeline::shadow::LightMap;
 use phong::{Framebuffer, Mesh, RenderOptions, Scene};
 use wgpu::util::DeviceExt;
 
@@ -46,17 +47,6 @@ pub enum GpuError {
     /// The frame could not be read back.
     #[error("the GPU frame could not be read back: {0}")]
     Readback(String),
-}
-
-/// The first option of `scene` (and `options`) that the GPU backend does
-/// not draw, named as the scene file or the command line names it.
-pub fn unsupported(scene: &Scene, _options: &RenderOptions) -> Option<String> {
-    for (i, l) in scene.lights.iter().enumerate() {
-        if l.shadow.mode != ShadowMode::None {
-            return Some(format!("light {i}: shadow"));
-        }
-    }
-    None
 }
 
 /// One vertex as the vertex shader reads it: `position`, `normal`, `texCoord`.
@@ -109,6 +99,22 @@ struct LightBlock {
     src_ambi: [f32; 4],
     position: [f32; 4],
     attenuation: [f32; 4],
+    shadow: [u32; 4],
+    shadow_bias: [f32; 4],
+}
+
+/// The shader's `ShadowFace`: one light camera of a shadow map.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FaceBlock {
+    view_proj: [f32; 16],
+    origin: [f32; 3],
+    orthographic: u32,
+    axis: [f32; 3],
+    near: f32,
+    far: f32,
+    texel: f32,
+    _pad: [f32; 2],
 }
 
 /// A mesh on the GPU.
@@ -137,12 +143,21 @@ struct Binding {
 
 /// What a bind group binds: the textures' cache keys (diffuse, specular,
 /// emissive, normal, alpha; `None` for the blank one), the sampler, and the
-/// lights buffer's generation.
+/// storage buffers' generation.
 type BindKey = ([Option<TextureKey>; 5], Filter, u64);
 
 /// A texture's cache key: its address, whether it is read as sRGB, and
 /// whether it has its mip levels.
 type TextureKey = (usize, bool, bool);
+
+/// The shadow maps' depth buffers: one layer a face, each map in its
+/// layer's top-left `size` × `size` texels.
+struct ShadowTarget {
+    texture: wgpu::Texture,
+    group: wgpu::BindGroup,
+    size: u32,
+    layers: u32,
+}
 
 /// Where the frame is drawn, for one image size and sample count.
 struct Target {
@@ -162,7 +177,15 @@ pub struct Gpu {
     queue: wgpu::Queue,
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
+    /// The frame pass's: the object's group, then the shadow maps'.
     pipeline_layout: wgpu::PipelineLayout,
+    /// The shadow maps' group (the frame pass binds it, the shadow
+    /// passes draw into its texture).
+    shadow_layout: wgpu::BindGroupLayout,
+    /// The shadow passes' pipeline (made the first time a light casts
+    /// shadows), whose layout has the object's group alone.
+    shadow_pipeline: Option<wgpu::RenderPipeline>,
+    shadow_pipeline_layout: wgpu::PipelineLayout,
     /// The chapter's pipeline, one per face culling, sample count and
     /// shading (Gouraud has its own entry points).
     pipelines: HashMap<(Cull, u32, bool), wgpu::RenderPipeline>,
@@ -180,9 +203,17 @@ pub struct Gpu {
     /// Keyed by the texture's address, whether it is read as sRGB, and
     /// whether it has its mip levels (trilinear filtering).
     textures: HashMap<TextureKey, GpuTexture>,
-    /// The lights' storage buffer, the lights it has room for, and its
-    /// generation (counted up each time it is made larger).
-    lights: (wgpu::Buffer, usize, u64),
+    /// The lights' and the shadow cameras' storage buffers, each with the
+    /// bytes it has room for.
+    lights: (wgpu::Buffer, u64),
+    faces: (wgpu::Buffer, u64),
+    /// Counted up each time a storage buffer is made larger (the bind
+    /// groups that bind them are made again).
+    generation: u64,
+    /// The shadow maps' depth texture, its group, and its size and layers.
+    shadow: ShadowTarget,
+    /// The largest texture side the adapter takes.
+    max_texture: u32,
     /// Each object's binding, by its index in the scene.
     bindings: Vec<Binding>,
     /// How many bind groups have been made, in all.
@@ -192,7 +223,8 @@ pub struct Gpu {
     /// Two timestamps around the draw pass, and where they are resolved
     /// and read back: where the adapter has timestamp queries.
     timestamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
-    /// The last frame's draw pass on the GPU, in ms (timestamp queries).
+    /// The last frame's shadow and draw passes on the GPU, in ms
+    /// (timestamp queries).
     pub last_gpu_ms: Option<f64>,
 }
 
@@ -258,10 +290,27 @@ impl Gpu {
                 entry(5, texture2d),
                 entry(6, texture2d),
                 entry(7, texture2d),
+                entry(8, buffer(wgpu::BufferBindingType::Storage { read_only: true })),
             ],
+        });
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow maps"),
+            entries: &[entry(
+                0,
+                wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+            )],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("chapter"),
+            bind_group_layouts: &[Some(&layout), Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        let shadow_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow pass"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
@@ -308,13 +357,19 @@ impl Gpu {
                 buffer(wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
             )
         });
-        let lights = lights_buffer(&device, 1);
+        let storage = |label| (storage_buffer(&device, label, 256), 256);
+        let (lights, faces) = (storage("lights"), storage("shadow cameras"));
+        let shadow = shadow_target(&device, &shadow_layout, 1, 1);
+        let max_texture = device.limits().max_texture_dimension_2d;
         Ok(Gpu {
             device,
             queue,
             module,
             layout,
             pipeline_layout,
+            shadow_layout,
+            shadow_pipeline: None,
+            shadow_pipeline_layout,
             pipelines: HashMap::new(),
             sample_counts,
             bilinear,
@@ -323,7 +378,11 @@ impl Gpu {
             blank,
             meshes: HashMap::new(),
             textures: HashMap::new(),
-            lights: (lights, 1, 0),
+            lights,
+            faces,
+            generation: 0,
+            shadow,
+            max_texture,
             bindings: Vec::new(),
             bind_groups_made: 0,
             target: None,
@@ -432,9 +491,6 @@ impl Gpu {
         options: &RenderOptions,
         want_alpha: bool,
     ) -> Result<(Framebuffer, Vec<u8>), GpuError> {
-        if let Some(what) = unsupported(scene, options) {
-            return Err(GpuError::Unsupported(what));
-        }
         let (w, h) = (scene.output.width, scene.output.height);
         let samples = scene.output.samples.max(1);
         if !self.sample_counts.contains(&samples) {
@@ -454,10 +510,39 @@ impl Gpu {
         let target = self.target.as_ref().expect("made above");
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(w as f64 / h as f64);
+        // the shadow maps' cameras; each face a layer, in slot order
+        let plan = if scene.lights.iter().any(|l| l.shadow.mode != ShadowMode::None) {
+            phong::pipeline::shadow::plan(scene)
+        } else {
+            Vec::new()
+        };
+        let mut first_face = HashMap::new();
+        let mut faces = Vec::new();
+        for map in &plan {
+            if map.size > self.max_texture {
+                return Err(GpuError::Unsupported(format!(
+                    "light {}: shadow resolution {} on this adapter (its textures are at most {})",
+                    map.light, map.size, self.max_texture
+                )));
+            }
+            first_face.insert(map.light, faces.len() as u32);
+            faces.extend(map.faces.iter().map(|f| FaceBlock {
+                view_proj: f.view_proj.to_cols_array(),
+                origin: f.origin.to_array(),
+                orthographic: f.orthographic as u32,
+                axis: f.axis.to_array(),
+                near: f.near,
+                far: f.far,
+                texel: f.texel,
+                _pad: [0.0; 2],
+            }));
+        }
+        let map_of = |i: usize| plan.iter().find(|m| m.light == i);
         let mut lights: Vec<LightBlock> = scene
             .lights
             .iter()
-            .map(|l| LightBlock {
+            .enumerate()
+            .map(|(i, l)| LightBlock {
                 light_dir: l.direction.to_array(),
                 kind: match l.kind {
                     LightKind::Directional => 0,
@@ -471,16 +556,38 @@ impl Gpu {
                 src_ambi: l.ambient.extend(0.0).to_array(),
                 position: l.position.extend(0.0).to_array(),
                 attenuation: l.attenuation.extend(0.0).to_array(),
+                shadow: map_of(i).map_or([0; 4], |m: &LightMap| {
+                    [first_face[&i] + 1, m.faces.len() as u32, m.size, (m.mode == ShadowMode::Pcf) as u32]
+                }),
+                shadow_bias: map_of(i).map_or([0.0; 4], |m| [m.bias[0], m.bias[1], 0.0, 0.0]),
             })
             .collect();
         if lights.is_empty() {
             lights.push(LightBlock::zeroed()); // a storage buffer is never empty
         }
-        if lights.len() > self.lights.1 {
-            let generation = self.lights.2 + 1;
-            self.lights = (lights_buffer(&self.device, lights.len()), lights.len(), generation);
+        if faces.is_empty() {
+            faces.push(FaceBlock::zeroed());
         }
-        self.queue.write_buffer(&self.lights.0, 0, bytemuck::cast_slice(&lights));
+        let (device, queue) = (&self.device, &self.queue);
+        for (buffer, label, data) in [
+            (&mut self.lights, "lights", bytemuck::cast_slice::<_, u8>(&lights)),
+            (&mut self.faces, "shadow cameras", bytemuck::cast_slice(&faces)),
+        ] {
+            if data.len() as u64 > buffer.1 {
+                *buffer = (storage_buffer(device, label, data.len() as u64), data.len() as u64);
+                self.generation += 1;
+            }
+            queue.write_buffer(&buffer.0, 0, data);
+        }
+        let layers = plan.iter().map(|m| m.faces.len() as u32).sum::<u32>();
+        let side = plan.iter().map(|m| m.size).max().unwrap_or(1);
+        if layers > self.shadow.layers || side > self.shadow.size {
+            let (side, layers) = (side.max(self.shadow.size), layers.max(self.shadow.layers));
+            self.shadow = shadow_target(&self.device, &self.shadow_layout, side, layers);
+        }
+        if !plan.is_empty() && self.shadow_pipeline.is_none() {
+            self.shadow_pipeline = Some(shadow_pipeline(&self.device, &self.module, &self.shadow_pipeline_layout));
+        }
         let t = options.terms;
         let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
         let transform = scene.output.transform;
@@ -551,7 +658,7 @@ impl Gpu {
                 key_of(maps.normal.as_ref(), false, trilinear),
                 key_of(alpha_texture.as_ref(), false, false),
             ];
-            let key = (textures, filter, self.lights.2);
+            let key = (textures, filter, self.generation);
             if self.bindings.get(i).is_none_or(|b| b.key != key) {
                 let binding = self.binding(key);
                 self.bind_groups_made += 1;
@@ -567,6 +674,54 @@ impl Gpu {
         // the clear colour after the output transform, as the CPU's
         let bg = transform.apply(scene.output.background).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         let mut encoder = self.device.create_command_encoder(&Default::default());
+        // the shadow passes: each face's casters into its layer
+        let mut layer = 0;
+        for map in &plan {
+            for _ in &map.faces {
+                let view = self.shadow.texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                });
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("shadow pass"),
+                    color_attachments: &[],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: &view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    // the GPU's time from the first pass on
+                    timestamp_writes: self.timestamps.as_ref().filter(|_| layer == 0).map(|(set, _, _)| {
+                        wgpu::RenderPassTimestampWrites {
+                            query_set: set,
+                            beginning_of_pass_write_index: Some(0),
+                            end_of_pass_write_index: None,
+                        }
+                    }),
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_viewport(0.0, 0.0, map.size as f32, map.size as f32, 0.0, 1.0);
+                pass.set_scissor_rect(0, 0, map.size, map.size);
+                pass.set_pipeline(self.shadow_pipeline.as_ref().expect("made with the plan"));
+                for (i, (o, (mesh, _))) in scene.objects.iter().zip(&draws).enumerate() {
+                    if o.options.casts_shadows {
+                        let m = &self.meshes[mesh];
+                        pass.set_bind_group(0, &self.bindings[i].group, &[]);
+                        pass.set_vertex_buffer(0, m.vertices.slice(..));
+                        pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        // the instance index names the face (vs_shadow)
+                        pass.draw_indexed(0..m.index_count, 0, layer..layer + 1);
+                    }
+                }
+                layer += 1;
+            }
+        }
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frame"),
@@ -593,7 +748,7 @@ impl Gpu {
                 }),
                 timestamp_writes: self.timestamps.as_ref().map(|(set, _, _)| wgpu::RenderPassTimestampWrites {
                     query_set: set,
-                    beginning_of_pass_write_index: Some(0),
+                    beginning_of_pass_write_index: plan.is_empty().then_some(0),
                     end_of_pass_write_index: Some(1),
                 }),
                 occlusion_query_set: None,
@@ -603,6 +758,7 @@ impl Gpu {
                 let m = &self.meshes[mesh];
                 pass.set_pipeline(&self.pipelines[&(*cull, samples, *gouraud)]);
                 pass.set_bind_group(0, &self.bindings[i].group, &[]);
+                pass.set_bind_group(1, &self.shadow.group, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
                 pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..m.index_count, 0, 0..1);
@@ -781,19 +937,86 @@ impl Gpu {
                 view(5, emissive),
                 view(6, normal),
                 view(7, alpha),
+                wgpu::BindGroupEntry { binding: 8, resource: self.faces.0.as_entire_binding() },
             ],
         });
         Binding { uniforms, group, key }
     }
 }
 
-/// A storage buffer for `count` lights, written each frame.
-fn lights_buffer(device: &wgpu::Device, count: usize) -> wgpu::Buffer {
+/// A storage buffer of `bytes`, written each frame.
+fn storage_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("lights"),
-        size: (count * std::mem::size_of::<LightBlock>()) as u64,
+        label: Some(label),
+        size: bytes,
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
+    })
+}
+
+/// A depth texture of `layers` layers of `side` × `side`, and the group
+/// that binds it.
+fn shadow_target(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, side: u32, layers: u32) -> ShadowTarget {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("shadow maps"),
+        size: wgpu::Extent3d { width: side, height: side, depth_or_array_layers: layers },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shadow maps"),
+        layout,
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
+    });
+    ShadowTarget { texture, group, size: side, layers }
+}
+
+/// The shadow passes' pipeline: depth only (GL_LESS, nothing culled, as
+/// the CPU's depth pass), the alpha mask's discard its one fragment work.
+fn shadow_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+) -> wgpu::RenderPipeline {
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow pass"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_shadow"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, ..Default::default() },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_shadow"),
+            compilation_options: Default::default(),
+            targets: &[],
+        }),
+        multiview_mask: None,
+        cache: None,
     })
 }
 

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use glam::{DMat4, DVec3, Vec3};
 use phong::scene::{Camera, Object, Output};
 use phong::{Light, Material, RenderOptions, Scene, Terms};
-use phong_gpu::{Gpu, GpuError};
+use phong_gpu::Gpu;
 
 fn gpu() -> Option<Gpu> {
     std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
@@ -298,13 +298,53 @@ fn a_transparent_background_has_the_cpus_alpha() {
 }
 
 #[test]
-fn what_the_gpu_does_not_draw_is_refused_by_name() {
+fn shadows_of_every_light_kind_hard_and_pcf_match() {
+    let Some(mut gpu) = gpu() else { return };
+    use phong::lighting::ShadowMode;
+    let spot = Light::spot(
+        Vec3::new(-1.0, 2.5, 1.0),
+        Vec3::new(0.4, -1.0, -0.4),
+        20.0,
+        35.0,
+        Vec3::new(1.0, 0.0, 0.02),
+        Vec3::new(0.9, 0.8, 0.6),
+        Vec3::ONE,
+        Vec3::ZERO,
+    )
+    .expect("a spot");
+    let point = Light::point(Vec3::new(1.0, 1.6, 0.8), Vec3::new(1.0, 0.1, 0.05), Vec3::ONE, Vec3::ONE, Vec3::ZERO);
+    for (what, lights) in [
+        ("directional", vec![light(Vec3::new(0.4, 0.9, 0.3), Vec3::ONE)]),
+        ("spot", vec![spot]),
+        ("point (a cube of six faces)", vec![point]),
+        ("two lights", vec![light(Vec3::new(-0.5, 0.8, 0.2), Vec3::splat(0.6)), spot]),
+    ] {
+        let mut s = scene(vec![textured_plane(), sphere()], lights);
+        let unshadowed = phong::render(&s, &RenderOptions::default());
+        for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
+            s.lights.iter_mut().for_each(|l| l.shadow.mode = mode);
+            let shadowed = phong::render(&s, &RenderOptions::default());
+            assert!(compare(&unshadowed.rgb, &shadowed.rgb).0 < 40.0, "{what}: the shadow shows");
+            check(&mut gpu, &s, &RenderOptions::default(), &format!("{what}, {mode:?} shadows"));
+        }
+        let gouraud = RenderOptions { shading: Some(phong::Shading::Gouraud), ..Default::default() };
+        check(&mut gpu, &s, &gouraud, &format!("{what}, PCF shadows, Gouraud"));
+    }
+}
+
+#[test]
+fn what_the_adapter_cannot_draw_is_refused_by_name() {
+    let Some(mut gpu) = gpu() else { return };
     let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
-    assert_eq!(phong_gpu::unsupported(&s, &RenderOptions::default()), None);
-    s.lights[0].shadow.mode = phong::lighting::ShadowMode::Pcf;
-    let e = GpuError::Unsupported(phong_gpu::unsupported(&s, &RenderOptions::default()).expect("refused"));
-    assert_eq!(
-        e.to_string(),
-        "light 0: shadow is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"
-    );
+    s.output.samples = 3;
+    let e = gpu.render(&s, &RenderOptions::default()).expect_err("3 samples");
+    assert!(e.to_string().starts_with("samples = 3 on this adapter (it draws [1"), "{e}");
+    s.output.samples = 1;
+    s.lights[0].shadow.mode = phong::lighting::ShadowMode::Hard;
+    s.lights[0].shadow.resolution = 1 << 20;
+    let e = gpu.render(&s, &RenderOptions::default()).expect_err("too large a map");
+    assert!(e.to_string().starts_with("light 0: shadow resolution 1048576 on this adapter (its textures are at most "));
+    assert!(e
+        .to_string()
+        .ends_with(") is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"));
 }

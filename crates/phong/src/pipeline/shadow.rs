@@ -66,6 +66,9 @@ pub struct Face {
     /// (infinite) texel all round, (`size` + 2)² in all: what the test
     /// reads, PCF's neighbours without bounds checks.
     pub linear: Vec<f32>,
+    /// The light camera's view and projection in f64, and its eye: what
+    /// the depth pass draws with (`view_proj` is their product in f32).
+    pub camera: (DMat4, DMat4, DVec3),
 }
 
 /// One light's shadow map.
@@ -448,14 +451,12 @@ fn orthographic(r: f64, near: f64, far: f64) -> DMat4 {
     )
 }
 
-/// The shadow maps of `scene`, each the depth pass of `pass` (a renderer
-/// of its own, whose buffers the next frame reuses) from the light.
-pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
+/// The shadow maps `scene` asks for, by slot, with their light cameras
+/// ([`Face::view_proj`], near, far, texel) and nothing drawn yet
+/// ([`Face::depth`] and [`Face::linear`] empty): what the CPU's depth pass
+/// fills in, and what another backend draws its own maps from.
+pub fn plan(scene: &Scene) -> Vec<LightMap> {
     let (centre, radius) = crate::scene::bounding_sphere_of(scene.objects.iter().filter(|o| o.options.casts_shadows));
-    let isa = Isa::detect();
-    // alpha-masked casters cast the shadow of what they keep
-    let masks = super::alpha_masks(scene, &super::RenderOptions::default());
-    let alpha_test = masks.as_deref().map(|masks| super::fragment::AlphaTest { masks });
     let mut maps = Vec::new();
     for (index, light) in scene.lights.iter().enumerate() {
         if !light.shadow.is_on() || maps.len() == MAX_SHADOWED_LIGHTS {
@@ -464,35 +465,44 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
         let size = light.shadow.resolution.max(1);
         let faces = cameras(light, centre, radius, size)
             .into_iter()
-            .map(|cam| {
-                let viewpoint = super::Viewpoint {
-                    view: cam.view,
-                    proj: cam.proj,
-                    eye: cam.origin,
-                    width: size,
-                    height: size,
-                    samples: 1,
-                    depth_only: true,
-                };
-                pass.geometry_from(scene, &super::RenderOptions::default(), &viewpoint, false);
-                pass.bins.reset(size, size);
-                pass.bins.insert_all(&pass.triangles);
-                let mut face = Face {
-                    view_proj: (cam.proj * cam.view).as_mat4(),
-                    origin: cam.origin.as_vec3(),
-                    axis: cam.axis.as_vec3(),
-                    orthographic: cam.orthographic,
-                    near: cam.near as f32,
-                    far: cam.far as f32,
-                    texel: cam.texel as f32,
-                    depth: depth_buffer(pass, isa, size, alpha_test),
-                    linear: Vec::new(),
-                };
-                face.linear = face.linear_depths(size);
-                face
+            .map(|cam| Face {
+                view_proj: (cam.proj * cam.view).as_mat4(),
+                origin: cam.origin.as_vec3(),
+                axis: cam.axis.as_vec3(),
+                orthographic: cam.orthographic,
+                near: cam.near as f32,
+                far: cam.far as f32,
+                texel: cam.texel as f32,
+                depth: Vec::new(),
+                linear: Vec::new(),
+                camera: (cam.view, cam.proj, cam.origin),
             })
             .collect();
         maps.push(LightMap { light: index, mode: light.shadow.mode, bias: light.shadow.bias, size, faces });
+    }
+    maps
+}
+
+/// The shadow maps of `scene`, each the depth pass of `pass` (a renderer
+/// of its own, whose buffers the next frame reuses) from the light.
+pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
+    let isa = Isa::detect();
+    // alpha-masked casters cast the shadow of what they keep
+    let masks = super::alpha_masks(scene, &super::RenderOptions::default());
+    let alpha_test = masks.as_deref().map(|masks| super::fragment::AlphaTest { masks });
+    let mut maps = plan(scene);
+    for map in &mut maps {
+        let size = map.size;
+        for face in &mut map.faces {
+            let (view, proj, eye) = face.camera;
+            let viewpoint =
+                super::Viewpoint { view, proj, eye, width: size, height: size, samples: 1, depth_only: true };
+            pass.geometry_from(scene, &super::RenderOptions::default(), &viewpoint, false);
+            pass.bins.reset(size, size);
+            pass.bins.insert_all(&pass.triangles);
+            face.depth = depth_buffer(pass, isa, size, alpha_test);
+            face.linear = face.linear_depths(size);
+        }
     }
     ShadowMaps { maps, key: Key::of(scene) }
 }
