@@ -264,12 +264,20 @@ enum Backend {
 }
 
 impl Backend {
-    /// The backend `--backend` names (the GPU's adapter found now).
-    fn new(arg: BackendArg) -> Result<Backend> {
+    /// The backend `--backend` names for `scene` (the GPU's adapter found
+    /// now; a sample count it draws more of than asked is said once).
+    fn new(arg: BackendArg, scene: &Scene) -> Result<Backend> {
         match arg {
             BackendArg::Cpu => Ok(Backend::Cpu(Box::default())),
             #[cfg(feature = "gpu")]
-            BackendArg::Gpu => Ok(Backend::Gpu(Box::new(phong_gpu::Gpu::new()?))),
+            BackendArg::Gpu => {
+                let gpu = phong_gpu::Gpu::new()?;
+                let asked = scene.output.samples.max(1);
+                if let Some(n) = gpu.samples_for(asked).filter(|&n| n != asked) {
+                    eprintln!("phong: note: samples = {asked}: the GPU adapter draws {n} samples a pixel (the fewest it has of at least {asked}, as GL gives)");
+                }
+                Ok(Backend::Gpu(Box::new(gpu)))
+            }
             #[cfg(not(feature = "gpu"))]
             BackendArg::Gpu => {
                 bail!("--backend gpu: this phong was built without the GPU backend (cargo feature `gpu`)")
@@ -381,7 +389,7 @@ fn run(cli: Cli) -> Result<()> {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
-            let mut backend = Backend::new(common.backend)?;
+            let mut backend = Backend::new(common.backend, &scene)?;
             let transparent = common.look.transparent;
             let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
             save_picture(&picture, &out.output)
@@ -390,7 +398,7 @@ fn run(cli: Cli) -> Result<()> {
             common.opaque("terms")?;
             let scene = load(&input, &common)?;
             let base = common.options();
-            let mut renderer = Backend::new(common.backend)?;
+            let mut renderer = Backend::new(common.backend, &scene)?;
             let panels = with_threads(common.threads, || -> Result<_> {
                 let mut panels = Vec::new();
                 for name in Terms::NAMES {
@@ -411,7 +419,7 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let base = common.options();
             let modes = [("flat", Shading::Flat), ("gouraud", Shading::Gouraud), ("phong", Shading::Phong)];
-            let mut renderer = Backend::new(common.backend)?;
+            let mut renderer = Backend::new(common.backend, &scene)?;
             let panels = with_threads(common.threads, || -> Result<Vec<_>> {
                 modes
                     .iter()
@@ -424,7 +432,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { out, common } => {
             let scene = demo_scene(&common)?;
             let options = common.options();
-            let mut backend = Backend::new(common.backend)?;
+            let mut backend = Backend::new(common.backend, &scene)?;
             let transparent = common.look.transparent;
             let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
             save_picture(&picture, &out.output)
@@ -529,7 +537,7 @@ fn run(cli: Cli) -> Result<()> {
             let scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
-            let mut renderer = Backend::new(common.backend)?;
+            let mut renderer = Backend::new(common.backend, &scene)?;
             #[cfg(feature = "gpu")]
             if let Backend::Gpu(g) = &renderer {
                 eprintln!("phong: GPU adapter {}", g.adapter());

@@ -448,6 +448,13 @@ impl Gpu {
         })
     }
 
+    /// The samples a pixel this adapter draws where `asked` are asked for:
+    /// the fewest it has of at least `asked`, as GL's multisampled
+    /// renderbuffers give (llvmpipe gives 4 for 2); `None` above its most.
+    pub fn samples_for(&self, asked: u32) -> Option<u32> {
+        self.sample_counts.iter().copied().find(|&n| n >= asked.max(1))
+    }
+
     /// How many meshes and textures are on the GPU.
     pub fn uploaded(&self) -> (usize, usize) {
         (self.meshes.len(), self.textures.len())
@@ -492,13 +499,13 @@ impl Gpu {
         want_alpha: bool,
     ) -> Result<(Framebuffer, Vec<u8>), GpuError> {
         let (w, h) = (scene.output.width, scene.output.height);
-        let samples = scene.output.samples.max(1);
-        if !self.sample_counts.contains(&samples) {
+        let asked = scene.output.samples.max(1);
+        let Some(samples) = self.samples_for(asked) else {
             return Err(GpuError::Unsupported(format!(
-                "samples = {samples} on this adapter (it draws {:?})",
+                "samples = {asked} on this adapter (it draws {:?})",
                 self.sample_counts
             )));
-        }
+        };
         self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
         let shading = |o: &phong::scene::Object| options.shading.unwrap_or(o.options.shading);
         for o in &scene.objects {

@@ -336,9 +336,17 @@ fn shadows_of_every_light_kind_hard_and_pcf_match() {
 fn what_the_adapter_cannot_draw_is_refused_by_name() {
     let Some(mut gpu) = gpu() else { return };
     let mut s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
-    s.output.samples = 3;
-    let e = gpu.render(&s, &RenderOptions::default()).expect_err("3 samples");
-    assert!(e.to_string().starts_with("samples = 3 on this adapter (it draws [1"), "{e}");
+    // as GL: the fewest samples the adapter has of at least those asked
+    let n = gpu.samples_for(2).expect("2 samples or more");
+    assert!(n >= 2 && gpu.samples_for(1) == Some(1));
+    let frame = |gpu: &mut Gpu, s: &mut Scene, samples| {
+        s.output.samples = samples;
+        gpu.render(s, &RenderOptions::default()).expect("a frame")
+    };
+    assert!(frame(&mut gpu, &mut s, 2) == frame(&mut gpu, &mut s, n), "2 samples draw as {n}");
+    s.output.samples = 64;
+    let e = gpu.render(&s, &RenderOptions::default()).expect_err("64 samples");
+    assert!(e.to_string().starts_with("samples = 64 on this adapter (it draws [1"), "{e}");
     s.output.samples = 1;
     s.lights[0].shadow.mode = phong::lighting::ShadowMode::Hard;
     s.lights[0].shadow.resolution = 1 << 20;
