@@ -75,6 +75,14 @@ struct ShadowFace {
     texel: f32,     // a texel's width: world units, or at unit depth
 }
 
+// Beyond the chapter: what a pipeline may draw, fixed when it is made (a
+// pipeline-overridable constant), so that the code its draw calls cannot
+// use is compiled out (a software rasterizer such as lavapipe runs both
+// sides of a branch it cannot prove uniform): 1 the diffuse texture, 2
+// shadow maps, 4 a normal map, 8 specular or emissive maps, 16 an alpha
+// mask. The object's own flags still decide within.
+override FEATURES: u32 = 31u;
+
 @group(0) @binding(0) var<uniform> object: Object;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
 @group(0) @binding(2) var s_tex0: texture_2d<f32>;
@@ -172,7 +180,7 @@ fn toward(light: Light, p: vec3<f32>) -> vec4<f32> {
 //   d = (p − o)·a    bias = t (constant + slope tan θ)    cos θ = max(|n·l|, 0.1)
 fn shadow_lit(i: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let light = lights[i];
-    if light.shadow.x == 0u {
+    if (FEATURES & 2u) == 0u || light.shadow.x == 0u {
         return 1.0;
     }
     // a point light's cube: the face of p − position's largest component
@@ -285,8 +293,11 @@ fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>, matSpec
 fn mat_diff(in: VertexOut) -> vec3<f32> {
     // the texture is sampled in uniform control flow (WGSL asks it), then
     // used where the object has one
-    let texel = textureSample(s_tex0, s_tex0_sampler, in.v_texCoord).rgb;
-    var matDiff = select(object.matDiff, texel, object.useTexture != 0u);
+    var matDiff = object.matDiff;
+    if (FEATURES & 1u) != 0u {
+        let texel = textureSample(s_tex0, s_tex0_sampler, in.v_texCoord).rgb;
+        matDiff = select(object.matDiff, texel, object.useTexture != 0u);
+    }
     if (object.extensions & 8u) != 0u {
         matDiff *= in.v_colour; // beyond the chapter: vertex colours
     }
@@ -295,6 +306,9 @@ fn mat_diff(in: VertexOut) -> vec3<f32> {
 
 // Beyond the chapter: glTF's MASK, GL's `discard` before the depth write.
 fn alpha_test(in: VertexOut) {
+    if (FEATURES & 16u) == 0u {
+        return;
+    }
     let a = textureSample(s_alpha, s_tex0_sampler, in.v_texCoord).r;
     if (object.extensions & 256u) != 0u {
         let alpha = select(object.alphaFactor, object.alphaFactor * a, (object.extensions & 512u) != 0u);
@@ -310,15 +324,17 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let matDiff = mat_diff(in);
     // beyond the chapter: m_s times the specular map's grey level, m_e
     // times the emissive map
-    let grey = textureSample(s_specular, s_tex0_sampler, in.v_texCoord).rgb;
-    let glow = textureSample(s_emissive, s_tex0_sampler, in.v_texCoord).rgb;
     var matSpec = object.matSpec;
-    if (object.extensions & 32u) != 0u {
-        matSpec *= (grey.r + grey.g + grey.b) / 3.0;
-    }
     var matEmit = object.matEmit;
-    if (object.extensions & 64u) != 0u {
-        matEmit *= glow;
+    if (FEATURES & 8u) != 0u {
+        let grey = textureSample(s_specular, s_tex0_sampler, in.v_texCoord).rgb;
+        let glow = textureSample(s_emissive, s_tex0_sampler, in.v_texCoord).rgb;
+        if (object.extensions & 32u) != 0u {
+            matSpec *= (grey.r + grey.g + grey.b) / 3.0;
+        }
+        if (object.extensions & 64u) != 0u {
+            matEmit *= glow;
+        }
     }
     var normal = normalize0(in.v_normal);
     if (object.extensions & 16u) != 0u {
@@ -328,7 +344,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let face = normalize0(cross(dpdx(in.v_world), dpdy(in.v_world)));
         normal = select(face, -face, dot(face, in.v_normal) < 0.0);
     }
-    if (object.extensions & 128u) != 0u {
+    if (FEATURES & 4u) != 0u && (object.extensions & 128u) != 0u {
         // beyond the chapter: a normal map in the cotangent frame
         // (Schüler's) of p and v_texCoord; the frame is drawn bottom row
         // first, so dpdy is GL's dFdy

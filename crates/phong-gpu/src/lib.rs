@@ -141,6 +141,10 @@ struct Binding {
     key: BindKey,
 }
 
+/// A pipeline's culling, samples a pixel, whether it is Gouraud's, and its
+/// FEATURES ([`features`]).
+type PipelineKey = (Cull, u32, bool, u32);
+
 /// What a bind group binds: the textures' cache keys (diffuse, specular,
 /// emissive, normal, alpha; `None` for the blank one), the sampler, and the
 /// storage buffers' generation.
@@ -182,13 +186,14 @@ pub struct Gpu {
     /// The shadow maps' group (the frame pass binds it, the shadow
     /// passes draw into its texture).
     shadow_layout: wgpu::BindGroupLayout,
-    /// The shadow passes' pipeline (made the first time a light casts
-    /// shadows), whose layout has the object's group alone.
-    shadow_pipeline: Option<wgpu::RenderPipeline>,
+    /// The shadow passes' pipelines, with the alpha test and without
+    /// (made the first time a light casts shadows), whose layout has the
+    /// object's group alone.
+    shadow_pipelines: HashMap<bool, wgpu::RenderPipeline>,
     shadow_pipeline_layout: wgpu::PipelineLayout,
     /// The chapter's pipeline, one per face culling, sample count and
     /// shading (Gouraud has its own entry points).
-    pipelines: HashMap<(Cull, u32, bool), wgpu::RenderPipeline>,
+    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
     /// The sample counts the adapter can draw RGBA8 and depth with.
     sample_counts: Vec<u32>,
     /// GL_LINEAR, GL_NEAREST and GL_LINEAR_MIPMAP_LINEAR, with GL_REPEAT.
@@ -368,7 +373,7 @@ impl Gpu {
             layout,
             pipeline_layout,
             shadow_layout,
-            shadow_pipeline: None,
+            shadow_pipelines: HashMap::new(),
             shadow_pipeline_layout,
             pipelines: HashMap::new(),
             sample_counts,
@@ -392,12 +397,16 @@ impl Gpu {
         })
     }
 
-    /// The chapter's pipeline culling `cull` and drawing `samples` samples a
-    /// pixel, made the first time it is asked for.
-    fn pipeline(&mut self, cull: Cull, samples: u32, gouraud: bool) -> &wgpu::RenderPipeline {
+    /// The chapter's pipeline culling `cull`, drawing `samples` samples a
+    /// pixel, Gouraud's or not, compiled with `features` (chapter.wgsl's
+    /// FEATURES): made the first time it is asked for.
+    fn pipeline(&mut self, key: PipelineKey) -> &wgpu::RenderPipeline {
         let (device, module, layout) = (&self.device, &self.module, &self.pipeline_layout);
+        let (cull, samples, gouraud, features) = key;
         let (vs, fs) = if gouraud { ("vs_gouraud", "fs_gouraud") } else { ("vs_main", "fs_main") };
-        self.pipelines.entry((cull, samples, gouraud)).or_insert_with(|| {
+        self.pipelines.entry(key).or_insert_with(|| {
+            let constants = [("FEATURES", features as f64)];
+            let compilation_options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("chapter"),
@@ -405,7 +414,7 @@ impl Gpu {
                 vertex: wgpu::VertexState {
                     module,
                     entry_point: Some(vs),
-                    compilation_options: Default::default(),
+                    compilation_options: compilation_options.clone(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<Vertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
@@ -435,7 +444,7 @@ impl Gpu {
                 fragment: Some(wgpu::FragmentState {
                     module,
                     entry_point: Some(fs),
-                    compilation_options: Default::default(),
+                    compilation_options,
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOUR_FORMAT,
                         blend: None,
@@ -508,8 +517,11 @@ impl Gpu {
         };
         self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
         let shading = |o: &phong::scene::Object| options.shading.unwrap_or(o.options.shading);
+        let shadows = scene.lights.iter().any(|l| l.shadow.mode != ShadowMode::None);
+        let pipeline_key =
+            |o: &phong::scene::Object| (o.options.cull, samples, shading(o) == Shading::Gouraud, features(o, shadows));
         for o in &scene.objects {
-            self.pipeline(o.options.cull, samples, shading(o) == Shading::Gouraud);
+            self.pipeline(pipeline_key(o));
         }
         if self.target.as_ref().is_none_or(|t| t.size != (w, h, samples)) {
             self.target = Some(make_target(&self.device, w, h, samples));
@@ -518,11 +530,7 @@ impl Gpu {
         let view = scene.camera.view_matrix();
         let proj = scene.camera.projection_matrix(w as f64 / h as f64);
         // the shadow maps' cameras; each face a layer, in slot order
-        let plan = if scene.lights.iter().any(|l| l.shadow.mode != ShadowMode::None) {
-            phong::pipeline::shadow::plan(scene)
-        } else {
-            Vec::new()
-        };
+        let plan = if shadows { phong::pipeline::shadow::plan(scene) } else { Vec::new() };
         let mut first_face = HashMap::new();
         let mut faces = Vec::new();
         for map in &plan {
@@ -592,8 +600,10 @@ impl Gpu {
             let (side, layers) = (side.max(self.shadow.size), layers.max(self.shadow.layers));
             self.shadow = shadow_target(&self.device, &self.shadow_layout, side, layers);
         }
-        if !plan.is_empty() && self.shadow_pipeline.is_none() {
-            self.shadow_pipeline = Some(shadow_pipeline(&self.device, &self.module, &self.shadow_pipeline_layout));
+        for o in scene.objects.iter().filter(|o| !plan.is_empty() && o.options.casts_shadows) {
+            let (device, module, layout) = (&self.device, &self.module, &self.shadow_pipeline_layout);
+            let alpha = o.maps.alpha.is_some();
+            self.shadow_pipelines.entry(alpha).or_insert_with(|| shadow_pipeline(device, module, layout, alpha));
         }
         let t = options.terms;
         let terms = t.diffuse as u32 | (t.specular as u32) << 1 | (t.ambient as u32) << 2 | (t.emissive as u32) << 3;
@@ -675,7 +685,7 @@ impl Gpu {
                 }
             }
             self.queue.write_buffer(&self.bindings[i].uniforms, 0, bytemuck::bytes_of(&block));
-            draws.push((Arc::as_ptr(&o.mesh) as usize, (o.options.cull, shading(o) == Shading::Gouraud)));
+            draws.push((Arc::as_ptr(&o.mesh) as usize, pipeline_key(o)));
         }
         let colour_view = target.colour.create_view(&Default::default());
         // the clear colour after the output transform, as the CPU's
@@ -715,10 +725,10 @@ impl Gpu {
                 });
                 pass.set_viewport(0.0, 0.0, map.size as f32, map.size as f32, 0.0, 1.0);
                 pass.set_scissor_rect(0, 0, map.size, map.size);
-                pass.set_pipeline(self.shadow_pipeline.as_ref().expect("made with the plan"));
                 for (i, (o, (mesh, _))) in scene.objects.iter().zip(&draws).enumerate() {
                     if o.options.casts_shadows {
                         let m = &self.meshes[mesh];
+                        pass.set_pipeline(&self.shadow_pipelines[&o.maps.alpha.is_some()]);
                         pass.set_bind_group(0, &self.bindings[i].group, &[]);
                         pass.set_vertex_buffer(0, m.vertices.slice(..));
                         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -761,9 +771,9 @@ impl Gpu {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for (i, (mesh, (cull, gouraud))) in draws.iter().enumerate() {
+            for (i, (mesh, key)) in draws.iter().enumerate() {
                 let m = &self.meshes[mesh];
-                pass.set_pipeline(&self.pipelines[&(*cull, samples, *gouraud)]);
+                pass.set_pipeline(&self.pipelines[key]);
                 pass.set_bind_group(0, &self.bindings[i].group, &[]);
                 pass.set_bind_group(1, &self.shadow.group, &[]);
                 pass.set_vertex_buffer(0, m.vertices.slice(..));
@@ -951,6 +961,19 @@ impl Gpu {
     }
 }
 
+/// chapter.wgsl's FEATURES for object `o`'s draw call: what its pipeline
+/// compiles in (the diffuse texture, shadows where the frame has them, the
+/// maps it has; maps need texture coordinates, a mask's factor does not).
+fn features(o: &phong::scene::Object, shadows: bool) -> u32 {
+    let coords = o.mesh.has_texcoords();
+    let maps = &o.maps;
+    (o.texture.is_some() && coords) as u32
+        | (shadows as u32) << 1
+        | ((maps.normal.is_some() && coords) as u32) << 2
+        | (((maps.specular.is_some() || maps.emissive.is_some()) && coords) as u32) << 3
+        | (maps.alpha.is_some() as u32) << 4
+}
+
 /// A storage buffer of `bytes`, written each frame.
 fn storage_buffer(device: &wgpu::Device, label: &str, bytes: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
@@ -987,12 +1010,16 @@ fn shadow_target(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, side: u3
 }
 
 /// The shadow passes' pipeline: depth only (GL_LESS, nothing culled, as
-/// the CPU's depth pass), the alpha mask's discard its one fragment work.
+/// the CPU's depth pass), the alpha mask's discard (where `alpha`) its one
+/// fragment work.
 fn shadow_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
+    alpha: bool,
 ) -> wgpu::RenderPipeline {
+    let constants = [("FEATURES", if alpha { 16.0 } else { 0.0 })];
+    let compilation_options = wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
     let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x3];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("shadow pass"),
@@ -1000,7 +1027,7 @@ fn shadow_pipeline(
         vertex: wgpu::VertexState {
             module,
             entry_point: Some("vs_shadow"),
-            compilation_options: Default::default(),
+            compilation_options: compilation_options.clone(),
             buffers: &[Some(wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<Vertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
@@ -1019,7 +1046,7 @@ fn shadow_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some("fs_shadow"),
-            compilation_options: Default::default(),
+            compilation_options,
             targets: &[],
         }),
         multiview_mask: None,
