@@ -80,8 +80,10 @@ struct ShadowFace {
 // use is compiled out (a software rasterizer such as lavapipe runs both
 // sides of a branch it cannot prove uniform): 1 the diffuse texture, 2
 // shadow maps, 4 a normal map, 8 specular or emissive maps, 16 an alpha
-// mask. The object's own flags still decide within.
-override FEATURES: u32 = 31u;
+// mask, 32 point or spot lights, 64 Blinn-Phong or the gate, 128 flat
+// shading, 256 two-sided lighting, 512 vertex colours, 1024 an output
+// transform. The object's own flags still decide within.
+override FEATURES: u32 = 2047u;
 
 @group(0) @binding(0) var<uniform> object: Object;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -151,7 +153,7 @@ fn chapter_vertex(position: vec3<f32>, normal: vec3<f32>, texCoord: vec2<f32>, c
 // Beyond the chapter: l at p and the factor a point or spot light's terms
 // are scaled by (1 for a directional light), as phong's Light::toward.
 fn toward(light: Light, p: vec3<f32>) -> vec4<f32> {
-    if light.kind == 0u {
+    if (FEATURES & 32u) == 0u || light.kind == 0u {
         return vec4<f32>(light.lightDir, 1.0);
     }
     let toLight = light.position - p;
@@ -199,7 +201,10 @@ fn shadow_lit(i: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let face = faces[k];
     let clip = face.viewProj * vec4<f32>(p, 1.0);
     let depth = dot(p - face.origin, face.axis);
-    let l = select(normalize0(light.position - p), light.lightDir, light.kind == 0u);
+    var l = light.lightDir;
+    if (FEATURES & 32u) != 0u && light.kind != 0u {
+        l = normalize0(light.position - p);
+    }
     let cosTheta = max(abs(dot(n, l)), 0.1);
     let tanTheta = sqrt(max(1.0 - cosTheta * cosTheta, 0.0)) / cosTheta;
     let texel = select(face.texel * max(depth, 0.0), face.texel, face.orthographic != 0u);
@@ -272,13 +277,13 @@ fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>, matSpec
     if (object.terms & 2u) != 0u {
         let refl = 2.0 * normal * dot(normal, light) - light;
         var base = max(dot(refl, view), 0.0);
-        if (object.extensions & 1u) != 0u {
+        if (FEATURES & 64u) != 0u && (object.extensions & 1u) != 0u {
             base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
         }
         // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
         let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
         t.spec = power * lights[i].srcSpec * matSpec;
-        if (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
+        if (FEATURES & 64u) != 0u && (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
             t.spec = vec3<f32>(0.0); // the gate
         }
     }
@@ -298,7 +303,7 @@ fn mat_diff(in: VertexOut) -> vec3<f32> {
         let texel = textureSample(s_tex0, s_tex0_sampler, in.v_texCoord).rgb;
         matDiff = select(object.matDiff, texel, object.useTexture != 0u);
     }
-    if (object.extensions & 8u) != 0u {
+    if (FEATURES & 512u) != 0u && (object.extensions & 8u) != 0u {
         matDiff *= in.v_colour; // beyond the chapter: vertex colours
     }
     return matDiff;
@@ -337,7 +342,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         }
     }
     var normal = normalize0(in.v_normal);
-    if (object.extensions & 16u) != 0u {
+    if (FEATURES & 128u) != 0u && (object.extensions & 16u) != 0u {
         // flat shading (beyond the chapter): the face's own normal, from
         // how p changes across the pixel quad, turned to the side the
         // vertex normals face
@@ -364,7 +369,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             normal = normalize0(t * inv * m.x + b * inv * m.y + normal * m.z);
         }
     }
-    if (object.extensions & 4u) != 0u && !front {
+    if (FEATURES & 256u) != 0u && (object.extensions & 4u) != 0u && !front {
         normal = -normal; // two-sided: a back face lit as its front
     }
     let view = normalize0(in.v_view);
@@ -446,6 +451,9 @@ fn to_target(colour: vec3<f32>) -> vec4<f32> {
 
 // Beyond the chapter: exposure, tone map and sRGB encoding.
 fn output(colour: vec3<f32>) -> vec3<f32> {
+    if (FEATURES & 1024u) == 0u {
+        return colour;
+    }
     var c = colour * object.exposure;
     if object.toneMap == 1u {
         c = max(c, vec3<f32>(0.0));

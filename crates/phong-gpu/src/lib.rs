@@ -518,8 +518,9 @@ impl Gpu {
         self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
         let shading = |o: &phong::scene::Object| options.shading.unwrap_or(o.options.shading);
         let shadows = scene.lights.iter().any(|l| l.shadow.mode != ShadowMode::None);
-        let pipeline_key =
-            |o: &phong::scene::Object| (o.options.cull, samples, shading(o) == Shading::Gouraud, features(o, shadows));
+        let pipeline_key = |o: &phong::scene::Object| {
+            (o.options.cull, samples, shading(o) == Shading::Gouraud, features(o, scene, shading(o)))
+        };
         for o in &scene.objects {
             self.pipeline(pipeline_key(o));
         }
@@ -961,17 +962,26 @@ impl Gpu {
     }
 }
 
-/// chapter.wgsl's FEATURES for object `o`'s draw call: what its pipeline
-/// compiles in (the diffuse texture, shadows where the frame has them, the
-/// maps it has; maps need texture coordinates, a mask's factor does not).
-fn features(o: &phong::scene::Object, shadows: bool) -> u32 {
+/// chapter.wgsl's FEATURES for object `o`'s draw call in `scene`, shaded
+/// `shading`: what its pipeline compiles in (the diffuse texture, shadows
+/// and point or spot lights where the frame has them, the maps it has —
+/// maps need texture coordinates, a mask's factor does not — its specular
+/// model, shading, two-sidedness, vertex colours, the output transform).
+fn features(o: &phong::scene::Object, scene: &Scene, shading: Shading) -> u32 {
     let coords = o.mesh.has_texcoords();
-    let maps = &o.maps;
+    let (maps, m) = (&o.maps, &o.material);
+    let lights = &scene.lights;
     (o.texture.is_some() && coords) as u32
-        | (shadows as u32) << 1
+        | (lights.iter().any(|l| l.shadow.mode != ShadowMode::None) as u32) << 1
         | ((maps.normal.is_some() && coords) as u32) << 2
         | (((maps.specular.is_some() || maps.emissive.is_some()) && coords) as u32) << 3
         | (maps.alpha.is_some() as u32) << 4
+        | (lights.iter().any(|l| l.kind != LightKind::Directional) as u32) << 5
+        | ((m.specular_model != SpecularModel::Phong || m.gate_specular) as u32) << 6
+        | ((shading == Shading::Flat) as u32) << 7
+        | (o.options.two_sided as u32) << 8
+        | (o.draws_colours() as u32) << 9
+        | (!scene.output.transform.is_identity() as u32) << 10
 }
 
 /// A storage buffer of `bytes`, written each frame.
