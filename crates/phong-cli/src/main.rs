@@ -172,8 +172,7 @@ enum Command {
         #[arg(long)]
         phases: bool,
         /// Make the shadow maps anew every frame (as when a light moves),
-        /// not once for a camera that moves (`--backend gpu` draws them
-        /// every frame anyway)
+        /// not once for a camera that moves
         #[arg(long)]
         fresh_shadows: bool,
         #[command(flatten)]
@@ -546,8 +545,11 @@ fn run(cli: Cli) -> Result<()> {
                 let mut fb = renderer.render(&scene, &options)?; // warm-up (and the GPU's uploads)
                 (0..frames)
                     .map(|_| {
-                        if let (true, Backend::Cpu(r)) = (fresh_shadows, &mut renderer) {
-                            r.forget_shadow_maps();
+                        match (fresh_shadows, &mut renderer) {
+                            (true, Backend::Cpu(r)) => r.forget_shadow_maps(),
+                            #[cfg(feature = "gpu")]
+                            (true, Backend::Gpu(g)) => g.forget_shadow_maps(),
+                            _ => {}
                         }
                         // a frame: submitted to read back on the GPU
                         let t = Instant::now();

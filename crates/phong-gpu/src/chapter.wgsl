@@ -82,8 +82,8 @@ struct ShadowFace {
 // shadow maps, 4 a normal map, 8 specular or emissive maps, 16 an alpha
 // mask, 32 point or spot lights, 64 Blinn-Phong or the gate, 128 flat
 // shading, 256 two-sided lighting, 512 vertex colours, 1024 an output
-// transform. The object's own flags still decide within.
-override FEATURES: u32 = 2047u;
+// transform, 2048 PCF shadows. The object's own flags still decide within.
+override FEATURES: u32 = 4095u;
 
 @group(0) @binding(0) var<uniform> object: Object;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -218,7 +218,7 @@ fn shadow_lit(i: u32, p: vec3<f32>, n: vec3<f32>) -> f32 {
     }
     let threshold = depth - bias;
     let at = vec2<i32>(i32(u), i32(v));
-    if light.shadow.w == 0u {
+    if (FEATURES & 2048u) == 0u || light.shadow.w == 0u {
         return select(0.0, 1.0, threshold <= stored_depth(face, k, at, light.shadow.z));
     }
     var count = 0.0;

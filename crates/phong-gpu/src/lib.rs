@@ -141,6 +141,16 @@ struct Binding {
     key: BindKey,
 }
 
+/// What a frame's shadow maps depend on: the lights, and each caster's
+/// mesh (its address; the `Gpu` holds every mesh it has drawn, so an
+/// address is never another mesh's) and world matrix.
+type ShadowKey = (Vec<phong::Light>, Vec<(usize, glam::DMat4)>);
+
+fn shadow_key(scene: &Scene) -> ShadowKey {
+    let casters = scene.objects.iter().filter(|o| o.options.casts_shadows);
+    (scene.lights.clone(), casters.map(|o| (Arc::as_ptr(&o.mesh) as usize, o.world)).collect())
+}
+
 /// A pipeline's culling, samples a pixel, whether it is Gouraud's, and its
 /// FEATURES ([`features`]).
 type PipelineKey = (Cull, u32, bool, u32);
@@ -219,6 +229,10 @@ pub struct Gpu {
     shadow: ShadowTarget,
     /// The largest texture side the adapter takes.
     max_texture: u32,
+    /// What the shadow maps in `shadow` were drawn for ([`shadow_key`]).
+    shadow_maps_of: Option<ShadowKey>,
+    /// How many frames have drawn shadow maps, in all.
+    shadow_map_frames: usize,
     /// Each object's binding, by its index in the scene.
     bindings: Vec<Binding>,
     /// How many bind groups have been made, in all.
@@ -388,6 +402,8 @@ impl Gpu {
             generation: 0,
             shadow,
             max_texture,
+            shadow_maps_of: None,
+            shadow_map_frames: 0,
             bindings: Vec::new(),
             bind_groups_made: 0,
             target: None,
@@ -462,6 +478,18 @@ impl Gpu {
     /// renderbuffers give (llvmpipe gives 4 for 2); `None` above its most.
     pub fn samples_for(&self, asked: u32) -> Option<u32> {
         self.sample_counts.iter().copied().find(|&n| n >= asked.max(1))
+    }
+
+    /// Draws the shadow maps anew next frame (what a frame whose light
+    /// moved costs: `phong bench --fresh-shadows`).
+    pub fn forget_shadow_maps(&mut self) {
+        self.shadow_maps_of = None;
+    }
+
+    /// How many frames so far have drawn their shadow maps (the others
+    /// had none, or kept the last frame's).
+    pub fn shadow_map_frames(&self) -> usize {
+        self.shadow_map_frames
     }
 
     /// How many meshes and textures are on the GPU.
@@ -600,6 +628,7 @@ impl Gpu {
         if layers > self.shadow.layers || side > self.shadow.size {
             let (side, layers) = (side.max(self.shadow.size), layers.max(self.shadow.layers));
             self.shadow = shadow_target(&self.device, &self.shadow_layout, side, layers);
+            self.shadow_maps_of = None; // (a new texture holds no maps)
         }
         for o in scene.objects.iter().filter(|o| !plan.is_empty() && o.options.casts_shadows) {
             let (device, module, layout) = (&self.device, &self.module, &self.shadow_pipeline_layout);
@@ -692,9 +721,15 @@ impl Gpu {
         // the clear colour after the output transform, as the CPU's
         let bg = transform.apply(scene.output.background).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        // the shadow passes: each face's casters into its layer
+        // the shadow passes: each face's casters into its layer, unless the
+        // maps drawn last are this frame's (the same lights and casters:
+        // only the camera moved), as the CPU backend keeps them
+        let key = shadow_key(scene);
+        let fresh = !plan.is_empty() && self.shadow_maps_of.as_ref() != Some(&key);
+        self.shadow_maps_of = (!plan.is_empty()).then_some(key);
+        self.shadow_map_frames += fresh as usize;
         let mut layer = 0;
-        for map in &plan {
+        for map in plan.iter().filter(|_| fresh) {
             for _ in &map.faces {
                 let view = self.shadow.texture.create_view(&wgpu::TextureViewDescriptor {
                     dimension: Some(wgpu::TextureViewDimension::D2),
@@ -766,7 +801,7 @@ impl Gpu {
                 }),
                 timestamp_writes: self.timestamps.as_ref().map(|(set, _, _)| wgpu::RenderPassTimestampWrites {
                     query_set: set,
-                    beginning_of_pass_write_index: plan.is_empty().then_some(0),
+                    beginning_of_pass_write_index: (!fresh).then_some(0),
                     end_of_pass_write_index: Some(1),
                 }),
                 occlusion_query_set: None,
@@ -966,7 +1001,8 @@ impl Gpu {
 /// `shading`: what its pipeline compiles in (the diffuse texture, shadows
 /// and point or spot lights where the frame has them, the maps it has —
 /// maps need texture coordinates, a mask's factor does not — its specular
-/// model, shading, two-sidedness, vertex colours, the output transform).
+/// model, shading, two-sidedness, vertex colours, the output transform,
+/// PCF where a light has it).
 fn features(o: &phong::scene::Object, scene: &Scene, shading: Shading) -> u32 {
     let coords = o.mesh.has_texcoords();
     let (maps, m) = (&o.maps, &o.material);
@@ -982,6 +1018,7 @@ fn features(o: &phong::scene::Object, scene: &Scene, shading: Shading) -> u32 {
         | (o.options.two_sided as u32) << 8
         | (o.draws_colours() as u32) << 9
         | (!scene.output.transform.is_identity() as u32) << 10
+        | (lights.iter().any(|l| l.shadow.mode == ShadowMode::Pcf) as u32) << 11
 }
 
 /// A storage buffer of `bytes`, written each frame.

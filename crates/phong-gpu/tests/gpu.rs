@@ -329,6 +329,14 @@ fn shadows_of_every_light_kind_hard_and_pcf_match() {
         }
         let gouraud = RenderOptions { shading: Some(phong::Shading::Gouraud), ..Default::default() };
         check(&mut gpu, &s, &gouraud, &format!("{what}, PCF shadows, Gouraud"));
+        // the camera moves: the maps are kept; the sphere moves: drawn anew
+        let drawn = gpu.shadow_map_frames();
+        s.camera.eye = DVec3::new(-1.0, 1.5, 3.0);
+        check(&mut gpu, &s, &RenderOptions::default(), &format!("{what}, the camera moved"));
+        assert_eq!(gpu.shadow_map_frames(), drawn, "{what}: the maps are kept while only the camera moves");
+        s.objects[1].world = DMat4::from_translation(DVec3::new(0.4, 0.2, 0.0));
+        check(&mut gpu, &s, &RenderOptions::default(), &format!("{what}, the sphere moved"));
+        assert_eq!(gpu.shadow_map_frames(), drawn + 1, "{what}: a caster moved");
     }
 }
 
