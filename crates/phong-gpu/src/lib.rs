@@ -57,6 +57,10 @@ pub enum GpuError {
     /// The frame could not be read back.
     #[error("the GPU frame could not be read back: {0}")]
     Readback(String),
+    /// wgpu reported an error (validation, out of memory) while the frame
+    /// was made: a message, never a panic.
+    #[error("the GPU refused the frame: {0}; use --backend cpu")]
+    Device(String),
 }
 
 /// What one object's draw call binds, kept from frame to frame: its
@@ -146,6 +150,8 @@ pub struct Gpu {
     /// Two timestamps around the draw pass, and where they are resolved
     /// and read back: where the adapter has timestamp queries.
     timestamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+    /// The first error wgpu reported since the last frame began.
+    device_error: Arc<std::sync::Mutex<Option<String>>>,
     /// The last frame's shadow and draw passes on the GPU, in ms
     /// (timestamp queries).
     pub last_gpu_ms: Option<f64>,
@@ -186,6 +192,15 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| GpuError::NoDevice { adapter: name.clone(), message: e.to_string() })?;
+        // wgpu's errors kept for the frame to report, instead of its
+        // default handler's panic
+        let device_error = Arc::new(std::sync::Mutex::new(None::<String>));
+        let kept = device_error.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut first) = kept.lock() {
+                first.get_or_insert_with(|| e.to_string().split_whitespace().collect::<Vec<_>>().join(" "));
+            }
+        }));
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("chapter.wgsl"),
             source: wgpu::ShaderSource::Wgsl(include_str!("chapter.wgsl").into()),
@@ -308,6 +323,7 @@ impl Gpu {
             max_texture,
             shadow_maps_of: None,
             shadow_map_frames: 0,
+            device_error,
             bindings: Vec::new(),
             bind_groups_made: 0,
             target: None,
@@ -448,7 +464,16 @@ impl Gpu {
             )));
         };
         let plan = self.plan_shadows(scene)?;
-        self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb);
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = ((w * 4).div_ceil(align) * align) as u64 * h as u64;
+        if w.max(h) > self.max_texture || readback > self.device.limits().max_buffer_size {
+            return Err(GpuError::Unsupported(format!(
+                "a {w}×{h} image on this adapter (its textures are at most {} on a side, its buffers {} bytes)",
+                self.max_texture,
+                self.device.limits().max_buffer_size
+            )));
+        }
+        self.upload(scene, options, scene.output.transform.colour == ColourSpace::Srgb)?;
         self.write_lights(scene, &plan);
         let draws = self.write_objects(scene, options, samples);
         if self.target.as_ref().is_none_or(|t| t.size != (w, h, samples)) {
@@ -640,6 +665,12 @@ impl Gpu {
         self.device
             .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map_err(|e| GpuError::Readback(e.to_string()))?;
+        if let Some(e) = self.device_error.lock().ok().and_then(|mut e| e.take()) {
+            // (a frame wgpu refused: its target and its pipelines made anew next time)
+            self.target = None;
+            self.pipelines.clear();
+            return Err(GpuError::Device(e));
+        }
         rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
         let mut fb = Framebuffer::new(w, h, [0, 0, 0]);
         let mut alpha = vec![0u8; if want_alpha { (w * h) as usize } else { 0 }];

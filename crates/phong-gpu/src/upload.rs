@@ -9,7 +9,7 @@ use phong::{Mesh, RenderOptions, Scene};
 use wgpu::util::DeviceExt;
 
 use crate::blocks::Vertex;
-use crate::Gpu;
+use crate::{Gpu, GpuError};
 
 /// A mesh on the GPU.
 pub(crate) struct GpuMesh {
@@ -32,7 +32,21 @@ pub(crate) type TextureKey = (usize, bool, bool);
 
 impl Gpu {
     /// Uploads the meshes and textures of `scene` not yet on the GPU.
-    pub(crate) fn upload(&mut self, scene: &Scene, options: &RenderOptions, srgb: bool) {
+    /// A texture larger than the adapter's largest is refused, naming it.
+    pub(crate) fn upload(&mut self, scene: &Scene, options: &RenderOptions, srgb: bool) -> Result<(), GpuError> {
+        for (i, o) in scene.objects.iter().enumerate() {
+            let alpha = o.maps.alpha.as_ref().and_then(|m| m.alpha.as_ref());
+            let textures =
+                [o.texture.as_ref(), o.maps.specular.as_ref(), o.maps.emissive.as_ref(), o.maps.normal.as_ref(), alpha];
+            if let Some(t) = textures.into_iter().flatten().find(|t| t.width().max(t.height()) > self.max_texture) {
+                return Err(GpuError::Unsupported(format!(
+                    "object {i}: a {}×{} texture on this adapter (its textures are at most {})",
+                    t.width(),
+                    t.height(),
+                    self.max_texture
+                )));
+            }
+        }
         for o in &scene.objects {
             let key = Arc::as_ptr(&o.mesh) as usize;
             if !self.meshes.contains_key(&key) {
@@ -73,6 +87,7 @@ impl Gpu {
                 self.upload_texture_once(t, srgb, trilinear);
             }
         }
+        Ok(())
     }
 
     /// Uploads `t` (read as sRGB or not, with its mip levels or not) unless

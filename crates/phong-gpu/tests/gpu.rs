@@ -363,4 +363,12 @@ fn what_the_adapter_cannot_draw_is_refused_by_name() {
     assert!(e
         .to_string()
         .ends_with(") is not supported by --backend gpu yet: expected the chapter's model (use --backend cpu)"));
+    // a texture wider than any adapter's textures
+    s.lights[0].shadow.mode = phong::lighting::ShadowMode::None;
+    let mut plane = textured_plane();
+    let wide = vec![200u8; 65536 * 4];
+    plane.texture = Some(Arc::new(phong::texture::Texture::from_rgba8_top_down(65536, 1, &wide).expect("65536 × 1")));
+    s.objects.push(plane);
+    let e = gpu.render(&s, &RenderOptions::default()).expect_err("too wide a texture");
+    assert!(e.to_string().starts_with("object 1: a 65536×1 texture on this adapter (its textures are at most "), "{e}");
 }
