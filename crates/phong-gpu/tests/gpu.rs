@@ -372,3 +372,51 @@ fn what_the_adapter_cannot_draw_is_refused_by_name() {
     let e = gpu.render(&s, &RenderOptions::default()).expect_err("too wide a texture");
     assert!(e.to_string().starts_with("object 1: a 65536×1 texture on this adapter (its textures are at most "), "{e}");
 }
+
+#[test]
+fn the_extensions_together_match_in_every_combination() {
+    let Some(mut gpu) = gpu() else { return };
+    use phong::lighting::{ShadowMode, SpecularModel};
+    let point = Light::point(Vec3::new(1.0, 1.8, 1.2), Vec3::new(1.0, 0.1, 0.05), Vec3::ONE, Vec3::ONE, Vec3::ZERO);
+    let spot = Light::spot(
+        Vec3::new(-1.0, 2.5, 1.0),
+        Vec3::new(0.4, -1.0, -0.4),
+        20.0,
+        35.0,
+        Vec3::new(1.0, 0.0, 0.02),
+        Vec3::new(0.9, 0.8, 0.6),
+        Vec3::ONE,
+        Vec3::ZERO,
+    )
+    .expect("a spot");
+    let directional = light(Vec3::new(0.4, 0.9, 0.3), Vec3::splat(0.8));
+    let light_sets = [vec![directional], vec![point], vec![spot], vec![directional, point]];
+    let mut n = 0;
+    for (l, lights) in light_sets.iter().enumerate() {
+        for shading in [phong::Shading::Phong, phong::Shading::Gouraud, phong::Shading::Flat] {
+            for extra in ["none", "blinn and the gate", "two-sided"] {
+                for shadow in [ShadowMode::None, ShadowMode::Pcf] {
+                    let mut s = scene(vec![textured_plane(), sphere()], lights.clone());
+                    s.output = Output::new(160, 120, Vec3::splat(0.1));
+                    s.output.samples = if n % 2 == 0 { 1 } else { 4 };
+                    s.lights.iter_mut().for_each(|l| l.shadow.mode = shadow);
+                    for o in &mut s.objects {
+                        match extra {
+                            "blinn and the gate" => {
+                                o.material.specular_model = SpecularModel::BlinnPhong;
+                                o.material.gate_specular = true;
+                            }
+                            "two-sided" => o.options.two_sided = true,
+                            _ => {}
+                        }
+                    }
+                    let options = RenderOptions { shading: Some(shading), ..Default::default() };
+                    let what = format!("lights {l}, {shading:?}, {extra}, {shadow:?}, {} samples", s.output.samples);
+                    check(&mut gpu, &s, &options, &what);
+                    n += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(n, 72);
+}
