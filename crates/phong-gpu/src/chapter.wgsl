@@ -280,8 +280,9 @@ fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>, matSpec
         if (FEATURES & 64u) != 0u && (object.extensions & 1u) != 0u {
             base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
         }
-        // pow(0, 0) is 1, as GLSL's highp gives it on llvmpipe
-        let power = select(pow(base, object.matSh), 1.0, object.matSh == 0.0);
+        // pow(0, 0) is 0, as GL's pow gives it on llvmpipe (WGSL leaves it
+        // undefined): at sh = 0 the specular is 1 where the base is above 0
+        let power = select(pow(base, object.matSh), select(0.0, 1.0, base > 0.0), object.matSh == 0.0);
         t.spec = power * lights[i].srcSpec * matSpec;
         if (FEATURES & 64u) != 0u && (object.extensions & 2u) != 0u && !(dot(normal, light) > 0.0) {
             t.spec = vec3<f32>(0.0); // the gate

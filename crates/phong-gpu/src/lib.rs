@@ -424,6 +424,21 @@ impl Gpu {
         self.bind_groups_made
     }
 
+    /// Makes wgpu report a validation error (a buffer both mapped for
+    /// reading and for writing, which no adapter allows without a
+    /// feature phong does not ask for), as a driver's refusal would come:
+    /// the next frame must return it as [`GpuError::Device`], and the one
+    /// after must draw again. For tests of that path only.
+    #[doc(hidden)]
+    pub fn provoke_device_error(&self) {
+        let _ = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("refused on purpose"),
+            size: 4,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::MAP_WRITE,
+            mapped_at_creation: false,
+        });
+    }
+
     /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
     pub fn adapter(&self) -> &str {
         &self.adapter
@@ -665,13 +680,19 @@ impl Gpu {
         self.device
             .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let mapped = rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?;
+        let timestamps_mapped = matches!(trx.try_recv(), Ok(Ok(())));
         if let Some(e) = self.device_error.lock().ok().and_then(|mut e| e.take()) {
-            // (a frame wgpu refused: its target and its pipelines made anew next time)
+            // (a frame wgpu refused: its target and its pipelines made anew
+            // next time, the timestamps' buffer unmapped for the next submit)
+            if let (Some((_, _, read)), true) = (&self.timestamps, timestamps_mapped) {
+                read.unmap();
+            }
             self.target = None;
             self.pipelines.clear();
             return Err(GpuError::Device(e));
         }
-        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        mapped.map_err(|e| GpuError::Readback(e.to_string()))?;
         let mut fb = Framebuffer::new(w, h, [0, 0, 0]);
         let mut alpha = vec![0u8; if want_alpha { (w * h) as usize } else { 0 }];
         {
@@ -692,7 +713,7 @@ impl Gpu {
         }
         target.readback.unmap();
         self.last_gpu_ms = None;
-        if let (Some((_, _, read)), Ok(Ok(()))) = (&self.timestamps, trx.recv()) {
+        if let (Some((_, _, read)), true) = (&self.timestamps, timestamps_mapped) {
             if let Ok(data) = read.slice(..).get_mapped_range() {
                 let t: [u64; 2] = bytemuck::pod_read_unaligned(&data[..16]);
                 let ns = t[1].saturating_sub(t[0]) as f64 * self.queue.get_timestamp_period() as f64;

@@ -374,6 +374,39 @@ fn what_the_adapter_cannot_draw_is_refused_by_name() {
 }
 
 #[test]
+fn shininess_0_is_gls_step_on_both() {
+    // lit from the side: r·v ≤ 0 over much of the sphere, where
+    // max(r·v, 0)⁰ = pow(0, 0) is 0 on llvmpipe's GL, and 1 elsewhere
+    let Some(mut gpu) = gpu() else { return };
+    let mut s = scene(vec![sphere(), textured_plane()], vec![light(Vec3::new(1.0, 0.2, -0.5), Vec3::ONE)]);
+    s.objects.iter_mut().for_each(|o| o.material.shininess = 0.0);
+    check(&mut gpu, &s, &RenderOptions::default(), "shininess 0");
+    // both sides of the step are in the image: pixels with the specular
+    // and pixels without
+    let all = phong::render(&s, &RenderOptions::default());
+    let terms = Terms { specular: false, ..Terms::ALL };
+    let no_specular = phong::render(&s, &RenderOptions { terms, ..Default::default() });
+    let lit = all.rgb.chunks(3).zip(no_specular.rgb.chunks(3)).filter(|(a, b)| a != b).count();
+    let background = &all.rgb[..3]; // the top-left corner
+    let covered = all.rgb.chunks(3).filter(|p| p != &background).count();
+    assert!(lit > 2000 && covered - lit > 2000, "{lit} of {covered} covered pixels with the specular");
+}
+
+#[test]
+fn an_error_wgpu_reports_is_one_line_and_the_next_frame_draws_again() {
+    let Some(mut gpu) = gpu() else { return };
+    let s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);
+    let before = gpu.render(&s, &RenderOptions::default()).expect("a frame");
+    gpu.provoke_device_error();
+    let e = gpu.render(&s, &RenderOptions::default()).expect_err("the frame wgpu refused");
+    assert!(matches!(e, phong_gpu::GpuError::Device(_)), "{e:?}");
+    let line = e.to_string();
+    assert!(line.starts_with("the GPU refused the frame: ") && !line.contains('\n'), "{line}");
+    let after = gpu.render(&s, &RenderOptions::default()).expect("the frame after");
+    assert!(before.rgb == after.rgb, "the frame after the error draws the same image");
+}
+
+#[test]
 fn the_extensions_together_match_in_every_combination() {
     let Some(mut gpu) = gpu() else { return };
     use phong::lighting::{ShadowMode, SpecularModel};

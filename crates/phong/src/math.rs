@@ -248,21 +248,22 @@ fn squarings<T: Real, const K: u32>(mut p: T) -> T {
     p
 }
 
-/// x^y for x ≥ 0, as `exp2(y · log2 x)`. At x = 0: 0 for y > 0, 1 for
-/// y = 0, +∞ for y < 0, as C's `powf` gives.
+/// x^y for x ≥ 0, as `exp2(y · log2 x)`. At x = 0: [`pow_at_zero`].
 #[inline(always)]
 pub fn pow_exp2<S: Simd>(s: S, x: S::F, y: f32) -> S::F {
     let p = exp2(s, s.splat(y) * log2(s, x));
     S::F::select(x.gt(s.splat(0.0)), p, s.splat(pow_at_zero(y)))
 }
 
-/// 0^y as C's `powf` gives it: 0 for y > 0, 1 for y = 0, +∞ for y < 0.
+/// 0^y: 0 for y ≥ 0, +∞ for y < 0. GLSL leaves pow(0, 0) undefined; GL
+/// on llvmpipe, the chapter's reference, gives 0 (highp and mediump alike,
+/// measured on a box seen from inside at sh = 0), which is also the limit
+/// of 0^y as y → 0⁺. So at sh = 0 the specular is a step: s_s ⊗ m_s where
+/// r·v > 0 (x⁰ = 1), nothing where r·v ≤ 0. (C's `powf` gives 1.)
 #[inline(always)]
 pub fn pow_at_zero(y: f32) -> f32 {
-    if y > 0.0 {
+    if y >= 0.0 {
         0.0
-    } else if y == 0.0 {
-        1.0
     } else {
         f32::INFINITY
     }
@@ -345,7 +346,8 @@ mod tests {
     #[test]
     fn pow_edge_cases_are_defined() {
         assert_eq!(pow_f32(0.0, 32.0), 0.0);
-        assert_eq!(pow_f32(0.0, 0.0), 1.0);
+        assert_eq!(pow_f32(0.0, 0.0), 0.0, "as GL's pow on llvmpipe");
+        assert_eq!(pow_f32(1e-30, 0.0), 1.0);
         assert_eq!(pow_f32(0.0, -1.0), f32::INFINITY);
         assert_eq!(pow_f32(1.0, 1e9), 1.0);
         assert!(pow_f32(0.5, 1e9) >= 0.0 && pow_f32(0.5, 1e9) < 1e-37);

@@ -77,7 +77,9 @@ fn check(scene: &Scene, options: &RenderOptions, step: u32, what: &str) -> usize
                 };
                 assert!((base - l.r_dot_v).abs() < 1e-5, "{what}: r·v");
                 let gate = if material.gate_specular && n.dot(lv) <= 0.0 { 0.0 } else { 1.0 };
-                let want = base.clamp(0.0, 1.0).powf(material.shininess) * light.specular * v(f.m_s) * factor * gate;
+                // pow(0, 0) = 0, as GL's pow on llvmpipe (Rust's powf gives 1)
+                let power = if base <= 0.0 { 0.0 } else { base.min(1.0).powf(material.shininess) };
+                let want = power * light.specular * v(f.m_s) * factor * gate;
                 close(v(l.specular), want, 2e-4, "specular", e);
             }
             if options.terms.ambient {

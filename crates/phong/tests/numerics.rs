@@ -61,8 +61,8 @@ fn a_zero_light_direction_gives_no_diffuse_and_pow_0_sh_specular() {
     assert!(Light::directional(Vec3::ZERO, Vec3::ONE, Vec3::ONE, Vec3::ZERO).is_none());
     let l = light(Vec3::ZERO);
     assert_eq!(shade(&material(32.0), &[l], Vec3::Z, Vec3::Z), AMBIENT_AND_EMISSIVE);
-    // sh = 0: pow(0, 0) = 1, full specular
-    assert_eq!(shade(&material(0.0), &[l], Vec3::Z, Vec3::Z), AMBIENT_AND_EMISSIVE + Vec3::splat(0.5));
+    // sh = 0: pow(0, 0) = 0, as GL's pow gives it on llvmpipe: no specular
+    assert_eq!(shade(&material(0.0), &[l], Vec3::Z, Vec3::Z), AMBIENT_AND_EMISSIVE);
 }
 
 #[test]
@@ -71,7 +71,7 @@ fn the_eye_on_the_surface_has_no_view_direction() {
     let l = light(Vec3::Z);
     let lit = AMBIENT_AND_EMISSIVE + Vec3::splat(0.5); // n·l = 1: s_d ⊗ m_d
     close(shade(&material(32.0), &[l], Vec3::Z, Vec3::ZERO), lit);
-    close(shade(&material(0.0), &[l], Vec3::Z, Vec3::ZERO), lit + Vec3::splat(0.5));
+    close(shade(&material(0.0), &[l], Vec3::Z, Vec3::ZERO), lit);
 }
 
 #[test]
@@ -79,8 +79,16 @@ fn shininess_0_and_huge_are_pow_s_limits() {
     let l = light(Vec3::Z);
     let v = Vec3::new(0.6, 0.0, 0.8); // r = l = z, r·v = 0.8
     let base = shade(&Material { specular: Vec3::ZERO, ..material(1.0) }, &[l], Vec3::Z, v);
-    // sh = 0: 0.8⁰ = 1
+    // sh = 0: 0.8⁰ = 1; where r·v ≤ 0, max(r·v, 0)⁰ = 0⁰ = 0 (GL's pow on
+    // llvmpipe, the limit as sh → 0⁺): the specular is a step
     close(shade(&material(0.0), &[l], Vec3::Z, v), base + Vec3::splat(0.5));
+    close(shade(&material(0.0), &[l], Vec3::Z, Vec3::new(1e-6, 0.0, 1.0).normalize()), base + Vec3::splat(0.5));
+    let behind = Vec3::new(-0.6, 0.0, -0.8); // r·v = −0.8
+    let unlit = shade(&Material { specular: Vec3::ZERO, ..material(1.0) }, &[l], Vec3::Z, behind);
+    assert_eq!(shade(&material(0.0), &[l], Vec3::Z, behind), unlit);
+    let grazing = Vec3::new(1.0, 0.0, 0.0); // r·v = 0
+    let unlit = shade(&Material { specular: Vec3::ZERO, ..material(1.0) }, &[l], Vec3::Z, grazing);
+    assert_eq!(shade(&material(0.0), &[l], Vec3::Z, grazing), unlit);
     // sh = 10⁶: 0.8^10⁶ = 0
     assert_eq!(shade(&material(1e6), &[l], Vec3::Z, v), base);
     // and finite however near r·v comes to 1 (the fast normalise can put
