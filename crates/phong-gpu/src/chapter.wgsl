@@ -120,6 +120,23 @@ fn normalize0(v: vec3<f32>) -> vec3<f32> {
     return select(vec3<f32>(0.0), v * inverseSqrt(len2), len2 > 0.0);
 }
 
+// A vertex normal without direction (zero, NaN, infinite): GL's normalize
+// gives NaN, which interpolation spreads over the vertex's triangles and
+// which lights nothing. WGSL has no NaN to rely on, so v_normal carries a
+// huge vector instead, which outweighs the other corners' unit normals
+// wherever the vertex has any weight, and the fragment takes it as n = 0
+// (phong's CPU backend carries the NaN).
+const NO_DIRECTION: f32 = 1e30;
+
+fn vertex_normal(n: vec3<f32>) -> vec3<f32> {
+    let len2 = dot(n, n);
+    return select(vec3<f32>(NO_DIRECTION), n * inverseSqrt(len2), len2 > 0.0 && len2 <= 3.4028235e38);
+}
+
+fn fragment_normal(v_normal: vec3<f32>) -> vec3<f32> {
+    return select(vec3<f32>(0.0), normalize0(v_normal), dot(v_normal, v_normal) < 1e20);
+}
+
 @vertex
 fn vs_main(
     @location(0) position: vec3<f32>,
@@ -134,7 +151,7 @@ fn vs_main(
 // Gouraud one below starts with it).
 fn chapter_vertex(position: vec3<f32>, normal: vec3<f32>, texCoord: vec2<f32>, colour: vec3<f32>) -> VertexOut {
     var out: VertexOut;
-    out.v_normal = normalize0(object.normalMat * normal);
+    out.v_normal = vertex_normal(object.normalMat * normal);
     let worldPos = (object.worldMat * vec4<f32>(position, 1.0)).xyz;
     out.v_view = normalize0(object.eyePos - worldPos);
     out.v_texCoord = texCoord;
@@ -275,7 +292,8 @@ fn light_terms(i: u32, normal: vec3<f32>, view: vec3<f32>, p: vec3<f32>, matSpec
     }
     // specular term
     if (object.terms & 2u) != 0u {
-        let refl = 2.0 * normal * dot(normal, light) - light;
+        // (an n without direction reflects nothing: GL's NaN lights nothing)
+        let refl = select(vec3<f32>(0.0), 2.0 * normal * dot(normal, light) - light, dot(normal, normal) > 0.0);
         var base = max(dot(refl, view), 0.0);
         if (FEATURES & 64u) != 0u && (object.extensions & 1u) != 0u {
             base = max(dot(normal, normalize0(light + view)), 0.0); // Blinn-Phong: n·h
@@ -342,13 +360,14 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             matEmit *= glow;
         }
     }
-    var normal = normalize0(in.v_normal);
+    var normal = fragment_normal(in.v_normal);
     if (FEATURES & 128u) != 0u && (object.extensions & 16u) != 0u {
         // flat shading (beyond the chapter): the face's own normal, from
         // how p changes across the pixel quad, turned to the side the
-        // vertex normals face
+        // vertex normals face (none where they have no direction)
         let face = normalize0(cross(dpdx(in.v_world), dpdy(in.v_world)));
-        normal = select(face, -face, dot(face, in.v_normal) < 0.0);
+        let side = fragment_normal(in.v_normal);
+        normal = select(select(face, -face, dot(face, side) < 0.0), vec3<f32>(0.0), dot(side, side) == 0.0);
     }
     if (FEATURES & 4u) != 0u && (object.extensions & 128u) != 0u {
         // beyond the chapter: a normal map in the cotangent frame
@@ -365,7 +384,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let t = dp2perp * duv1.x + dp1perp * duv2.x;
         let b = dp2perp * duv1.y + dp1perp * duv2.y;
         let scale = max(dot(t, t), dot(b, b));
-        if scale > 0.0 {
+        // (an n without direction gets none from the map)
+        if scale > 0.0 && dot(normal, normal) > 0.0 {
             let inv = inverseSqrt(scale);
             normal = normalize0(t * inv * m.x + b * inv * m.y + normal * m.z);
         }
@@ -400,6 +420,7 @@ fn vs_gouraud(
     @location(3) colour: vec3<f32>,
 ) -> VertexOut {
     var out = chapter_vertex(position, normal, texCoord, colour);
+    out.v_normal = fragment_normal(out.v_normal); // 0 without direction
     var d = vec3<f32>(0.0);
     var rest = vec3<f32>(0.0);
     for (var i = 0u; i < object.lightCount; i++) {

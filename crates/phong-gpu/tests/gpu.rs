@@ -393,6 +393,41 @@ fn shininess_0_is_gls_step_on_both() {
 }
 
 #[test]
+fn normals_without_direction_light_nothing_on_both() {
+    // a zero, a NaN and an infinite vertex normal on textured planes (GL:
+    // NaN over each such vertex's triangles, ambient and emissive only;
+    // the plane's other triangle lit), a sphere squashed flat by a singular
+    // world matrix (no normal matrix: every normal without direction), and
+    // a lit sphere
+    let Some(mut gpu) = gpu() else { return };
+    let poisoned = |vertex: usize, normal: Vec3, at: DVec3| {
+        let mut plane = textured_plane();
+        let mut mesh = (*plane.mesh).clone();
+        mesh.normals[vertex] = normal;
+        plane.mesh = Arc::new(mesh);
+        plane.world = DMat4::from_translation(at);
+        plane
+    };
+    let mut squashed = sphere();
+    squashed.world = DMat4::from_translation(DVec3::new(-1.5, 0.0, 0.0)) * DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0));
+    let objects = vec![
+        poisoned(1, Vec3::ZERO, DVec3::ZERO),
+        poisoned(3, Vec3::NAN, DVec3::new(0.0, 0.5, -3.0)),
+        poisoned(1, Vec3::new(f32::INFINITY, 1.0, 0.0), DVec3::new(0.0, 1.0, -6.0)),
+        squashed,
+        sphere(),
+    ];
+    let mut s = scene(objects, vec![light(Vec3::new(0.3, 1.0, 0.4), Vec3::ONE)]);
+    s.objects.iter_mut().for_each(|o| o.material.emissive = Vec3::new(0.0, 0.0, 0.2));
+    for shading in [phong::Shading::Phong, phong::Shading::Gouraud, phong::Shading::Flat] {
+        let options = RenderOptions { shading: Some(shading), ..Default::default() };
+        check(&mut gpu, &s, &options, &format!("normals without direction, {shading:?}"));
+    }
+    s.output.samples = 4;
+    check(&mut gpu, &s, &RenderOptions::default(), "normals without direction, 4 samples");
+}
+
+#[test]
 fn an_error_wgpu_reports_is_one_line_and_the_next_frame_draws_again() {
     let Some(mut gpu) = gpu() else { return };
     let s = scene(vec![sphere()], vec![light(Vec3::Y, Vec3::ONE)]);

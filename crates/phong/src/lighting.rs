@@ -555,10 +555,20 @@ pub struct Facing<T> {
 }
 
 /// [`Facing`] of `n` toward `l` for `light`.
+///
+/// An n without direction (0: [`math::normalize`] of a zero, NaN or
+/// infinite normal) reflects nothing: r = 0, so that neither the diffuse
+/// nor the specular term lights it, as in GL, where `normalize` of such a
+/// normal is NaN and both `max(…, 0.0)` give 0 (measured on llvmpipe).
+/// The formula's r = −l would light it with max(−l·v, 0)^sh.
 #[inline(always)]
 pub fn facing<S: Simd>(s: S, light: &LightTerms, n: V3<S::F>, l: V3<S::F>) -> Facing<S::F> {
+    let zero = s.splat(0.0);
     let n_dot_l = n.dot(l);
-    Facing { n_dot_l, diffuse_light: light.s_d.of(s, n_dot_l.max(s.splat(0.0))), r: reflect(s, n, l, n_dot_l) }
+    let r = reflect(s, n, l, n_dot_l);
+    let has_direction = n.dot(n).gt(zero);
+    let r = V3 { x: r.x.and(has_direction), y: r.y.and(has_direction), z: r.z.and(has_direction) };
+    Facing { n_dot_l, diffuse_light: light.s_d.of(s, n_dot_l.max(zero)), r }
 }
 
 /// The reflection vector r = 2n(n·l) − l: l mirrored about n.

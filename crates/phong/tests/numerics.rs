@@ -4,6 +4,8 @@
 //! geometry hands the fragment stage (zero, NaN, infinite, denormal normals
 //! and view vectors; texture coordinates of any size).
 
+mod common;
+
 use glam::{Vec2, Vec3};
 use phong::lighting::SpecularModel;
 use phong::options::Shading;
@@ -43,16 +45,19 @@ fn close(a: Vec3, b: Vec3) {
 const AMBIENT_AND_EMISSIVE: Vec3 = Vec3::new(0.125, 0.125, 0.25);
 
 #[test]
-fn a_zero_or_nan_normal_leaves_ambient_emissive_and_the_formula_with_n_0() {
+fn a_zero_or_nan_normal_leaves_ambient_and_emissive_only() {
     let l = light(Vec3::Z);
     // n = 0: n·l = 0, r = −l, so r·v = −1 for v = l: no specular either
     for n in [Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::splat(1e-30)] {
         let c = shade(&material(32.0), &[l], n, Vec3::Z);
         assert_eq!(c, AMBIENT_AND_EMISSIVE, "n = {n}");
     }
-    // n = 0 and v = −l: r·v = 1, the highlight the formula gives
-    let c = shade(&material(32.0), &[l], Vec3::ZERO, -Vec3::Z);
-    close(c, AMBIENT_AND_EMISSIVE + Vec3::splat(0.5));
+    // n = 0 and v = −l: the formula's r = −l would give r·v = 1, a full
+    // highlight; GL's normalize(0) is NaN, which lights nothing, and so
+    // does phong's n = 0 (r = 0)
+    for sh in [32.0, 1.0, 0.0] {
+        assert_eq!(shade(&material(sh), &[l], Vec3::ZERO, -Vec3::Z), AMBIENT_AND_EMISSIVE, "sh = {sh}");
+    }
 }
 
 #[test]
@@ -217,4 +222,51 @@ proptest! {
             prop_assert!(c.is_finite(), "{c} from n = {normal}, v = {view}, uv = {uv}, {material:?}, {lights:?}");
         }
     }
+}
+
+#[test]
+fn a_vertex_normal_without_direction_leaves_its_triangles_unlit_as_gl_does() {
+    // GL's normalize(0) in the vertex shader is NaN, which interpolation
+    // spreads over the triangle: every fragment of it gets ambient and
+    // emissive only (llvmpipe, measured). Its neighbour is lit as usual.
+    use glam::DVec3;
+    use phong::{Mesh, RenderOptions};
+    let quad = |normal_0: Vec3| Mesh {
+        positions: vec![
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, 0.0),
+        ],
+        normals: vec![normal_0, Vec3::Z, Vec3::Z, Vec3::Z],
+        texcoords: Vec::new(),
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        colours: Vec::new(),
+    };
+    let l = Light::directional(Vec3::new(0.3, 0.4, 1.0), Vec3::ONE, Vec3::ONE, Vec3::splat(0.5)).expect("a light");
+    let image = |normal_0: Vec3, shading: Shading| {
+        let cam = common::camera(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, 60.0, 0.5, 10.0);
+        let s = common::scene(64, 48, cam, vec![common::object(quad(normal_0), material(8.0))], vec![l]);
+        phong::render(&s, &RenderOptions { shading: Some(shading), ..Default::default() })
+    };
+    let lit = image(Vec3::Z, Shading::Phong);
+    // s_a ⊗ m_a + m_e = 0.25 + (0, 0, 0.125), as 8-bit
+    let unlit = [64u8, 64, 96];
+    for no_direction in [Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 0.0)] {
+        let poisoned = image(no_direction, Shading::Phong);
+        let (mut same, mut dark) = (0, 0);
+        for (p, q) in poisoned.rgb.chunks(3).zip(lit.rgb.chunks(3)) {
+            if p == q {
+                same += 1;
+            } else {
+                assert_eq!(p, unlit, "n = {no_direction}: a pixel neither as lit nor unlit");
+                dark += 1;
+            }
+        }
+        assert!(dark > 300 && same > dark, "n = {no_direction}: {dark} unlit pixels, {same} as lit");
+    }
+    // Gouraud (not GL's: lit at the vertices) stays finite: the one vertex
+    // unlit, the others lit
+    let g = image(Vec3::ZERO, Shading::Gouraud);
+    assert!(g.rgb != image(Vec3::Z, Shading::Gouraud).rgb);
 }

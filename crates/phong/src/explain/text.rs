@@ -41,6 +41,10 @@ fn fragment(t: &mut String, f: &Fragment, sw: &dyn Fn([f32; 3]) -> String) {
         let _ = writeln!(t, "  S (interp.)  {} {}", v3(f.view_interpolated), sw(f.view_interpolated));
     } else {
         let _ = writeln!(t, "  v_normal     {}  →  n = {}", v3(f.normal_interpolated), v3(f.normal));
+        if f.normal == [0.0; 3] {
+            // (GL's normalize of such a normal is NaN, which lights nothing)
+            let _ = writeln!(t, "               n has no direction: no diffuse, no specular (r = 0)");
+        }
         let _ = writeln!(t, "  v_view       {}  →  v = {}", v3(f.view_interpolated), v3(f.view));
     }
     if let Some(uv) = f.texcoord {

@@ -428,11 +428,12 @@ pub fn fragment_inputs(u: &FragmentUniforms, f: &Varyings, at: &At) -> Inputs {
             m_e: Some(lighting::emissive(m.emissive)).filter(|e| u.model.terms.emissive && *e != Vec3::ZERO),
         })
     };
-    // A zero vector has no direction; GLSL's normalize would give NaN, and
-    // zero is the defined answer here (no diffuse, no specular).
+    // A zero or NaN vector has no direction; GLSL's normalize gives NaN,
+    // which lights nothing, and n = 0 here does the same (no diffuse, no
+    // specular: lighting::facing). A normal map does not give it one.
     let n = crate::math::normalize_vec3(f.normal);
     let n = match (u.normal_map, at.tangents) {
-        (Some(t), Some([tangent, bitangent])) => {
+        (Some(t), Some([tangent, bitangent])) if n != Vec3::ZERO => {
             let m = decode_normal(t.sample_lod(f.uv, u.filter, level_of_detail(at.texcoord_steps, t), false));
             crate::math::normalize_vec3(tangent * m.x + bitangent * m.y + n * m.z)
         }

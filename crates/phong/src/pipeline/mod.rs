@@ -554,6 +554,8 @@ fn flat_in(mesh: &crate::Mesh, tri: &[u32; 3]) -> bool {
 /// normal, the cross product of two edges taken through the normal matrix
 /// (for a linear map M, Ma × Mb = det(M) M⁻ᵀ (a × b)), turned to the side
 /// its vertex normals face so that the mesh's winding does not matter.
+/// Where one of them has no direction (NaN: see the vertex stage), the
+/// face has none either: 0, unlit, as Phong shading leaves it.
 fn face_normal(
     mesh: &crate::Mesh,
     tri: &[u32; 3],
@@ -564,6 +566,9 @@ fn face_normal(
     let n = normal_matrix * (b - a).cross(c - a);
     let n = if flips { -n } else { n };
     let smooth: glam::Vec3 = tri.iter().map(|&i| verts[i as usize].varyings.normal).sum();
+    if smooth.is_nan() {
+        return glam::Vec3::ZERO;
+    }
     let n = if n.dot(smooth) < 0.0 { -n } else { n };
     n.normalize_or_zero()
 }

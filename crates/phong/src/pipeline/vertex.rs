@@ -12,6 +12,14 @@
 //! the surface under non-uniform scaling. Both matrices depend only on the
 //! scene, so [`Uniforms`] computes them once (in f64), not per vertex.
 //!
+//! A normal without direction (zero, NaN or infinite, or any normal under a
+//! singular world matrix) has no `normalize`: GL's is NaN, and interpolation
+//! spreads it over every fragment of the vertex's triangles, which the
+//! model then leaves unlit (ambient and emissive only: both `max(…, 0.0)`
+//! give 0). phong does the same: `v_normal` is NaN, the fragment stage's
+//! normalize makes n = 0, and an n of 0 reflects nothing
+//! ([`lighting::facing`]).
+//!
 //! For Gouraud shading (not the chapter's) the lighting is done here, per
 //! vertex: `v_normal` and `v_view` then carry D and S of
 //! [`lighting::phong_split`], and the fragment stage computes D ⊗ m_d + S.
@@ -102,7 +110,7 @@ impl Uniforms {
     pub fn new(world: DMat4, view: DMat4, proj: DMat4, eye: DVec3) -> Uniforms {
         let m3 = DMat3::from_mat4(world);
         // A singular world matrix (a zero scale) has no inverse; its
-        // normals are then undefined, and zero is the defined answer.
+        // normals are then undefined: zero, which has no direction.
         let normal_matrix = if m3.determinant().abs() > 0.0 { m3.inverse().transpose() } else { DMat3::ZERO };
         Uniforms {
             world: world.as_mat4(),
@@ -121,7 +129,7 @@ pub fn shade_vertex(u: &Uniforms, position: Vec3, normal: Vec3, uv: Vec2) -> Cli
     ClipVertex {
         position: u.world_view_proj * p,
         varyings: Varyings {
-            normal: (u.normal_matrix * normal).normalize_or_zero(),
+            normal: (u.normal_matrix * normal).try_normalize().unwrap_or(Vec3::NAN),
             view: (u.eye - world_pos).normalize_or_zero(),
             uv,
             colour: Vec3::ZERO,
@@ -142,6 +150,10 @@ pub fn shade_vertex_gouraud(
 ) -> ClipVertex {
     let mut v = shade_vertex(u, position, normal, uv);
     let p = (u.world * position.extend(1.0)).truncate();
+    // (a vertex normal without direction: n = 0 here, unlit but finite)
+    if v.varyings.normal.is_nan() {
+        v.varyings.normal = Vec3::ZERO;
+    }
     let one = glam::Vec3::ONE.into();
     // shadows, where lights cast them, tested at the vertex too
     let lit = match shadows {
