@@ -179,6 +179,37 @@ fn obj_corners_keep_their_own_normals_and_texture_coordinates() {
     assert_eq!(m.normals[m.triangles[1][0] as usize], Vec3::new(0.0, 0.0, -1.0));
 }
 
+#[test]
+fn obj_corners_without_vt_or_vn_get_0_0_and_the_smooth_normal_as_the_reference_reads_them() {
+    // tobj fills a corner's missing vt or vn with the previous corner's; the
+    // chapter's reference gives (0, 0) and the smooth normal of its v
+    let d = dir("mixed-corners");
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nvt 0.5 0.25\nvt 1 0\nvt 0 1\nvn 0 0 1\no a\nf 1/1/1 2/2/1 3/3/1\ng b\nf 2/2 4 3//1\n";
+    std::fs::write(d.join("m.obj"), obj).unwrap();
+    let m = load::mesh(&d.join("m.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
+    assert_eq!(m.triangles.len(), 2);
+    let corner = |t: usize, c: usize| m.triangles[t][c] as usize;
+    // the second face: 2/2 (a vt, no vn), 4 (neither), 3//1 (a vn, no vt)
+    assert_eq!(m.texcoords[corner(1, 0)], glam::Vec2::new(1.0, 0.0));
+    assert_eq!(m.texcoords[corner(1, 1)], glam::Vec2::ZERO, "no vt: (0, 0), not the previous corner's");
+    assert_eq!(m.texcoords[corner(1, 2)], glam::Vec2::ZERO);
+    assert_eq!(m.normals[corner(1, 2)], Vec3::Z);
+    // v 4's smooth normal: the second face's (unnormalised) cross product
+    let (a, b, c) = (Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 1.0), Vec3::new(0.0, 1.0, 0.0));
+    let want = (b - a).cross(c - a).normalize();
+    assert!((m.normals[corner(1, 1)] - want).length() < 1e-6, "{} vs {want}", m.normals[corner(1, 1)]);
+    // v 2 in the second face has no vn: the smooth normal of v 2 (both faces)
+    let n2 = m.normals[corner(1, 0)];
+    let both = (Vec3::Z + (b - a).cross(c - a)).normalize();
+    assert!((n2 - both).length() < 1e-6, "{n2} vs {both}");
+    // vt and vn lines that no corner names are not used
+    let unused = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvn 1 0 0\nf 1 2 3\n";
+    std::fs::write(d.join("u.obj"), unused).unwrap();
+    let m = load::mesh(&d.join("u.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
+    assert!(m.texcoords.is_empty(), "no corner names a vt");
+    assert_eq!(m.normals, vec![Vec3::Z; 3], "smooth normals, not vn 1");
+}
+
 /// Each malformed file gives an error that names the file, and no panic.
 #[test]
 fn malformed_files_are_refused_with_a_located_error() {

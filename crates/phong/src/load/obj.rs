@@ -8,6 +8,12 @@
 //! `g` groups (tobj splits the groups, so a file without normals is read
 //! again as one group: seams would show where groups meet). Vertex colours
 //! (`v x y z r g b`) are kept, one per `v` line.
+//!
+//! A file whose face corners mix those that name a `vt` (or a `vn`) with
+//! those that do not is read as the chapter's reference reads it: a corner
+//! without a `vt` gets texture coordinate (0, 0), one without a `vn` the
+//! smooth normal of its `v`; tobj would give it the previous corner's.
+//! Where no corner names any, the `vt` (`vn`) lines are unused.
 
 use std::collections::HashMap;
 use std::io::{BufRead, Read};
@@ -36,15 +42,20 @@ pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
             Err(e) => Err(locate(path, bytes, e, reader.line(), original)),
         }
     };
+    let corners = CornerKinds::of(bytes);
     let mut models = read(bytes)?;
-    if models.len() > 1 && !models.iter().any(|m| has_normals(&m.mesh)) {
-        // smooth normals shared across groups: the groups made one
+    if models.len() > 1 && (corners.named.is_some() || !corners.any_vn || !models.iter().any(|m| has_normals(&m.mesh)))
+    {
+        // smooth normals shared across groups, or tobj's corners in the
+        // file's order: the groups made one
         models = read(&ungrouped(bytes))?;
     }
     let mut mesh = Mesh::default();
-    let any_texcoords = models.iter().any(|m| uses_texcoords(&m.mesh));
+    let any_texcoords = corners.any_vt && models.iter().any(|m| uses_texcoords(&m.mesh));
+    let mut first_corner = 0;
     for model in &models {
-        append(&mut mesh, &model.mesh, any_texcoords);
+        append(&mut mesh, &model.mesh, any_texcoords, &corners, first_corner);
+        first_corner += model.mesh.indices.len();
     }
     if mesh.colours.len() != mesh.positions.len() {
         mesh.colours.clear(); // some groups without: none
@@ -97,6 +108,66 @@ fn ungrouped(bytes: &[u8]) -> Vec<u8> {
     out
 }
 
+/// What the face corners of a file name (`f v`, `f v/vt`, `f v//vn`,
+/// `f v/vt/vn`): tobj fills a corner's missing `vt` or `vn` with the
+/// previous corner's, so where they are mixed, which corner named which is
+/// read here, in the order tobj gives the corners (each face of 3 or more
+/// fanned from its first corner, the file read as one group).
+struct CornerKinds {
+    /// Some corner names a `vt`.
+    any_vt: bool,
+    /// Some corner names a `vn`.
+    any_vn: bool,
+    /// Per corner, whether it names a `vt` and a `vn`: only where some do
+    /// and some do not (the common file has none of this).
+    named: Option<Vec<[bool; 2]>>,
+}
+
+impl CornerKinds {
+    fn of(bytes: &[u8]) -> CornerKinds {
+        // per face corner (not yet fanned): bit 0 a vt, bit 1 a vn
+        let mut faces: Vec<u8> = Vec::new();
+        let mut starts: Vec<usize> = Vec::new();
+        for line in bytes.split(|&b| b == b'\n') {
+            let mut words = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty());
+            if words.next() != Some(b"f") {
+                continue;
+            }
+            let start = faces.len();
+            for corner in words {
+                let mut fields = corner.split(|&b| b == b'/');
+                fields.next();
+                let vt = fields.next().is_some_and(|f| !f.is_empty());
+                let vn = fields.next().is_some_and(|f| !f.is_empty());
+                faces.push(vt as u8 | (vn as u8) << 1);
+            }
+            if faces.len() - start >= 3 {
+                starts.push(start);
+            } else {
+                faces.truncate(start); // points and lines: not drawn
+            }
+        }
+        let (any, all) = faces.iter().fold((0u8, 3u8), |(any, all), &k| (any | k, all & k));
+        let named = (any != all).then(|| {
+            let mut named = Vec::with_capacity(faces.len() * 3);
+            for (i, &start) in starts.iter().enumerate() {
+                let end = starts.get(i + 1).copied().unwrap_or(faces.len());
+                let kind = |k: usize| [faces[k] & 1 != 0, faces[k] & 2 != 0];
+                for c in start + 1..end - 1 {
+                    named.extend([kind(start), kind(c), kind(c + 1)]);
+                }
+            }
+            named
+        });
+        CornerKinds { any_vt: any & 1 != 0, any_vn: any & 2 != 0, named }
+    }
+
+    /// Whether corner `k` (in the file's order) names a vt and a vn.
+    fn named(&self, k: usize) -> [bool; 2] {
+        self.named.as_ref().and_then(|n| n.get(k).copied()).unwrap_or([true, true])
+    }
+}
+
 fn has_normals(m: &tobj::Mesh) -> bool {
     !m.normals.is_empty() && m.normal_indices.len() == m.indices.len()
 }
@@ -106,22 +177,25 @@ fn uses_texcoords(m: &tobj::Mesh) -> bool {
 }
 
 /// Adds one tobj model's triangles to `out`, one vertex per distinct corner.
-fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
+/// `first_corner`: where its corners begin among the file's.
+fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool, corners: &CornerKinds, first_corner: usize) {
     let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
-    let has_normals = has_normals(m);
-    let has_texcoords = uses_texcoords(m);
+    let has_normals = corners.any_vn && has_normals(m);
+    let has_texcoords = want_texcoords && uses_texcoords(m);
     let has_colours = m.vertex_color.len() == m.positions.len() && !m.positions.is_empty();
     let tris: Vec<[u32; 3]> = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    let smooth = if has_normals { Vec::new() } else { smooth_normals(&positions, &tris) };
+    let smooth = if has_normals && corners.named.is_none() { Vec::new() } else { smooth_normals(&positions, &tris) };
     let mut corner_to_vertex: HashMap<(u32, u32, u32), u32> = HashMap::new();
     let mut tri = [0u32; 3];
     for (k, &p) in m.indices.iter().enumerate() {
-        let t = if has_texcoords { m.texcoord_indices[k] } else { u32::MAX };
-        let n = if has_normals { m.normal_indices[k] } else { p };
+        let [named_vt, named_vn] = corners.named(first_corner + k);
+        // (u32::MAX: none, as (0, 0) or the smooth normal of p)
+        let t = if has_texcoords && named_vt { m.texcoord_indices[k] } else { u32::MAX };
+        let n = if has_normals && named_vn { m.normal_indices[k] } else { u32::MAX };
         let next = out.positions.len() as u32;
         let v = *corner_to_vertex.entry((p, t, n)).or_insert_with(|| {
             out.positions.push(positions[p as usize]);
-            out.normals.push(if has_normals {
+            out.normals.push(if n != u32::MAX {
                 Vec3::from_slice(&m.normals[n as usize * 3..n as usize * 3 + 3])
             } else {
                 smooth[p as usize]
@@ -130,7 +204,7 @@ fn append(out: &mut Mesh, m: &tobj::Mesh, want_texcoords: bool) {
                 out.colours.push(Vec3::from_slice(&m.vertex_color[p as usize * 3..p as usize * 3 + 3]));
             }
             if want_texcoords {
-                out.texcoords.push(if has_texcoords {
+                out.texcoords.push(if t != u32::MAX {
                     Vec2::from_slice(&m.texcoords[t as usize * 2..t as usize * 2 + 2])
                 } else {
                     Vec2::ZERO
