@@ -210,6 +210,25 @@ fn obj_corners_without_vt_or_vn_get_0_0_and_the_smooth_normal_as_the_reference_r
     assert_eq!(m.normals, vec![Vec3::Z; 3], "smooth normals, not vn 1");
 }
 
+#[test]
+fn obj_comments_after_statements_latin_1_and_one_coordinate_vt_are_read() {
+    // what the chapter's reference reads and tobj alone refuses
+    let d = dir("tidy");
+    let plain = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.25 0\nvt 1 0\nvt 0.5 0\nf 1/1 2/2 3/3\n";
+    std::fs::write(d.join("plain.obj"), plain).unwrap();
+    let mut messy = b"# Cr\xe9\xe9 par un exporteur\r\nv 0 0 0 # coin\r\nv 1 0 0\r\nv 0 1 0\r\n".to_vec();
+    messy.extend_from_slice(b"vt 0.25\r\nvt 1 # u only\r\nvt 0.5\r\ng t\xeate\r\nf 1/1 2/2 3/3 # the face\r\n");
+    std::fs::write(d.join("messy.obj"), &messy).unwrap();
+    let mesh = |f: &str| load::mesh(&d.join(f)).unwrap().parts.remove(0).mesh.as_ref().clone();
+    assert_eq!(mesh("messy.obj"), mesh("plain.obj"));
+    // line numbers are the file's: an error after the mended lines
+    let mut bad = messy.clone();
+    bad.extend_from_slice(b"f 1 2 x\r\n");
+    std::fs::write(d.join("bad.obj"), &bad).unwrap();
+    let e = load::mesh(&d.join("bad.obj")).unwrap_err().to_string();
+    assert!(e.contains("bad.obj:10: malformed `f`"), "{e}");
+}
+
 /// Each malformed file gives an error that names the file, and no panic.
 #[test]
 fn malformed_files_are_refused_with_a_located_error() {

@@ -31,6 +31,8 @@ use crate::mesh::{smooth_normals, Mesh};
 pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
     let (joined, lines) = join_continuations(bytes);
     let bytes = joined.as_deref().unwrap_or(bytes);
+    let tidied = tidy(bytes);
+    let bytes = tidied.as_deref().unwrap_or(bytes);
     // a line number of the joined text is the file's line where it began
     let original = |l: usize| lines.as_ref().and_then(|m| m.get(l.saturating_sub(1)).copied()).unwrap_or(l);
     let read = |bytes: &[u8]| {
@@ -92,6 +94,49 @@ fn join_continuations(bytes: &[u8]) -> (Option<Vec<u8>>, Option<Vec<usize>>) {
         i += 1;
     }
     (Some(out), Some(starts))
+}
+
+/// What tobj does not read but OBJ files have (and the chapter's reference
+/// reads): a comment after a statement (`f 1 2 3 # a quad's half`), text
+/// that is not UTF-8 (Latin-1 names and comments from older exporters: read
+/// as Latin-1, as the reference does), and a `vt` with one coordinate
+/// (v = 0). The text with those mended, line for line; `None` for a file
+/// with none of them (the common case: nothing copied).
+fn tidy(bytes: &[u8]) -> Option<Vec<u8>> {
+    let lines = || bytes.split_inclusive(|&b| b == b'\n');
+    let words = |line: &[u8]| line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()).count();
+    let statement = |line: &[u8]| -> usize { line.iter().position(|&b| b == b'#').unwrap_or(line.len()) };
+    let untidy = |line: &[u8]| {
+        let s = &line[..statement(line)];
+        let vt_u = first_word(s) == b"vt" && words(s) == 2;
+        (s.len() < line.len() && !s.trim_ascii().is_empty()) || vt_u
+    };
+    if std::str::from_utf8(bytes).is_ok() && !lines().any(untidy) {
+        return None;
+    }
+    let mut out = Vec::with_capacity(bytes.len() + 64);
+    for line in lines() {
+        let end = line.len() - line.iter().rev().take_while(|&&b| b == b'\n' || b == b'\r').count();
+        let s = &line[..statement(&line[..end])];
+        if s.is_ascii() {
+            out.extend_from_slice(s);
+        } else {
+            // Latin-1: each byte its code point, as UTF-8 (valid UTF-8 is kept)
+            match std::str::from_utf8(s) {
+                Ok(_) => out.extend_from_slice(s),
+                Err(_) => out.extend(s.iter().map(|&b| b as char).collect::<String>().bytes()),
+            }
+        }
+        if first_word(s) == b"vt" && words(s) == 2 {
+            out.extend_from_slice(b" 0");
+        }
+        out.extend_from_slice(&line[end..]);
+    }
+    Some(out)
+}
+
+fn first_word(line: &[u8]) -> &[u8] {
+    line.split(|b| b.is_ascii_whitespace()).find(|w| !w.is_empty()).unwrap_or_default()
 }
 
 /// The text with its `o`, `g` and `usemtl` lines made comments (the line
