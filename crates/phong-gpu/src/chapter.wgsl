@@ -366,8 +366,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         // how p changes across the pixel quad, turned to the side the
         // vertex normals face (none where they have no direction)
         let face = normalize0(cross(dpdx(in.v_world), dpdy(in.v_world)));
-        let side = fragment_normal(in.v_normal);
-        normal = select(select(face, -face, dot(face, side) < 0.0), vec3<f32>(0.0), dot(side, side) == 0.0);
+        normal = select(select(face, -face, dot(face, normal) < 0.0), vec3<f32>(0.0), dot(normal, normal) == 0.0);
     }
     if (FEATURES & 4u) != 0u && (object.extensions & 128u) != 0u {
         // beyond the chapter: a normal map in the cotangent frame

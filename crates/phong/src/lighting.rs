@@ -565,9 +565,7 @@ pub struct Facing<T> {
 pub fn facing<S: Simd>(s: S, light: &LightTerms, n: V3<S::F>, l: V3<S::F>) -> Facing<S::F> {
     let zero = s.splat(0.0);
     let n_dot_l = n.dot(l);
-    let r = reflect(s, n, l, n_dot_l);
-    let has_direction = n.dot(n).gt(zero);
-    let r = V3 { x: r.x.and(has_direction), y: r.y.and(has_direction), z: r.z.and(has_direction) };
+    let r = reflect(s, n, l, n_dot_l).and(n.dot(n).gt(zero));
     Facing { n_dot_l, diffuse_light: light.s_d.of(s, n_dot_l.max(zero)), r }
 }
 

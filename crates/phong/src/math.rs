@@ -76,7 +76,7 @@ pub fn normalize<S: Simd>(s: S, v: V3<S::F>) -> V3<S::F> {
     let d = v.dot(v);
     let ok = is_positive_finite(s, d);
     let u = v.scale(rsqrt(s, d));
-    V3 { x: u.x.and(ok), y: u.y.and(ok), z: u.z.and(ok) }
+    u.and(ok)
 }
 
 /// [`normalize`] of one glam vector.

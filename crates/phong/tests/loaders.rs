@@ -17,6 +17,12 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
+/// `text` written to `d/name` and loaded: its one mesh.
+fn written_mesh(d: &Path, name: &str, text: impl AsRef<[u8]>) -> phong::Mesh {
+    std::fs::write(d.join(name), text).unwrap();
+    load::mesh(&d.join(name)).unwrap().parts.remove(0).mesh.as_ref().clone()
+}
+
 /// A bumpy height field: distinct positions, no normals, no texture
 /// coordinates, so every format gets the same smooth normals.
 fn bumps() -> (Vec<Vec3>, Vec<[u32; 3]>) {
@@ -169,8 +175,7 @@ fn gltf_node_transforms_are_applied_down_the_hierarchy() {
 fn obj_corners_keep_their_own_normals_and_texture_coordinates() {
     let d = dir("corners");
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvn 0 0 1\nvn 0 0 -1\nf 1/1/1 2/2/1 3/3/1\nf -3/-3/-1 -1/-1/-1 -2/-2/-1\n";
-    std::fs::write(d.join("c.obj"), obj).unwrap();
-    let m = load::mesh(&d.join("c.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
+    let m = written_mesh(&d, "c.obj", obj);
     assert_eq!(m.triangles.len(), 2);
     // vertices 2 and 3 are shared by both faces but with different normals:
     // 3 + 3 distinct corners
@@ -185,8 +190,7 @@ fn obj_corners_without_vt_or_vn_get_0_0_and_the_smooth_normal_as_the_reference_r
     // chapter's reference gives (0, 0) and the smooth normal of its v
     let d = dir("mixed-corners");
     let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nvt 0.5 0.25\nvt 1 0\nvt 0 1\nvn 0 0 1\no a\nf 1/1/1 2/2/1 3/3/1\ng b\nf 2/2 4 3//1\n";
-    std::fs::write(d.join("m.obj"), obj).unwrap();
-    let m = load::mesh(&d.join("m.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
+    let m = written_mesh(&d, "m.obj", obj);
     assert_eq!(m.triangles.len(), 2);
     let corner = |t: usize, c: usize| m.triangles[t][c] as usize;
     // the second face: 2/2 (a vt, no vn), 4 (neither), 3//1 (a vn, no vt)
@@ -204,8 +208,7 @@ fn obj_corners_without_vt_or_vn_get_0_0_and_the_smooth_normal_as_the_reference_r
     assert!((n2 - both).length() < 1e-6, "{n2} vs {both}");
     // vt and vn lines that no corner names are not used
     let unused = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nvn 1 0 0\nf 1 2 3\n";
-    std::fs::write(d.join("u.obj"), unused).unwrap();
-    let m = load::mesh(&d.join("u.obj")).unwrap().parts.remove(0).mesh.as_ref().clone();
+    let m = written_mesh(&d, "u.obj", unused);
     assert!(m.texcoords.is_empty(), "no corner names a vt");
     assert_eq!(m.normals, vec![Vec3::Z; 3], "smooth normals, not vn 1");
 }
@@ -215,12 +218,9 @@ fn obj_comments_after_statements_latin_1_and_one_coordinate_vt_are_read() {
     // what the chapter's reference reads and tobj alone refuses
     let d = dir("tidy");
     let plain = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.25 0\nvt 1 0\nvt 0.5 0\nf 1/1 2/2 3/3\n";
-    std::fs::write(d.join("plain.obj"), plain).unwrap();
     let mut messy = b"# Cr\xe9\xe9 par un exporteur\r\nv 0 0 0 # coin\r\nv 1 0 0\r\nv 0 1 0\r\n".to_vec();
     messy.extend_from_slice(b"vt 0.25\r\nvt 1 # u only\r\nvt 0.5\r\ng t\xeate\r\nf 1/1 2/2 3/3 # the face\r\n");
-    std::fs::write(d.join("messy.obj"), &messy).unwrap();
-    let mesh = |f: &str| load::mesh(&d.join(f)).unwrap().parts.remove(0).mesh.as_ref().clone();
-    assert_eq!(mesh("messy.obj"), mesh("plain.obj"));
+    assert_eq!(written_mesh(&d, "messy.obj", &messy), written_mesh(&d, "plain.obj", plain));
     // line numbers are the file's: an error after the mended lines
     let mut bad = messy.clone();
     bad.extend_from_slice(b"f 1 2 x\r\n");

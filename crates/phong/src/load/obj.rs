@@ -104,12 +104,13 @@ fn join_continuations(bytes: &[u8]) -> (Option<Vec<u8>>, Option<Vec<usize>>) {
 /// with none of them (the common case: nothing copied).
 fn tidy(bytes: &[u8]) -> Option<Vec<u8>> {
     let lines = || bytes.split_inclusive(|&b| b == b'\n');
-    let words = |line: &[u8]| line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()).count();
+    let vt_u = |s: &[u8]| {
+        first_word(s) == b"vt" && s.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()).count() == 2
+    };
     let statement = |line: &[u8]| -> usize { line.iter().position(|&b| b == b'#').unwrap_or(line.len()) };
     let untidy = |line: &[u8]| {
         let s = &line[..statement(line)];
-        let vt_u = first_word(s) == b"vt" && words(s) == 2;
-        (s.len() < line.len() && !s.trim_ascii().is_empty()) || vt_u
+        (s.len() < line.len() && !s.trim_ascii().is_empty()) || vt_u(s)
     };
     if std::str::from_utf8(bytes).is_ok() && !lines().any(untidy) {
         return None;
@@ -127,7 +128,7 @@ fn tidy(bytes: &[u8]) -> Option<Vec<u8>> {
                 Err(_) => out.extend(s.iter().map(|&b| b as char).collect::<String>().bytes()),
             }
         }
-        if first_word(s) == b"vt" && words(s) == 2 {
+        if vt_u(s) {
             out.extend_from_slice(b" 0");
         }
         out.extend_from_slice(&line[end..]);
@@ -144,8 +145,7 @@ fn first_word(line: &[u8]) -> &[u8] {
 fn ungrouped(bytes: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(bytes.len() + 64);
     for line in bytes.split_inclusive(|&b| b == b'\n') {
-        let word = line.trim_ascii_start().split(|b| b.is_ascii_whitespace()).next().unwrap_or_default();
-        if matches!(word, b"o" | b"g" | b"usemtl") {
+        if matches!(first_word(line), b"o" | b"g" | b"usemtl") {
             out.push(b'#');
         }
         out.extend_from_slice(line);

@@ -228,6 +228,12 @@ impl<T: Real> V3<T> {
         V3 { x: self.x / k, y: self.y / k, z: self.z / k }
     }
 
+    /// Each component where `m` is on, else 0.
+    #[inline(always)]
+    pub fn and(self, m: T::Mask) -> V3<T> {
+        V3 { x: self.x.and(m), y: self.y.and(m), z: self.z.and(m) }
+    }
+
     /// Each component where `m` is on, else `o`'s.
     #[inline(always)]
     pub fn select(m: T::Mask, t: V3<T>, f: V3<T>) -> V3<T> {
