@@ -19,6 +19,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use phong::options::Shading;
+use phong::scene::source::{Source, SourceOptions};
 use phong::{Filter, Limits, RenderOptions, Renderer, Scene, Terms};
 
 #[derive(Parser)]
@@ -429,7 +430,7 @@ fn run(cli: Cli) -> Result<()> {
             save(&phong::sheet::contact_sheet(&refs), &out.output)
         }
         Command::Demo { out, common } => {
-            let scene = demo_scene(&common)?;
+            let scene = load(Path::new("demo"), &common)?;
             let options = common.options();
             let mut backend = Backend::new(common.backend, &scene)?;
             let transparent = common.look.transparent;
@@ -631,27 +632,21 @@ impl CommonArgs {
     }
 
     fn limits(&self) -> Result<Limits> {
-        let mut limits = Limits::default();
-        for arg in &self.limits {
-            let bad = || anyhow!("--limit {arg}: expected NAME=N, N a whole number or `max`");
-            let (name, value) = arg.split_once('=').ok_or_else(bad)?;
-            let value = match value.trim() {
-                "max" => u64::MAX,
-                v => v.replace('_', "").parse().map_err(|_| bad())?,
-            };
-            limits.set(name.trim(), value).map_err(|e| anyhow!("--limit {arg}: {e}"))?;
-        }
-        Ok(limits)
+        Ok(phong::scene::source::parse_limits(&self.limits)?)
     }
 
-    fn apply_samples(&self, scene: &mut Scene) -> Result<()> {
-        if let Some(n) = self.samples {
-            if ![1, 2, 4, 8].contains(&n) {
-                bail!("--samples {n}: expected 1, 2, 4 or 8");
-            }
-            scene.output.samples = n;
-        }
-        Ok(())
+    /// What makes a scene from the input: the size, samples, limits and
+    /// look options, checked.
+    fn source_options(&self) -> Result<SourceOptions> {
+        Ok(SourceOptions {
+            width: self.width,
+            height: self.height,
+            size: self.look.size().map_err(anyhow::Error::msg)?,
+            samples: self.samples,
+            gltf_maps: self.gltf_maps,
+            limits: self.limits()?,
+            look: self.look.look().map_err(anyhow::Error::msg)?,
+        })
     }
 
     /// Refuses --transparent for a `command` that writes no such image.
@@ -679,22 +674,7 @@ impl CommonArgs {
 
     /// The output size: the flags where given, else `w` × `h`.
     fn size(&self, w: u32, h: u32) -> Result<(u32, u32)> {
-        let (w, h) = match self.look.size().map_err(anyhow::Error::msg)? {
-            Some(_) if self.width.is_some() || self.height.is_some() => {
-                bail!("--size: expected either --size or --width/--height, not both")
-            }
-            Some(size) => size,
-            None => (self.width.unwrap_or(w), self.height.unwrap_or(h)),
-        };
-        let max = phong::scene::file::MAX_SIZE;
-        let check = |flag: &str, v: u32| {
-            if (1..=max).contains(&v) {
-                Ok(v)
-            } else {
-                Err(anyhow!("--{flag} {v}: expected 1 ..= {max} pixels"))
-            }
-        };
-        Ok((check("width", w)?, check("height", h)?))
+        Ok(self.source_options()?.size_or(w, h)?)
     }
 }
 
@@ -709,54 +689,11 @@ fn default_threads() -> usize {
 /// (where no such file is) the built-in demo scene. What the files hold
 /// that is not drawn is said on stderr, once.
 fn load(input: &Path, common: &CommonArgs) -> Result<Scene> {
-    let scene = load_quietly(input, common)?;
+    let scene = phong::scene::source::load(&Source::named(input), &common.source_options()?)?;
     for note in &scene.notes {
         eprintln!("phong: note: {note}");
     }
     Ok(scene)
-}
-
-/// The built-in demo scene at the options' size, samples and look.
-fn demo_scene(common: &CommonArgs) -> Result<Scene> {
-    let (w, h) = common.size(1280, 720)?;
-    let mut scene = phong::demo::scene(w, h);
-    common.apply_samples(&mut scene)?;
-    common.look.look().map_err(anyhow::Error::msg)?.apply(&mut scene, false);
-    phong::pipeline::limits::check_limits(&common.limits()?, &scene, Path::new("demo"))?;
-    Ok(scene)
-}
-
-fn load_quietly(input: &Path, common: &CommonArgs) -> Result<Scene> {
-    if input == Path::new("demo") && !input.exists() {
-        return demo_scene(common);
-    }
-    let mut limits = common.limits()?;
-    let look = common.look.look().map_err(anyhow::Error::msg)?;
-    let is_scene = input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    if is_scene {
-        // a size given on the command line replaces the file's, so only it
-        // is held to the pixel limit
-        let checked = limits;
-        if common.size_given() {
-            limits.output_pixels = u64::MAX;
-            limits.memory = u64::MAX;
-        }
-        let mut scene = phong::load::scene_with(input, &limits)?;
-        let (w, h) = common.size(scene.output.width, scene.output.height)?;
-        scene.output.width = w;
-        scene.output.height = h;
-        common.apply_samples(&mut scene)?;
-        look.apply(&mut scene, false);
-        phong::pipeline::limits::check_limits(&checked, &scene, input)?;
-        Ok(scene)
-    } else {
-        let (w, h) = common.size(1280, 720)?;
-        let options = phong::scene::ObjectOptions { gltf_maps: common.gltf_maps, ..Default::default() };
-        let mut scene = phong::load::mesh_scene_with(input, w, h, &limits, options)?;
-        common.apply_samples(&mut scene)?;
-        look.apply(&mut scene, true);
-        Ok(scene)
-    }
 }
 
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {

@@ -539,7 +539,7 @@ impl Gpu {
     fn write_objects(&mut self, scene: &Scene, options: &RenderOptions, samples: u32) -> Vec<(usize, PipelineKey)> {
         let (w, h) = (scene.output.width, scene.output.height);
         let view = scene.camera.view_matrix();
-        let proj = scene.camera.projection_matrix(w as f64 / h as f64);
+        let proj = scene.camera.projection_matrix(w, h);
         let srgb = scene.output.transform.colour == ColourSpace::Srgb;
         let mut draws = Vec::new();
         for (i, o) in scene.objects.iter().enumerate() {

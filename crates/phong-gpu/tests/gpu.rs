@@ -47,6 +47,7 @@ fn scene(objects: Vec<Object>, lights: Vec<Light>) -> Scene {
         fov_y_deg: 45.0,
         near: 0.1,
         far: 20.0,
+        intrinsics: None,
     };
     Scene { output: Output::new(320, 240, Vec3::splat(0.1)), camera, objects, lights, notes: Vec::new(), ground: None }
 }

@@ -704,7 +704,7 @@ impl App {
         let Some(f) = &e.fragment else { return };
         let c = self.view.camera();
         let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
-        let vp = c.projection_matrix(w as f64 / h as f64) * c.view_matrix();
+        let vp = c.projection_matrix(w, h) * c.view_matrix();
         let project = |p: glam::DVec3| -> Option<Pos2> {
             let q = vp * DVec4::new(p.x, p.y, p.z, 1.0);
             if q.w <= 0.0 {

@@ -44,6 +44,7 @@ fn scene(stacks: u32) -> Scene {
             fov_y_deg: 45.0,
             near: 0.5,
             far: 10.0,
+            intrinsics: None,
         },
         objects: vec![sphere],
         lights: vec![Light::directional(Vec3::new(1.0, 1.0, 1.0), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()],
@@ -54,7 +55,7 @@ fn stages(c: &mut Criterion) {
     let scene = scene(320); // 204,800 triangles
     let object = &scene.objects[0];
     let view = scene.camera.view_matrix();
-    let proj = scene.camera.projection_matrix(W as f64 / H as f64);
+    let proj = scene.camera.projection_matrix(W, H);
     let uniforms = Uniforms::new(object.world, view, proj, scene.camera.eye);
     let planes = ClipPlanes::new(2.0 * MAX_COORD / W as f32 - 1.0, 2.0 * MAX_COORD / H as f32 - 1.0);
 

@@ -118,6 +118,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
             fov_y_deg: 40.0,
             near: 1.0,
             far: 20.0,
+            intrinsics: None,
         },
         objects: vec![sphere, ring],
         lights: vec![Light {

@@ -53,6 +53,7 @@ pub use lighting::{Light, Material, Terms};
 pub use limits::Limits;
 pub use mesh::Mesh;
 pub use options::{Cull, Filter, Shading};
+pub use pipeline::attachments::{Attachments, Wanted};
 pub use pipeline::output::Framebuffer;
 pub use pipeline::{render, RenderOptions, Renderer};
 pub use scene::Scene;

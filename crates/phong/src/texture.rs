@@ -83,6 +83,14 @@ impl Texture {
         &self.texels[..self.width as usize * self.height as usize]
     }
 
+    /// Level 0 as RGB8 rows in file order (top row first): the image a
+    /// PNG of the texture holds, which [`Texture::from_rgba8_top_down`]
+    /// reads back to the same texture.
+    pub fn top_down_rgb8(&self) -> Vec<u8> {
+        let w = self.width as usize;
+        self.texels().chunks_exact(w).rev().flatten().flatten().copied().collect()
+    }
+
     /// Mip levels 1, 2, … down to 1×1, as trilinear filtering reads them
     /// (averaged in linear light with `srgb`): width, height and texels,
     /// rows from the bottom up. What a GPU upload of the mip chain takes.

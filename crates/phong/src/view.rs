@@ -210,7 +210,7 @@ impl View {
         let to_centre = (self.centre - eye).length();
         let near = (to_centre - self.radius * 1.05).max(d * 1e-3).max(1e-6);
         let far = (to_centre + self.radius * 1.05).max(near * 2.0);
-        Camera { eye, target: self.orbit.target, up: self.orbit.up, fov_y_deg: self.home.fov_y_deg, near, far }
+        Camera { eye, target: self.orbit.target, up: self.orbit.up, near, far, ..self.home }
     }
 
     fn moved(&mut self) {

@@ -221,7 +221,7 @@ fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
     let c = camera(DVec3::new(0.5, 0.8, 3.0), DVec3::ZERO, 40.0, 0.5, 10.0);
     let (w, h) = (200u32, 150u32);
     let sphere = phong::demo::uv_sphere(12, 24);
-    let u = Uniforms::new(glam::DMat4::IDENTITY, c.view_matrix(), c.projection_matrix(w as f64 / h as f64), c.eye);
+    let u = Uniforms::new(glam::DMat4::IDENTITY, c.view_matrix(), c.projection_matrix(w, h), c.eye);
     let mut clip = Vec::new();
     run(&u, &sphere, &mut clip);
     let planes = phong::pipeline::clip::ClipPlanes::new(100.0, 100.0);

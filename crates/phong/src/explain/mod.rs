@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 use crate::lighting::{self, LightKind, SpecularModel};
 use crate::options::{Cull, Shading};
 use crate::pipeline::fragment::{self, Inputs, PixelRays};
-use crate::pipeline::setup::{draw_call, Triangles, TILE};
+use crate::pipeline::setup::{draw_call, TILE};
 use crate::pipeline::{RenderOptions, Renderer};
 use crate::scene::Scene;
 use crate::simd::Scalar;
@@ -360,16 +360,10 @@ fn covering_in(r: &Renderer, x: u32, y: u32) -> Vec<Covering> {
         }
         let l = c.barycentrics(e);
         let object = draw_call(r.triangles.interpolants(id).draw) as usize;
-        let source = source_of(&r.triangles, id);
+        let source = r.triangles.source(id).unwrap_or(u32::MAX);
         out.push(Covering { id, object, source, depth: c.depth(l), l, discarded: false });
     }
     out
-}
-
-/// The mesh triangle set-up triangle `id` came from.
-fn source_of(t: &Triangles, id: u32) -> u32 {
-    let chunk = &t.chunks[(id >> 16) as usize];
-    chunk.sources.get((id & 0xffff) as usize).copied().unwrap_or(u32::MAX)
 }
 
 fn arr(v: Vec3) -> [f32; 3] {

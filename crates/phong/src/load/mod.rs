@@ -124,6 +124,11 @@ impl InMemory {
         self.files.insert(name.into(), Arc::new(bytes));
     }
 
+    /// The bytes of the file `name`, if held.
+    pub fn bytes(&self, name: &Path) -> Option<Vec<u8>> {
+        self.find(name).map(|b| b.as_ref().clone())
+    }
+
     /// The names held, sorted.
     pub fn names(&self) -> Vec<&Path> {
         let mut names: Vec<&Path> = self.files.keys().map(PathBuf::as_path).collect();
@@ -422,6 +427,23 @@ pub fn mesh_scene_from(
     limits: &Limits,
     options: ObjectOptions,
 ) -> Result<Scene> {
+    let (objects, up, notes) = mesh_objects(path, files, limits, options)?;
+    let mut scene = Scene::framing(objects, up, width, height);
+    scene.notes = notes;
+    crate::pipeline::limits::check_limits(limits, &scene, path)?;
+    Ok(scene)
+}
+
+/// The objects of a mesh file alone, before they are framed: one per part,
+/// the default material (or the file's base colour), and its vertex
+/// colours, where it has them, drawn (m_d = colour ⊗ white, or ⊗ a glTF
+/// base colour); with the file's up axis and its notes.
+pub fn mesh_objects(
+    path: &Path,
+    files: &dyn Files,
+    limits: &Limits,
+    options: ObjectOptions,
+) -> Result<(Vec<Object>, DVec3, Vec<String>)> {
     let file = mesh_from(path, files, limits)?;
     let mut objects = objects(&file, &Placement { options, ..Placement::plain() }, path);
     // a coloured scan is seen in its colours, as they are: white m_d
@@ -434,8 +456,5 @@ pub fn mesh_scene_from(
             }
         }
     }
-    let mut scene = Scene::framing(objects, file.up, width, height);
-    scene.notes = file.notes;
-    crate::pipeline::limits::check_limits(limits, &scene, path)?;
-    Ok(scene)
+    Ok((objects, file.up, file.notes))
 }

@@ -366,3 +366,41 @@ fn scalar_size(ty: &str) -> u64 {
         _ => 4,
     }
 }
+
+/// `mesh` as a binary PLY file that [`load`] reads back to the same mesh,
+/// bit for bit: positions, normals, texture coordinates and colours as
+/// 32-bit floats, triangles as lists of three. (What a saved scene writes
+/// for a mesh no file holds: one made in memory, or the demo's.)
+pub fn to_bytes(mesh: &Mesh) -> Vec<u8> {
+    let mut header = String::from("ply\nformat binary_little_endian 1.0\ncomment written by phong\n");
+    header += &format!("element vertex {}\n", mesh.positions.len());
+    let mut names = vec!["x", "y", "z", "nx", "ny", "nz"];
+    if mesh.has_texcoords() {
+        names.extend(["s", "t"]);
+    }
+    if mesh.has_colours() {
+        names.extend(["red", "green", "blue"]);
+    }
+    for n in &names {
+        header += &format!("property float {n}\n");
+    }
+    header += &format!("element face {}\nproperty list uchar uint vertex_indices\nend_header\n", mesh.triangles.len());
+    let mut out = header.into_bytes();
+    out.reserve(mesh.positions.len() * names.len() * 4 + mesh.triangles.len() * 13);
+    for i in 0..mesh.positions.len() {
+        let mut put = |v: &[f32]| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+        put(&mesh.positions[i].to_array());
+        put(&mesh.normals[i].to_array());
+        if mesh.has_texcoords() {
+            put(&mesh.texcoords[i].to_array());
+        }
+        if mesh.has_colours() {
+            put(&mesh.colours[i].to_array());
+        }
+    }
+    for t in &mesh.triangles {
+        out.push(3);
+        t.iter().for_each(|i| out.extend_from_slice(&i.to_le_bytes()));
+    }
+    out
+}

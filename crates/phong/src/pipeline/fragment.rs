@@ -214,6 +214,18 @@ impl PixelRays {
         let f = (c.target - c.eye).normalize_or_zero();
         let s = f.cross(c.up).normalize_or_zero();
         let u = s.cross(f);
+        if let Some(k) = c.intrinsics {
+            // a calibrated camera: pixel (x, y) at unit depth is
+            // f + s (x − cx)/fx − u (y − cy)/fy
+            let k = k.for_size(width, height);
+            let origin = f - s * (k.cx / k.fx) + u * (k.cy / k.fy);
+            return PixelRays {
+                eye: c.eye.as_vec3(),
+                origin: origin.as_vec3(),
+                dx: (s / k.fx).as_vec3(),
+                dy: (-u / k.fy).as_vec3(),
+            };
+        }
         let t = (c.fov_y_deg.to_radians() / 2.0).tan();
         let aspect = width as f64 / height as f64;
         // x_ndc = 2(x + ½)/W − 1, y_ndc = 1 − 2(y + ½)/H

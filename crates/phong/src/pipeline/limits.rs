@@ -58,7 +58,8 @@ pub fn check_limits(limits: &Limits, scene: &Scene, name: &std::path::Path) -> R
 /// the image thousands of times, and so costs the rasterizer as much.
 pub fn covered_pixels(scene: &Scene) -> u64 {
     let (w, h) = (scene.output.width as f64, scene.output.height as f64);
-    let (view, proj) = (scene.camera.view_matrix(), scene.camera.projection_matrix(w / h));
+    let (view, proj) =
+        (scene.camera.view_matrix(), scene.camera.projection_matrix(scene.output.width, scene.output.height));
     let mut total = 0f64;
     for o in &scene.objects {
         // the vertex stage's own gl_Position matrix

@@ -23,6 +23,7 @@
 //! ([`fragment::FragmentUniforms::path`]) and how the paths are held to
 //! the same bytes.
 
+pub mod attachments;
 pub mod bins;
 pub mod clip;
 pub mod fragment;
@@ -121,7 +122,7 @@ impl Viewpoint {
         let (width, height) = (scene.output.width, scene.output.height);
         Viewpoint {
             view: scene.camera.view_matrix(),
-            proj: scene.camera.projection_matrix(width as f64 / height as f64),
+            proj: scene.camera.projection_matrix(width, height),
             eye: scene.camera.eye,
             width,
             height,

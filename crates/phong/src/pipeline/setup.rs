@@ -626,6 +626,13 @@ impl Triangles {
         self.len() == 0
     }
 
+    /// The index in its mesh of triangle `id`, where the setup kept it
+    /// ([`Chunk::sources`]).
+    #[inline]
+    pub fn source(&self, id: u32) -> Option<u32> {
+        self.chunks[(id >> 16) as usize].sources.get((id & 0xffff) as usize).copied()
+    }
+
     /// Every triangle's id and coverage, in draw order.
     pub fn iter(&self) -> impl Iterator<Item = (u32, &Coverage)> {
         self.chunks

@@ -41,6 +41,8 @@ struct CameraTable {
     fov_y_deg: Option<f64>,
     near: Option<f64>,
     far: Option<f64>,
+    // beyond the chapter: a calibrated camera, OpenCV's fx, fy, cx, cy
+    intrinsics: Option<[f64; 4]>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -261,7 +263,33 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             "is zero or parallel to the view direction: expected a vector across it".into(),
         ));
     }
-    let camera = Camera { eye, target, up, fov_y_deg, near, far };
+    let intrinsics = match c.intrinsics {
+        None => None,
+        Some(_) if c.fov_y_deg.is_some() => {
+            return Err(bad(
+                "[camera] intrinsics",
+                "with fov_y_deg: expected one or the other (the intrinsics give the field of view)".into(),
+            ))
+        }
+        Some([fx, fy, cx, cy]) => {
+            let key = "[camera] intrinsics";
+            for v in [fx, fy, cx, cy] {
+                number(&bad, key, v)?;
+            }
+            if !(fx > 0.0 && fy > 0.0 && fx <= MAX_MAGNITUDE && fy <= MAX_MAGNITUDE) {
+                return Err(bad(key, format!("fx = {fx}, fy = {fy}: expected focal lengths above 0, in pixels")));
+            }
+            if cx.abs() > MAX_MAGNITUDE || cy.abs() > MAX_MAGNITUDE {
+                return Err(bad(
+                    key,
+                    format!("cx = {cx}, cy = {cy}: expected a principal point within ±{MAX_MAGNITUDE:e} pixels"),
+                ));
+            }
+            Some(super::Intrinsics { fx, fy, cx, cy, width: output.width, height: output.height })
+        }
+    };
+    let fov_y_deg = intrinsics.map_or(fov_y_deg, |k| k.fov_y_deg());
+    let camera = Camera { eye, target, up, fov_y_deg, near, far, intrinsics };
 
     if table.object.is_empty() {
         return Err(Error::input(path, "no [[object]]: expected one or more"));

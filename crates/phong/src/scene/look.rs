@@ -97,6 +97,7 @@ impl Framing {
             fov_y_deg,
             near: (distance - radius * 1.05).max(distance * 1e-3),
             far: distance + radius * 1.05,
+            intrinsics: None,
         };
         (camera, light.as_vec3())
     }
@@ -135,6 +136,13 @@ impl Look {
     /// for a direction or an up axis, and otherwise moved (`zoom`) or
     /// widened (`fov`) where it stands, and its lights are its own.
     pub fn apply(&self, scene: &mut Scene, framed: bool) {
+        self.apply_framed(scene, framed, framed)
+    }
+
+    /// [`Look::apply`] to a scene whose camera alone was framed around a
+    /// bare model (`framed`), and whose lights are its own unless
+    /// `framed_light` (then the first is placed anew with the camera).
+    pub fn apply_framed(&self, scene: &mut Scene, framed: bool, framed_light: bool) {
         let up = self.up.unwrap_or(scene.camera.up);
         let fov_y_deg = self.fov_y_deg.unwrap_or(if framed { FOV_Y_DEG } else { scene.camera.fov_y_deg });
         let zoom = self.zoom.unwrap_or(1.0);
@@ -144,7 +152,7 @@ impl Look {
             let framing = Framing { direction: self.direction, zoom, fov_y_deg };
             let (camera, light) = framing.camera(centre, radius, up, scene.output.width, scene.output.height);
             scene.camera = camera;
-            if framed {
+            if framed_light {
                 if let Some(l) = scene.lights.first_mut() {
                     l.direction = light;
                 }

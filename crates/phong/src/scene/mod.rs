@@ -7,6 +7,7 @@ pub mod args;
 pub mod file;
 pub mod ground;
 pub mod look;
+pub mod source;
 pub mod write;
 
 use std::sync::Arc;
@@ -62,6 +63,58 @@ pub struct Camera {
     pub near: f64,
     /// The far clip plane's distance.
     pub far: f64,
+    /// A calibrated camera's intrinsics (OpenCV's K), which replace
+    /// gluPerspective's symmetric frustum: beyond the chapter, for
+    /// rendering what a real camera saw. `fov_y_deg` is then the vertical
+    /// field of view they give, for framing and the viewer.
+    pub intrinsics: Option<Intrinsics>,
+}
+
+/// A pinhole camera's intrinsics in pixels, as OpenCV's K gives them: the
+/// focal lengths fx, fy and the principal point (cx, cy), for an image of
+/// `width` × `height` whose pixel centres lie at whole numbers (pixel
+/// (0, 0)'s centre is (0, 0)): a point at (X, Y, Z) in the camera's frame
+/// (x right, y down, z forward) lands at u = fx X/Z + cx, v = fy Y/Z + cy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Intrinsics {
+    /// Focal length along x, in pixels.
+    pub fx: f64,
+    /// Focal length along y, in pixels.
+    pub fy: f64,
+    /// The principal point's column.
+    pub cx: f64,
+    /// The principal point's row.
+    pub cy: f64,
+    /// The image width they are given for.
+    pub width: u32,
+    /// The image height they are given for.
+    pub height: u32,
+}
+
+impl Intrinsics {
+    /// The same frustum for an image of `width` × `height` (a resized
+    /// render): pixels scaled about the image's corner, not its centres.
+    pub fn for_size(&self, width: u32, height: u32) -> Intrinsics {
+        if (width, height) == (self.width, self.height) {
+            return *self;
+        }
+        let (sx, sy) = (width as f64 / self.width as f64, height as f64 / self.height as f64);
+        Intrinsics {
+            fx: self.fx * sx,
+            fy: self.fy * sy,
+            cx: (self.cx + 0.5) * sx - 0.5,
+            cy: (self.cy + 0.5) * sy - 0.5,
+            width,
+            height,
+        }
+    }
+
+    /// The vertical field of view they give, in degrees (through the
+    /// image's full height, wherever the principal point is).
+    pub fn fov_y_deg(&self) -> f64 {
+        let h = self.height as f64;
+        ((self.cy + 0.5) / self.fy).atan().to_degrees() + ((h - 0.5 - self.cy) / self.fy).atan().to_degrees()
+    }
 }
 
 impl Camera {
@@ -70,9 +123,16 @@ impl Camera {
         camera::look_at(self.eye, self.target, self.up)
     }
 
-    /// `projMat` for an image `aspect` = width / height.
-    pub fn projection_matrix(&self, aspect: f64) -> DMat4 {
-        camera::perspective(self.fov_y_deg, aspect, self.near, self.far)
+    /// `projMat` for an image of `width` × `height`: gluPerspective's, or
+    /// the intrinsics' frustum.
+    pub fn projection_matrix(&self, width: u32, height: u32) -> DMat4 {
+        match self.intrinsics {
+            None => camera::perspective(self.fov_y_deg, width as f64 / height as f64, self.near, self.far),
+            Some(k) => {
+                let k = k.for_size(width, height);
+                camera::from_intrinsics(k.fx, k.fy, k.cx, k.cy, width, height, self.near, self.far)
+            }
+        }
     }
 }
 

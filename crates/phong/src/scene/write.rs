@@ -6,11 +6,15 @@
 //! holds (an f32 as its f64, which reads back to the same f32), and where
 //! reading applies a function (a light's direction is normalised, a spot's
 //! angles become cosines) the value written is one that the function takes
-//! to exactly what is held. Objects must come from mesh files the format
-//! can name (OBJ, STL, PLY; one object per file) with their textures' files
-//! known; anything else is refused with a message that says what.
+//! to exactly what is held. A mesh or texture that no file the format can
+//! name holds (one made in memory, the demo's, a glTF file's part, a
+//! texture map) is written beside the scene file as a companion, a PLY or
+//! PNG file that reads back to it bit for bit ([`Companions`]); where no
+//! companions can be written, it is refused with a message that says what.
 
+use std::collections::HashMap;
 use std::fmt::Write;
+use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
 
@@ -19,8 +23,86 @@ use super::{Object, Scene};
 use crate::lighting::{Light, LightKind, Material, ShadowMode, SpecularModel};
 use crate::options::{ColourSpace, Cull, Filter, Shading, ToneMap};
 
-/// The scene file of `scene` (file paths as the objects name them).
+/// Where a saved scene's companion files go: the meshes and textures that
+/// no file the format can name holds, as PLY and PNG files named relative
+/// to the scene file.
+pub trait Companions {
+    /// Whether every mesh and texture is written as a companion, those
+    /// with files too (a scene carried whole to another machine).
+    fn embed(&self) -> bool {
+        false
+    }
+
+    /// Keeps `bytes` as the companion `name` (a plain file name); what
+    /// the scene file names it, or why it cannot.
+    fn write(&mut self, name: &str, bytes: Vec<u8>) -> Result<String, String>;
+}
+
+/// No companions: a scene that needs one is refused, saying what.
+pub struct NoCompanions;
+
+impl Companions for NoCompanions {
+    fn write(&mut self, name: &str, _: Vec<u8>) -> Result<String, String> {
+        Err(format!("it is not from a file, and this scene is written without companion files to hold it ({name})"))
+    }
+}
+
+/// Companions written into a folder, each named `PREFIX-NAME`.
+pub struct Folder {
+    /// The scene file's folder.
+    pub dir: PathBuf,
+    /// The scene file's stem, so that two scenes saved side by side keep
+    /// their own companions.
+    pub prefix: String,
+}
+
+impl Folder {
+    /// Companions beside the scene file `path`.
+    pub fn beside(path: &Path) -> Folder {
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
+        let prefix = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        Folder { dir, prefix }
+    }
+}
+
+impl Companions for Folder {
+    fn write(&mut self, name: &str, bytes: Vec<u8>) -> Result<String, String> {
+        let file = format!("{}-{name}", self.prefix);
+        let path = self.dir.join(&file);
+        crate::write_atomically(&path, |w| std::io::Write::write_all(w, &bytes))
+            .map_err(|e| format!("{}: cannot write it: {e}", path.display()))?;
+        Ok(file)
+    }
+}
+
+/// Every mesh and texture as a companion, in memory: a scene whole, as
+/// text and bytes ([`crate::load::scene_from`] reads it back from them).
+#[derive(Default)]
+pub struct Embedded {
+    /// The companions by name.
+    pub files: crate::load::InMemory,
+}
+
+impl Companions for Embedded {
+    fn embed(&self) -> bool {
+        true
+    }
+
+    fn write(&mut self, name: &str, bytes: Vec<u8>) -> Result<String, String> {
+        self.files.insert(name, bytes);
+        Ok(name.to_string())
+    }
+}
+
+/// The scene file of `scene` (file paths as the objects name them),
+/// refusing what needs a companion file.
 pub fn to_toml(scene: &Scene) -> Result<String, String> {
+    to_toml_with(scene, &mut NoCompanions)
+}
+
+/// The scene file of `scene`, what no file holds written to `companions`.
+pub fn to_toml_with(scene: &Scene, companions: &mut dyn Companions) -> Result<String, String> {
+    let mut files = Written { companions, meshes: HashMap::new(), textures: HashMap::new() };
     let mut t = String::new();
     let o = &scene.output;
     let _ = writeln!(t, "# written by phong (the viewer's Save scene)");
@@ -40,19 +122,21 @@ pub fn to_toml(scene: &Scene) -> Result<String, String> {
         ToneMap::Aces => t.push_str("tone_map = \"aces\"\n"),
     }
     let c = &scene.camera;
-    let _ = writeln!(
-        t,
-        "\n[camera]\neye = {}\ntarget = {}\nup = {}\nfov_y_deg = {:?}\nnear = {:?}\nfar = {:?}",
-        d3(c.eye),
-        d3(c.target),
-        d3(c.up),
-        c.fov_y_deg,
-        c.near,
-        c.far
-    );
+    let _ = writeln!(t, "\n[camera]\neye = {}\ntarget = {}\nup = {}", d3(c.eye), d3(c.target), d3(c.up));
+    match c.intrinsics {
+        // (for the image written: the file's intrinsics are its own size's)
+        Some(k) => {
+            let k = k.for_size(o.width, o.height);
+            let _ = writeln!(t, "intrinsics = [{:?}, {:?}, {:?}, {:?}]", k.fx, k.fy, k.cx, k.cy);
+        }
+        None => {
+            let _ = writeln!(t, "fov_y_deg = {:?}", c.fov_y_deg);
+        }
+    }
+    let _ = writeln!(t, "near = {:?}\nfar = {:?}", c.near, c.far);
     // (the ground, the last object where there is one, is its table)
     for (k, object) in scene.models().iter().enumerate() {
-        write_object(&mut t, k, object, scene)?;
+        write_object(&mut t, k, object, scene, &mut files)?;
     }
     for light in &scene.lights {
         write_light(&mut t, light);
@@ -63,33 +147,105 @@ pub fn to_toml(scene: &Scene) -> Result<String, String> {
     Ok(t)
 }
 
-fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene) -> Result<(), String> {
-    let mesh =
-        ob.source.as_deref().ok_or_else(|| format!("object {k}: its mesh is not from a file: no file to name"))?;
-    // (the demo's meshes are built in; a file opened in a browser is named
-    // as it was given, to be put beside the scene file)
-    if mesh.starts_with("demo: ") {
-        return Err(format!("object {k}: its mesh ({mesh}) is not from a file: no file to name"));
-    }
-    let ext = std::path::Path::new(mesh).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    if !matches!(ext.as_str(), "obj" | "stl" | "ply") {
-        return Err(format!(
-            "object {k} ({mesh}): saving a scene takes OBJ, STL and PLY meshes (a glTF file's materials and parts are not written back yet)"
-        ));
-    }
-    if scene.objects.iter().filter(|o| o.source.as_deref() == Some(mesh)).count() > 1 {
-        return Err(format!("object {k} ({mesh}): the file is used by several objects (written back once each only)"));
-    }
-    if ob.maps.specular.is_some() || ob.maps.emissive.is_some() || ob.maps.normal.is_some() {
-        return Err(format!("object {k} ({mesh}): texture maps are not written back yet"));
-    }
-    let _ = writeln!(t, "\n[[object]]\nmesh = {}", string(&absolute(mesh)));
-    match (&ob.texture, &ob.texture_source) {
-        (Some(_), Some(path)) => {
-            let _ = writeln!(t, "diffuse_texture = {}", string(&absolute(path)));
+/// The companions written so far, each mesh and texture once however many
+/// objects share it.
+struct Written<'a> {
+    companions: &'a mut dyn Companions,
+    meshes: HashMap<*const crate::Mesh, String>,
+    textures: HashMap<*const crate::Texture, String>,
+}
+
+impl Written<'_> {
+    /// How the scene file names `ob`'s mesh: its file, where the format
+    /// can name it (OBJ, STL or PLY, one object per file), else a PLY
+    /// companion.
+    fn mesh(&mut self, k: usize, ob: &Object, scene: &Scene) -> Result<String, String> {
+        if !self.companions.embed() {
+            if let Some(file) = nameable_mesh(ob, scene) {
+                return Ok(absolute(file));
+            }
         }
-        (Some(_), None) => return Err(format!("object {k} ({mesh}): its texture's file is not known")),
-        (None, _) => {}
+        let key = std::sync::Arc::as_ptr(&ob.mesh);
+        if let Some(name) = self.meshes.get(&key) {
+            return Ok(name.clone());
+        }
+        let name =
+            self.companions.write(&format!("object{k}.ply"), crate::load::ply::to_bytes(&ob.mesh)).map_err(|e| {
+                match &ob.source {
+                    Some(src) => format!("object {k} ({src}): {e}"),
+                    None => format!("object {k}: {e}"),
+                }
+            })?;
+        self.meshes.insert(key, name.clone());
+        Ok(name)
+    }
+
+    /// How the scene file names a texture: `file` where known, else a PNG
+    /// companion named after its object and `role`.
+    fn texture(
+        &mut self,
+        k: usize,
+        texture: &std::sync::Arc<crate::Texture>,
+        file: Option<&str>,
+        role: &str,
+    ) -> Result<String, String> {
+        if let (Some(file), false) = (file, self.companions.embed()) {
+            return Ok(absolute(file));
+        }
+        let key = std::sync::Arc::as_ptr(texture);
+        if let Some(name) = self.textures.get(&key) {
+            return Ok(name.clone());
+        }
+        let mut png = Vec::new();
+        let rgb: Vec<u8> = texture.top_down_rgb8();
+        crate::encode_image(&rgb, texture.width(), texture.height(), crate::ImageFormat::Png, &mut png)
+            .map_err(|e| format!("object {k}: its {role} texture cannot be encoded: {e}"))?;
+        let name =
+            self.companions.write(&format!("object{k}-{role}.png"), png).map_err(|e| format!("object {k}: {e}"))?;
+        self.textures.insert(key, name.clone());
+        Ok(name)
+    }
+}
+
+/// `ob`'s mesh file, where a scene file can name it: an OBJ, STL or PLY
+/// file that gives this one object.
+fn nameable_mesh<'a>(ob: &'a Object, scene: &Scene) -> Option<&'a str> {
+    let mesh = ob.source.as_deref()?;
+    // (the demo's meshes are built in)
+    if mesh.starts_with("demo: ") {
+        return None;
+    }
+    let ext = Path::new(mesh).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if !matches!(ext.as_str(), "obj" | "stl" | "ply") {
+        return None;
+    }
+    // a file of several parts (an OBJ's groups) gives them all
+    if scene.objects.iter().filter(|o| o.source.as_deref() == Some(mesh)).count() > 1 {
+        return None;
+    }
+    Some(mesh)
+}
+
+fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mut Written) -> Result<(), String> {
+    if ob.maps.alpha.is_some() {
+        let name = ob.source.as_deref().unwrap_or("a mesh");
+        return Err(format!("object {k} ({name}): a glTF alpha mask (alphaMode MASK) is not written back yet"));
+    }
+    let mesh = files.mesh(k, ob, scene)?;
+    let _ = writeln!(t, "\n[[object]]\nmesh = {}", string(&mesh));
+    if let Some(texture) = &ob.texture {
+        let name = files.texture(k, texture, ob.texture_source.as_deref(), "diffuse")?;
+        let _ = writeln!(t, "diffuse_texture = {}", string(&name));
+    }
+    for (map, key, role) in [
+        (&ob.maps.specular, "specular_texture", "specular"),
+        (&ob.maps.emissive, "emissive_texture", "emissive"),
+        (&ob.maps.normal, "normal_texture", "normal"),
+    ] {
+        if let Some(texture) = map {
+            let name = files.texture(k, texture, None, role)?;
+            let _ = writeln!(t, "{key} = {}", string(&name));
+        }
     }
     let m = &ob.material;
     write_material(t, m);

@@ -9,7 +9,7 @@ use phong::scene::{Camera, Object, Output};
 use phong::{Light, Material, Mesh, Scene};
 
 pub fn camera(eye: DVec3, target: DVec3, fov_y_deg: f64, near: f64, far: f64) -> Camera {
-    Camera { eye, target, up: DVec3::Y, fov_y_deg, near, far }
+    Camera { eye, target, up: DVec3::Y, fov_y_deg, near, far, intrinsics: None }
 }
 
 pub fn scene(width: u32, height: u32, camera: Camera, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
