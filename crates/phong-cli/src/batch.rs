@@ -97,10 +97,15 @@ pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Ve
     (jobs, errors, notes)
 }
 
+/// The depth file beside an image: `bunny.obj.png` → `bunny.obj.depth.npy`.
+pub fn depth_path(image: &Path) -> PathBuf {
+    image.with_extension("depth.npy")
+}
+
 /// What became of one input.
 enum Outcome {
-    /// The encoded image, the scene's triangles.
-    Rendered(Vec<u8>, usize),
+    /// The encoded image (and depth, where asked for), the scene's triangles.
+    Rendered(Vec<u8>, Option<Vec<u8>>, usize),
     /// Its image is newer than it (`--skip-existing`).
     Skipped,
     Failed(String),
@@ -113,6 +118,8 @@ pub struct Batch<'a> {
     pub jobs: Option<usize>,
     pub skip_existing: bool,
     pub manifest: Option<&'a Path>,
+    /// Write each image's depth beside it (`IMAGE.depth.npy`).
+    pub depth: bool,
     pub common: &'a CommonArgs,
 }
 
@@ -202,14 +209,18 @@ impl Batch<'_> {
             for (i, outcome, ms) in rx {
                 let job = &jobs[i];
                 let outcome = match outcome {
-                    Outcome::Rendered(bytes, triangles) => match write(&job.output, &bytes) {
-                        Ok(()) => Outcome::Rendered(Vec::new(), triangles),
-                        Err(e) => Outcome::Failed(format!("{e:#}").replace('\n', " ")),
-                    },
+                    Outcome::Rendered(bytes, depth, triangles) => {
+                        let written = write(&job.output, &bytes)
+                            .and_then(|()| depth.map_or(Ok(()), |d| write(&depth_path(&job.output), &d)));
+                        match written {
+                            Ok(()) => Outcome::Rendered(Vec::new(), None, triangles),
+                            Err(e) => Outcome::Failed(format!("{e:#}").replace('\n', " ")),
+                        }
+                    }
                     other => other,
                 };
                 match &outcome {
-                    Outcome::Rendered(_, triangles) => {
+                    Outcome::Rendered(_, _, triangles) => {
                         rendered += 1;
                         progress.done(
                             &job.input,
@@ -251,17 +262,21 @@ impl Batch<'_> {
         if self.skip_existing && newer(&job.output, &job.input) {
             return Outcome::Skipped;
         }
-        let result = (|| -> Result<(Vec<u8>, usize)> {
+        let result = (|| -> Result<(Vec<u8>, Option<Vec<u8>>, usize)> {
             let scene = crate::load(&job.input, self.common)?;
             let triangles = scene.objects.iter().map(|o| o.mesh.triangles.len()).sum();
             let options = self.common.options();
-            let picture =
-                crate::picture(&mut phong::Renderer::default(), &scene, &options, self.common.look.transparent);
+            let mut renderer = phong::Renderer::default();
+            let picture = crate::picture(&mut renderer, &scene, &options, self.common.look.transparent);
+            let depth = match self.depth {
+                true => Some(crate::npy::depth_bytes(&renderer.attachments(&scene, &options, Default::default()))?),
+                false => None,
+            };
             drop(scene);
-            Ok((encode(&picture, self.format)?, triangles))
+            Ok((encode(&picture, self.format)?, depth, triangles))
         })();
         match result {
-            Ok((bytes, triangles)) => Outcome::Rendered(bytes, triangles),
+            Ok((bytes, depth, triangles)) => Outcome::Rendered(bytes, depth, triangles),
             Err(e) => Outcome::Failed(format!("{e:#}").replace('\n', " ")),
         }
     }

@@ -8,6 +8,7 @@
 
 mod batch;
 mod interrupt;
+mod npy;
 mod shard;
 mod turntable;
 
@@ -42,6 +43,8 @@ enum Command {
         /// Only these terms are summed: a comma list of diffuse, specular, ambient, emissive
         #[arg(long, value_name = "LIST", default_value = "diffuse,specular,ambient,emissive")]
         terms: String,
+        #[command(flatten)]
+        arrays: npy::NpyArgs,
     },
     /// The chapter's figure: diffuse, specular, ambient, emissive and their sum, side by side
     Terms {
@@ -107,6 +110,10 @@ enum Command {
         /// milliseconds, status, error)
         #[arg(long, value_name = "FILE")]
         manifest: Option<PathBuf>,
+        /// Also write each image's depth along the view axis (H×W float32,
+        /// +inf where empty) beside it, as IMAGE.depth.npy
+        #[arg(long)]
+        depth: bool,
         #[command(flatten)]
         shard: shard::ShardArgs,
         #[command(flatten)]
@@ -385,14 +392,23 @@ impl std::error::Error for Quiet {}
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render { input, out, common, terms } => {
+        Command::Render { input, out, common, terms, arrays } => {
             let terms = Terms::parse_list(&terms).map_err(|e| anyhow!("--terms: {e}"))?;
             let scene = load(&input, &common)?;
             let options = RenderOptions { terms, ..common.options() };
             let mut backend = Backend::new(common.backend, &scene)?;
             let transparent = common.look.transparent;
             let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
-            save_picture(&picture, &out.output)
+            // the attachments are the CPU pipeline's, whichever backend drew
+            let attachments = arrays.any().then(|| {
+                with_threads(common.threads, || Renderer::default().attachments(&scene, &options, arrays.wanted()))
+            });
+            let attachments = attachments.transpose()?;
+            save_picture(&picture, &out.output)?;
+            match attachments {
+                Some(a) => arrays.write(&a),
+                None => Ok(()),
+            }
         }
         Command::Terms { input, out, common } => {
             common.opaque("terms")?;
@@ -455,7 +471,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Batch { inputs, output, format, jobs, skip_existing, manifest, shard, common } => {
+        Command::Batch { inputs, output, format, jobs, skip_existing, manifest, depth, shard, common } => {
             common.cpu_only("batch")?;
             let shard = shard.shard(|name| std::env::var(name).ok())?;
             let format = match format {
@@ -468,6 +484,7 @@ fn run(cli: Cli) -> Result<()> {
                 jobs,
                 skip_existing,
                 manifest: manifest.as_deref(),
+                depth,
                 common: &common,
             };
             if batch.run(&inputs, shard)? {
