@@ -6,7 +6,7 @@ use numpy::ndarray::{Array2, Array3};
 use numpy::{PyArray, PyArrayMethods};
 use pyo3::exceptions::PyAttributeError;
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBytes, PyDict};
 
 use crate::error;
 use crate::options::Options;
@@ -169,16 +169,7 @@ impl Frame {
     /// The names of the outputs the frame holds.
     #[getter]
     fn outputs(&self) -> Vec<&'static str> {
-        let all = [
-            ("color", &self.color),
-            ("depth", &self.depth),
-            ("normal", &self.normal),
-            ("position", &self.position),
-            ("object_id", &self.object_id),
-            ("triangle_id", &self.triangle_id),
-            ("mask", &self.mask),
-        ];
-        all.iter().filter(|(_, v)| v.is_some()).map(|(n, _)| *n).collect()
+        self.fields().iter().filter(|(_, v)| v.is_some()).map(|(n, _)| *n).collect()
     }
 
     /// Writes the colour as ``phong render`` writes it: PNG (RGBA with a
@@ -202,6 +193,23 @@ impl Frame {
     /// The colour as PNG bytes (what a notebook shows).
     fn _repr_png_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         Ok(PyBytes::new(py, &self.encoded(phong::ImageFormat::Png)?))
+    }
+
+    /// Pickling (a frame sent back from a Dask or multiprocessing worker):
+    /// the colour's bytes and the arrays, which NumPy pickles.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (u32, u32, Option<Bound<'py, PyBytes>>, Bound<'py, PyDict>))> {
+        let arrays = PyDict::new(py);
+        for (name, v) in self.fields() {
+            if let Some(a) = v {
+                arrays.set_item(name, a.clone_ref(py))?;
+            }
+        }
+        let pixels = self.pixels.as_ref().map(|p| PyBytes::new(py, p));
+        Ok((py.import("phong._phong")?.getattr("_frame")?, (self.width, self.height, pixels, arrays)))
     }
 
     fn __repr__(&self) -> String {
@@ -290,6 +298,46 @@ fn id_colour(id: i64) -> [u8; 3] {
     let mut x = (id as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     x ^= x >> 29;
     [(x & 0xff) as u8 | 0x40, ((x >> 8) & 0xff) as u8 | 0x40, ((x >> 16) & 0xff) as u8 | 0x40]
+}
+
+impl Frame {
+    /// The outputs by name, in `phong.OUTPUTS`' order.
+    fn fields(&self) -> [(&'static str, &Option<Py<PyAny>>); 7] {
+        [
+            ("color", &self.color),
+            ("depth", &self.depth),
+            ("normal", &self.normal),
+            ("position", &self.position),
+            ("object_id", &self.object_id),
+            ("triangle_id", &self.triangle_id),
+            ("mask", &self.mask),
+        ]
+    }
+}
+
+/// A pickled frame back (what `Frame.__reduce__` gave).
+#[pyfunction]
+#[pyo3(name = "_frame")]
+pub fn unpickle(width: u32, height: u32, pixels: Option<Vec<u8>>, arrays: &Bound<'_, PyDict>) -> PyResult<Frame> {
+    let n = width as usize * height as usize;
+    if let Some(p) = &pixels {
+        if p.len() != 3 * n && p.len() != 4 * n {
+            return Err(error(format!("a pickled Frame: {} colour bytes for {width}×{height} pixels", p.len())));
+        }
+    }
+    let get = |name: &str| -> PyResult<Option<Py<PyAny>>> { Ok(arrays.get_item(name)?.map(Bound::unbind)) };
+    Ok(Frame {
+        width,
+        height,
+        color: get("color")?,
+        depth: get("depth")?,
+        normal: get("normal")?,
+        position: get("position")?,
+        object_id: get("object_id")?,
+        triangle_id: get("triangle_id")?,
+        mask: get("mask")?,
+        pixels,
+    })
 }
 
 impl Frame {

@@ -50,6 +50,7 @@ fn _phong(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render::render, m)?)?;
     m.add_function(wrap_pyfunction!(render::explain, m)?)?;
     m.add_function(wrap_pyfunction!(frame::image, m)?)?;
+    m.add_function(wrap_pyfunction!(frame::unpickle, m)?)?;
     m.add("TERMS", phong::Terms::NAMES.to_vec())?;
     m.add("OUTPUTS", options::OUTPUTS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

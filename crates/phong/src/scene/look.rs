@@ -158,12 +158,15 @@ impl Look {
                 }
             }
         } else {
-            // moved along its line of sight, the clip planes with it
+            // moved along its line of sight, the clip planes with it (a
+            // camera not zoomed is left as it is, not rounded by the move)
             let c = &mut scene.camera;
-            let (d0, d1) = ((c.eye - c.target).length(), (c.eye - c.target).length() / zoom);
-            c.eye = c.target + (c.eye - c.target) / zoom;
-            c.near = (c.near + d1 - d0).max(d1 * 1e-3);
-            c.far += d1 - d0;
+            if self.zoom.is_some() {
+                let (d0, d1) = ((c.eye - c.target).length(), (c.eye - c.target).length() / zoom);
+                c.eye = c.target + (c.eye - c.target) / zoom;
+                c.near = (c.near + d1 - d0).max(d1 * 1e-3);
+                c.far += d1 - d0;
+            }
             c.fov_y_deg = fov_y_deg;
         }
         if let Some(b) = self.background {
