@@ -32,10 +32,13 @@ pub struct Job {
 /// The inputs found: the jobs, sorted by input path; a one-line error for
 /// each input that cannot be read (a missing path, an unreadable folder);
 /// a note for each symbolic link loop left out.
-pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Vec<String>, Vec<String>) {
+pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Vec<String>, Vec<String>, Vec<String>) {
     let mut jobs = Vec::new();
     let mut errors = Vec::new();
     let mut notes = Vec::new();
+    // named like a model but not a file (a FIFO, socket or device): reading
+    // one could block for ever, so it is skipped, with its line
+    let mut skipped = Vec::new();
     let wanted = |p: &Path| {
         p.extension().and_then(|e| e.to_str()).is_some_and(|e| EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
     };
@@ -55,6 +58,13 @@ pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Ve
                         let rel = e.path().strip_prefix(input).unwrap_or(e.path());
                         jobs.push(Job { input: e.path().to_path_buf(), output: output(rel) });
                     }
+                    Ok(e) if !e.file_type().is_dir() && wanted(e.path()) => {
+                        skipped.push(format!(
+                            "{}: skipped: not a regular file ({})",
+                            e.path().display(),
+                            kind(&e.file_type())
+                        ));
+                    }
                     Ok(_) => {}
                     Err(e) => {
                         let at =
@@ -71,6 +81,8 @@ pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Ve
         } else if input.is_file() {
             let name = input.file_name().map(Path::new).unwrap_or(input);
             jobs.push(Job { input: input.clone(), output: output(name) });
+        } else if let Ok(meta) = std::fs::metadata(input) {
+            skipped.push(format!("{}: skipped: not a regular file ({})", input.display(), kind(&meta.file_type())));
         } else {
             errors.push(format!("{}: no such file or folder", input.display()));
         }
@@ -94,7 +106,26 @@ pub fn jobs(inputs: &[PathBuf], outdir: &Path, extension: &str) -> (Vec<Job>, Ve
             true
         }
     });
-    (jobs, errors, notes)
+    (jobs, errors, notes, skipped)
+}
+
+/// What a file that is not a regular file or a folder is, in words.
+fn kind(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return "a device";
+        }
+    }
+    let _ = t;
+    "not a file or folder"
 }
 
 /// The depth file beside an image: `bunny.obj.png` → `bunny.obj.depth.npy`.
@@ -135,7 +166,7 @@ impl Batch<'_> {
         self.common.size(1, 1)?;
         self.common.limits()?;
         let extension = if self.format == phong::ImageFormat::Jpeg { "jpg" } else { "png" };
-        let (all, errors, notes) = jobs(inputs, self.outdir, extension);
+        let (all, errors, notes, special) = jobs(inputs, self.outdir, extension);
         let total = all.len();
         let jobs: Vec<Job> = match &shard {
             Some(s) => {
@@ -161,12 +192,15 @@ impl Batch<'_> {
         // one worker uses every core; several, one core each
         let threads = if workers > 1 { 1 } else { self.common.threads.unwrap_or(cores) };
         let progress = Progress::new(jobs.len() as u64);
-        let (mut rendered, mut skipped, mut failed) = (0, 0, errors.len());
+        let (mut rendered, mut skipped, mut failed) = (0, special.len(), errors.len());
         for e in &errors {
             progress.line(&format!("phong: {e}"));
         }
         for n in &notes {
             progress.line(&format!("phong: note: {n}"));
+        }
+        for line in &special {
+            progress.line(&format!("phong: {line}"));
         }
         let mut record =
             |job: Option<&Job>, status: &str, triangles: usize, ms: f64, error: Option<&str>| -> Result<()> {

@@ -265,3 +265,25 @@ fn a_turntable_is_an_animation_of_n_frames_or_a_folder_its_shards_assemble() {
     assert_eq!(r.status.code(), Some(1));
     assert!(!d.join("x.gif").exists());
 }
+
+/// A FIFO named like a model (in a folder, or given itself) is skipped with
+/// a line naming it and counted; reading it would block for ever.
+#[cfg(unix)]
+#[test]
+fn batch_skips_a_fifo_named_like_a_model_with_a_line() {
+    let d = dir("fifo");
+    std::fs::create_dir_all(d.join("in")).unwrap();
+    std::fs::write(d.join("in/cube.obj"), CUBE).unwrap();
+    let fifo = d.join("in/pipe.obj");
+    let c = std::ffi::CString::new(s(&fifo)).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    for input in [d.join("in"), fifo.clone()] {
+        let out = d.join("out");
+        let r = phong(&["batch", s(&input), s(&d.join("in/cube.obj")), "-o", s(&out), "--size", "32x32"]);
+        ok(&r);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(&format!("{}: skipped: not a regular file (a FIFO)", fifo.display())), "{err}");
+        assert!(err.contains("1 rendered, 1 skipped, 0 failed"), "{err}");
+        assert!(out.join("cube.obj.png").is_file() && !out.join("pipe.obj.png").exists());
+    }
+}

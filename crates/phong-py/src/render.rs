@@ -131,6 +131,13 @@ impl Renderer {
         let mut pipeline = self.pipelines.lock().ok().and_then(|mut p| p.pop()).unwrap_or_default();
         let outputs = options.outputs;
         let result = self.on_threads(options.threads, || -> Result<Drawn, phong::Error> {
+            let cpu = options.backend == Backend::Cpu;
+            if cpu && outputs.color && outputs.attachments() {
+                // one geometry pass for both
+                let (color, attachments) =
+                    pipeline.render_with_attachments(scene, &options.render, outputs.wanted(), options.transparent);
+                return Ok(Drawn { width, height, color: Some(color), attachments: Some(attachments) });
+            }
             let color = match (outputs.color, options.backend) {
                 (false, _) => None,
                 (true, Backend::Cpu) if options.transparent => Some(pipeline.render_rgba(scene, &options.render)),

@@ -123,11 +123,17 @@ impl Scene {
         let s = &self.scene;
         let (w, h) = options.size_or(s.output.width, s.output.height)?;
         let name = Path::new(&self.name);
-        let framed = phong::Scene::framing(s.models().to_vec(), DVec3::Y, w, h);
-        let mut scene = if self.camera_set { s.clone() } else { phong::Scene { ground: None, ..framed.clone() } };
+        // framed only where a camera or a light is wanted (the bounding box
+        // walks every vertex)
+        let framed =
+            (!self.camera_set || !self.lights_set).then(|| phong::Scene::framing(s.models().to_vec(), DVec3::Y, w, h));
+        let mut scene = match (&framed, self.camera_set) {
+            (Some(f), false) => phong::Scene { ground: None, ..f.clone() },
+            _ => s.clone(),
+        };
         scene.output = Output { width: w, height: h, ..s.output };
-        if !self.lights_set {
-            scene.lights = framed.lights;
+        if let (Some(f), false) = (framed, self.lights_set) {
+            scene.lights = f.lights;
         }
         if !self.camera_set {
             scene.set_ground(s.ground);

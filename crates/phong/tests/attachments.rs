@@ -124,3 +124,23 @@ fn a_calibrated_camera_puts_each_vertex_on_its_pixel() {
     }
     assert!(checked > 100, "{checked}");
 }
+
+/// One geometry pass for colour and attachments gives what two give: the
+/// colour's bytes and the same attachments, for each shading (Gouraud runs
+/// the geometry again), with multisampling and a transparent background.
+#[test]
+fn colour_with_attachments_is_colour_then_attachments() {
+    for shading in [Shading::Phong, Shading::Flat, Shading::Gouraud] {
+        for (samples, rgba) in [(1, false), (4, false), (1, true)] {
+            let mut s = sphere_scene(DVec3::new(0.1, -0.2, 0.0), shading);
+            s.output.samples = samples;
+            let options = RenderOptions::default();
+            let mut r = Renderer::default();
+            let colour = if rgba { r.render_rgba(&s, &options) } else { r.render(&s, &options).rgb };
+            let apart = r.attachments(&s, &options, ALL);
+            let (together_colour, together) = Renderer::default().render_with_attachments(&s, &options, ALL, rgba);
+            assert!(colour == together_colour, "{shading:?}, {samples} samples, rgba {rgba}: colour differs");
+            assert!(apart == together, "{shading:?}, {samples} samples, rgba {rgba}: attachments differ");
+        }
+    }
+}

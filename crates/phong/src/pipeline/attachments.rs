@@ -75,6 +75,32 @@ impl Renderer {
     /// set-up triangles and bins, so [`Renderer::coverage`] of the frame
     /// must come before it.
     pub fn attachments(&mut self, scene: &Scene, options: &RenderOptions, wanted: Wanted) -> Attachments {
+        self.attachments_of(scene, options, wanted, false)
+    }
+
+    /// One frame's colour (RGB, or RGBA with a transparent background as
+    /// [`Renderer::render_rgba`] makes it) and its attachments. Where no
+    /// object is Gouraud-shaded the colour's own set-up triangles (their
+    /// sources kept) and bins serve the attachments too, so the geometry
+    /// runs once.
+    pub fn render_with_attachments(
+        &mut self,
+        scene: &Scene,
+        options: &RenderOptions,
+        wanted: Wanted,
+        rgba: bool,
+    ) -> (Vec<u8>, Attachments) {
+        let gouraud = scene.objects.iter().any(|o| options.shading.unwrap_or(o.options.shading) == Shading::Gouraud);
+        let kept = self.record_sources;
+        self.record_sources = !gouraud;
+        let colour = if rgba { self.render_rgba(scene, options) } else { self.render(scene, options).rgb };
+        self.record_sources = kept;
+        (colour, self.attachments_of(scene, options, wanted, !gouraud))
+    }
+
+    /// [`Renderer::attachments`], the last frame's triangles and bins used
+    /// as they are where `reuse` (they must be `scene`'s, sources kept).
+    fn attachments_of(&mut self, scene: &Scene, options: &RenderOptions, wanted: Wanted, reuse: bool) -> Attachments {
         // each object's own shading, Gouraud's varyings replaced by Phong's
         let mut scene = scene.clone();
         for o in &mut scene.objects {
@@ -83,9 +109,11 @@ impl Renderer {
         }
         let options = RenderOptions { shading: None, ..*options };
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
-        self.geometry(&scene, &options, true);
-        self.bins.reset(scene.output.width, scene.output.height);
-        self.bins.insert_all(&self.triangles);
+        if !reuse {
+            self.geometry(&scene, &options, true);
+            self.bins.reset(scene.output.width, scene.output.height);
+            self.bins.insert_all(&self.triangles);
+        }
 
         let pixels = width * height;
         let mut out = Attachments {

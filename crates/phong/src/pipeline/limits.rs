@@ -5,6 +5,7 @@
 use crate::error::{Error, Result};
 use crate::limits::{over, Limits, MAX_OUTPUT_SIZE};
 use crate::scene::Scene;
+use rayon::prelude::*;
 
 /// Bytes per vertex held during a frame: the mesh's position, normal and
 /// texture coordinate (32 B), the vertex stage's output (48 B) and the
@@ -60,37 +61,52 @@ pub fn covered_pixels(scene: &Scene) -> u64 {
     let (w, h) = (scene.output.width as f64, scene.output.height as f64);
     let (view, proj) =
         (scene.camera.view_matrix(), scene.camera.projection_matrix(scene.output.width, scene.output.height));
-    let mut total = 0f64;
-    for o in &scene.objects {
-        // the vertex stage's own gl_Position matrix
-        let m = super::vertex::Uniforms::new(o.world, view, proj, scene.camera.eye).world_view_proj;
-        // window coordinates, or None behind the plane of the eye
-        let window: Vec<Option<(f64, f64)>> = o
-            .mesh
-            .positions
-            .iter()
-            .map(|&p| {
-                let c = m * p.extend(1.0);
-                (c.w > 0.0).then(|| (((c.x / c.w) as f64 + 1.0) * 0.5 * w, ((c.y / c.w) as f64 + 1.0) * 0.5 * h))
-            })
-            .collect();
-        for t in &o.mesh.triangles {
-            let v = t.map(|i| window.get(i as usize).copied().flatten());
-            let [Some(a), Some(b), Some(c)] = v else {
-                if v.iter().any(Option::is_some) {
-                    total += w * h; // crosses the eye's plane
-                }
-                continue;
-            };
-            let area = ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)).abs() / 2.0;
-            let x = (a.0.min(b.0).min(c.0).max(0.0), a.0.max(b.0).max(c.0).min(w));
-            let y = (a.1.min(b.1).min(c.1).max(0.0), a.1.max(b.1).max(c.1).min(h));
-            let boxed = (x.1 - x.0).max(0.0) * (y.1 - y.0).max(0.0);
-            if area.is_finite() {
-                total += area.min(boxed);
-            }
-        }
-    }
+    let total: f64 = scene
+        .objects
+        .iter()
+        .map(|o| {
+            // the vertex stage's own gl_Position matrix
+            let m = super::vertex::Uniforms::new(o.world, view, proj, scene.camera.eye).world_view_proj;
+            // window coordinates, or None behind the plane of the eye
+            let window: Vec<Option<(f64, f64)>> = o
+                .mesh
+                .positions
+                .par_iter()
+                .map(|&p| {
+                    let c = m * p.extend(1.0);
+                    (c.w > 0.0).then(|| (((c.x / c.w) as f64 + 1.0) * 0.5 * w, ((c.y / c.w) as f64 + 1.0) * 0.5 * h))
+                })
+                .collect();
+            o.mesh
+                .triangles
+                .par_chunks(4096)
+                .map(|chunk| {
+                    let mut total = 0f64;
+                    for t in chunk {
+                        let v = t.map(|i| window.get(i as usize).copied().flatten());
+                        let [Some(a), Some(b), Some(c)] = v else {
+                            if v.iter().any(Option::is_some) {
+                                total += w * h; // crosses the eye's plane
+                            }
+                            continue;
+                        };
+                        let area = ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)).abs() / 2.0;
+                        let x = (a.0.min(b.0).min(c.0).max(0.0), a.0.max(b.0).max(c.0).min(w));
+                        let y = (a.1.min(b.1).min(c.1).max(0.0), a.1.max(b.1).max(c.1).min(h));
+                        let boxed = (x.1 - x.0).max(0.0) * (y.1 - y.0).max(0.0);
+                        if area.is_finite() {
+                            total += area.min(boxed);
+                        }
+                    }
+                    total
+                })
+                // summed in order, so that the total is the same for any
+                // number of threads
+                .collect::<Vec<f64>>()
+                .into_iter()
+                .sum::<f64>()
+        })
+        .sum();
     total.min(u64::MAX as f64) as u64
 }
 
