@@ -384,10 +384,7 @@ fn backend_gpu_without_an_adapter_says_so_in_one_line() {
         .output()
         .expect("runs");
     assert_eq!(out.status.code(), Some(1));
-    assert_eq!(
-        String::from_utf8_lossy(&out.stderr),
-        "phong: no GPU adapter found (Vulkan, GL tried); use --backend cpu\n"
-    );
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "phong: no GPU adapter found (Vulkan tried); use --backend cpu\n");
     // the commands that stay on the CPU say so
     let out = phong(&["explain", "demo", "--pixel", "1,1", "--backend", "gpu"]);
     assert_eq!(out.status.code(), Some(1));

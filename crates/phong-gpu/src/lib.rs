@@ -165,8 +165,12 @@ impl Gpu {
     /// lavapipe), with the chapter's pipeline built. `PHONG_GPU=none` makes
     /// it find none (for tests of the error).
     pub fn new() -> Result<Gpu, GpuError> {
-        let backends = wgpu::Backends::VULKAN | wgpu::Backends::GL | wgpu::Backends::METAL | wgpu::Backends::DX12;
-        let tried = if cfg!(target_os = "macos") { "Metal" } else { "Vulkan, GL" }.to_string();
+        // not GL: its shading language cannot read a depth texture texel by
+        // texel (`textureLoad`), which the shadow lookup does, so every
+        // frame would fail; a machine with GL alone is told no adapter
+        // instead (Mesa's lavapipe is the software Vulkan)
+        let backends = wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12;
+        let tried = if cfg!(target_os = "macos") { "Metal" } else { "Vulkan" }.to_string();
         if std::env::var("PHONG_GPU").is_ok_and(|v| v == "none") {
             return Err(GpuError::NoAdapter { tried });
         }
