@@ -300,11 +300,13 @@ impl Batch<'_> {
             let scene = crate::load(&job.input, self.common)?;
             let triangles = scene.objects.iter().map(|o| o.mesh.triangles.len()).sum();
             let options = self.common.options();
-            let mut renderer = phong::Renderer::default();
-            let picture = crate::picture(&mut renderer, &scene, &options, self.common.look.transparent);
-            let depth = match self.depth {
-                true => Some(crate::npy::depth_bytes(&renderer.attachments(&scene, &options, Default::default()))?),
-                false => None,
+            let (mut renderer, transparent) = (phong::Renderer::default(), self.common.look.transparent);
+            let (picture, depth) = if self.depth {
+                // one geometry pass for the image and its depth
+                let (pixels, a) = renderer.render_with_attachments(&scene, &options, Default::default(), transparent);
+                (crate::Picture::of(&scene, pixels), Some(crate::npy::depth_bytes(&a)?))
+            } else {
+                (crate::picture(&mut renderer, &scene, &options, transparent), None)
             };
             drop(scene);
             Ok((encode(&picture, self.format)?, depth, triangles))

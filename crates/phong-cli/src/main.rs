@@ -308,10 +308,32 @@ impl Backend {
             Backend::Cpu(r) => Ok(picture(r, scene, options, transparent)),
             #[cfg(feature = "gpu")]
             Backend::Gpu(g) => {
-                let (width, height) = (scene.output.width, scene.output.height);
                 let pixels = if transparent { g.render_rgba(scene, options)? } else { g.render(scene, options)?.rgb };
-                Ok(Picture { width, height, pixels })
+                Ok(Picture::of(scene, pixels))
             }
+        }
+    }
+
+    /// [`Backend::picture`] and the frame's attachments, which are the CPU
+    /// pipeline's whichever backend drew (on the CPU, from the colour's
+    /// own geometry pass).
+    fn picture_and_attachments(
+        &mut self,
+        scene: &Scene,
+        options: &RenderOptions,
+        transparent: bool,
+        wanted: phong::Wanted,
+    ) -> Result<(Picture, phong::Attachments)> {
+        match self {
+            Backend::Cpu(r) => {
+                let (pixels, a) = r.render_with_attachments(scene, options, wanted, transparent);
+                Ok((Picture::of(scene, pixels), a))
+            }
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(_) => Ok((
+                self.picture(scene, options, transparent)?,
+                Renderer::default().attachments(scene, options, wanted),
+            )),
         }
     }
 
@@ -398,17 +420,15 @@ fn run(cli: Cli) -> Result<()> {
             let options = RenderOptions { terms, ..common.options() };
             let mut backend = Backend::new(common.backend, &scene)?;
             let transparent = common.look.transparent;
-            let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
-            // the attachments are the CPU pipeline's, whichever backend drew
-            let attachments = arrays.any().then(|| {
-                with_threads(common.threads, || Renderer::default().attachments(&scene, &options, arrays.wanted()))
-            });
-            let attachments = attachments.transpose()?;
-            save_picture(&picture, &out.output)?;
-            match attachments {
-                Some(a) => arrays.write(&a),
-                None => Ok(()),
+            if !arrays.any() {
+                let picture = with_threads(common.threads, || backend.picture(&scene, &options, transparent))??;
+                return save_picture(&picture, &out.output);
             }
+            let (picture, attachments) = with_threads(common.threads, || {
+                backend.picture_and_attachments(&scene, &options, transparent, arrays.wanted())
+            })??;
+            save_picture(&picture, &out.output)?;
+            arrays.write(&attachments)
         }
         Command::Terms { input, out, common } => {
             common.opaque("terms")?;
@@ -732,9 +752,14 @@ struct Picture {
 
 /// Renders one frame of `scene`, with a transparent background or not.
 fn picture(renderer: &mut Renderer, scene: &Scene, options: &RenderOptions, transparent: bool) -> Picture {
-    let (width, height) = (scene.output.width, scene.output.height);
-    let pixels = if transparent { renderer.render_rgba(scene, options) } else { renderer.render(scene, options).rgb };
-    Picture { width, height, pixels }
+    Picture::of(scene, renderer.render_pixels(scene, options, transparent))
+}
+
+impl Picture {
+    /// `pixels` at `scene`'s size.
+    fn of(scene: &Scene, pixels: Vec<u8>) -> Picture {
+        Picture { width: scene.output.width, height: scene.output.height, pixels }
+    }
 }
 
 /// The format `path`'s extension names: JPEG for .jpg and .jpeg, else PNG.

@@ -236,25 +236,21 @@ pub fn image(py: Python<'_>, array: &Bound<'_, PyAny>) -> PyResult<Frame> {
     if h == 0 || w == 0 {
         return Err(error("image: the array is empty"));
     }
+    // the values in C order, as `dtype`
+    fn values<T: numpy::Element + Copy>(
+        np: &Bound<'_, PyModule>,
+        a: &Bound<'_, PyAny>,
+        dtype: &str,
+    ) -> PyResult<Vec<T>> {
+        let a = np.call_method1("ascontiguousarray", (a, dtype))?;
+        Ok(a.cast_into::<numpy::PyArrayDyn<T>>()?.readonly().as_slice()?.to_vec())
+    }
     let rgb: Vec<u8> = match (kind.as_str(), c) {
-        ("u", 3 | 4) => {
-            let a = np.call_method1("ascontiguousarray", (a, "uint8"))?;
-            let a = a.cast_into::<numpy::PyArrayDyn<u8>>()?;
-            return Ok(Frame::picture(w as u32, h as u32, a.readonly().as_slice()?.to_vec()));
-        }
-        ("b", 1) => {
-            let a = np.call_method1("ascontiguousarray", (a, "uint8"))?;
-            let v = a.cast_into::<numpy::PyArrayDyn<u8>>()?.readonly().as_slice()?.to_vec();
-            v.iter().flat_map(|&m| [m * 255; 3]).collect()
-        }
-        ("i" | "u", 1) => {
-            let a = np.call_method1("ascontiguousarray", (a, "int64"))?;
-            let v = a.cast_into::<numpy::PyArrayDyn<i64>>()?.readonly().as_slice()?.to_vec();
-            v.iter().flat_map(|&id| id_colour(id)).collect()
-        }
+        ("u", 3 | 4) => return Ok(Frame::picture(w as u32, h as u32, values::<u8>(&np, &a, "uint8")?)),
+        ("b", 1) => values::<u8>(&np, &a, "uint8")?.iter().flat_map(|&m| [m * 255; 3]).collect(),
+        ("i" | "u", 1) => values::<i64>(&np, &a, "int64")?.iter().flat_map(|&id| id_colour(id)).collect(),
         ("f", _) => {
-            let a = np.call_method1("ascontiguousarray", (a, "float32"))?;
-            let v = a.cast_into::<numpy::PyArrayDyn<f32>>()?.readonly().as_slice()?.to_vec();
+            let v = values::<f32>(&np, &a, "float32")?;
             if c == 1 {
                 let finite = v.iter().copied().filter(|d| d.is_finite());
                 let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| (a.min(d), b.max(d)));

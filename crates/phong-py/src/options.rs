@@ -273,13 +273,8 @@ impl Options {
         source.size = look.size().map_err(bad)?;
         source.look = look.look().map_err(bad)?;
         source.limits = phong::scene::source::parse_limits(&limits).map_err(|e| bad(e.to_string()))?;
-        // the size's own checks, before any file is read
-        source.size_or(1, 1).map_err(|e| bad(e.to_string()))?;
-        if let Some(n) = source.samples {
-            if ![1, 2, 4, 8].contains(&n) {
-                return Err(error(format!("samples={n}: expected 1, 2, 4 or 8")));
-            }
-        }
+        // the size's and the samples' checks, before any file is read
+        source.check().map_err(|e| bad(e.to_string()))?;
         o.transparent = look.transparent;
         o.source = source;
         o.render = render;

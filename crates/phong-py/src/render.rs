@@ -77,7 +77,7 @@ impl Renderer {
                 py.detach(|| loaded.scene(&options.source)).map_err(phong_error)?
             }
         };
-        crate::source::notes(py, &scene)?;
+        crate::source::warn_notes(py, &scene.notes)?;
         Ok(scene)
     }
 
@@ -140,8 +140,7 @@ impl Renderer {
             }
             let color = match (outputs.color, options.backend) {
                 (false, _) => None,
-                (true, Backend::Cpu) if options.transparent => Some(pipeline.render_rgba(scene, &options.render)),
-                (true, Backend::Cpu) => Some(pipeline.render(scene, &options.render).rgb),
+                (true, Backend::Cpu) => Some(pipeline.render_pixels(scene, &options.render, options.transparent)),
                 (true, Backend::Gpu) => Some(self.gpu(scene, options)?),
             };
             let attachments =

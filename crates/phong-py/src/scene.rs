@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use glam::{DMat4, DVec3};
 use phong::scene::source::SourceOptions;
-use phong::scene::{Intrinsics, Object, Output};
+use phong::scene::{Object, Output};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyString, PyTuple};
 
@@ -72,7 +72,7 @@ fn given<'a, 'py>(v: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyA
 fn keys(args: &[(&str, Option<&Bound<'_, PyAny>>)]) -> PyResult<String> {
     let mut t = String::new();
     for (k, v) in args {
-        if let Some(v) = v.filter(|v| !v.is_none()) {
+        if let Some(v) = given(*v) {
             t += &format!("{k} = {}\n", toml_value(k, v)?);
         }
     }
@@ -229,11 +229,11 @@ impl Scene {
         let white =
             (!colours.is_empty() && given(diffuse).is_none()).then(|| "diffuse = [1.0, 1.0, 1.0]\n".to_string());
         let table = keys(&[
-            ("diffuse", given(diffuse)),
-            ("specular", given(specular)),
-            ("ambient", given(ambient)),
-            ("emissive", given(emissive)),
-            ("shininess", given(shininess)),
+            ("diffuse", diffuse),
+            ("specular", specular),
+            ("ambient", ambient),
+            ("emissive", emissive),
+            ("shininess", shininess),
         ])? + white.as_deref().unwrap_or("");
         let desc = parse_tables("", "", &table, "")?;
         let mesh = phong::Mesh { positions, normals, texcoords, triangles, colours };
@@ -290,7 +290,7 @@ impl Scene {
             ("shadow_resolution", shadow_resolution),
             ("shadow_bias", shadow_bias),
         ])?;
-        if table.is_empty() || (direction.is_none_or(|d| d.is_none()) && kind.is_none_or(|k| k.is_none())) {
+        if given(direction).is_none() && given(kind).is_none() {
             return Err(error("add_light: a directional light needs direction=(x, y, z), toward the light"));
         }
         let light = parse_tables("", "", "", &table)?.lights[0];
@@ -371,24 +371,16 @@ impl Scene {
         // the camera's centre and axes in the world: C = −Rᵀt, rows of R
         let eye = -(m.transpose() * DVec3::new(t[0], t[1], t[2]));
         let (forward, down) = (rows[2], rows[1]);
-        let intrinsics = format!("intrinsics = [{fx:?}, {fy:?}, {cx:?}, {cy:?}]\n");
+        // (the parser gives the intrinsics the [output] size below)
+        let v = |p: DVec3| format!("[{:?}, {:?}, {:?}]", p.x, p.y, p.z);
         let camera = format!(
-                "eye = [{:?}, {:?}, {:?}]\ntarget = [{:?}, {:?}, {:?}]\nup = [{:?}, {:?}, {:?}]\nnear = {near:?}\nfar = {far:?}\n",
-                eye.x,
-                eye.y,
-                eye.z,
-                eye.x + forward.x,
-                eye.y + forward.y,
-                eye.z + forward.z,
-                -down.x,
-                -down.y,
-                -down.z
-            ) + &intrinsics;
+            "eye = {}\ntarget = {}\nup = {}\nnear = {near:?}\nfar = {far:?}\nintrinsics = [{fx:?}, {fy:?}, {cx:?}, {cy:?}]\n",
+            v(eye),
+            v(eye + forward),
+            v(-down)
+        );
         let desc = parse_tables(&format!("width = {width}\nheight = {height}"), &camera, "", "")?;
-        let mut c = desc.camera;
-        // the camera looks exactly along R's third row
-        c.intrinsics = Some(Intrinsics { fx, fy, cx, cy, width, height });
-        self.scene.camera = c;
+        self.scene.camera = desc.camera;
         self.scene.output.width = width;
         self.scene.output.height = height;
         self.camera_set = true;
@@ -503,11 +495,10 @@ impl Scene {
     /// scene, its meshes and textures as PLY and PNG bytes.
     fn __getstate__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let mut embedded = phong::scene::write::Embedded::default();
-        let scene = if self.scene.objects.is_empty() { self.scene.clone() } else { self.complete()? };
-        let text = if scene.objects.is_empty() {
+        let text = if self.scene.objects.is_empty() {
             String::new()
         } else {
-            phong::scene::write::to_toml_with(&scene, &mut embedded)
+            phong::scene::write::to_toml_with(&self.complete()?, &mut embedded)
                 .map_err(|e| error(format!("{}: {e}", self.name)))?
         };
         let files = PyDict::new(py);
@@ -561,12 +552,8 @@ impl Scene {
 
 impl Scene {
     fn set_size(&mut self, w: u32, h: u32) -> PyResult<()> {
-        let max = phong::limits::MAX_OUTPUT_SIZE;
-        for (name, v) in [("width", w), ("height", h)] {
-            if !(1..=max).contains(&v) {
-                return Err(error(format!("{name}={v}: expected 1 ..= {max} pixels")));
-            }
-        }
+        let size = SourceOptions { width: Some(w), height: Some(h), ..Default::default() };
+        size.size_or(w, h).map_err(|e| error(crate::options::pythonic(&e.to_string())))?;
         if let Some(k) = &mut self.scene.camera.intrinsics {
             *k = k.for_size(w, h);
         }

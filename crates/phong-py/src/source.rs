@@ -122,8 +122,3 @@ fn mesh_object(m: &Bound<'_, PyAny>) -> PyResult<Scene> {
     let scene = py_scene.borrow().clone();
     Ok(scene)
 }
-
-/// The notes a scene carries, said once.
-pub fn notes(py: Python<'_>, scene: &phong::Scene) -> PyResult<()> {
-    warn_notes(py, &scene.notes)
-}

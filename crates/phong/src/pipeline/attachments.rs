@@ -93,7 +93,7 @@ impl Renderer {
         let gouraud = scene.objects.iter().any(|o| options.shading.unwrap_or(o.options.shading) == Shading::Gouraud);
         let kept = self.record_sources;
         self.record_sources = !gouraud;
-        let colour = if rgba { self.render_rgba(scene, options) } else { self.render(scene, options).rgb };
+        let colour = self.render_pixels(scene, options, rgba);
         self.record_sources = kept;
         (colour, self.attachments_of(scene, options, wanted, !gouraud))
     }

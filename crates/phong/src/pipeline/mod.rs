@@ -31,6 +31,7 @@ pub mod limits;
 pub mod multisample;
 pub mod output;
 pub mod raster;
+pub mod rays;
 pub mod setup;
 pub mod shadow;
 pub mod vertex;
@@ -323,6 +324,15 @@ impl Renderer {
         let fb = self.render(scene, options);
         let alpha = self.coverage(scene, options);
         output::with_alpha(&fb, &alpha, to_rgb8(self.background(scene)))
+    }
+
+    /// One frame's pixels: RGB, or with `rgba` [`Renderer::render_rgba`]'s.
+    pub fn render_pixels(&mut self, scene: &Scene, options: &RenderOptions, rgba: bool) -> Vec<u8> {
+        if rgba {
+            self.render_rgba(scene, options)
+        } else {
+            self.render(scene, options).rgb
+        }
     }
 
     /// The clear colour after the output transform.

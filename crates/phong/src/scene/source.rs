@@ -69,12 +69,26 @@ impl SourceOptions {
         Ok((check("width", w)?, check("height", h)?))
     }
 
+    /// The options' own checks, made before any file is read: the image
+    /// size and the sample count.
+    pub fn check(&self) -> Result<()> {
+        self.size_or(1, 1)?;
+        self.checked_samples().map(|_| ())
+    }
+
+    /// The sample count, where given, if it is one.
+    fn checked_samples(&self) -> Result<Option<u32>> {
+        match self.samples {
+            Some(n) if ![1, 2, 4, 8].contains(&n) => {
+                Err(Error::Invalid(format!("--samples {n}: expected 1, 2, 4 or 8")))
+            }
+            n => Ok(n),
+        }
+    }
+
     /// Sets the scene's sample count, where given.
     fn apply_samples(&self, scene: &mut Scene) -> Result<()> {
-        if let Some(n) = self.samples {
-            if ![1, 2, 4, 8].contains(&n) {
-                return Err(Error::Invalid(format!("--samples {n}: expected 1, 2, 4 or 8")));
-            }
+        if let Some(n) = self.checked_samples()? {
             scene.output.samples = n;
         }
         Ok(())
