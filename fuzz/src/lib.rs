@@ -23,3 +23,17 @@ pub fn load_and_render(name: &str, data: &[u8]) {
         let _ = phong::render(&scene, &phong::RenderOptions::default());
     }
 }
+
+/// Reads `data` as an OBJ file's MTL library (an OBJ that names it and
+/// uses each material it defines, and one it does not) and renders it.
+pub fn load_mtl(data: &[u8]) {
+    let mtl = scratch("input.mtl", data);
+    let names: Vec<String> = phong::load::mtl::parse(&mtl, data)
+        .map(|m| m.into_iter().map(|m| m.name).take(8).collect())
+        .unwrap_or_default();
+    let mut obj = String::from("mtllib input.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n");
+    for name in names.iter().chain([&"not-defined".to_string()]) {
+        obj += &format!("usemtl {name}\nf 1/1 2/2 3/3\n");
+    }
+    load_and_render("input.obj", obj.as_bytes());
+}

@@ -32,6 +32,7 @@ fn scene(stacks: u32) -> Scene {
         maps: Default::default(),
         source: None,
         texture_source: None,
+        material_name: None,
     };
     Scene {
         ground: None,

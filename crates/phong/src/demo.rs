@@ -90,6 +90,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         maps: Default::default(),
         source: Some("demo: sphere".into()),
         texture_source: None,
+        material_name: None,
     };
     let ring = Object {
         mesh: Arc::new(torus(1.55, 0.18, 128, 32)),
@@ -106,6 +107,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         maps: Default::default(),
         source: Some("demo: ring".into()),
         texture_source: None,
+        material_name: None,
     };
     Scene {
         ground: None,

@@ -64,6 +64,10 @@ pub struct Fragment {
     pub object: usize,
     /// Where its mesh came from.
     pub mesh: Option<String>,
+    /// Its material's name in the mesh file (an OBJ's `usemtl`, a glTF
+    /// material's name), where it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub material: Option<String>,
     /// The triangle's index in that mesh.
     pub triangle: u32,
     /// Its three vertex indices in the mesh.
@@ -472,6 +476,7 @@ fn shade(
     Fragment {
         object: c.object,
         mesh: object.source.clone(),
+        material: object.material_name.clone(),
         triangle: c.source,
         vertices,
         barycentric,

@@ -27,7 +27,10 @@ pub fn table(e: &Explanation, colour: bool) -> String {
 }
 
 fn fragment(t: &mut String, f: &Fragment, sw: &dyn Fn([f32; 3]) -> String) {
-    let mesh = f.mesh.as_deref().unwrap_or("(unnamed)");
+    let mut mesh = f.mesh.as_deref().unwrap_or("(unnamed)").to_string();
+    if let Some(m) = &f.material {
+        mesh = format!("{mesh}, material {m}");
+    }
     let _ = writeln!(t, "  object {} ({mesh}), triangle {} (vertices {:?})", f.object, f.triangle, f.vertices);
     let b = f.barycentric;
     let _ = writeln!(t, "  barycentric  ({:.4}, {:.4}, {:.4})   depth {:.6}", b[0], b[1], b[2], f.depth);

@@ -643,6 +643,8 @@ fn primitive(
         emissive,
         normal_map,
         alpha_mask,
+        name: material.name().map(str::to_string),
+        mtl: None,
     }))
 }
 
@@ -659,9 +661,8 @@ fn alpha_texture(
     }
     let what = format!("image {}", image.index());
     let rgba = decoded(ctx, image)?;
-    let grey: Vec<u8> = rgba.pixels().flat_map(|p| [p.0[3], p.0[3], p.0[3], 255]).collect();
-    let t = Texture::from_rgba8_top_down(rgba.width(), rgba.height(), &grey)
-        .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))?;
+    let t =
+        super::image::alpha_texture(&rgba).ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))?;
     let t = Arc::new(t);
     textures.insert(key, t.clone());
     Ok(t)
@@ -746,14 +747,7 @@ fn cached_texture(
 fn image_texture(ctx: &Context, image: &gltf::Image, factor: Vec3) -> Result<Texture> {
     let what = format!("image {}", image.index());
     let mut rgba = decoded(ctx, image)?;
-    if factor != Vec3::ONE {
-        let f = [factor.x, factor.y, factor.z, 1.0];
-        for px in rgba.pixels_mut() {
-            for (c, f) in px.0.iter_mut().zip(f) {
-                *c = ((*c as f32 / 255.0 * f).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
-            }
-        }
-    }
+    super::image::multiply(&mut rgba, factor);
     Texture::from_rgba8_top_down(rgba.width(), rgba.height(), rgba.as_raw())
         .ok_or_else(|| Error::input(ctx.path, format!("{what} has no pixels")))
 }

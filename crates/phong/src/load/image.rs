@@ -19,6 +19,34 @@ pub fn load(path: &Path, files: &dyn super::Files, limits: &Limits) -> Result<Te
     from_image(img).ok_or_else(|| Error::input(path, "the texture has no pixels"))
 }
 
+/// An image file decoded to RGBA8 (with [`load`]'s checks), for a
+/// texture that needs its alpha or a factor multiplied in.
+pub fn load_rgba(path: &Path, files: &dyn super::Files, limits: &Limits) -> Result<image::RgbaImage> {
+    let bytes = files.read(path, limits, "texture")?;
+    Ok(decode_bytes(&bytes, path, limits)?.into_rgba8())
+}
+
+/// `factor` multiplied into each pixel's r, g and b, rounded to the
+/// nearest 8-bit value (a material colour times its texture, once at load).
+pub fn multiply(rgba: &mut image::RgbaImage, factor: glam::Vec3) {
+    if factor == glam::Vec3::ONE {
+        return;
+    }
+    let f = [factor.x, factor.y, factor.z, 1.0];
+    for px in rgba.pixels_mut() {
+        for (c, f) in px.0.iter_mut().zip(f) {
+            *c = ((*c as f32 / 255.0 * f).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+        }
+    }
+}
+
+/// An image's alpha as a grey texture (r = g = b = a), as an alpha mask
+/// or an opacity map reads it.
+pub fn alpha_texture(rgba: &image::RgbaImage) -> Option<Texture> {
+    let grey: Vec<u8> = rgba.pixels().flat_map(|p| [p.0[3], p.0[3], p.0[3], 255]).collect();
+    Texture::from_rgba8_top_down(rgba.width(), rgba.height(), &grey)
+}
+
 /// Decodes an image held in memory (a glTF buffer view or data URI);
 /// `name` says where it came from.
 pub fn decode_bytes(bytes: &[u8], name: &Path, limits: &Limits) -> Result<image::DynamicImage> {

@@ -11,6 +11,7 @@
 
 pub mod gltf;
 pub mod image;
+pub mod mtl;
 pub mod obj;
 pub mod ply;
 pub mod stl;
@@ -44,6 +45,25 @@ pub struct Part {
     pub normal_map: Option<Arc<Texture>>,
     /// glTF's `alphaMode` MASK.
     pub alpha_mask: Option<Arc<crate::texture::AlphaMask>>,
+    /// Its material's name in the file (an OBJ's `usemtl`), for `explain`.
+    pub name: Option<String>,
+    /// An OBJ's material from its MTL file.
+    pub mtl: Option<Arc<mtl::MtlMaterial>>,
+}
+
+impl Part {
+    /// A mesh with no material of its own.
+    pub fn plain(mesh: Mesh) -> Part {
+        Part {
+            mesh: Arc::new(mesh),
+            base_colour: None,
+            emissive: None,
+            normal_map: None,
+            alpha_mask: None,
+            name: None,
+            mtl: None,
+        }
+    }
 }
 
 /// A glTF material's emissive colour: factor ⊗ texture.
@@ -183,12 +203,21 @@ pub fn mesh_with(path: &Path, limits: &Limits) -> Result<MeshFile> {
 }
 
 /// Loads a mesh file from `files`, its format chosen by the file name's
-/// extension.
+/// extension (an OBJ file's materials read from its MTL files).
 pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<MeshFile> {
+    mesh_file(path, files, limits, true)
+}
+
+/// [`mesh_from`], an OBJ file's MTL files read only with `mtl` (else its
+/// faces are one part, as the scene format's `mtl = false` asks).
+pub fn mesh_file(path: &Path, files: &dyn Files, limits: &Limits, mtl: bool) -> Result<MeshFile> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let bytes = || files.read(path, limits, "mesh");
     let mut notes = Vec::new();
     let (parts, up) = match ext.as_str() {
+        "obj" if mtl => {
+            (mtl::parts(path, obj::load_file(path, &bytes()?, limits)?, files, limits, &mut notes)?, DVec3::Y)
+        }
         "obj" => (vec![plain(obj::load(path, &bytes()?, limits)?)], DVec3::Y),
         "gltf" | "glb" => (gltf::load(path, files, limits, &mut notes)?, DVec3::Y),
         "stl" => (vec![plain(stl::load(path, &bytes()?, limits)?)], DVec3::Z),
@@ -205,11 +234,14 @@ pub fn mesh_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Mesh
         over(path, "vertices", "vertices in the mesh", p.mesh.positions.len() as u64, limits.vertices)?;
         over(path, "triangles", "triangles in the mesh", p.mesh.triangles.len() as u64, limits.triangles)?;
     }
+    // (a note said once, however many materials it comes from)
+    let mut said = std::collections::HashSet::new();
+    notes.retain(|n| said.insert(n.clone()));
     Ok(MeshFile { parts, up, notes })
 }
 
 fn plain(mesh: Mesh) -> Part {
-    Part { mesh: Arc::new(mesh), base_colour: None, emissive: None, normal_map: None, alpha_mask: None }
+    Part::plain(mesh)
 }
 
 /// Loads a texture image (PNG or JPEG) with the default [`Limits`].
@@ -226,10 +258,9 @@ pub fn texture_with(path: &Path, limits: &Limits) -> Result<Texture> {
 /// textures, where, and with which options.
 struct Placement<'a> {
     material: Material,
-    /// The scene set `diffuse` (it replaces a glTF base colour factor).
-    diffuse_given: bool,
-    /// The scene set `emissive` (it replaces a glTF emissive factor).
-    emissive_given: bool,
+    /// The material keys the scene set (each replaces a glTF or MTL
+    /// material's value).
+    given: file::Given,
     /// The scene's `diffuse_texture` (it replaces a glTF base colour texture).
     texture: Option<&'a Arc<Texture>>,
     /// Where that texture came from.
@@ -244,8 +275,7 @@ impl Placement<'_> {
     fn plain() -> Placement<'static> {
         Placement {
             material: Material::default(),
-            diffuse_given: false,
-            emissive_given: false,
+            given: file::Given::default(),
             texture: None,
             texture_path: None,
             maps: Maps::default(),
@@ -264,8 +294,11 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
             let mut material = at.material;
             let mut tex = at.texture.cloned();
             let mut maps = at.maps.clone();
+            if let Some(m) = part.mtl.as_deref().filter(|_| at.options.mtl) {
+                mtl_material(m, &at.given, &mut material, &mut tex, &mut maps);
+            }
             if let Some(bc) = &part.base_colour {
-                if !at.diffuse_given {
+                if !at.given.diffuse {
                     material.diffuse = bc.factor;
                 }
                 if tex.is_none() {
@@ -276,7 +309,7 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
                 maps.normal = part.normal_map.clone();
             }
             if let Some(e) = part.emissive.as_ref().filter(|_| at.options.gltf_maps) {
-                if !at.emissive_given {
+                if !at.given.emissive {
                     material.emissive = e.factor;
                 }
                 if maps.emissive.is_none() {
@@ -302,9 +335,51 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
                 maps,
                 source: Some(source.display().to_string()),
                 texture_source: at.texture_path.filter(|_| uv && at.texture.is_some()).map(|p| p.display().to_string()),
+                material_name: part.name.clone(),
             }
         })
         .collect()
+}
+
+/// An MTL material's values and maps where the scene does not give its
+/// own, key by key: `Kd` → m_d, `Ks` → m_s (0 under `illum 0|1`), `Ka` →
+/// m_a, `Ke` → m_e, `Ns` → sh; `map_Kd` (× `Kd`) → `s_tex0`; `map_Ks`,
+/// `map_Ke`, the normal map. A map's factor defaults to 1, as in a scene
+/// file.
+fn mtl_material(
+    m: &mtl::MtlMaterial,
+    given: &file::Given,
+    material: &mut Material,
+    tex: &mut Option<Arc<Texture>>,
+    maps: &mut Maps,
+) {
+    let d = &m.desc;
+    let or_one = |v: Option<Vec3>, map: &Option<Arc<Texture>>| v.or(map.as_ref().map(|_| Vec3::ONE));
+    if !given.diffuse {
+        material.diffuse = d.diffuse.unwrap_or(material.diffuse);
+    }
+    if !given.specular {
+        let map = maps.specular.clone().or(m.specular_map.clone());
+        material.specular =
+            if d.no_specular() { Vec3::ZERO } else { or_one(d.specular, &map).unwrap_or(material.specular) };
+    }
+    if !given.ambient {
+        material.ambient = d.ambient.unwrap_or(material.ambient);
+    }
+    if !given.emissive {
+        let map = maps.emissive.clone().or(m.emissive_map.clone());
+        material.emissive = or_one(d.emissive, &map).unwrap_or(material.emissive);
+    }
+    if !given.shininess {
+        material.shininess = d.shininess.unwrap_or(material.shininess);
+    }
+    if tex.is_none() {
+        // the scene's own m_d multiplies no map: the map is m_d, as the chapter has it
+        *tex = if given.diffuse { m.diffuse_map.clone() } else { m.diffuse_map_kd.clone() };
+    }
+    maps.specular = maps.specular.take().or(m.specular_map.clone());
+    maps.emissive = maps.emissive.take().or(m.emissive_map.clone());
+    maps.normal = maps.normal.take().or(m.normal_map.clone());
 }
 
 /// Reads and checks the scene file at `path`; the image size is checked
@@ -341,14 +416,15 @@ pub fn scene_with(path: &Path, limits: &Limits) -> Result<Scene> {
 /// [`scene_with`], the scene file and the files it names read from `files`.
 pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Scene> {
     let desc = read_scene_file(path, files, limits)?;
-    let mut meshes: HashMap<PathBuf, MeshFile> = HashMap::new();
+    let mut meshes: HashMap<(PathBuf, bool), MeshFile> = HashMap::new();
     let mut textures: HashMap<PathBuf, Arc<Texture>> = HashMap::new();
     let mut objects_out = Vec::new();
     for (k, ob) in desc.objects.iter().enumerate() {
         // a file the scene names is named in its errors, and so is the scene
         let named_by = |e: Error| e.named_by(&format!("object {} of {}", k + 1, path.display()));
-        if !meshes.contains_key(&ob.mesh) {
-            meshes.insert(ob.mesh.clone(), mesh_from(&ob.mesh, files, limits).map_err(named_by)?);
+        let key = (ob.mesh.clone(), ob.options.mtl);
+        if !meshes.contains_key(&key) {
+            meshes.insert(key.clone(), mesh_file(&ob.mesh, files, limits, ob.options.mtl).map_err(named_by)?);
         }
         let mut texture = |t: &Option<PathBuf>| -> Result<Option<Arc<Texture>>> {
             let Some(t) = t else { return Ok(None) };
@@ -366,15 +442,14 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
         };
         let at = Placement {
             material: ob.material,
-            diffuse_given: ob.diffuse_given,
-            emissive_given: ob.emissive_given,
+            given: ob.given,
             texture: tex.as_ref(),
             texture_path: ob.diffuse_texture.as_deref(),
             maps,
             world: ob.world,
             options: ob.options,
         };
-        objects_out.extend(objects(&meshes[&ob.mesh], &at, &ob.mesh));
+        objects_out.extend(objects(&meshes[&key], &at, &ob.mesh));
     }
     let notes = meshes.values().flat_map(|m| m.notes.iter().cloned()).collect();
     let mut scene = Scene {
@@ -451,7 +526,7 @@ pub fn mesh_objects(
     for (o, part) in objects.iter_mut().zip(&file.parts) {
         if o.mesh.has_colours() {
             o.options.vertex_colours = true;
-            if part.base_colour.is_none() {
+            if part.base_colour.is_none() && part.mtl.as_ref().is_none_or(|m| m.desc.diffuse.is_none()) {
                 o.material.diffuse = glam::Vec3::ONE;
             }
         }

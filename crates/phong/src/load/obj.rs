@@ -1,8 +1,10 @@
 //! Wavefront OBJ, parsed by `tobj`.
 //!
 //! `v`, `vt`, `vn` and `f` are read (polygons fan-triangulated, negative
-//! indices relative); materials (`mtllib`, `usemtl`) are ignored, the scene
-//! gives the material. Unique (position, texcoord, normal) corners become
+//! indices relative). `mtllib` and `usemtl` are read here as names: which
+//! material libraries the file names, and which material each triangle
+//! is drawn with ([`super::mtl`] reads the libraries; the loader splits
+//! the mesh into one part per material). Unique (position, texcoord, normal) corners become
 //! vertices. A mesh without normals gets smooth area-weighted ones, computed
 //! per `v` line before the corners are split, across the file's `o` and
 //! `g` groups (tobj splits the groups, so a file without normals is read
@@ -25,10 +27,30 @@ use crate::error::{Error, Result};
 use crate::limits::Limits;
 use crate::mesh::{smooth_normals, Mesh};
 
+/// An OBJ file read: its groups as one mesh, and the materials its
+/// triangles name.
+#[derive(Clone, Debug, Default)]
+pub struct ObjFile {
+    /// Every face of the file, in its order.
+    pub mesh: Mesh,
+    /// `mtllib` names, each with its line.
+    pub libraries: Vec<(String, usize)>,
+    /// The names `usemtl` gives, in the order of first use.
+    pub materials: Vec<String>,
+    /// Per triangle, its index in `materials` (`None` before any `usemtl`);
+    /// empty where the file has no `usemtl`.
+    pub triangle_material: Vec<Option<u32>>,
+}
+
 /// A Wavefront OBJ mesh (its groups as one mesh) from the file's `bytes`
 /// (held to the limits as it was read: what tobj builds is a few times the
 /// text's size at most).
-pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
+pub fn load(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh> {
+    Ok(load_file(path, bytes, limits)?.mesh)
+}
+
+/// [`load`], with the material names the file gives.
+pub fn load_file(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<ObjFile> {
     let (joined, lines) = join_continuations(bytes);
     let bytes = joined.as_deref().unwrap_or(bytes);
     let tidied = tidy(bytes);
@@ -62,7 +84,79 @@ pub fn load(path: &Path, bytes: &[u8], _limits: &Limits) -> Result<Mesh> {
     if mesh.colours.len() != mesh.positions.len() {
         mesh.colours.clear(); // some groups without: none
     }
-    Ok(mesh)
+    let (libraries, materials, mut triangle_material) = material_names(bytes, original);
+    if triangle_material.len() != mesh.triangles.len() || materials.is_empty() {
+        triangle_material.clear();
+    }
+    Ok(ObjFile { mesh, libraries, materials, triangle_material })
+}
+
+/// The `mtllib` names (with the file's line), the `usemtl` names in the
+/// order of first use, and per triangle the material it is drawn with, as
+/// tobj gives the triangles: each face of 3 or more corners fanned into
+/// corners − 2, in the file's order.
+#[allow(clippy::type_complexity)]
+fn material_names(
+    bytes: &[u8],
+    original: impl Fn(usize) -> usize,
+) -> (Vec<(String, usize)>, Vec<String>, Vec<Option<u32>>) {
+    let (mut libraries, mut names, mut of) = (Vec::new(), Vec::<String>::new(), Vec::new());
+    let mut current: Option<u32> = None;
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let word = first_word(line);
+        let rest = || String::from_utf8_lossy(&line.trim_ascii()[word.len()..]).trim().to_string();
+        match word {
+            b"mtllib" => libraries.push((rest(), original(i + 1))),
+            b"usemtl" => {
+                let name = rest();
+                current = Some(match names.iter().position(|n| *n == name) {
+                    Some(k) => k as u32,
+                    None => {
+                        names.push(name);
+                        names.len() as u32 - 1
+                    }
+                });
+            }
+            b"f" => {
+                let corners = line.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()).count() - 1;
+                if corners >= 3 {
+                    of.extend(std::iter::repeat_n(current, corners - 2));
+                }
+            }
+            _ => {}
+        }
+    }
+    (libraries, names, of)
+}
+
+/// The triangles of `mesh` for which `keep` holds, as a mesh of their own:
+/// the vertices they use, in the order they first use them (as an OBJ file
+/// of those faces alone would give them).
+pub fn subset(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Mesh {
+    let mut out = Mesh::default();
+    let mut index = vec![u32::MAX; mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        if !keep(t) {
+            continue;
+        }
+        let tri = tri.map(|v| {
+            let v = v as usize;
+            if index[v] == u32::MAX {
+                index[v] = out.positions.len() as u32;
+                out.positions.push(mesh.positions[v]);
+                out.normals.push(mesh.normals[v]);
+                if let Some(&t) = mesh.texcoords.get(v) {
+                    out.texcoords.push(t);
+                }
+                if let Some(&c) = mesh.colours.get(v) {
+                    out.colours.push(c);
+                }
+            }
+            index[v]
+        });
+        out.triangles.push(tri);
+    }
+    out
 }
 
 /// OBJ's `\` at the end of a line continues it on the next (tobj does not

@@ -78,6 +78,7 @@ struct ObjectTable {
     gltf_maps: Option<bool>,
     casts_shadows: Option<bool>,
     vertex_colors: Option<bool>,
+    mtl: Option<bool>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -135,8 +136,9 @@ pub struct ObjectDesc {
     pub diffuse_texture: Option<PathBuf>,
     /// The material.
     pub material: Material,
-    /// Whether the file set `diffuse` itself (a glTF base colour yields to it).
-    pub diffuse_given: bool,
+    /// Which of the material's keys the file set itself (a glTF or MTL
+    /// material yields to each of them).
+    pub given: Given,
     /// The world matrix.
     pub world: DMat4,
     /// Shading, culling, filtering.
@@ -147,8 +149,22 @@ pub struct ObjectDesc {
     pub emissive_texture: Option<PathBuf>,
     /// The normal map file, if any.
     pub normal_texture: Option<PathBuf>,
-    /// Whether the file set `emissive` itself (a glTF emissive factor yields to it).
-    pub emissive_given: bool,
+}
+
+/// Which material keys an `[[object]]` sets itself: a mesh file's own
+/// material (glTF's, an OBJ's MTL) gives the others.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Given {
+    /// `diffuse` (m_d).
+    pub diffuse: bool,
+    /// `specular` (m_s).
+    pub specular: bool,
+    /// `ambient` (m_a).
+    pub ambient: bool,
+    /// `emissive` (m_e).
+    pub emissive: bool,
+    /// `shininess` (sh).
+    pub shininess: bool,
 }
 
 /// A scene file read and checked, before its meshes and textures are loaded.
@@ -340,6 +356,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             gltf_maps: ob.gltf_maps.unwrap_or(false),
             casts_shadows: ob.casts_shadows.unwrap_or(true),
             vertex_colours: ob.vertex_colors.unwrap_or(false),
+            mtl: ob.mtl.unwrap_or(true),
             filter: match ob.filter.as_deref() {
                 None => None,
                 Some(f) => Some(choice(
@@ -361,13 +378,18 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             mesh: base.join(&ob.mesh),
             diffuse_texture: ob.diffuse_texture.map(|t| base.join(t)),
             material,
-            diffuse_given: ob.diffuse.is_some(),
+            given: Given {
+                diffuse: ob.diffuse.is_some(),
+                specular: ob.specular.is_some(),
+                ambient: ob.ambient.is_some(),
+                emissive: ob.emissive.is_some(),
+                shininess: ob.shininess.is_some(),
+            },
             world,
             options,
             specular_texture: ob.specular_texture.map(|t| base.join(t)),
             emissive_texture: ob.emissive_texture.map(|t| base.join(t)),
             normal_texture: ob.normal_texture.map(|t| base.join(t)),
-            emissive_given: ob.emissive.is_some(),
         });
     }
 

@@ -156,6 +156,9 @@ pub struct Object {
     pub source: Option<String>,
     /// The file `texture` was read from, where a scene file named it.
     pub texture_source: Option<String>,
+    /// Its material's name in the mesh file (an OBJ's `usemtl`, a glTF
+    /// material's name), for `explain`.
+    pub material_name: Option<String>,
 }
 
 /// Texture maps beyond `s_tex0` (m_d), read at the same texture
@@ -187,6 +190,7 @@ impl Object {
             maps: Maps::default(),
             source: None,
             texture_source: None,
+            material_name: None,
         }
     }
 
@@ -220,6 +224,9 @@ pub struct ObjectOptions {
     /// texture coordinate. Off by default in scene files (the chapter has
     /// none); on for a bare mesh file that has them.
     pub vertex_colours: bool,
+    /// Use an OBJ file's MTL materials (on by default; `mtl = false` in a
+    /// scene file draws its faces as one part with the scene's material).
+    pub mtl: bool,
 }
 
 impl Default for ObjectOptions {
@@ -232,6 +239,7 @@ impl Default for ObjectOptions {
             gltf_maps: false,
             casts_shadows: true,
             vertex_colours: false,
+            mtl: true,
         }
     }
 }

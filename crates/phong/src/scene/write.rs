@@ -280,6 +280,9 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mu
     if opts.vertex_colours {
         t.push_str("vertex_colors = true\n");
     }
+    if !opts.mtl {
+        t.push_str("mtl = false\n");
+    }
     match opts.filter {
         None => {}
         Some(Filter::Nearest) => t.push_str("filter = \"nearest\"\n"),
