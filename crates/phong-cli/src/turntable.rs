@@ -85,8 +85,16 @@ impl Turntable<'_> {
             Some((_, el)) => (0.0, el),
             None => (0.0, DEFAULT_ELEVATION),
         };
-        let scene = crate::load(input, self.common)?;
+        let options = self.common.source_options()?;
+        let loaded = phong::scene::source::Source::named(input).read(&options)?;
+        let scene = loaded.scene(&options)?;
+        for note in &scene.notes {
+            eprintln!("phong: note: {note}");
+        }
         let framed = !input.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        // the model's up: given, or the file's (the loaded camera's up is
+        // tilted by an elevation)
+        let up = look.up.unwrap_or(loaded.up());
         let options = self.common.options();
         let transparent = self.common.look.transparent;
         let n = self.frames;
@@ -98,6 +106,13 @@ impl Turntable<'_> {
             }
             None => (0..n).collect(),
         };
+        // one distance for every frame (of every shard), the largest any
+        // frame needs, so that the model does not breathe as it turns
+        let (w, h) = (scene.output.width, scene.output.height);
+        let fov_y_deg =
+            look.fov_y_deg.unwrap_or(if framed { phong::scene::look::FOV_Y_DEG } else { scene.camera.fov_y_deg });
+        let framing = phong::scene::look::Framing { fov_y_deg, ..Default::default() };
+        let distance = framing.turntable_distance(scene.models(), up, el, (0..n).map(|i| azimuth(az0, i, n)), w, h);
         // the scene's own lights stay; a bare mesh's light turns with the camera
         let frame = |i: usize, renderer: &mut phong::Renderer| -> Picture {
             let mut s = scene.clone();
@@ -106,6 +121,8 @@ impl Turntable<'_> {
                 direction: Some((azimuth(az0, i, n), el)),
                 background: None,
                 colour: None,
+                up: Some(up),
+                distance: Some(distance),
                 ..look
             };
             camera.apply(&mut s, framed);

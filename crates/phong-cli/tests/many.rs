@@ -185,11 +185,12 @@ fn named_views_equal_their_angles_and_the_look_options_show() {
     let green = rgba(&img("green.png", &["--color", "0,1,0", "--light-dir", "0,0,1", "--view", "front"]));
     let centre = green.get_pixel(32, 24).0;
     assert!(centre[1] > 100 && centre[0] < 60 && centre[2] < 60, "m_d green: {centre:?}");
-    // zoom in: the cube covers more of the image
+    // zoom out: the cube covers less of the image (at zoom 1 it fills 90 %
+    // of it, so zooming in is cut by the image's edges)
     let covered = |i: &image::RgbaImage| i.pixels().filter(|p| p.0 != [26, 26, 26, 255]).count();
-    let near = rgba(&img("near.png", &["--zoom", "2"]));
+    let far = rgba(&img("far.png", &["--zoom", "0.5"]));
     let plain = rgba(&img("plain.png", &[]));
-    assert!(covered(&near) > 2 * covered(&plain), "{} {}", covered(&near), covered(&plain));
+    assert!(covered(&plain) > 3 * covered(&far), "{} {}", covered(&plain), covered(&far));
     // a transparent background: alpha 0 where nothing is drawn, 255 on the model
     let clear = rgba(&img("clear.png", &["--transparent"]));
     assert_eq!(clear.get_pixel(0, 0).0, [0, 0, 0, 0]);

@@ -475,12 +475,25 @@ impl App {
         self.start_dialog(egui_file::FileDialog::save_file().default_filename("phong-view.toml"), Dialog::Scene);
         #[cfg(target_arch = "wasm32")]
         {
-            let done = self
-                .view
-                .scene_toml()
-                .map_err(|e| format!("cannot save the scene: {e}"))
-                .and_then(|text| web::download("phong-view.toml", text.as_bytes(), "application/toml"));
-            self.message = Some(done.map_or_else(|e| e, |()| "downloaded phong-view.toml".into()));
+            // what no file holds (the demo's meshes, a glTF file's parts,
+            // maps) is downloaded beside it, named as the scene names it
+            let mut companions = phong::scene::write::Beside { prefix: "phong-view".into(), ..Default::default() };
+            let done =
+                self.view.scene_toml_with(&mut companions).map_err(|e| format!("cannot save the scene: {e}")).and_then(
+                    |text| {
+                        web::download("phong-view.toml", text.as_bytes(), "application/toml")?;
+                        for name in companions.files.names() {
+                            let bytes = companions.files.bytes(name).unwrap_or_default();
+                            web::download(&name.display().to_string(), &bytes, "application/octet-stream")?;
+                        }
+                        Ok(companions.files.names().len())
+                    },
+                );
+            self.message = Some(match done {
+                Ok(0) => "downloaded phong-view.toml".into(),
+                Ok(n) => format!("downloaded phong-view.toml and the {n} files it names beside it"),
+                Err(e) => e,
+            });
         }
     }
 
@@ -628,7 +641,9 @@ impl App {
 
     /// A scene file of this state that `phong render` reproduces.
     pub fn save_scene(&mut self, path: &Path) {
-        self.message = Some(match self.view.scene_toml() {
+        // (what no file holds is written beside it: the format names it)
+        let mut companions = phong::scene::write::Folder::beside(path);
+        self.message = Some(match self.view.scene_toml_with(&mut companions) {
             Ok(text) => match std::fs::write(path, text) {
                 Ok(()) => format!("saved {} (phong render {} gives this image)", path.display(), path.display()),
                 Err(e) => format!("{}: cannot write the scene: {e}", path.display()),

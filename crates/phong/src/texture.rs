@@ -501,6 +501,30 @@ pub struct AlphaMask {
     pub alpha: Option<std::sync::Arc<Texture>>,
 }
 
+/// A blended surface's opacity (glTF `alphaMode` BLEND, an MTL's `d` below
+/// 1): α = factor × the texture's alpha, and the fragment's colour c = α ·
+/// src + (1 − α) · dst over what is drawn behind it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Opacity {
+    /// glTF's base colour factor's alpha, an MTL's `d`.
+    pub factor: f32,
+    /// The base colour texture's alpha (an MTL's `map_d`), as a grey
+    /// texture (r = g = b = a), read at the fragment's texture coordinate
+    /// with the object's filter.
+    pub alpha: Option<std::sync::Arc<Texture>>,
+}
+
+impl Opacity {
+    /// α at texture coordinate `uv`.
+    #[inline]
+    pub fn at(&self, uv: Vec2, filter: Filter) -> f32 {
+        match &self.alpha {
+            Some(t) => (self.factor * t.sample(uv, filter).x).clamp(0.0, 1.0),
+            None => self.factor.clamp(0.0, 1.0),
+        }
+    }
+}
+
 impl AlphaMask {
     /// Whether a fragment at texture coordinate `uv` is kept.
     #[inline]

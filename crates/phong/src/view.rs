@@ -252,8 +252,21 @@ impl View {
     /// The current state as a scene file that `phong render` reproduces
     /// byte for byte (with `--terms LIST` where a term is off: the file
     /// says so in its first line). Refused, with what stands in the way,
-    /// where the format cannot name a mesh or texture.
+    /// where the format cannot name a mesh or texture without a companion
+    /// file: [`View::scene_toml_with`] writes those.
     pub fn scene_toml(&self) -> std::result::Result<String, String> {
+        self.scene_toml_with(&mut crate::scene::write::NoCompanions)
+    }
+
+    /// [`View::scene_toml`], each mesh and texture that no file holds
+    /// (the demo's meshes, a glTF file's parts, texture maps made in
+    /// memory) written to `companions`: whatever the view shows, the file
+    /// and its companions render it (the viewer's Save scene, with
+    /// [`crate::scene::write::Folder`] beside the file saved).
+    pub fn scene_toml_with(
+        &self,
+        companions: &mut dyn crate::scene::write::Companions,
+    ) -> std::result::Result<String, String> {
         let mut scene = self.scene.clone();
         scene.camera = self.camera();
         for o in &mut scene.objects {
@@ -264,7 +277,7 @@ impl View {
                 o.options.filter = Some(self.options.filter);
             }
         }
-        let mut text = crate::scene::write::to_toml(&scene)?;
+        let mut text = crate::scene::write::to_toml_with(&scene, companions)?;
         let t = self.options.terms;
         if t != crate::lighting::Terms::ALL {
             let names: Vec<&str> = crate::lighting::Terms::NAMES

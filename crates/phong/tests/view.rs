@@ -119,7 +119,55 @@ fn a_saved_scene_renders_the_image_shown() {
     let rendered = phong::render(&again, &RenderOptions::default());
     let differ = shown.rgb.chunks(3).zip(rendered.rgb.chunks(3)).filter(|(a, b)| a != b).count();
     assert_eq!(differ, 0, "{differ} pixels differ\n{text}");
-    // the demo's meshes are built in: refused with what stands in the way
+    // the demo's meshes are built in: refused without companion files,
+    // with what stands in the way
     let err = View::new(demo::scene(32, 18), RenderOptions::default()).scene_toml().unwrap_err();
     assert!(err.contains("not from a file"), "{err}");
+}
+
+/// Save scene never refuses: every shared model (where ../shared is
+/// there) and scene, and the demo, after an orbit and light and material
+/// edits, saved with its companions beside it, render the image shown.
+#[test]
+fn save_scene_round_trips_every_model_and_the_demo() {
+    use phong::scene::source::{self, Source, SourceOptions};
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("view-save-all");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sources = vec![Source::Demo];
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
+    if let Ok(folders) = std::fs::read_dir(&assets) {
+        let mut files: Vec<std::path::PathBuf> = folders
+            .flatten()
+            .filter_map(|f| std::fs::read_dir(f.path()).ok())
+            .flatten()
+            .flatten()
+            .map(|f| f.path())
+            .collect();
+        files.sort();
+        for f in files {
+            let ext = f.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+            if matches!(ext.as_str(), "obj" | "gltf" | "glb" | "stl" | "ply" | "toml") {
+                sources.push(Source::Path(f));
+            }
+        }
+    }
+    let options = SourceOptions { size: Some((96, 64)), ..Default::default() };
+    for (k, src) in sources.iter().enumerate() {
+        let scene = source::load(src, &options).unwrap_or_else(|e| panic!("{k}: {e}"));
+        let mut view = View::new(scene, RenderOptions::default());
+        view.orbit(23.0, 9.0);
+        view.scene.lights[0].direction = glam::Vec3::new(-0.3, 0.7, 0.648).normalize();
+        view.scene.objects[0].material.shininess = 17.5;
+        view.scene.objects[0].material.diffuse = glam::Vec3::new(0.7, 0.3, 0.2);
+        let shown = view.render();
+        let path = dir.join(format!("saved{k}.toml"));
+        let text = view
+            .scene_toml_with(&mut phong::scene::write::Folder::beside(&path))
+            .unwrap_or_else(|e| panic!("{k} ({src:?}): refused: {e}"));
+        std::fs::write(&path, &text).unwrap();
+        let again = phong::load::scene(&path).unwrap_or_else(|e| panic!("{k}: {e}\n{text}"));
+        let rendered = phong::render(&again, &RenderOptions::default());
+        assert!(shown.rgb == rendered.rgb, "{k} ({src:?}): the saved scene renders another image\n{text}");
+    }
 }

@@ -257,8 +257,7 @@ pub fn explain(scene: &Scene, options: &RenderOptions, pixels: &[(u32, u32)]) ->
     let mut all = Renderer::default();
     if let Some(uncull) = &uncull {
         all.geometry(uncull, options, true);
-        all.bins.reset(w, h);
-        all.bins.insert_all(&all.triangles);
+        all.bin(w, h);
     }
     let rays = PixelRays::new(&scene.camera, w, h);
     let uniforms = crate::pipeline::fragment_uniforms(scene, options, rays, renderer.shadows.as_ref());

@@ -102,7 +102,6 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
         }
     }
     let ctx = Context { path, limits, buffers: &buffers, base, files };
-    let mut blended = 0;
     for (node, world) in mesh_nodes {
         let Some(mesh) = node.mesh() else { continue };
         let skin = match node.skin() {
@@ -117,7 +116,6 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
             }
             let pose = Pose { world, weights, skin: skin.as_deref() };
             if let Some(part) = primitive(&ctx, mesh.index(), &prim, &pose, &mut textures)? {
-                blended += (prim.material().alpha_mode() == gltf::material::AlphaMode::Blend) as usize;
                 parts.push(part);
             }
         }
@@ -136,13 +134,6 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
     }
     if !skipped.is_empty() {
         notes.push(format!("{}: {} not drawn (phong draws triangles only)", path.display(), skipped.join(", ")));
-    }
-    if blended > 0 {
-        notes.push(format!(
-            "{}: {blended} primitive{} with alphaMode BLEND drawn opaque (phong does not blend)",
-            path.display(),
-            if blended == 1 { "" } else { "s" }
-        ));
     }
     Ok(parts)
 }
@@ -606,6 +597,17 @@ fn primitive(
         })),
         _ => None,
     };
+    // BLEND: α = the factor's alpha × the base colour texture's
+    let opacity = match material.alpha_mode() {
+        gltf::material::AlphaMode::Blend => Some(Arc::new(crate::texture::Opacity {
+            factor: a,
+            alpha: match &info {
+                Some(info) => Some(alpha_texture(ctx, textures, &info.texture().source())?),
+                None => None,
+            },
+        })),
+        _ => None,
+    };
     let texture = match info {
         None => None,
         Some(info) => Some(cached_texture(ctx, textures, &info.texture().source(), factor)?),
@@ -643,6 +645,7 @@ fn primitive(
         emissive,
         normal_map,
         alpha_mask,
+        opacity,
         name: material.name().map(str::to_string),
         mtl: None,
     }))

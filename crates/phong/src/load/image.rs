@@ -47,6 +47,19 @@ pub fn alpha_texture(rgba: &image::RgbaImage) -> Option<Texture> {
     Texture::from_rgba8_top_down(rgba.width(), rgba.height(), &grey)
 }
 
+/// An opacity map: the image's alpha as a grey texture, or, for an image
+/// without alpha (every pixel opaque), its grey level, as MTL's scalar
+/// maps are read.
+pub fn load_opacity(path: &Path, files: &dyn super::Files, limits: &Limits) -> Result<Texture> {
+    let mut rgba = load_rgba(path, files, limits)?;
+    if rgba.pixels().all(|p| p.0[3] == 255) {
+        for p in rgba.pixels_mut() {
+            p.0[3] = ((p.0[0] as u32 + p.0[1] as u32 + p.0[2] as u32 + 1) / 3) as u8;
+        }
+    }
+    alpha_texture(&rgba).ok_or_else(|| Error::input(path, "the texture has no pixels"))
+}
+
 /// Decodes an image held in memory (a glTF buffer view or data URI);
 /// `name` says where it came from.
 pub fn decode_bytes(bytes: &[u8], name: &Path, limits: &Limits) -> Result<image::DynamicImage> {

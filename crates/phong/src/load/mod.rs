@@ -45,6 +45,8 @@ pub struct Part {
     pub normal_map: Option<Arc<Texture>>,
     /// glTF's `alphaMode` MASK.
     pub alpha_mask: Option<Arc<crate::texture::AlphaMask>>,
+    /// glTF's `alphaMode` BLEND (an MTL's `d` below 1, its `map_d`).
+    pub opacity: Option<Arc<crate::texture::Opacity>>,
     /// Its material's name in the file (an OBJ's `usemtl`), for `explain`.
     pub name: Option<String>,
     /// An OBJ's material from its MTL file.
@@ -60,6 +62,7 @@ impl Part {
             emissive: None,
             normal_map: None,
             alpha_mask: None,
+            opacity: None,
             name: None,
             mtl: None,
         }
@@ -319,12 +322,24 @@ fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
             // texture coordinates are needed to use a texture at all
             let uv = part.mesh.has_texcoords();
             if !uv {
-                maps = Maps::default();
+                // (an opacity's factor needs none: only its texture goes)
+                maps = Maps { opacity: maps.opacity.take(), alpha: maps.alpha.take(), ..Maps::default() };
             }
-            // a mask's texture needs the coordinates too; its factor not
-            maps.alpha = part.alpha_mask.clone().map(|m| match (&m.alpha, uv) {
+            // the scene's mask or opacity, else the file's (glTF MASK or
+            // BLEND, an MTL's d)
+            if maps.alpha.is_none() && maps.opacity.is_none() {
+                let mtl_opacity = part.mtl.as_ref().filter(|_| at.options.mtl).and_then(|m| m.opacity());
+                maps.alpha = part.alpha_mask.clone();
+                maps.opacity = part.opacity.clone().or(mtl_opacity);
+            }
+            // a mask's or an opacity's texture needs the coordinates too; its factor not
+            maps.alpha = maps.alpha.take().map(|m| match (&m.alpha, uv) {
                 (Some(_), false) => Arc::new(crate::texture::AlphaMask { alpha: None, ..(*m).clone() }),
                 _ => m,
+            });
+            maps.opacity = maps.opacity.take().map(|o| match (&o.alpha, uv) {
+                (Some(_), false) => Arc::new(crate::texture::Opacity { alpha: None, ..(*o).clone() }),
+                _ => o,
             });
             Object {
                 texture: tex.filter(|_| uv),
@@ -433,13 +448,30 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
             }
             Ok(textures.get(t).cloned())
         };
+        let opacity_texture = |t: &Option<PathBuf>| -> Result<Option<Arc<Texture>>> {
+            t.as_ref().map(|t| image::load_opacity(t, files, limits).map(Arc::new).map_err(named_by)).transpose()
+        };
         let tex = texture(&ob.diffuse_texture)?;
         let maps = Maps {
             specular: texture(&ob.specular_texture)?,
             emissive: texture(&ob.emissive_texture)?,
             normal: texture(&ob.normal_texture)?,
             alpha: None,
+            opacity: None,
         };
+        let mut maps = maps;
+        let (factor, alpha) = (ob.opacity, opacity_texture(&ob.opacity_texture)?);
+        match ob.alpha_cutoff {
+            Some(cutoff) => {
+                let factor = factor.unwrap_or(1.0);
+                maps.alpha = Some(Arc::new(crate::texture::AlphaMask { cutoff, factor, alpha }));
+            }
+            None if factor.is_some() || alpha.is_some() => {
+                let factor = factor.unwrap_or(1.0);
+                maps.opacity = Some(Arc::new(crate::texture::Opacity { factor, alpha }));
+            }
+            None => {}
+        }
         let at = Placement {
             material: ob.material,
             given: ob.given,

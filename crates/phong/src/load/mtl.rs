@@ -88,6 +88,15 @@ pub struct MtlMaterial {
     pub opacity_map: Option<Arc<Texture>>,
 }
 
+impl MtlMaterial {
+    /// Its opacity, where it is not opaque: `d` (or 1 − `Tr`) × `map_d`.
+    pub fn opacity(&self) -> Option<Arc<crate::texture::Opacity>> {
+        let factor = self.desc.opacity.unwrap_or(1.0);
+        (factor < 1.0 || self.opacity_map.is_some())
+            .then(|| Arc::new(crate::texture::Opacity { factor, alpha: self.opacity_map.clone() }))
+    }
+}
+
 /// The parts of an OBJ file: one per material its `usemtl` lines name
 /// (in the order of first use; triangles before any `usemtl` first), each
 /// with its material from the libraries that `mtllib` names. A library or
@@ -195,22 +204,15 @@ fn load_maps(
         if let Some(t) = textures.get(&key) {
             return Ok(Some(t.clone()));
         }
-        let mut rgba = super::image::load_rgba(&file, files, limits)?;
         let texture = if alpha {
-            if rgba.pixels().all(|p| p.0[3] == 255) {
-                // an opacity map without alpha: its grey level, as MTL's
-                // scalar maps are read
-                for p in rgba.pixels_mut() {
-                    let grey = ((p.0[0] as u32 + p.0[1] as u32 + p.0[2] as u32 + 1) / 3) as u8;
-                    p.0[3] = grey;
-                }
-            }
-            super::image::alpha_texture(&rgba)
+            super::image::load_opacity(&file, files, limits)?
         } else {
+            let mut rgba = super::image::load_rgba(&file, files, limits)?;
             super::image::multiply(&mut rgba, factor.unwrap_or(Vec3::ONE));
             Texture::from_rgba8_top_down(rgba.width(), rgba.height(), rgba.as_raw())
+                .ok_or_else(|| Error::input(&file, "the texture has no pixels"))?
         };
-        let texture = Arc::new(texture.ok_or_else(|| Error::input(&file, "the texture has no pixels"))?);
+        let texture = Arc::new(texture);
         textures.insert(key, texture.clone());
         Ok(Some(texture))
     };

@@ -111,8 +111,8 @@ impl Renderer {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         if !reuse {
             self.geometry(&scene, &options, true);
-            self.bins.reset(scene.output.width, scene.output.height);
-            self.bins.insert_all(&self.triangles);
+            // (blended surfaces write no depth: not in the attachments)
+            self.bin(scene.output.width, scene.output.height);
         }
 
         let pixels = width * height;

@@ -93,6 +93,12 @@ impl Bins {
     /// Adds every triangle of `triangles`: each chunk's by a task of its
     /// own, in parallel (the same bins as inserting them one by one).
     pub fn insert_all(&mut self, triangles: &Triangles) {
+        self.insert_chunks(triangles, 0..triangles.chunks.len());
+    }
+
+    /// Adds the triangles of the setup chunks `chunks` only (the opaque
+    /// draw calls', or the blended ones': [`super::blend`]).
+    pub fn insert_chunks(&mut self, triangles: &Triangles, chunks: std::ops::Range<usize>) {
         use rayon::prelude::*;
         let (tiles, tiles_x) = (self.tiles_x * self.tiles_y, self.tiles_x);
         if self.chunks.len() < triangles.chunks.len() {
@@ -100,6 +106,9 @@ impl Bins {
         }
         self.chunks.par_iter_mut().zip(&triangles.chunks).enumerate().for_each(|(c, (bins, chunk))| {
             bins.reset(tiles);
+            if !chunks.contains(&c) {
+                return;
+            }
             for (i, t) in chunk.coverage.iter().enumerate() {
                 bins.insert(((c << 16) | i) as u32, t, tiles_x);
             }

@@ -25,6 +25,7 @@
 
 pub mod attachments;
 pub mod bins;
+pub mod blend;
 pub mod clip;
 pub mod fragment;
 pub mod limits;
@@ -84,6 +85,14 @@ pub struct Renderer {
     projected: Vec<Vec<ProjectedVertex>>,
     pub(crate) triangles: Triangles,
     pub(crate) bins: Bins,
+    /// The blended draw calls' triangles ([`blend`]), binned apart from
+    /// the opaque ones in `bins`.
+    pub(crate) blend_bins: Bins,
+    /// The first setup chunk of a blended draw call (they come last).
+    pub(crate) first_blended_chunk: usize,
+    /// The last frame's transmittance Π(1 − α) per pixel, where it drew
+    /// blended surfaces (empty otherwise): a transparent background's alpha.
+    transmittance: Vec<f32>,
     /// Per-tile buffers, one per task in flight, kept from frame to frame:
     /// fresh memory costs a page fault per 4 KiB, which at 1080p is
     /// milliseconds.
@@ -177,8 +186,7 @@ impl Renderer {
         let start = Instant::now();
         self.geometry(scene, options, self.record_sources);
         let set_up = Instant::now();
-        self.bins.reset(width, height);
-        self.bins.insert_all(&self.triangles);
+        self.bin(width, height);
         let binned = Instant::now();
         self.tiles(scene, options, fb);
         self.last_frame = FrameTimes {
@@ -187,6 +195,18 @@ impl Renderer {
             binning: binned - set_up,
             tiles: binned.elapsed(),
         };
+    }
+
+    /// Bins the frame's triangles: the opaque draw calls' into `bins`, the
+    /// blended ones' into `blend_bins`.
+    pub(crate) fn bin(&mut self, width: u32, height: u32) {
+        let (opaque, blended) = (0..self.first_blended_chunk, self.first_blended_chunk..self.triangles.chunks.len());
+        self.bins.reset(width, height);
+        self.bins.insert_chunks(&self.triangles, opaque);
+        self.blend_bins.reset(width, height);
+        if !blended.is_empty() {
+            self.blend_bins.insert_chunks(&self.triangles, blended);
+        }
     }
 
     /// The shadow maps `scene` needs (none without shadowing lights), made
@@ -238,13 +258,18 @@ impl Renderer {
             normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
         // (object, first triangle) of every setup task, in draw order
-        let tasks: Vec<(usize, usize)> = scene
-            .objects
+        let order = draw_order(scene, from);
+        let tasks: Vec<(usize, usize)> = order
             .iter()
-            .enumerate()
+            .map(|&o| (o, &scene.objects[o]))
             .filter(|(_, ob)| !from.depth_only || ob.options.casts_shadows)
             .flat_map(|(o, ob)| (0..ob.mesh.triangles.len()).step_by(SETUP_CHUNK).map(move |start| (o, start)))
             .collect();
+        self.first_blended_chunk = match from.depth_only {
+            // (a shadow map's pass draws blended surfaces as opaque)
+            true => tasks.len(),
+            false => tasks.iter().position(|&(o, _)| scene.objects[o].maps.opacity.is_some()).unwrap_or(tasks.len()),
+        };
         self.triangles.chunks.resize_with(tasks.len(), Default::default);
         let clip_vertices = &self.clip_vertices;
         let projected = &self.projected;
@@ -322,7 +347,15 @@ impl Renderer {
     /// pixels without the clear colour's share: [`output::with_alpha`]).
     pub fn render_rgba(&mut self, scene: &Scene, options: &RenderOptions) -> Vec<u8> {
         let fb = self.render(scene, options);
-        let alpha = self.coverage(scene, options);
+        let mut alpha = self.coverage(scene, options);
+        // over blended surfaces: 1 − (1 − a)·Π(1 − α), GL's
+        // glBlendFuncSeparate(SRC_ALPHA, ONE_MINUS_SRC_ALPHA, ONE, ONE_MINUS_SRC_ALPHA)
+        if self.transmittance.len() == alpha.len() {
+            for (a, &t) in alpha.iter_mut().zip(&self.transmittance) {
+                let covered = 1.0 - (1.0 - *a as f32 / 255.0) * t;
+                *a = (covered * 255.0).round_ties_even().clamp(0.0, 255.0) as u8;
+            }
+        }
         output::with_alpha(&fb, &alpha, to_rgb8(self.background(scene)))
     }
 
@@ -346,7 +379,7 @@ impl Renderer {
     }
 
     /// Rasterizes, shades and writes every tile, a row of tiles per task.
-    fn tiles(&self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
+    fn tiles(&mut self, scene: &Scene, options: &RenderOptions, fb: &mut Framebuffer) {
         let (width, height) = (scene.output.width as usize, scene.output.height as usize);
         let rays = PixelRays::new(&scene.camera, scene.output.width, scene.output.height);
         let uniforms = fragment_uniforms(scene, options, rays, self.shadows.as_ref());
@@ -377,18 +410,66 @@ impl Renderer {
         let want_w = fragment::needs_position(&scene.lights);
         // what a sample no triangle covers holds, for the resolve
         let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
+        // blended draw calls, drawn over each tile's opaque ones
+        let opacities = blend::opacities(scene, options);
+        let blend = opacities.as_deref().map(|opacities| blend::Blend {
+            isa,
+            uniforms: &uniforms,
+            triangles,
+            opacities,
+            alpha_test,
+        });
+        let blend_bins = &self.blend_bins;
+        let transmittance = Mutex::new(Vec::new());
         fb.par_for_each_tile(
             TILE,
             || TileState {
                 fragments: self.take_tile_buffer(),
                 scratch: Vec::new(),
                 sample_buffers: (samples > 1).then(|| multisample::SampleBuffers::new(samples)),
+                layer: None,
+                blend_scratch: Vec::new(),
             },
             |state, tx, ty, mut rows| {
                 let ids = bins.tile(tx, ty, &mut state.scratch);
                 let (ox, oy) = (tx * TILE, ty * TILE);
                 let target =
                     fragment::TileTarget { ox, oy, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
+                let blended = match &blend {
+                    Some(_) => blend_bins.tile(tx, ty, &mut state.blend_scratch),
+                    None => &[],
+                };
+                if let (Some(blend), false) = (&blend, blended.is_empty()) {
+                    // the opaque draw calls through the general path, which
+                    // keeps their depths (with multisampling, at the
+                    // pixels' centres, over its resolved colours)
+                    if let Some(buffers) = state.sample_buffers.as_mut() {
+                        multisample::render_tile(
+                            isa, &uniforms, triangles, ids, samples, target, background, want_w, alpha_test, buffers,
+                            &mut rows,
+                        );
+                    } else {
+                        #[cfg(target_arch = "x86_64")]
+                        if kernels.is_some() {
+                            fused::clear_tile(target, clear, &mut rows);
+                        }
+                    }
+                    let fragments = state.fragments.get();
+                    fragments.clear();
+                    fragments.want_w = want_w;
+                    raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
+                    if state.sample_buffers.is_none() {
+                        raster::interpolate(isa, triangles, fragments);
+                        fragment::shade_tile(isa, &uniforms, triangles, fragments, target, &mut rows);
+                    }
+                    let layer = state.layer.get_or_insert_with(blend::Layer::new);
+                    let mut t = vec![1.0f32; TILE * TILE];
+                    blend.tile(blended, fragments, target, &mut rows, layer, &mut t);
+                    if let Ok(mut all) = transmittance.lock() {
+                        all.push((ox, oy, target, t));
+                    }
+                    return;
+                }
                 if ids.is_empty() {
                     #[cfg(target_arch = "x86_64")]
                     if kernels.is_some() {
@@ -417,6 +498,19 @@ impl Renderer {
                 fragment::shade_tile(isa, &uniforms, triangles, fragments, target, &mut rows);
             },
         );
+        // the transmittance of the tiles that blended, as one image
+        self.transmittance.clear();
+        let tiles = transmittance.into_inner().unwrap_or_default();
+        if !tiles.is_empty() {
+            self.transmittance.resize(width * height, 1.0);
+            for (ox, oy, target, t) in tiles {
+                for y in 0..target.tile_h {
+                    let row = (oy + y) * width + ox;
+                    self.transmittance[row..row + target.tile_w]
+                        .copy_from_slice(&t[y * TILE..y * TILE + target.tile_w]);
+                }
+            }
+        }
     }
 
     /// The alpha of each pixel of the last frame rendered of `scene`: the
@@ -512,6 +606,32 @@ pub(crate) fn fragment_uniforms<'a>(
         .collect()
 }
 
+/// The order the draw calls are drawn in: the opaque ones in the scene's
+/// order, then the blended ones ([`blend`]) back to front by their
+/// bounding box's centre in view space (ties in the scene's order); a
+/// shadow map's pass, the scene's order.
+fn draw_order(scene: &Scene, from: &Viewpoint) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..scene.objects.len()).collect();
+    if from.depth_only || !scene.objects.iter().any(|o| o.maps.opacity.is_some()) {
+        return order;
+    }
+    let depth = |o: usize| {
+        let ob = &scene.objects[o];
+        let (lo, hi) = ob.mesh.bounds().unwrap_or_default();
+        let centre = ob.world.transform_point3(((lo + hi) * 0.5).as_dvec3());
+        // view space looks down −z: the farthest has the least z
+        from.view.transform_point3(centre).z
+    };
+    let blended = |o: usize| scene.objects[o].maps.opacity.is_some();
+    order.sort_by(|&a, &b| match (blended(a), blended(b)) {
+        (false, false) => std::cmp::Ordering::Equal,
+        (false, true) => std::cmp::Ordering::Less,
+        (true, false) => std::cmp::Ordering::Greater,
+        (true, true) => depth(a).total_cmp(&depth(b)),
+    });
+    order
+}
+
 /// Each draw call's alpha mask and filter, or `None` where no object of
 /// the scene has one (the frame then runs no alpha test).
 pub(crate) fn alpha_masks<'a>(
@@ -532,6 +652,10 @@ struct TileState<'a> {
     /// Room for a tile's triangle ids where they are merged from two lists.
     scratch: Vec<u32>,
     sample_buffers: Option<multisample::SampleBuffers>,
+    /// The blended triangles' buffers, made where a tile has some.
+    layer: Option<blend::Layer>,
+    /// Room for a tile's blended triangle ids.
+    blend_scratch: Vec<u32>,
 }
 
 /// A tile buffer that goes back to the renderer's pool when dropped, for

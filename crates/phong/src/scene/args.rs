@@ -143,6 +143,7 @@ impl LookArgs {
             },
             shadow,
             ground: self.ground,
+            distance: None,
             direction,
             up,
             zoom: self.zoom,

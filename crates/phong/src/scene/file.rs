@@ -79,6 +79,9 @@ struct ObjectTable {
     casts_shadows: Option<bool>,
     vertex_colors: Option<bool>,
     mtl: Option<bool>,
+    opacity: Option<f64>,
+    opacity_texture: Option<PathBuf>,
+    alpha_cutoff: Option<f64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -149,6 +152,13 @@ pub struct ObjectDesc {
     pub emissive_texture: Option<PathBuf>,
     /// The normal map file, if any.
     pub normal_texture: Option<PathBuf>,
+    /// The opacity factor, where the file gives one (blended below 1).
+    pub opacity: Option<f32>,
+    /// The opacity map file (its alpha, or its grey level), if any.
+    pub opacity_texture: Option<PathBuf>,
+    /// Where given, the opacity cuts the surface out (glTF's MASK: kept
+    /// where α ≥ the cutoff) instead of blending it.
+    pub alpha_cutoff: Option<f32>,
 }
 
 /// Which material keys an `[[object]]` sets itself: a mesh file's own
@@ -390,6 +400,27 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             specular_texture: ob.specular_texture.map(|t| base.join(t)),
             emissive_texture: ob.emissive_texture.map(|t| base.join(t)),
             normal_texture: ob.normal_texture.map(|t| base.join(t)),
+            opacity: match ob.opacity {
+                None => None,
+                Some(a) => {
+                    let a = number(&bad, &key("opacity"), a)?;
+                    if !(0.0..=1.0).contains(&a) {
+                        return Err(bad(&key("opacity"), format!("{a} is out of range: expected 0 ..= 1")));
+                    }
+                    Some(a as f32)
+                }
+            },
+            opacity_texture: ob.opacity_texture.map(|t| base.join(t)),
+            alpha_cutoff: match ob.alpha_cutoff {
+                None => None,
+                Some(c) => {
+                    let c = number(&bad, &key("alpha_cutoff"), c)?;
+                    if !(0.0..=1.0).contains(&c) {
+                        return Err(bad(&key("alpha_cutoff"), format!("{c} is out of range: expected 0 ..= 1")));
+                    }
+                    Some(c as f32)
+                }
+            },
         });
     }
 

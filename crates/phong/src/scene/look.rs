@@ -6,14 +6,21 @@
 //! front:      +z for a model whose up is ±x or ±y, −y·sign(up.z) for one whose up is ±z
 //! right:      up × front
 //! direction:  d = cos(el) (cos(az) front + sin(az) right) + sin(el) up
-//! eye:        centre + d · distance / zoom,   distance = radius / sin(0.9 · fov_min / 2)
 //! camera up:  ∂d/∂el = −sin(el) (cos(az) front + sin(az) right) + cos(el) up
+//! fit:        for each vertex p, (x, y, z) = p − centre along (right, up, d);
+//!             it projects inside ±a (a = 0.9 tan(fov_x / 2)) where D ≥ z + |x − s| / a,
+//!             so D_x = (max(z + x/a) + max(z − x/a)) / 2 at the shift s = a (max(z + x/a) − max(z − x/a)) / 2,
+//!             likewise D_y; D = max(D_x, D_y)
+//! eye:        target + d · D / zoom,   target = centre + s_x right + s_y up
 //! ```
 //!
-//! The bounding sphere of the objects fills 90 % of the narrower field of
-//! view (a 5 % margin on each side at zoom 1), whatever the direction: a
-//! model framed this way stays whole from every side, which a turntable
-//! needs. Azimuth turns counter-clockwise seen from above (from +up), so
+//! The model's vertices, projected, fill 90 % of the image along the axis
+//! where they are widest for it (a 5 % margin on each side at zoom 1),
+//! and fit inside that margin along the other: the camera looks along the
+//! view direction at the point that centres them. A turntable keeps one
+//! distance for all its frames, the largest any frame needs, about the
+//! model's centre ([`Framing::turntable_distance`]), so that it does not
+//! breathe. Azimuth turns counter-clockwise seen from above (from +up), so
 //! azimuth 90 looks at the model's right side.
 
 use glam::{DVec3, Vec3};
@@ -40,7 +47,7 @@ pub fn named_view(name: &str) -> Option<(f64, f64)> {
 /// The default field of view of a framed model, in degrees.
 pub const FOV_Y_DEG: f64 = 40.0;
 
-/// How a camera frames a model's bounding sphere.
+/// How a camera frames a model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Framing {
     /// (azimuth, elevation) in degrees; `None`: the three-quarter view a
@@ -50,11 +57,15 @@ pub struct Framing {
     pub zoom: f64,
     /// The vertical field of view, in degrees.
     pub fov_y_deg: f64,
+    /// The distance from the model's centre, where it is held (a
+    /// turntable's, [`Framing::turntable_distance`]); `None`: the distance
+    /// at which the model fills the frame, looking at the point that centres it.
+    pub distance: Option<f64>,
 }
 
 impl Default for Framing {
     fn default() -> Framing {
-        Framing { direction: None, zoom: 1.0, fov_y_deg: FOV_Y_DEG }
+        Framing { direction: None, zoom: 1.0, fov_y_deg: FOV_Y_DEG, distance: None }
     }
 }
 
@@ -65,17 +76,32 @@ fn front_right(up: DVec3) -> (DVec3, DVec3) {
     (front, up.cross(front).normalize_or(DVec3::X))
 }
 
+/// Where the camera looks from: d (unit, from the model towards the eye),
+/// the camera's right and up, and the direction towards a light from the
+/// viewer's upper front right.
+struct Orientation {
+    dir: DVec3,
+    right: DVec3,
+    up: DVec3,
+    /// The up the camera is given (the model's, for the default view: not
+    /// square to d; gluLookAt squares it).
+    camera_up: DVec3,
+    light: DVec3,
+}
+
+/// How far along d the camera must stand, and where it looks, for every
+/// vertex to project inside the 90 % frame.
+struct Fit {
+    target: DVec3,
+    distance: f64,
+}
+
 impl Framing {
-    /// The camera around the sphere (`centre`, `radius`) for an image of
-    /// `width` × `height`, and the direction of a light from the viewer's
-    /// upper front right (towards the light, world space).
-    pub fn camera(&self, centre: DVec3, radius: f64, up: DVec3, width: u32, height: u32) -> (Camera, Vec3) {
+    /// The camera, as seen from this framing's direction, for a model
+    /// whose up axis is `up`.
+    fn orientation(&self, up: DVec3) -> Orientation {
         let up = up.normalize();
         let (front, right) = front_right(up);
-        let fov_y_deg = self.fov_y_deg;
-        let aspect = width as f64 / height as f64;
-        let half = (fov_y_deg.to_radians() / 2.0).tan().min((fov_y_deg.to_radians() / 2.0).tan() * aspect);
-        let distance = radius / (0.9 * half.atan()).sin() / self.zoom;
         let (dir, camera_up, light) = match self.direction {
             None => {
                 let dir = (front + 0.35 * up + 0.45 * right).normalize();
@@ -90,17 +116,123 @@ impl Framing {
                 (dir, camera_up, (0.5 * camera_right + 0.6 * camera_up + 0.6 * dir).normalize())
             }
         };
+        // (the camera's right, as gluLookAt makes it from d and up)
+        let right = camera_up.cross(dir).normalize_or(right);
+        let square_up = dir.cross(right).normalize_or(camera_up);
+        Orientation { dir, right, up: square_up, camera_up, light }
+    }
+
+    /// tan of 90 % of the half field of view across and down.
+    fn margins(&self, width: u32, height: u32) -> (f64, f64) {
+        let tan_y = (self.fov_y_deg.to_radians() / 2.0).tan();
+        (0.9 * tan_y * width as f64 / height as f64, 0.9 * tan_y)
+    }
+
+    /// The camera around the sphere (`centre`, `radius`) for an image of
+    /// `width` × `height`, the sphere filling 90 % of the narrower field of
+    /// view from any direction, and the direction of a light from the
+    /// viewer's upper front right (towards the light, world space).
+    pub fn camera(&self, centre: DVec3, radius: f64, up: DVec3, width: u32, height: u32) -> (Camera, Vec3) {
+        let o = self.orientation(up);
+        let half_y = self.fov_y_deg.to_radians() / 2.0;
+        let half = half_y.tan().min(half_y.tan() * width as f64 / height as f64).atan();
+        let distance = self.distance.unwrap_or(radius / (0.9 * half).sin());
+        self.place(&o, Fit { target: centre, distance }, centre, radius)
+    }
+
+    /// The camera that frames `objects` (their vertices, projected, filling
+    /// 90 % of the image along the axis where they are widest for it), and
+    /// the light from the viewer's upper front right.
+    pub fn camera_for(&self, objects: &[Object], up: DVec3, width: u32, height: u32) -> (Camera, Vec3) {
+        let (centre, radius) = bounding_sphere(objects);
+        let o = self.orientation(up);
+        let (a, b) = self.margins(width, height);
+        match (self.distance, fit(objects, centre, &o, a, b)) {
+            (None, Some(fit)) => self.place(&o, fit, centre, radius),
+            // held, or nothing to fit (no vertices): about the centre
+            _ => self.camera(centre, radius, up, width, height),
+        }
+    }
+
+    /// The distance from the model's centre at which every frame of a
+    /// turntable (`azimuths`, at `elevation`) shows `objects` whole inside
+    /// the 90 % frame: the largest any frame needs.
+    pub fn turntable_distance(
+        &self,
+        objects: &[Object],
+        up: DVec3,
+        elevation: f64,
+        azimuths: impl IntoIterator<Item = f64>,
+        width: u32,
+        height: u32,
+    ) -> f64 {
+        let (centre, radius) = bounding_sphere(objects);
+        let (a, b) = self.margins(width, height);
+        let mut distance: f64 = 0.0;
+        for az in azimuths {
+            let o = Framing { direction: Some((az, elevation)), ..*self }.orientation(up);
+            let (mut need, mut any) = (0.0f64, false);
+            vertices(objects, |p| {
+                let q = p - centre;
+                let (x, y, z) = (q.dot(o.right), q.dot(o.up), q.dot(o.dir));
+                need = need.max(z + x.abs() / a).max(z + y.abs() / b);
+                any = true;
+            });
+            distance = distance.max(if any { need } else { radius });
+        }
+        distance.max(radius * 1e-3)
+    }
+
+    /// The camera at `fit`, zoomed, its clip planes around the sphere.
+    fn place(&self, o: &Orientation, fit: Fit, centre: DVec3, radius: f64) -> (Camera, Vec3) {
+        let eye = fit.target + o.dir * (fit.distance / self.zoom);
+        let to_centre = (eye - centre).length();
         let camera = Camera {
-            eye: centre + dir * distance,
-            target: centre,
-            up: camera_up,
-            fov_y_deg,
-            near: (distance - radius * 1.05).max(distance * 1e-3),
-            far: distance + radius * 1.05,
+            eye,
+            target: fit.target,
+            up: o.camera_up,
+            fov_y_deg: self.fov_y_deg,
+            near: (to_centre - radius * 1.05).max(to_centre * 1e-3),
+            far: to_centre + radius * 1.05,
             intrinsics: None,
         };
-        (camera, light.as_vec3())
+        (camera, o.light.as_vec3())
     }
+}
+
+/// Every vertex the objects' triangles use, in world space.
+fn vertices(objects: &[Object], mut each: impl FnMut(DVec3)) {
+    for ob in objects {
+        let mut used = vec![false; ob.mesh.positions.len()];
+        for &i in ob.mesh.triangles.iter().flatten() {
+            if let Some(u) = used.get_mut(i as usize) {
+                *u = true;
+            }
+        }
+        for (p, _) in ob.mesh.positions.iter().zip(&used).filter(|(_, &u)| u) {
+            each(ob.world.transform_point3(p.as_dvec3()));
+        }
+    }
+}
+
+/// The fit of the module comment: the distance and the shifted target at
+/// which every vertex projects inside ±`a` across and ±`b` down; `None`
+/// where there are no vertices or they are all one point.
+fn fit(objects: &[Object], centre: DVec3, o: &Orientation, a: f64, b: f64) -> Option<Fit> {
+    // max(z + x/a), max(z − x/a), max(z + y/b), max(z − y/b)
+    let mut m = [f64::NEG_INFINITY; 4];
+    let mut z_max = f64::NEG_INFINITY;
+    vertices(objects, |p| {
+        let q = p - centre;
+        let (x, y, z) = (q.dot(o.right), q.dot(o.up), q.dot(o.dir));
+        m = [m[0].max(z + x / a), m[1].max(z - x / a), m[2].max(z + y / b), m[3].max(z - y / b)];
+        z_max = z_max.max(z);
+    });
+    let distance = ((m[0] + m[1]) / 2.0).max((m[2] + m[3]) / 2.0);
+    let (sx, sy) = (a * (m[0] - m[1]) / 2.0, b * (m[2] - m[3]) / 2.0);
+    // (all one point: the eye would stand on it)
+    let ok = distance.is_finite() && distance - z_max > 1e-9 * (1.0 + distance.abs());
+    ok.then(|| Fit { target: centre + sx * o.right + sy * o.up, distance })
 }
 
 /// The command line's camera and look options; each one `None` unless given.
@@ -120,6 +252,9 @@ pub struct Look {
     pub colour: Option<Vec3>,
     /// The direction towards the (first) light.
     pub light_dir: Option<Vec3>,
+    /// The camera's distance from the model's centre, held (a turntable's
+    /// frames: [`Framing::turntable_distance`]); it re-frames the camera.
+    pub distance: Option<f64>,
     /// Shadows from every light, hard or PCF (`--shadow`).
     pub shadow: Option<crate::lighting::ShadowMode>,
     /// A ground under the objects where the scene has none (`--ground`).
@@ -147,10 +282,9 @@ impl Look {
         let fov_y_deg = self.fov_y_deg.unwrap_or(if framed { FOV_Y_DEG } else { scene.camera.fov_y_deg });
         let zoom = self.zoom.unwrap_or(1.0);
         let reframe = self.direction.is_some() || self.up.is_some();
-        if reframe || (framed && (self.zoom.is_some() || self.fov_y_deg.is_some())) {
-            let (centre, radius) = bounding_sphere(scene.models());
-            let framing = Framing { direction: self.direction, zoom, fov_y_deg };
-            let (camera, light) = framing.camera(centre, radius, up, scene.output.width, scene.output.height);
+        if reframe || self.distance.is_some() || (framed && (self.zoom.is_some() || self.fov_y_deg.is_some())) {
+            let framing = Framing { direction: self.direction, zoom, fov_y_deg, distance: self.distance };
+            let (camera, light) = framing.camera_for(scene.models(), up, scene.output.width, scene.output.height);
             scene.camera = camera;
             if framed_light {
                 if let Some(l) = scene.lights.first_mut() {
@@ -205,13 +339,12 @@ impl Look {
 
 impl Scene {
     /// A scene that shows `objects` whole, as a viewer opening a model would:
-    /// the camera looks at the centre of their bounding sphere from the
-    /// front, a little above and to the right ([`Framing`]'s default), `up`
+    /// the camera looks at them from the front, a little above and to the
+    /// right, filling the frame ([`Framing`]'s default), `up`
     /// being the model's up axis; one white directional light comes from
     /// the viewer's upper front right.
     pub fn framing(objects: Vec<Object>, up: DVec3, width: u32, height: u32) -> Scene {
-        let (centre, radius) = bounding_sphere(&objects);
-        let (camera, light) = Framing::default().camera(centre, radius, up, width, height);
+        let (camera, light) = Framing::default().camera_for(&objects, up, width, height);
         Scene {
             notes: Vec::new(),
             ground: None,
@@ -325,5 +458,81 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A long, flat, off-centre box (a Parasaurolophus's proportions).
+    fn long_box() -> Vec<Object> {
+        let (lo, hi) = (glam::Vec3::new(-3.0, 0.5, -0.2), glam::Vec3::new(5.0, 1.5, 0.6));
+        let positions: Vec<glam::Vec3> = (0..8)
+            .map(|k| {
+                glam::Vec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+            .collect();
+        let triangles = vec![[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1], [2, 3, 7], [2, 7, 6]];
+        let mesh = crate::Mesh { normals: vec![glam::Vec3::Y; 8], positions, triangles, ..Default::default() };
+        vec![Object::new(std::sync::Arc::new(mesh), glam::DMat4::IDENTITY, crate::Material::default(), None)]
+    }
+
+    /// The largest |x|/w and |y|/w of the vertices' clip coordinates.
+    fn extent(objects: &[Object], c: &Camera, w: u32, h: u32) -> (f64, f64) {
+        let m = crate::camera::perspective(c.fov_y_deg, w as f64 / h as f64, c.near, c.far)
+            * crate::camera::look_at(c.eye, c.target, c.up);
+        let mut e = (0.0f64, 0.0f64);
+        vertices(objects, |p| {
+            let q = m * p.extend(1.0);
+            assert!(q.w > 0.0);
+            e = (e.0.max((q.x / q.w).abs()), e.1.max((q.y / q.w).abs()));
+        });
+        e
+    }
+
+    #[test]
+    fn the_vertices_fill_90_percent_of_the_frame_along_their_wider_axis() {
+        let objects = long_box();
+        for (w, h) in [(200, 100), (100, 200), (128, 128)] {
+            for direction in [None, Some((0.0, 0.0)), Some((90.0, 0.0)), Some((33.0, 20.0)), Some((200.0, -60.0))] {
+                let f = Framing { direction, ..Framing::default() };
+                let (c, _) = f.camera_for(&objects, DVec3::Y, w, h);
+                let (x, y) = extent(&objects, &c, w, h);
+                assert!(x <= 0.9 + 1e-9 && y <= 0.9 + 1e-9, "{direction:?} {w}x{h}: {x} {y}");
+                assert!((x.max(y) - 0.9).abs() < 1e-9, "{direction:?} {w}x{h}: fills {x} {y}");
+                // centred along the axis that fills it
+                let m = crate::camera::perspective(c.fov_y_deg, w as f64 / h as f64, c.near, c.far)
+                    * crate::camera::look_at(c.eye, c.target, c.up);
+                let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                vertices(&objects, |p| {
+                    let q = m * p.extend(1.0);
+                    let n = q.truncate() / q.w;
+                    (lo, hi) = (lo.min(n), hi.max(n));
+                });
+                let k = if x > y { 0 } else { 1 };
+                assert!((lo[k] + hi[k]).abs() < 1e-9, "{direction:?}: {} .. {}", lo[k], hi[k]);
+                assert!(lo.z > -1.0 && hi.z < 1.0, "inside the clip planes");
+            }
+        }
+    }
+
+    #[test]
+    fn a_turntable_holds_one_distance_that_fits_every_frame() {
+        let objects = long_box();
+        let (w, h) = (160, 120);
+        let framing = Framing::default();
+        let azimuths: Vec<f64> = (0..12).map(|i| i as f64 * 30.0).collect();
+        let d = framing.turntable_distance(&objects, DVec3::Y, 15.0, azimuths.iter().copied(), w, h);
+        let (centre, _) = bounding_sphere(&objects);
+        let mut widest: f64 = 0.0;
+        for &az in &azimuths {
+            let f = Framing { direction: Some((az, 15.0)), distance: Some(d), ..framing };
+            let (c, _) = f.camera_for(&objects, DVec3::Y, w, h);
+            assert!(((c.eye - c.target).length() - d).abs() < 1e-9 && (c.target - centre).length() < 1e-12);
+            let (x, y) = extent(&objects, &c, w, h);
+            assert!(x <= 0.9 + 1e-9 && y <= 0.9 + 1e-9, "{az}: {x} {y}");
+            widest = widest.max(x.max(y));
+        }
+        assert!((widest - 0.9).abs() < 1e-9, "the frame that needs it most is filled: {widest}");
     }
 }

@@ -168,6 +168,9 @@ pub struct Maps {
     /// glTF's alpha mask: fragments below its cutoff are discarded (used
     /// without `gltf_maps`: it is the shape of leaves and fences).
     pub alpha: Option<Arc<crate::texture::AlphaMask>>,
+    /// A blended surface's opacity (glTF BLEND, an MTL's `d` < 1): drawn
+    /// after the opaque objects, back to front, blended over them.
+    pub opacity: Option<Arc<crate::texture::Opacity>>,
     /// m_s is multiplied by the map's grey level (the mean of r, g, b).
     pub specular: Option<Arc<Texture>>,
     /// m_e is multiplied by the map.

@@ -170,6 +170,16 @@ pub enum Loaded {
 }
 
 impl Loaded {
+    /// The model's up axis: a bare model's file's (+y; +z for STL), a
+    /// scene file's or the demo's camera's.
+    pub fn up(&self) -> DVec3 {
+        match self {
+            Loaded::Demo => crate::demo::scene(1, 1).camera.up,
+            Loaded::SceneFile { scene, .. } => scene.camera.up,
+            Loaded::Objects { up, .. } => *up,
+        }
+    }
+
     /// The scene `options` make of it: the image size (a scene file's
     /// replaced where given; 1280 × 720 otherwise), the sample count, the
     /// look options (a bare model framed anew from them), checked against

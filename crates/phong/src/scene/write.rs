@@ -75,6 +75,24 @@ impl Companions for Folder {
     }
 }
 
+/// Companions held in memory, each named `PREFIX-NAME` as [`Folder`]
+/// names them, only those that no file holds: a web page's download.
+#[derive(Default)]
+pub struct Beside {
+    /// The scene file's stem.
+    pub prefix: String,
+    /// The companions by name.
+    pub files: crate::load::InMemory,
+}
+
+impl Companions for Beside {
+    fn write(&mut self, name: &str, bytes: Vec<u8>) -> Result<String, String> {
+        let file = format!("{}-{name}", self.prefix);
+        self.files.insert(file.as_str(), bytes);
+        Ok(file)
+    }
+}
+
 /// Every mesh and texture as a companion, in memory: a scene whole, as
 /// text and bytes ([`crate::load::scene_from`] reads it back from them).
 #[derive(Default)]
@@ -227,10 +245,6 @@ fn nameable_mesh<'a>(ob: &'a Object, scene: &Scene) -> Option<&'a str> {
 }
 
 fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mut Written) -> Result<(), String> {
-    if ob.maps.alpha.is_some() {
-        let name = ob.source.as_deref().unwrap_or("a mesh");
-        return Err(format!("object {k} ({name}): a glTF alpha mask (alphaMode MASK) is not written back yet"));
-    }
     let mesh = files.mesh(k, ob, scene)?;
     let _ = writeln!(t, "\n[[object]]\nmesh = {}", string(&mesh));
     if let Some(texture) = &ob.texture {
@@ -245,6 +259,19 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mu
         if let Some(texture) = map {
             let name = files.texture(k, texture, None, role)?;
             let _ = writeln!(t, "{key} = {}", string(&name));
+        }
+    }
+    // blended (glTF BLEND, an MTL's d), or cut out (glTF MASK)
+    let mask = ob.maps.alpha.as_deref().map(|m| (m.factor, &m.alpha, Some(m.cutoff)));
+    let blend = ob.maps.opacity.as_deref().map(|o| (o.factor, &o.alpha, None));
+    if let Some((factor, alpha, cutoff)) = blend.or(mask) {
+        let _ = writeln!(t, "opacity = {:?}", factor as f64);
+        if let Some(alpha) = alpha {
+            let name = files.texture(k, alpha, None, "opacity")?;
+            let _ = writeln!(t, "opacity_texture = {}", string(&name));
+        }
+        if let Some(cutoff) = cutoff {
+            let _ = writeln!(t, "alpha_cutoff = {:?}", cutoff as f64);
         }
     }
     let m = &ob.material;

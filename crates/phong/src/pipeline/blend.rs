@@ -1,0 +1,147 @@
+//! Output merge for blended surfaces (glTF `alphaMode` BLEND, an MTL's
+//! `d` below 1): GL's `glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA)`.
+//!
+//! ```text
+//! c = α · src + (1 − α) · dst          per pixel, in the framebuffer's 8 bits
+//! α = opacity factor × texture alpha   at the fragment's texture coordinate
+//! ```
+//!
+//! The opaque draw calls are drawn first, as the tile's other stages draw
+//! them; then the blended ones, back to front by the centre of each one's
+//! bounding box in view space (three.js's rule: the renderer's draw order,
+//! [`super::Renderer::geometry_from`]), and each one's triangles in the
+//! mesh's order, one triangle at a time: a fragment is depth-tested
+//! against the opaque surfaces (GL_LESS) but writes no depth, so that what
+//! lies behind a blended surface still shows through it, and a blended
+//! surface behind another blends first. `src` is the fragment's colour as
+//! it would be written opaque (the same fragment stage), `dst` what the
+//! pixel holds. A pixel's transmittance Π(1 − α) is kept for the alpha of
+//! a transparent background (GL's `glBlendFuncSeparate(SRC_ALPHA,
+//! ONE_MINUS_SRC_ALPHA, ONE, ONE_MINUS_SRC_ALPHA)` alpha: 1 − (1 − a)·Π(1 − α)).
+
+use super::fragment::{self, AlphaTest, FragmentUniforms, TileTarget};
+use super::output::TileRows;
+use super::raster::{self, TileFragments};
+use super::setup::{draw_call, Triangles, TILE};
+use crate::options::Filter;
+use crate::simd::Isa;
+use crate::texture::Opacity;
+
+/// `src` over `dst` with opacity `alpha`, as GL blends into an 8-bit
+/// framebuffer: α·src + (1 − α)·dst, rounded to the nearest (ties to even).
+#[inline]
+pub fn over(src: [u8; 3], dst: [u8; 3], alpha: f32) -> [u8; 3] {
+    std::array::from_fn(|c| {
+        let v = alpha * src[c] as f32 + (1.0 - alpha) * dst[c] as f32;
+        v.round_ties_even().clamp(0.0, 255.0) as u8
+    })
+}
+
+/// Each draw call's opacity and filter, or `None` where no object of the
+/// scene is blended.
+pub(crate) fn opacities<'a>(
+    scene: &'a crate::Scene,
+    options: &super::RenderOptions,
+) -> Option<Vec<Option<(&'a Opacity, Filter)>>> {
+    let all: Vec<_> = scene
+        .objects
+        .iter()
+        .map(|o| o.maps.opacity.as_deref().map(|m| (m, o.options.filter.unwrap_or(options.filter))))
+        .collect();
+    all.iter().any(Option::is_some).then_some(all)
+}
+
+/// A tile's working buffers for its blended triangles.
+pub(crate) struct Layer {
+    /// One triangle's fragments that pass the depth test.
+    fragments: Box<TileFragments>,
+    /// Their colours, as written opaque.
+    colours: Vec<u8>,
+}
+
+impl Layer {
+    pub(crate) fn new() -> Layer {
+        Layer { fragments: TileFragments::new(), colours: vec![0; TILE * TILE * 3] }
+    }
+}
+
+/// What the blend needs of the frame.
+pub(crate) struct Blend<'a> {
+    pub isa: Isa,
+    pub uniforms: &'a [FragmentUniforms<'a>],
+    pub triangles: &'a Triangles,
+    pub opacities: &'a [Option<(&'a Opacity, Filter)>],
+    pub alpha_test: Option<AlphaTest<'a>>,
+}
+
+impl Blend<'_> {
+    /// Blends the triangles `ids` (in draw order) over the tile `rows`,
+    /// whose opaque fragments (their depths) are `opaque`; `transmittance`
+    /// (per tile pixel, from 1) is multiplied by each fragment's 1 − α.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn tile(
+        &self,
+        ids: &[u32],
+        opaque: &TileFragments,
+        target: TileTarget,
+        rows: &mut TileRows,
+        layer: &mut Layer,
+        transmittance: &mut [f32],
+    ) {
+        let (ox, oy) = (target.ox as i32, target.oy as i32);
+        let f = &mut *layer.fragments;
+        for &id in ids {
+            f.clear();
+            f.want_w = opaque.want_w;
+            raster::rasterize_tested(self.isa, self.triangles, &[id], (ox, oy), self.alpha_test, f);
+            // GL_LESS against the opaque surfaces; no depth written
+            let mut any = false;
+            for (z, &stored) in f.depth.iter_mut().zip(opaque.depth.iter()) {
+                if *z < 1.0 {
+                    if *z < stored {
+                        any = true;
+                    } else {
+                        *z = 1.0;
+                    }
+                }
+            }
+            if !any {
+                continue;
+            }
+            raster::interpolate(self.isa, self.triangles, f);
+            let mut src = TileRows::whole(&mut layer.colours, TILE, TILE);
+            fragment::shade_tile(self.isa, self.uniforms, self.triangles, f, target, &mut src);
+            for y in 0..target.tile_h {
+                let src = src.row(y).to_vec();
+                let dst = rows.row(y);
+                for x in 0..target.tile_w {
+                    let k = y * TILE + x;
+                    if f.depth[k] >= 1.0 {
+                        continue;
+                    }
+                    let Some((opacity, filter)) = self.opacities[draw_call(f.draw[k]) as usize] else { continue };
+                    let uv = glam::Vec2::new(f.varyings[6][k], f.varyings[7][k]);
+                    let alpha = opacity.at(uv, filter);
+                    let (s, d) = (&src[3 * x..3 * x + 3], &mut dst[3 * x..3 * x + 3]);
+                    let c = over([s[0], s[1], s[2]], [d[0], d[1], d[2]], alpha);
+                    d.copy_from_slice(&c);
+                    transmittance[k] *= 1.0 - alpha;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn over_is_the_blend_equation_rounded_to_8_bits() {
+        assert_eq!(over([200, 100, 0], [0, 100, 255], 0.5), [100, 100, 128]);
+        assert_eq!(over([255, 255, 255], [0, 0, 0], 1.0), [255, 255, 255]);
+        assert_eq!(over([255, 255, 255], [7, 8, 9], 0.0), [7, 8, 9]);
+        // ties to even: 0.5 · 1 + 0.5 · 0 = 0.5 → 0; 0.5 · 3 = 1.5 → 2
+        assert_eq!(over([1, 3, 5], [0, 0, 0], 0.5), [0, 2, 2]);
+    }
+}
