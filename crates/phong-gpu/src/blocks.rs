@@ -110,7 +110,9 @@ impl ObjectBlock {
         let coords = o.mesh.has_texcoords();
         // (as the CPU: textures and maps need coordinates; a mask's factor does not)
         let maps = if coords { o.maps.clone() } else { Default::default() };
-        let alpha_texture = o.maps.alpha.as_ref().is_some_and(|m| m.alpha.is_some()) && coords;
+        let alpha_texture = (o.maps.alpha.as_ref().is_some_and(|m| m.alpha.is_some())
+            || o.maps.opacity.as_ref().is_some_and(|m| m.alpha.is_some()))
+            && coords;
         let transform = scene.output.transform;
         let t = terms;
         ObjectBlock {
@@ -140,7 +142,8 @@ impl ObjectBlock {
                 | (maps.emissive.is_some() as u32) << 6
                 | (maps.normal.is_some() as u32) << 7
                 | (o.maps.alpha.is_some() as u32) << 8
-                | (alpha_texture as u32) << 9,
+                | (alpha_texture as u32) << 9
+                | (o.maps.opacity.is_some() as u32) << 10,
             exposure: transform.exposure,
             tone_map: match transform.tone_map {
                 ToneMap::None => 0,
@@ -149,7 +152,11 @@ impl ObjectBlock {
             },
             srgb: (transform.colour == ColourSpace::Srgb) as u32,
             _pad: 0,
-            alpha_factor: o.maps.alpha.as_ref().map_or(1.0, |m| m.factor),
+            alpha_factor: match (&o.maps.alpha, &o.maps.opacity) {
+                (Some(m), _) => m.factor,
+                (None, Some(o)) => o.factor,
+                (None, None) => 1.0,
+            },
             alpha_cutoff: o.maps.alpha.as_ref().map_or(0.0, |m| m.cutoff),
             _pad2: [0.0; 2],
         }
@@ -212,7 +219,7 @@ pub(crate) fn features(o: &Object, scene: &Scene, shading: Shading) -> u32 {
         | (lights.iter().any(|l| l.shadow.mode != ShadowMode::None) as u32) << 1
         | ((maps.normal.is_some() && coords) as u32) << 2
         | (((maps.specular.is_some() || maps.emissive.is_some()) && coords) as u32) << 3
-        | (maps.alpha.is_some() as u32) << 4
+        | ((maps.alpha.is_some() || maps.opacity.is_some()) as u32) << 4
         | (lights.iter().any(|l| l.kind != LightKind::Directional) as u32) << 5
         | ((m.specular_model != SpecularModel::Phong || m.gate_specular) as u32) << 6
         | ((shading == Shading::Flat) as u32) << 7

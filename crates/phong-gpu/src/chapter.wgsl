@@ -34,7 +34,8 @@ struct Object {
     _pad: u32,
     // beyond the chapter: glTF's alpha mask (extensions 256; 512 where it
     // reads s_alpha): alphaFactor × the texture's alpha below alphaCutoff
-    // discards the fragment
+    // discards the fragment; blended (extensions 1024): the same α is the
+    // fragment's alpha, which the pipeline's blend state takes
     alphaFactor: f32,
     alphaCutoff: f32,
     _pad2: vec2<f32>,
@@ -342,6 +343,16 @@ fn alpha_test(in: VertexOut) {
     }
 }
 
+// Beyond the chapter: a blended surface's α (glTF's BLEND, an MTL's d);
+// 1 for an opaque one.
+fn opacity(in: VertexOut) -> f32 {
+    if (FEATURES & 16u) == 0u || (object.extensions & 1024u) == 0u {
+        return 1.0;
+    }
+    let a = textureSample(s_alpha, s_tex0_sampler, in.v_texCoord).r;
+    return clamp(select(object.alphaFactor, object.alphaFactor * a, (object.extensions & 512u) != 0u), 0.0, 1.0);
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     alpha_test(in);
@@ -405,7 +416,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (object.terms & 8u) != 0u {
         fragColor += matEmit;
     }
-    return to_target(fragColor);
+    return vec4<f32>(to_target(fragColor).rgb, opacity(in));
 }
 
 // Beyond the chapter: Gouraud shading. The model at each vertex, its
@@ -461,7 +472,7 @@ fn fs_shadow(in: VertexOut) {
 fn fs_gouraud(in: VertexOut) -> @location(0) vec4<f32> {
     alpha_test(in);
     let colour = in.v_normal * mat_diff(in) + in.v_view;
-    return to_target(colour);
+    return vec4<f32>(to_target(colour).rgb, opacity(in));
 }
 
 // fragColor as the RGBA8 target takes it: after the output transform,

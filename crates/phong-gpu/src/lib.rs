@@ -74,7 +74,7 @@ struct Binding {
 
 /// A pipeline's culling, samples a pixel, whether it is Gouraud's, and its
 /// FEATURES ([`features`]).
-type PipelineKey = (Cull, u32, bool, u32);
+type PipelineKey = (Cull, u32, bool, u32, bool);
 
 /// What a bind group binds: the textures' cache keys (diffuse, specular,
 /// emissive, normal, alpha; `None` for the blank one), the sampler, and the
@@ -342,7 +342,7 @@ impl Gpu {
     /// FEATURES): made the first time it is asked for.
     fn pipeline(&mut self, key: PipelineKey) -> &wgpu::RenderPipeline {
         let (device, module, layout) = (&self.device, &self.module, &self.pipeline_layout);
-        let (cull, samples, gouraud, features) = key;
+        let (cull, samples, gouraud, features, blended) = key;
         let (vs, fs) = if gouraud { ("vs_gouraud", "fs_gouraud") } else { ("vs_main", "fs_main") };
         self.pipelines.entry(key).or_insert_with(|| {
             let constants = [("FEATURES", features as f64)];
@@ -375,7 +375,8 @@ impl Gpu {
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
+                    // a blended surface is depth-tested, and writes no depth
+                    depth_write_enabled: Some(!blended),
                     depth_compare: Some(wgpu::CompareFunction::Less),
                     stencil: Default::default(),
                     bias: Default::default(),
@@ -387,7 +388,20 @@ impl Gpu {
                     compilation_options,
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOUR_FORMAT,
-                        blend: None,
+                        // GL's glBlendFuncSeparate(SRC_ALPHA, ONE_MINUS_SRC_ALPHA,
+                        // ONE, ONE_MINUS_SRC_ALPHA), as the CPU's pipeline::blend
+                        blend: blended.then_some(wgpu::BlendState {
+                            color: wgpu::BlendComponent {
+                                src_factor: wgpu::BlendFactor::SrcAlpha,
+                                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                                operation: wgpu::BlendOperation::Add,
+                            },
+                            alpha: wgpu::BlendComponent {
+                                src_factor: wgpu::BlendFactor::One,
+                                dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                                operation: wgpu::BlendOperation::Add,
+                            },
+                        }),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
@@ -558,6 +572,7 @@ impl Gpu {
                 t.filter(|_| coords).map(|t| (Arc::as_ptr(t) as usize, srgb, mipped))
             };
             let alpha = o.maps.alpha.as_ref().and_then(|m| m.alpha.as_ref());
+            let alpha = alpha.or(o.maps.opacity.as_ref().and_then(|m| m.alpha.as_ref()));
             let textures = [
                 key_of(o.texture.as_ref(), srgb, trilinear),
                 key_of(o.maps.specular.as_ref(), false, trilinear),
@@ -575,7 +590,8 @@ impl Gpu {
                 }
             }
             self.queue.write_buffer(&self.bindings[i].uniforms, 0, bytemuck::bytes_of(&block));
-            let pipeline = (o.options.cull, samples, shading == Shading::Gouraud, features(o, scene, shading));
+            let blended = o.maps.opacity.is_some();
+            let pipeline = (o.options.cull, samples, shading == Shading::Gouraud, features(o, scene, shading), blended);
             self.pipeline(pipeline);
             draws.push((Arc::as_ptr(&o.mesh) as usize, pipeline));
         }
@@ -627,7 +643,9 @@ impl Gpu {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        for (i, (mesh, key)) in draws.iter().enumerate() {
+        // the opaque draw calls, then the blended ones back to front, as the CPU's
+        for i in phong::pipeline::blend::draw_order(scene) {
+            let (mesh, key) = &draws[i];
             let m = &self.meshes[mesh];
             pass.set_pipeline(&self.pipelines[key]);
             pass.set_bind_group(0, &self.bindings[i].group, &[]);

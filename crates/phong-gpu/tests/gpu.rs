@@ -489,3 +489,31 @@ fn the_extensions_together_match_in_every_combination() {
     }
     assert_eq!(n, 72);
 }
+
+#[test]
+fn blended_surfaces_match_in_either_order_with_a_transparent_background() {
+    let Some(mut gpu) = gpu() else { return };
+    // a glass sphere in front of the textured plane, another behind it
+    let glass = |x: f64, z: f64, a: f32, tint: Vec3| {
+        let mut o = sphere();
+        o.world = DMat4::from_translation(DVec3::new(x, 0.0, z)) * DMat4::from_scale(DVec3::splat(0.7));
+        o.material.diffuse = tint;
+        o.maps.opacity = Some(Arc::new(phong::texture::Opacity { factor: a, alpha: None }));
+        o
+    };
+    let (front, back) =
+        (glass(0.3, 0.8, 0.5, Vec3::new(0.2, 0.5, 0.9)), glass(-0.5, -0.6, 0.25, Vec3::new(0.9, 0.6, 0.1)));
+    let lights = vec![light(Vec3::new(0.4, 0.7, 0.6), Vec3::ONE)];
+    for objects in [vec![front.clone(), textured_plane(), back.clone()], vec![back, textured_plane(), front]] {
+        let mut s = scene(objects, lights.clone());
+        check(&mut gpu, &s, &RenderOptions::default(), "blended spheres");
+        s.output.samples = 4;
+        let cpu = phong::Renderer::default().render_rgba(&s, &RenderOptions::default());
+        let on_gpu = gpu.render_rgba(&s, &RenderOptions::default()).expect("a frame");
+        let alpha = |rgba: &[u8]| rgba.chunks(4).map(|p| p[3]).collect::<Vec<u8>>();
+        let (a, b) = (alpha(&cpu), alpha(&on_gpu));
+        let far = a.iter().zip(&b).filter(|(x, y)| x.abs_diff(**y) > 2).count();
+        // (the CPU blends multisampled frames at the pixels' centres: edges differ)
+        assert!(far * 100 <= a.len(), "{far} of {} alpha values differ by more than 2", a.len());
+    }
+}

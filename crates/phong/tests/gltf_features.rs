@@ -397,7 +397,7 @@ fn masked_quads(path: &Path, mode: &str) {
 }
 
 #[test]
-fn alpha_mask_discards_fragments_so_what_is_behind_shows_and_blend_is_said() {
+fn alpha_mask_discards_fragments_so_what_is_behind_shows_and_blend_blends() {
     let d = dir("alpha");
     let (masked, opaque, blend) = (d.join("mask.gltf"), d.join("opaque.gltf"), d.join("blend.gltf"));
     masked_quads(&masked, "MASK");
@@ -450,15 +450,11 @@ fn alpha_mask_discards_fragments_so_what_is_behind_shows_and_blend_is_said() {
         }
     }
     assert!(same >= 5, "{same} interior pixels compared");
-    // BLEND: drawn opaque, and said
+    // BLEND: blended (tests/blend.rs holds it to the blend equation), not
+    // drawn opaque, and nothing to say
     let blended = load::mesh_scene(&blend, 160, 120).unwrap();
-    assert!(
-        blended.notes.iter().any(|n| n.contains("1 primitive with alphaMode BLEND drawn opaque")),
-        "{:?}",
-        blended.notes
-    );
-    assert_eq!(
-        phong::render(&blended, &options).rgb,
-        phong::render(&load::mesh_scene(&opaque, 160, 120).unwrap(), &options).rgb
-    );
+    assert!(blended.notes.is_empty(), "{:?}", blended.notes);
+    assert!(blended.objects.iter().any(|o| o.maps.opacity.is_some()));
+    let opaque_image = phong::render(&load::mesh_scene(&opaque, 160, 120).unwrap(), &options).rgb;
+    assert!(phong::render(&blended, &options).rgb != opaque_image);
 }

@@ -37,6 +37,37 @@ pub fn over(src: [u8; 3], dst: [u8; 3], alpha: f32) -> [u8; 3] {
     })
 }
 
+/// The order `scene`'s draw calls are drawn in, seen by its camera: the
+/// opaque ones in the scene's order, then the blended ones back to front
+/// by their bounding box's centre in view space (ties in the scene's
+/// order). The GPU backend draws in the same order.
+pub fn draw_order(scene: &crate::Scene) -> Vec<usize> {
+    order(scene, scene.camera.view_matrix())
+}
+
+/// [`draw_order`] seen through `view`.
+pub(crate) fn order(scene: &crate::Scene, view: glam::DMat4) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..scene.objects.len()).collect();
+    if !scene.objects.iter().any(|o| o.maps.opacity.is_some()) {
+        return order;
+    }
+    let depth = |o: usize| {
+        let ob = &scene.objects[o];
+        let (lo, hi) = ob.mesh.bounds().unwrap_or_default();
+        let centre = ob.world.transform_point3(((lo + hi) * 0.5).as_dvec3());
+        // view space looks down −z: the farthest has the least z
+        view.transform_point3(centre).z
+    };
+    let blended = |o: usize| scene.objects[o].maps.opacity.is_some();
+    order.sort_by(|&a, &b| match (blended(a), blended(b)) {
+        (false, false) => std::cmp::Ordering::Equal,
+        (false, true) => std::cmp::Ordering::Less,
+        (true, false) => std::cmp::Ordering::Greater,
+        (true, true) => depth(a).total_cmp(&depth(b)),
+    });
+    order
+}
+
 /// Each draw call's opacity and filter, or `None` where no object of the
 /// scene is blended.
 pub(crate) fn opacities<'a>(

@@ -606,30 +606,13 @@ pub(crate) fn fragment_uniforms<'a>(
         .collect()
 }
 
-/// The order the draw calls are drawn in: the opaque ones in the scene's
-/// order, then the blended ones ([`blend`]) back to front by their
-/// bounding box's centre in view space (ties in the scene's order); a
-/// shadow map's pass, the scene's order.
+/// The order the draw calls are drawn in ([`blend::order`]); a shadow
+/// map's pass, the scene's order.
 fn draw_order(scene: &Scene, from: &Viewpoint) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..scene.objects.len()).collect();
-    if from.depth_only || !scene.objects.iter().any(|o| o.maps.opacity.is_some()) {
-        return order;
+    if from.depth_only {
+        return (0..scene.objects.len()).collect();
     }
-    let depth = |o: usize| {
-        let ob = &scene.objects[o];
-        let (lo, hi) = ob.mesh.bounds().unwrap_or_default();
-        let centre = ob.world.transform_point3(((lo + hi) * 0.5).as_dvec3());
-        // view space looks down −z: the farthest has the least z
-        from.view.transform_point3(centre).z
-    };
-    let blended = |o: usize| scene.objects[o].maps.opacity.is_some();
-    order.sort_by(|&a, &b| match (blended(a), blended(b)) {
-        (false, false) => std::cmp::Ordering::Equal,
-        (false, true) => std::cmp::Ordering::Less,
-        (true, false) => std::cmp::Ordering::Greater,
-        (true, true) => depth(a).total_cmp(&depth(b)),
-    });
-    order
+    blend::order(scene, from.view)
 }
 
 /// Each draw call's alpha mask and filter, or `None` where no object of
