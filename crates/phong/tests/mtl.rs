@@ -143,8 +143,10 @@ fn a_missing_texture_or_library_is_a_note_naming_it() {
     let file = load::mesh(&d.join("gone.obj")).unwrap();
     let notes = file.notes.join("\n");
     assert!(notes.contains("gone.obj:1: material library gone.mtl not found"), "{notes}");
-    assert!(notes.contains("material red is not in its material libraries"), "{notes}");
-    assert!(file.parts.iter().all(|p| p.mtl.is_none()));
+    assert!(notes.contains("materials red, textured, matte and 1 more not in its material libraries"), "{notes}");
+    // (all drawn with the defaults: one part)
+    assert!(file.parts.len() == 1 && file.parts[0].mtl.is_none());
+    assert_eq!(file.notes.len(), 2, "{notes}");
 }
 
 #[test]
@@ -217,4 +219,24 @@ fn explain_names_the_material() {
     assert!(materials.contains(&"matte") && materials.contains(&"red"), "{materials:?}");
     let text = phong::explain::text::table(&e[80], false);
     assert!(text.contains(", material "), "{text}");
+}
+
+#[test]
+fn more_materials_than_draw_calls_can_hold_are_refused_quickly() {
+    let d = dir("many");
+    let n = phong::load::mtl::MAX_MATERIALS + 1;
+    let mut mtl = String::new();
+    let mut obj = String::from("mtllib many.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
+    for i in 0..n {
+        mtl += &format!("newmtl m{i}\nKd 0.5 0.5 0.5\n");
+        obj += &format!("usemtl m{i}\nf 1 2 3\n");
+    }
+    std::fs::write(d.join("many.mtl"), mtl).unwrap();
+    std::fs::write(d.join("many.obj"), &obj).unwrap();
+    let e = load::mesh(&d.join("many.obj")).unwrap_err().to_string();
+    assert!(e.contains("more than 4096 materials used"), "{e}");
+    // materials no library defines are one part, said in one note
+    std::fs::write(d.join("undefined.obj"), obj.replace("mtllib many.mtl", "mtllib none.mtl")).unwrap();
+    let file = load::mesh(&d.join("undefined.obj")).unwrap();
+    assert_eq!((file.parts.len(), file.notes.len()), (1, 2), "{:?}", file.notes);
 }

@@ -26,6 +26,9 @@ use crate::error::{Error, Result};
 use crate::limits::Limits;
 use crate::texture::Texture;
 
+/// The most materials one OBJ file may draw with (each is a draw call).
+pub const MAX_MATERIALS: usize = 4096;
+
 /// The largest colour component or shininess a file may give (the scene
 /// format's bound: every term stays finite).
 const MAX_MAGNITUDE: f32 = 1e6;
@@ -133,32 +136,62 @@ pub fn parts(
     if obj.triangle_material.is_empty() {
         return Ok(vec![Part::plain(obj.mesh)]);
     }
-    let mut groups: Vec<Option<u32>> = Vec::new();
+    // one part per material the faces use, in the order of first use; the
+    // faces before any `usemtl`, and those whose material no library
+    // defines, are one part with the defaults
+    let mut groups: Vec<Option<Arc<MtlMaterial>>> = Vec::new();
+    let mut key: HashMap<Option<u32>, u32> = HashMap::new();
+    let mut undefined: Vec<&str> = Vec::new();
+    let mut group_of = Vec::with_capacity(obj.triangle_material.len());
     for &m in &obj.triangle_material {
-        if !groups.contains(&m) {
-            groups.push(m);
-        }
+        let g = match key.get(&m) {
+            Some(&g) => g,
+            None => {
+                let name = m.map(|k| obj.materials[k as usize].as_str());
+                let mtl = name.and_then(|n| library.get(n).cloned());
+                if let (Some(n), None) = (name, &mtl) {
+                    undefined.push(n);
+                }
+                let same = groups.iter().position(|g| match (g, &mtl) {
+                    (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+                    (None, None) => true,
+                    _ => false,
+                });
+                let g = match same {
+                    Some(g) => g as u32,
+                    None => {
+                        if groups.len() >= MAX_MATERIALS {
+                            return Err(Error::input(
+                                path,
+                                format!("more than {MAX_MATERIALS} materials used: expected at most {MAX_MATERIALS}"),
+                            ));
+                        }
+                        groups.push(mtl);
+                        groups.len() as u32 - 1
+                    }
+                };
+                key.insert(m, g);
+                g
+            }
+        };
+        group_of.push(g);
     }
-    let mut parts = Vec::with_capacity(groups.len());
-    for group in groups {
-        let mesh = super::obj::subset(&obj.mesh, |t| obj.triangle_material[t] == group);
-        let name = group.map(|k| obj.materials[k as usize].clone());
-        let mtl = name.as_ref().and_then(|n| library.get(n).cloned());
-        if let (Some(n), None) = (&name, &mtl) {
-            notes.push(format!(
-                "{}: material {n} is not in its material libraries: drawn with the defaults",
-                path.display()
-            ));
-        }
-        if let Some(m) = mtl.as_ref().filter(|m| m.desc.opacity.is_some_and(|d| d < 1.0) || m.opacity_map.is_some()) {
-            notes.push(format!(
-                "{}: material {}: its opacity (`d`, `Tr` or `map_d`) is not drawn yet: opaque",
-                path.display(),
-                m.desc.name
-            ));
-        }
-        parts.push(Part { name, mtl, ..Part::plain(mesh) });
+    if !undefined.is_empty() {
+        let shown: Vec<&str> = undefined.iter().take(3).copied().collect();
+        let more = if undefined.len() > 3 { format!(" and {} more", undefined.len() - 3) } else { String::new() };
+        let s = if undefined.len() == 1 { "" } else { "s" };
+        notes.push(format!(
+            "{}: material{s} {}{more} not in its material libraries: drawn with the defaults",
+            path.display(),
+            shown.join(", ")
+        ));
     }
+    let meshes = super::obj::split(&obj.mesh, &group_of, groups.len());
+    let parts: Vec<Part> = meshes
+        .into_iter()
+        .zip(groups)
+        .map(|(mesh, mtl)| Part { name: mtl.as_ref().map(|m| m.desc.name.clone()), mtl, ..Part::plain(mesh) })
+        .collect();
     Ok(parts)
 }
 

@@ -129,32 +129,43 @@ fn material_names(
     (libraries, names, of)
 }
 
-/// The triangles of `mesh` for which `keep` holds, as a mesh of their own:
-/// the vertices they use, in the order they first use them (as an OBJ file
-/// of those faces alone would give them).
-pub fn subset(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Mesh {
-    let mut out = Mesh::default();
+/// `mesh` split into `groups` meshes, triangle `t` going to
+/// `group_of[t]`: each the vertices its triangles use, in the order they
+/// first use them (as an OBJ file of those faces alone would give them).
+pub fn split(mesh: &Mesh, group_of: &[u32], groups: usize) -> Vec<Mesh> {
+    let mut order: Vec<Vec<usize>> = vec![Vec::new(); groups];
+    for (t, &g) in group_of.iter().enumerate() {
+        order[g as usize].push(t);
+    }
     let mut index = vec![u32::MAX; mesh.positions.len()];
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        if !keep(t) {
-            continue;
+    let mut out = Vec::with_capacity(groups);
+    for triangles in order {
+        let mut part = Mesh::default();
+        let mut used = Vec::new();
+        for t in triangles {
+            let tri = mesh.triangles[t].map(|v| {
+                let v = v as usize;
+                if index[v] == u32::MAX {
+                    index[v] = part.positions.len() as u32;
+                    used.push(v);
+                    part.positions.push(mesh.positions[v]);
+                    part.normals.push(mesh.normals[v]);
+                    if let Some(&t) = mesh.texcoords.get(v) {
+                        part.texcoords.push(t);
+                    }
+                    if let Some(&c) = mesh.colours.get(v) {
+                        part.colours.push(c);
+                    }
+                }
+                index[v]
+            });
+            part.triangles.push(tri);
         }
-        let tri = tri.map(|v| {
-            let v = v as usize;
-            if index[v] == u32::MAX {
-                index[v] = out.positions.len() as u32;
-                out.positions.push(mesh.positions[v]);
-                out.normals.push(mesh.normals[v]);
-                if let Some(&t) = mesh.texcoords.get(v) {
-                    out.texcoords.push(t);
-                }
-                if let Some(&c) = mesh.colours.get(v) {
-                    out.colours.push(c);
-                }
-            }
-            index[v]
-        });
-        out.triangles.push(tri);
+        // (only the entries this part set: the next starts clear)
+        for v in used {
+            index[v] = u32::MAX;
+        }
+        out.push(part);
     }
     out
 }
