@@ -19,9 +19,9 @@
 //! a transparent background (GL's `glBlendFuncSeparate(SRC_ALPHA,
 //! ONE_MINUS_SRC_ALPHA, ONE, ONE_MINUS_SRC_ALPHA)` alpha: 1 − (1 − a)·Π(1 − α)).
 
-use super::fragment::{self, AlphaTest, FragmentUniforms, TileTarget};
+use super::fragment::{self, FragmentUniforms, TileTarget};
 use super::output::TileRows;
-use super::raster::{self, TileFragments};
+use super::raster::{self, FragmentSink, TileFragments};
 use super::setup::{draw_call, Triangles, TILE};
 use crate::options::Filter;
 use crate::simd::Isa;
@@ -102,14 +102,18 @@ pub(crate) struct Blend<'a> {
     pub uniforms: &'a [FragmentUniforms<'a>],
     pub triangles: &'a Triangles,
     pub opacities: &'a [Option<(&'a Opacity, Filter)>],
-    pub alpha_test: Option<AlphaTest<'a>>,
 }
 
 impl Blend<'_> {
     /// Blends the triangles `ids` (in draw order) over the tile `rows`,
     /// whose opaque fragments (their depths) are `opaque`; `transmittance`
     /// (per tile pixel, from 1) is multiplied by each fragment's 1 − α.
-    #[allow(clippy::too_many_arguments)]
+    ///
+    /// Triangles are gathered into one layer while none covers a pixel an
+    /// earlier one in it covers (so that blending them together is
+    /// blending them one after another), and each layer is shaded and
+    /// blended at once: a closed mesh's triangles rarely overlap their
+    /// neighbours in the mesh's order.
     pub(crate) fn tile(
         &self,
         ids: &[u32],
@@ -120,45 +124,96 @@ impl Blend<'_> {
         transmittance: &mut [f32],
     ) {
         let (ox, oy) = (target.ox as i32, target.oy as i32);
-        let f = &mut *layer.fragments;
+        layer.fragments.clear();
+        layer.fragments.want_w = opaque.want_w;
+        let mut filled = false;
         for &id in ids {
-            f.clear();
-            f.want_w = opaque.want_w;
-            raster::rasterize_tested(self.isa, self.triangles, &[id], (ox, oy), self.alpha_test, f);
-            // GL_LESS against the opaque surfaces; no depth written
-            let mut any = false;
-            for (z, &stored) in f.depth.iter_mut().zip(opaque.depth.iter()) {
-                if *z < 1.0 {
-                    if *z < stored {
-                        any = true;
-                    } else {
-                        *z = 1.0;
-                    }
-                }
+            // a pixel of this triangle already in the layer: blend the layer first
+            let mut probe = Probe { layer: &layer.fragments, opaque: &opaque.depth, hit: false };
+            raster::rasterize_tile(self.triangles, &[id], ox, oy, &mut probe);
+            if probe.hit {
+                self.flush(layer, target, rows, transmittance);
+                filled = false;
             }
-            if !any {
+            // GL_LESS against the opaque surfaces; no depth written
+            let mut write = Write { layer: &mut layer.fragments, opaque: &opaque.depth, any: false };
+            raster::rasterize_tile(self.triangles, &[id], ox, oy, &mut write);
+            filled |= write.any;
+        }
+        if filled {
+            self.flush(layer, target, rows, transmittance);
+        }
+    }
+
+    /// Shades the layer's fragments, blends them over `rows`, and clears it.
+    fn flush(&self, layer: &mut Layer, target: TileTarget, rows: &mut TileRows, transmittance: &mut [f32]) {
+        let f = &mut *layer.fragments;
+        raster::interpolate(self.isa, self.triangles, f);
+        let mut src = TileRows::whole(&mut layer.colours, TILE, TILE);
+        fragment::shade_tile(self.isa, self.uniforms, self.triangles, f, target, &mut src);
+        for y in 0..target.tile_h {
+            let k0 = y * TILE;
+            if f.depth[k0..k0 + target.tile_w].iter().all(|&z| z >= 1.0) {
                 continue;
             }
-            raster::interpolate(self.isa, self.triangles, f);
-            let mut src = TileRows::whole(&mut layer.colours, TILE, TILE);
-            fragment::shade_tile(self.isa, self.uniforms, self.triangles, f, target, &mut src);
-            for y in 0..target.tile_h {
-                let src = src.row(y).to_vec();
-                let dst = rows.row(y);
-                for x in 0..target.tile_w {
-                    let k = y * TILE + x;
-                    if f.depth[k] >= 1.0 {
-                        continue;
-                    }
-                    let Some((opacity, filter)) = self.opacities[draw_call(f.draw[k]) as usize] else { continue };
-                    let uv = glam::Vec2::new(f.varyings[6][k], f.varyings[7][k]);
-                    let alpha = opacity.at(uv, filter);
-                    let (s, d) = (&src[3 * x..3 * x + 3], &mut dst[3 * x..3 * x + 3]);
-                    let c = over([s[0], s[1], s[2]], [d[0], d[1], d[2]], alpha);
-                    d.copy_from_slice(&c);
-                    transmittance[k] *= 1.0 - alpha;
+            let src = src.row(y);
+            let dst = rows.row(y);
+            for x in 0..target.tile_w {
+                let k = k0 + x;
+                if f.depth[k] >= 1.0 {
+                    continue;
                 }
+                let Some((opacity, filter)) = self.opacities[draw_call(f.draw[k]) as usize] else { continue };
+                let uv = glam::Vec2::new(f.varyings[6][k], f.varyings[7][k]);
+                let alpha = opacity.at(uv, filter);
+                let (s, d) = (&src[3 * x..3 * x + 3], &mut dst[3 * x..3 * x + 3]);
+                let c = over([s[0], s[1], s[2]], [d[0], d[1], d[2]], alpha);
+                d.copy_from_slice(&c);
+                transmittance[k] *= 1.0 - alpha;
             }
+        }
+        f.depth_is_clear = false;
+        f.clear();
+    }
+}
+
+/// Whether a triangle covers, in front of the opaque surfaces, a pixel the
+/// layer already holds.
+struct Probe<'a> {
+    layer: &'a TileFragments,
+    opaque: &'a [f32],
+    hit: bool,
+}
+
+impl FragmentSink for Probe<'_> {
+    #[inline(always)]
+    fn fragment(&mut self, k: usize, _id: u32, z: f32, _l: [f32; 2]) {
+        self.hit |= z < self.opaque[k] && self.layer.depth[k] < 1.0;
+    }
+}
+
+/// A triangle's fragments in front of the opaque surfaces, into the layer.
+struct Write<'a> {
+    layer: &'a mut TileFragments,
+    opaque: &'a [f32],
+    any: bool,
+}
+
+impl FragmentSink for Write<'_> {
+    #[inline(always)]
+    fn begin_tile(&mut self) {
+        self.layer.depth_is_clear = false;
+    }
+
+    #[inline(always)]
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+        if z < self.opaque[k] {
+            let f = &mut *self.layer;
+            f.depth[k] = z;
+            f.triangle[k] = id;
+            f.lambda1[k] = l[0];
+            f.lambda2[k] = l[1];
+            self.any = true;
         }
     }
 }

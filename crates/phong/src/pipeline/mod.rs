@@ -412,13 +412,8 @@ impl Renderer {
         let background = self.background(scene).clamp(glam::Vec3::ZERO, glam::Vec3::ONE);
         // blended draw calls, drawn over each tile's opaque ones
         let opacities = blend::opacities(scene, options);
-        let blend = opacities.as_deref().map(|opacities| blend::Blend {
-            isa,
-            uniforms: &uniforms,
-            triangles,
-            opacities,
-            alpha_test,
-        });
+        let blend =
+            opacities.as_deref().map(|opacities| blend::Blend { isa, uniforms: &uniforms, triangles, opacities });
         let blend_bins = &self.blend_bins;
         let transmittance = Mutex::new(Vec::new());
         fb.par_for_each_tile(
