@@ -33,6 +33,7 @@ fn scene(stacks: u32) -> Scene {
         source: None,
         texture_source: None,
         material_name: None,
+        part: None,
     };
     Scene {
         ground: None,

@@ -91,6 +91,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         source: Some("demo: sphere".into()),
         texture_source: None,
         material_name: None,
+        part: None,
     };
     let ring = Object {
         mesh: Arc::new(torus(1.55, 0.18, 128, 32)),
@@ -108,6 +109,7 @@ pub fn scene(width: u32, height: u32) -> Scene {
         source: Some("demo: ring".into()),
         texture_source: None,
         material_name: None,
+        part: None,
     };
     Scene {
         ground: None,

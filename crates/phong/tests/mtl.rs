@@ -240,3 +240,30 @@ fn more_materials_than_draw_calls_can_hold_are_refused_quickly() {
     let file = load::mesh(&d.join("undefined.obj")).unwrap();
     assert_eq!((file.parts.len(), file.notes.len()), (1, 2), "{:?}", file.notes);
 }
+
+#[test]
+fn a_saved_scene_names_each_part_of_the_file_and_keeps_its_edits() {
+    let d = folder("save");
+    let (_, scene) = render_scene(&d, "joined.toml", &scene_text("[[object]]\nmesh = \"groups.obj\"\n"));
+    let mut view = phong::view::View::new(scene, RenderOptions::default());
+    view.orbit(15.0, 5.0);
+    view.scene.objects[3].material.diffuse = glam::Vec3::new(0.9, 0.1, 0.4); // matte
+    view.scene.objects[1].material.shininess = 3.5; // red
+    let shown = view.render();
+    let path = d.join("saved.toml");
+    let text = view.scene_toml_with(&mut phong::scene::write::Folder::beside(&path)).unwrap();
+    std::fs::write(&path, &text).unwrap();
+    for k in 0..5 {
+        assert!(text.contains(&format!("part = {k}\n")), "{text}");
+    }
+    assert!(!text.contains(".ply") && !text.contains(".png"), "the parts are named, not copied:\n{text}");
+    let again = load::scene(&path).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert!(render(&again, &RenderOptions::default()).rgb == shown.rgb, "{text}");
+    // one part by its name, and one that is not there
+    let (_, one) = render_scene(&d, "one.toml", &scene_text("[[object]]\nmesh = \"groups.obj\"\npart = \"matte\"\n"));
+    assert_eq!(one.objects.len(), 1);
+    assert_eq!(one.objects[0].material_name.as_deref(), Some("matte"));
+    std::fs::write(d.join("bad.toml"), scene_text("[[object]]\nmesh = \"groups.obj\"\npart = 9\n")).unwrap();
+    let e = load::scene(&d.join("bad.toml")).unwrap_err().to_string();
+    assert!(e.contains("part = 9") && e.contains("expected one of 0, 1 (red), 2 (textured)"), "{e}");
+}

@@ -115,7 +115,8 @@ pub fn load(path: &Path, files: &dyn Files, limits: &Limits, notes: &mut Vec<Str
                 *skipped.entry(format!("{mode:?}").to_ascii_uppercase()).or_insert(0usize) += 1;
             }
             let pose = Pose { world, weights, skin: skin.as_deref() };
-            if let Some(part) = primitive(&ctx, mesh.index(), &prim, &pose, &mut textures)? {
+            if let Some(mut part) = primitive(&ctx, mesh.index(), &prim, &pose, &mut textures)? {
+                part.node = node.name().or(mesh.name()).map(str::to_string);
                 parts.push(part);
             }
         }
@@ -647,6 +648,7 @@ fn primitive(
         alpha_mask,
         opacity,
         name: material.name().map(str::to_string),
+        node: None,
         mtl: None,
     }))
 }

@@ -49,6 +49,8 @@ pub struct Part {
     pub opacity: Option<Arc<crate::texture::Opacity>>,
     /// Its material's name in the file (an OBJ's `usemtl`), for `explain`.
     pub name: Option<String>,
+    /// A glTF part's node (else mesh) name, as a scene file's `part` names it.
+    pub node: Option<String>,
     /// An OBJ's material from its MTL file.
     pub mtl: Option<Arc<mtl::MtlMaterial>>,
 }
@@ -64,6 +66,7 @@ impl Part {
             alpha_mask: None,
             opacity: None,
             name: None,
+            node: None,
             mtl: None,
         }
     }
@@ -289,71 +292,85 @@ impl Placement<'_> {
 }
 
 /// The draw calls for one mesh file placed by `at`: the scene's choices
-/// win over what a glTF material says.
+/// win over what a glTF or MTL material says. Each knows which part of
+/// the file it is, and what the file alone gives it (so that a saved
+/// scene can name the part rather than copy it).
 fn objects(file: &MeshFile, at: &Placement, source: &Path) -> Vec<Object> {
+    let alone = Placement { options: at.options, ..Placement::plain() };
     file.parts
         .iter()
-        .map(|part| {
-            let mut material = at.material;
-            let mut tex = at.texture.cloned();
-            let mut maps = at.maps.clone();
-            if let Some(m) = part.mtl.as_deref().filter(|_| at.options.mtl) {
-                mtl_material(m, &at.given, &mut material, &mut tex, &mut maps);
-            }
-            if let Some(bc) = &part.base_colour {
-                if !at.given.diffuse {
-                    material.diffuse = bc.factor;
-                }
-                if tex.is_none() {
-                    tex = bc.texture.clone();
-                }
-            }
-            if at.options.gltf_maps && maps.normal.is_none() {
-                maps.normal = part.normal_map.clone();
-            }
-            if let Some(e) = part.emissive.as_ref().filter(|_| at.options.gltf_maps) {
-                if !at.given.emissive {
-                    material.emissive = e.factor;
-                }
-                if maps.emissive.is_none() {
-                    maps.emissive = e.texture.clone();
-                }
-            }
-            // texture coordinates are needed to use a texture at all
-            let uv = part.mesh.has_texcoords();
-            if !uv {
-                // (an opacity's factor needs none: only its texture goes)
-                maps = Maps { opacity: maps.opacity.take(), alpha: maps.alpha.take(), ..Maps::default() };
-            }
-            // the scene's mask or opacity, else the file's (glTF MASK or
-            // BLEND, an MTL's d)
-            if maps.alpha.is_none() && maps.opacity.is_none() {
-                let mtl_opacity = part.mtl.as_ref().filter(|_| at.options.mtl).and_then(|m| m.opacity());
-                maps.alpha = part.alpha_mask.clone();
-                maps.opacity = part.opacity.clone().or(mtl_opacity);
-            }
-            // a mask's or an opacity's texture needs the coordinates too; its factor not
-            maps.alpha = maps.alpha.take().map(|m| match (&m.alpha, uv) {
-                (Some(_), false) => Arc::new(crate::texture::AlphaMask { alpha: None, ..(*m).clone() }),
-                _ => m,
-            });
-            maps.opacity = maps.opacity.take().map(|o| match (&o.alpha, uv) {
-                (Some(_), false) => Arc::new(crate::texture::Opacity { alpha: None, ..(*o).clone() }),
-                _ => o,
-            });
-            Object {
-                texture: tex.filter(|_| uv),
-                mesh: part.mesh.clone(),
-                world: at.world,
-                material,
-                options: at.options,
-                maps,
-                source: Some(source.display().to_string()),
-                texture_source: at.texture_path.filter(|_| uv && at.texture.is_some()).map(|p| p.display().to_string()),
-                material_name: part.name.clone(),
-            }
+        .enumerate()
+        .map(|(index, part)| {
+            let own = object(part, &alone, source);
+            let mut o = object(part, at, source);
+            o.part =
+                Some(crate::scene::PartOf { index, parts: file.parts.len(), texture: own.texture, maps: own.maps });
+            o
         })
         .collect()
+}
+
+/// The draw call for one part of a mesh file placed by `at`.
+fn object(part: &Part, at: &Placement, source: &Path) -> Object {
+    let mut material = at.material;
+    let mut tex = at.texture.cloned();
+    let mut maps = at.maps.clone();
+    if let Some(m) = part.mtl.as_deref().filter(|_| at.options.mtl) {
+        mtl_material(m, &at.given, &mut material, &mut tex, &mut maps);
+    }
+    if let Some(bc) = &part.base_colour {
+        if !at.given.diffuse {
+            material.diffuse = bc.factor;
+        }
+        if tex.is_none() {
+            tex = bc.texture.clone();
+        }
+    }
+    if at.options.gltf_maps && maps.normal.is_none() {
+        maps.normal = part.normal_map.clone();
+    }
+    if let Some(e) = part.emissive.as_ref().filter(|_| at.options.gltf_maps) {
+        if !at.given.emissive {
+            material.emissive = e.factor;
+        }
+        if maps.emissive.is_none() {
+            maps.emissive = e.texture.clone();
+        }
+    }
+    // texture coordinates are needed to use a texture at all
+    let uv = part.mesh.has_texcoords();
+    if !uv {
+        // (an opacity's factor needs none: only its texture goes)
+        maps = Maps { opacity: maps.opacity.take(), alpha: maps.alpha.take(), ..Maps::default() };
+    }
+    // the scene's mask or opacity, else the file's (glTF MASK or
+    // BLEND, an MTL's d)
+    if maps.alpha.is_none() && maps.opacity.is_none() {
+        let mtl_opacity = part.mtl.as_ref().filter(|_| at.options.mtl).and_then(|m| m.opacity());
+        maps.alpha = part.alpha_mask.clone();
+        maps.opacity = part.opacity.clone().or(mtl_opacity);
+    }
+    // a mask's or an opacity's texture needs the coordinates too; its factor not
+    maps.alpha = maps.alpha.take().map(|m| match (&m.alpha, uv) {
+        (Some(_), false) => Arc::new(crate::texture::AlphaMask { alpha: None, ..(*m).clone() }),
+        _ => m,
+    });
+    maps.opacity = maps.opacity.take().map(|o| match (&o.alpha, uv) {
+        (Some(_), false) => Arc::new(crate::texture::Opacity { alpha: None, ..(*o).clone() }),
+        _ => o,
+    });
+    Object {
+        texture: tex.filter(|_| uv),
+        mesh: part.mesh.clone(),
+        world: at.world,
+        material,
+        options: at.options,
+        maps,
+        source: Some(source.display().to_string()),
+        texture_source: at.texture_path.filter(|_| uv && at.texture.is_some()).map(|p| p.display().to_string()),
+        material_name: part.name.clone(),
+        part: None,
+    }
 }
 
 /// An MTL material's values and maps where the scene does not give its
@@ -481,7 +498,41 @@ pub fn scene_from(path: &Path, files: &dyn Files, limits: &Limits) -> Result<Sce
             world: ob.world,
             options: ob.options,
         };
-        objects_out.extend(objects(&meshes[&key], &at, &ob.mesh));
+        let mut made = objects(&meshes[&key], &at, &ob.mesh);
+        if let Some(name) = &ob.part {
+            let parts = &meshes[&key].parts;
+            let at = format!("[[object]] #{} part", k + 1);
+            let keep = |i: usize| match name {
+                file::PartName::Index(n) => i == *n,
+                file::PartName::Name(n) => {
+                    parts[i].node.as_deref() == Some(n.as_str()) || parts[i].name.as_deref() == Some(n.as_str())
+                }
+            };
+            made = made.into_iter().enumerate().filter(|&(i, _)| keep(i)).map(|(_, o)| o).collect();
+            if made.is_empty() {
+                let names: Vec<String> = parts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| match p.node.as_deref().or(p.name.as_deref()) {
+                        Some(n) => format!("{i} ({n})"),
+                        None => i.to_string(),
+                    })
+                    .collect();
+                let what = match name {
+                    file::PartName::Index(n) => n.to_string(),
+                    file::PartName::Name(n) => format!("{n:?}"),
+                };
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "{at} = {what}: {} has no such part: expected one of {}",
+                        ob.mesh.display(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
+        objects_out.extend(made);
     }
     let notes = meshes.values().flat_map(|m| m.notes.iter().cloned()).collect();
     let mut scene = Scene {

@@ -82,6 +82,19 @@ struct ObjectTable {
     opacity: Option<f64>,
     opacity_texture: Option<PathBuf>,
     alpha_cutoff: Option<f64>,
+    part: Option<PartName>,
+}
+
+/// Which part of a mesh file an `[[object]]` draws: `part = 2` (its index
+/// among the file's parts) or `part = "Glass"` (a glTF node's or mesh's
+/// name, or a material's name: an OBJ's `usemtl`, a glTF material's).
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(untagged)]
+pub enum PartName {
+    /// The part's index, from 0.
+    Index(usize),
+    /// A name the part has.
+    Name(String),
 }
 
 #[derive(Deserialize, Debug)]
@@ -159,6 +172,8 @@ pub struct ObjectDesc {
     /// Where given, the opacity cuts the surface out (glTF's MASK: kept
     /// where α ≥ the cutoff) instead of blending it.
     pub alpha_cutoff: Option<f32>,
+    /// One part of the mesh file, where given; else every part.
+    pub part: Option<PartName>,
 }
 
 /// Which material keys an `[[object]]` sets itself: a mesh file's own
@@ -411,6 +426,7 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
                 }
             },
             opacity_texture: ob.opacity_texture.map(|t| base.join(t)),
+            part: ob.part,
             alpha_cutoff: match ob.alpha_cutoff {
                 None => None,
                 Some(c) => {

@@ -159,6 +159,24 @@ pub struct Object {
     /// Its material's name in the mesh file (an OBJ's `usemtl`, a glTF
     /// material's name), for `explain`.
     pub material_name: Option<String>,
+    /// Which part of its mesh file it is, where it came from one.
+    pub part: Option<PartOf>,
+}
+
+/// Which part of its mesh file an object is, and what the file alone gives
+/// it: a saved scene names the part (`part = N`) where the object still
+/// draws the file's own texture and maps.
+#[derive(Clone, Debug)]
+pub struct PartOf {
+    /// Its index among the file's parts (a glTF file's primitives in the
+    /// order drawn, an OBJ's materials in the order of first use).
+    pub index: usize,
+    /// How many parts the file has.
+    pub parts: usize,
+    /// The diffuse texture the file gives it.
+    pub texture: Option<Arc<Texture>>,
+    /// The maps the file gives it.
+    pub maps: Maps,
 }
 
 /// Texture maps beyond `s_tex0` (m_d), read at the same texture
@@ -194,6 +212,7 @@ impl Object {
             source: None,
             texture_source: None,
             material_name: None,
+            part: None,
         }
     }
 

@@ -244,7 +244,52 @@ fn nameable_mesh<'a>(ob: &'a Object, scene: &Scene) -> Option<&'a str> {
     Some(mesh)
 }
 
+/// `ob`'s mesh file and its part there, where the scene file can name the
+/// part (`part = N`): a glTF file's, or one of an OBJ's materials, still
+/// drawn with the texture and maps the file gives it (the file gives them
+/// again when it is read back).
+fn nameable_part<'a>(ob: &'a Object, files: &Written) -> Option<(&'a str, usize)> {
+    let (file, part) = (ob.source.as_deref()?, ob.part.as_ref()?);
+    let ext = Path::new(file).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let several = part.parts > 1 && ext == "obj";
+    if files.companions.embed() || file.starts_with("demo: ") || !(ext == "gltf" || ext == "glb" || several) {
+        return None;
+    }
+    let same = |a: &Option<std::sync::Arc<crate::Texture>>, b: &Option<std::sync::Arc<crate::Texture>>| match (a, b) {
+        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    };
+    let (m, own) = (&ob.maps, &part.maps);
+    let same_alpha = match (&m.alpha, &own.alpha) {
+        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    };
+    let same_opacity = match (&m.opacity, &own.opacity) {
+        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    };
+    let unchanged = same(&ob.texture, &part.texture)
+        && same(&m.specular, &own.specular)
+        && same(&m.emissive, &own.emissive)
+        && same(&m.normal, &own.normal)
+        && same_alpha
+        && same_opacity;
+    unchanged.then_some((file, part.index))
+}
+
 fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mut Written) -> Result<(), String> {
+    if let Some((file, index)) = nameable_part(ob, files) {
+        let _ = writeln!(t, "\n[[object]]\nmesh = {}\npart = {index}", string(&absolute(file)));
+        // the texture and maps are the file's; under its texture, `diffuse`
+        // would only change which of an MTL's maps is read (map_Kd × Kd, or as stored)
+        let m = &ob.material;
+        let diffuse = if ob.texture.is_some() { None } else { Some(m.diffuse) };
+        write_material_keys(t, diffuse, m);
+        return write_options(t, ob);
+    }
     let mesh = files.mesh(k, ob, scene)?;
     let _ = writeln!(t, "\n[[object]]\nmesh = {}", string(&mesh));
     if let Some(texture) = &ob.texture {
@@ -274,8 +319,13 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mu
             let _ = writeln!(t, "alpha_cutoff = {:?}", cutoff as f64);
         }
     }
+    write_material(t, &ob.material);
+    write_options(t, ob)
+}
+
+/// `ob`'s transform and options.
+fn write_options(t: &mut String, ob: &Object) -> Result<(), String> {
     let m = &ob.material;
-    write_material(t, m);
     let w = ob.world.to_cols_array();
     if ob.world != glam::DMat4::IDENTITY {
         let numbers: Vec<String> = w.iter().map(|x| format!("{x:?}")).collect();
@@ -309,6 +359,9 @@ fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mu
     }
     if !opts.mtl {
         t.push_str("mtl = false\n");
+    }
+    if opts.gltf_maps {
+        t.push_str("gltf_maps = true\n");
     }
     match opts.filter {
         None => {}
@@ -371,6 +424,21 @@ fn write_ground(t: &mut String, g: &Ground) {
         let _ = writeln!(t, "up = {}", d3(up));
     }
     write_material(t, &g.material);
+}
+
+/// A material's m_s, m_a, m_e and sh, and m_d where given.
+fn write_material_keys(t: &mut String, diffuse: Option<Vec3>, m: &Material) {
+    if let Some(d) = diffuse {
+        let _ = writeln!(t, "diffuse = {}", v3(d));
+    }
+    let _ = writeln!(
+        t,
+        "specular = {}\nambient = {}\nemissive = {}\nshininess = {:?}",
+        v3(m.specular),
+        v3(m.ambient),
+        v3(m.emissive),
+        m.shininess as f64
+    );
 }
 
 /// A material's m_d, m_s, m_a, m_e and sh.
@@ -438,7 +506,11 @@ fn d3(v: DVec3) -> String {
 /// `path` made absolute (against the current folder), so that the file
 /// can be saved anywhere.
 fn absolute(path: &str) -> String {
-    std::path::absolute(path).map(|p| p.display().to_string()).unwrap_or_else(|_| path.to_string())
+    // (without `..` where the file is there to resolve it)
+    std::fs::canonicalize(path)
+        .or_else(|_| std::path::absolute(path))
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|_| path.to_string())
 }
 
 fn string(s: &str) -> String {
