@@ -187,9 +187,20 @@ impl View {
         self.scene.camera = self.home;
     }
 
-    /// Keeps the direction and frames the objects: their bounding sphere
-    /// fills about 90 % of the narrower field of view.
+    /// Keeps the direction and frames the objects as a model opens: their
+    /// projected vertices fill 90 % of the frame along their wider axis
+    /// (the bounding sphere 90 % of the narrower field of view, where there
+    /// are none).
     pub fn frame(&mut self) {
+        let dir = (self.orbit.eye() - self.orbit.target).normalize_or(DVec3::Z);
+        let (w, h) = (self.scene.output.width, self.scene.output.height);
+        let fit = crate::scene::look::fit_along(self.scene.models(), dir, self.orbit.up, self.home.fov_y_deg, w, h);
+        if let Some((target, distance)) = fit {
+            self.orbit.target = target;
+            self.orbit.distance = distance;
+            self.moved();
+            return;
+        }
         let (centre, radius) = (self.centre, self.radius);
         let fov = self.home.fov_y_deg.to_radians() / 2.0;
         let aspect = self.scene.output.width as f64 / self.scene.output.height as f64;

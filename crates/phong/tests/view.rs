@@ -171,3 +171,30 @@ fn save_scene_round_trips_every_model_and_the_demo() {
         assert!(shown.rgb == rendered.rgb, "{k} ({src:?}): the saved scene renders another image\n{text}");
     }
 }
+
+/// "Frame": from wherever the orbit went, the model fills 90 % of the
+/// image along its wider axis, as a model opens.
+#[test]
+fn frame_fills_the_image_as_a_model_opens() {
+    let mesh = std::sync::Arc::new(demo::uv_sphere(24, 48));
+    let object =
+        phong::scene::Object::new(mesh, glam::DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0)), Default::default(), None);
+    let scene = phong::Scene::framing(vec![object], DVec3::Y, 160, 90);
+    let mut view = View::new(scene, RenderOptions::default());
+    view.orbit(60.0, 25.0);
+    view.zoom(3.0);
+    view.frame();
+    let image = view.render();
+    let background = image.pixel(0, 0);
+    let (mut lo, mut hi) = ((u32::MAX, u32::MAX), (0, 0));
+    for y in 0..90 {
+        for x in 0..160 {
+            if image.pixel(x, y) != background {
+                (lo, hi) = ((lo.0.min(x), lo.1.min(y)), (hi.0.max(x), hi.1.max(y)));
+            }
+        }
+    }
+    let (w, h) = ((hi.0 - lo.0 + 1) as f64 / 160.0, (hi.1 - lo.1 + 1) as f64 / 90.0);
+    assert!((w.max(h) - 0.9).abs() < 0.03, "fills {w:.3} × {h:.3}");
+    assert!(w <= 0.92 && h <= 0.92, "fills {w:.3} × {h:.3}");
+}

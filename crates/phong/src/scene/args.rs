@@ -25,8 +25,8 @@ pub struct LookArgs {
     /// Image size WxH in pixels, for --width and --height together
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
-    /// Look from front, back, left, right, top, bottom or iso (around the
-    /// model's bounding sphere)
+    /// Look from front, back, left, right, top, bottom or iso (the model
+    /// framed to fill 90 % of the image)
     #[arg(long, value_name = "NAME")]
     pub view: Option<String>,
     /// Turn the camera DEG degrees around the model, counter-clockwise seen

@@ -200,6 +200,26 @@ impl Framing {
     }
 }
 
+/// Where a camera looking along `dir` (from the model towards the eye,
+/// unit), `up` above, frames `objects` as [`Framing::camera_for`] does
+/// (90 % of the frame along their wider axis, centred): the point it looks
+/// at and its distance; `None` where there is nothing to fit.
+pub fn fit_along(
+    objects: &[Object],
+    dir: DVec3,
+    up: DVec3,
+    fov_y_deg: f64,
+    width: u32,
+    height: u32,
+) -> Option<(DVec3, f64)> {
+    let right = up.cross(dir).try_normalize()?;
+    let o = Orientation { dir, right, up: dir.cross(right), camera_up: up, light: DVec3::ZERO };
+    let framing = Framing { fov_y_deg, ..Framing::default() };
+    let (a, b) = framing.margins(width, height);
+    let (centre, _) = bounding_sphere(objects);
+    fit(objects, centre, &o, a, b).map(|f| (f.target, f.distance))
+}
+
 /// Every vertex the objects' triangles use, in world space.
 fn vertices(objects: &[Object], mut each: impl FnMut(DVec3)) {
     for ob in objects {
