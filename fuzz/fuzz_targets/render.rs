@@ -33,6 +33,8 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         maps: Default::default(),
         source: None,
         texture_source: None,
+        material_name: None,
+        part: None,
     };
     let mut scene = phong::scene::Scene::framing(vec![object], DVec3::Y, 24, 16);
     scene.camera.eye = DVec3::new(head[0] as f64, head[1] as f64, head[2] as f64);

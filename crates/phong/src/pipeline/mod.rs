@@ -111,6 +111,61 @@ pub struct Renderer {
     pub(crate) shadows: Option<ShadowMaps>,
     /// The shadow maps' own pass (its buffers kept for the next frame).
     shadow_pass: Option<Box<Renderer>>,
+    /// What the last frame's geometry and bins were made from: kept while
+    /// the next frame's is the same (only lights, materials, textures or
+    /// terms changed).
+    geometry_of: Option<GeometryKey>,
+    /// How many frames so far kept the last frame's geometry.
+    pub kept_geometry_frames: usize,
+}
+
+/// What the vertex stage, clipping, setup and binning read. Under Phong
+/// and flat shading none of them reads a light, a material or a texture,
+/// so a frame that changes only those keeps them; under Gouraud the vertex
+/// stage lights the vertices, so nothing is kept.
+#[derive(Clone)]
+struct GeometryKey {
+    camera: crate::scene::Camera,
+    size: (u32, u32, u32),
+    shading: Option<Shading>,
+    sources: bool,
+    /// Each draw call's mesh (held weakly: a mesh changed in place is a
+    /// new one), world matrix, options, and whether it is blended.
+    objects: Vec<(std::sync::Weak<crate::Mesh>, glam::DMat4, crate::scene::ObjectOptions, bool)>,
+}
+
+impl GeometryKey {
+    /// The key of a frame of `scene`; `None` where a Gouraud-shaded object
+    /// makes the geometry depend on the lights.
+    fn of(scene: &Scene, options: &RenderOptions, sources: bool) -> Option<GeometryKey> {
+        let gouraud = |o: &crate::scene::Object| options.shading.unwrap_or(o.options.shading) == Shading::Gouraud;
+        if scene.objects.iter().any(gouraud) {
+            return None;
+        }
+        let o = &scene.output;
+        Some(GeometryKey {
+            camera: scene.camera,
+            size: (o.width, o.height, o.samples),
+            shading: options.shading,
+            sources,
+            objects: scene
+                .objects
+                .iter()
+                .map(|ob| (std::sync::Arc::downgrade(&ob.mesh), ob.world, ob.options, ob.maps.opacity.is_some()))
+                .collect(),
+        })
+    }
+
+    fn matches(&self, other: &GeometryKey) -> bool {
+        self.camera == other.camera
+            && self.size == other.size
+            && self.shading == other.shading
+            && self.sources == other.sources
+            && self.objects.len() == other.objects.len()
+            && self.objects.iter().zip(&other.objects).all(|(a, b)| {
+                std::sync::Weak::ptr_eq(&a.0, &b.0) && a.0.strong_count() > 0 && a.1 == b.1 && a.2 == b.2 && a.3 == b.3
+            })
+    }
 }
 
 /// Where a pass looks from: the image's camera, or a light's.
@@ -184,9 +239,20 @@ impl Renderer {
         let begin = Instant::now();
         self.update_shadows(scene);
         let start = Instant::now();
-        self.geometry(scene, options, self.record_sources);
+        // the last frame's geometry where only lights, materials,
+        // textures or terms changed
+        let key = GeometryKey::of(scene, options, self.record_sources);
+        let kept = matches!((&key, &self.geometry_of), (Some(k), Some(last)) if k.matches(last));
+        if kept {
+            self.kept_geometry_frames += 1;
+        } else {
+            self.geometry(scene, options, self.record_sources);
+        }
         let set_up = Instant::now();
-        self.bin(width, height);
+        if !kept {
+            self.bin(width, height);
+            self.geometry_of = key;
+        }
         let binned = Instant::now();
         self.tiles(scene, options, fb);
         self.last_frame = FrameTimes {
@@ -232,6 +298,8 @@ impl Renderer {
 
     /// [`Renderer::geometry`] seen from `from`.
     pub(crate) fn geometry_from(&mut self, scene: &Scene, options: &RenderOptions, from: &Viewpoint, sources: bool) {
+        // (made anew: no longer a frame's that may be kept)
+        self.geometry_of = None;
         let (width, height) = (from.width, from.height);
         let (view, proj) = (from.view, from.proj);
         // Guard band: window coordinates stay within ±MAX_COORD pixels.
