@@ -183,9 +183,50 @@ enum Command {
         /// not once for a camera that moves
         #[arg(long)]
         fresh_shadows: bool,
+        /// Change something before each frame, as a viewer's user does:
+        /// turn the first light, edit the first object's material, or orbit
+        /// the camera (1° a frame)
+        #[arg(long, value_enum)]
+        interaction: Option<Interaction>,
         #[command(flatten)]
         common: CommonArgs,
     },
+}
+
+/// What `phong bench --interaction` changes before each frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Interaction {
+    /// The first light's direction turns about the camera's up.
+    Light,
+    /// The first object's m_d and sh change.
+    Material,
+    /// The camera turns about its target.
+    Orbit,
+}
+
+impl Interaction {
+    /// `scene` as frame `i` of the interaction sees it.
+    fn apply(self, scene: &mut Scene, i: u32) {
+        let turn = glam::DQuat::from_axis_angle(scene.camera.up.normalize_or(glam::DVec3::Y), (i as f64).to_radians());
+        match self {
+            Interaction::Light => {
+                if let Some(l) = scene.lights.first_mut() {
+                    l.direction = turn.as_quat().mul_vec3(l.direction).normalize();
+                }
+            }
+            Interaction::Material => {
+                if let Some(o) = scene.objects.first_mut() {
+                    let t = (i % 16) as f32 / 16.0;
+                    o.material.diffuse = glam::Vec3::new(0.3 + 0.6 * t, 0.8 - 0.5 * t, 0.4);
+                    o.material.shininess = 8.0 + 4.0 * (i % 8) as f32;
+                }
+            }
+            Interaction::Orbit => {
+                let c = &mut scene.camera;
+                c.eye = c.target + turn * (c.eye - c.target);
+            }
+        }
+    }
 }
 
 #[derive(Args)]
@@ -566,12 +607,12 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Bench { input, frames, phases, fresh_shadows, common } => {
+        Command::Bench { input, frames, phases, fresh_shadows, interaction, common } => {
             if frames == 0 {
                 bail!("--frames 0: expected at least 1 frame");
             }
             common.opaque("bench")?;
-            let scene = load(&input, &common)?;
+            let mut scene = load(&input, &common)?;
             let options = common.options();
             let threads = common.threads.unwrap_or_else(default_threads);
             let mut renderer = Backend::new(common.backend, &scene)?;
@@ -582,7 +623,15 @@ fn run(cli: Cli) -> Result<()> {
             let frames_timed = with_threads(Some(threads), || -> Result<_> {
                 let mut fb = renderer.render(&scene, &options)?; // warm-up (and the GPU's uploads)
                 (0..frames)
-                    .map(|_| {
+                    .map(|i| {
+                        match (interaction, &mut renderer) {
+                            (Some(change), _) => change.apply(&mut scene, i + 1),
+                            // the same scene each frame: timed whole, as GL draws
+                            // it, not from the kept geometry
+                            (None, Backend::Cpu(r)) => r.forget_geometry(),
+                            #[cfg(feature = "gpu")]
+                            (None, Backend::Gpu(_)) => {}
+                        }
                         match (fresh_shadows, &mut renderer) {
                             (true, Backend::Cpu(r)) => r.forget_shadow_maps(),
                             #[cfg(feature = "gpu")]
@@ -628,8 +677,14 @@ fn run(cli: Cli) -> Result<()> {
                     );
                 }
             } else if phases {
+                // (and how many timed frames kept the last frame's geometry)
+                let kept = match &renderer {
+                    Backend::Cpu(r) => r.kept_geometry_frames,
+                    #[cfg(feature = "gpu")]
+                    Backend::Gpu(_) => 0,
+                };
                 eprintln!(
-                    "phases_ms median shadows={:.3} geometry={:.3} binning={:.3} tiles={:.3}",
+                    "phases_ms median shadows={:.3} geometry={:.3} binning={:.3} tiles={:.3} kept_geometry={kept}",
                     median(&ms(|t| t.1.shadows.as_secs_f64() * 1e3)),
                     median(&ms(|t| t.1.geometry.as_secs_f64() * 1e3)),
                     median(&ms(|t| t.1.binning.as_secs_f64() * 1e3)),

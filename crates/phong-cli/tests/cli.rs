@@ -186,10 +186,29 @@ fn bench_phases_go_to_stderr() {
     let err = String::from_utf8(r.stderr).unwrap();
     let line = err.trim_end();
     assert!(line.starts_with("phases_ms median shadows="), "{line}");
-    // four numbers, each a time in milliseconds
+    // four numbers, each a time in milliseconds, and a count
     let values: Vec<f64> = line.split(' ').skip(2).map(|kv| kv.split('=').nth(1).unwrap().parse().unwrap()).collect();
-    assert_eq!(values.len(), 4, "{line}");
+    assert_eq!(values.len(), 5, "{line}");
     assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0), "{line}");
+}
+
+#[test]
+fn bench_interactions_keep_the_geometry_only_where_nothing_it_reads_changed() {
+    let d = scene_dir("bench-interaction", "");
+    let scene = d.join("s.toml");
+    let kept = |extra: &[&str]| -> u32 {
+        let mut args = vec!["bench", s(&scene), "--frames", "3", "--phases"];
+        args.extend_from_slice(extra);
+        let r = phong(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let err = String::from_utf8(r.stderr).unwrap();
+        let k = err.split_whitespace().find_map(|kv| kv.strip_prefix("kept_geometry=")).expect("a count");
+        k.parse().unwrap()
+    };
+    assert_eq!(kept(&["--interaction", "light"]), 3);
+    assert_eq!(kept(&["--interaction", "material"]), 3);
+    assert_eq!(kept(&["--interaction", "orbit"]), 0);
+    assert_eq!(kept(&[]), 0, "a plain bench times whole frames");
 }
 
 /// Runs `render` on a bad input: exit status 1, one line on stderr naming

@@ -622,6 +622,13 @@ impl Renderer {
         alpha
     }
 
+    /// Drops the geometry kept from the last frame, so that the next frame
+    /// runs the vertex stage, setup and binning anew (`phong bench`, whose
+    /// frames are the same scene: each is timed whole, as GL draws it).
+    pub fn forget_geometry(&mut self) {
+        self.geometry_of = None;
+    }
+
     /// Drops the shadow maps kept, so that the next frame makes them anew
     /// (what a frame whose light moved costs: `phong bench --fresh-shadows`).
     pub fn forget_shadow_maps(&mut self) {
