@@ -74,12 +74,7 @@ pub(crate) fn opacities<'a>(
     scene: &'a crate::Scene,
     options: &super::RenderOptions,
 ) -> Option<Vec<Option<(&'a Opacity, Filter)>>> {
-    let all: Vec<_> = scene
-        .objects
-        .iter()
-        .map(|o| o.maps.opacity.as_deref().map(|m| (m, o.options.filter.unwrap_or(options.filter))))
-        .collect();
-    all.iter().any(Option::is_some).then_some(all)
+    super::per_draw(scene, options, |o| o.maps.opacity.as_deref())
 }
 
 /// A tile's working buffers for its blended triangles.

@@ -691,12 +691,19 @@ pub(crate) fn alpha_masks<'a>(
     scene: &'a Scene,
     options: &RenderOptions,
 ) -> Option<Vec<Option<(&'a crate::texture::AlphaMask, crate::options::Filter)>>> {
-    let masks: Vec<_> = scene
-        .objects
-        .iter()
-        .map(|o| o.maps.alpha.as_deref().map(|m| (m, o.options.filter.unwrap_or(options.filter))))
-        .collect();
-    masks.iter().any(Option::is_some).then_some(masks)
+    per_draw(scene, options, |o| o.maps.alpha.as_deref())
+}
+
+/// Each draw call's `map` (an alpha mask, an opacity) with the filter it
+/// is read with, or `None` where no object of the scene has one.
+pub(crate) fn per_draw<'a, T>(
+    scene: &'a Scene,
+    options: &RenderOptions,
+    map: impl Fn(&'a crate::scene::Object) -> Option<&'a T>,
+) -> Option<Vec<Option<(&'a T, crate::options::Filter)>>> {
+    let all: Vec<_> =
+        scene.objects.iter().map(|o| map(o).map(|m| (m, o.options.filter.unwrap_or(options.filter)))).collect();
+    all.iter().any(Option::is_some).then_some(all)
 }
 
 /// What a thread keeps from one tile to the next.

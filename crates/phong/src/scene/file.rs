@@ -415,28 +415,10 @@ pub fn parse(text: &str, path: &Path) -> Result<SceneDesc> {
             specular_texture: ob.specular_texture.map(|t| base.join(t)),
             emissive_texture: ob.emissive_texture.map(|t| base.join(t)),
             normal_texture: ob.normal_texture.map(|t| base.join(t)),
-            opacity: match ob.opacity {
-                None => None,
-                Some(a) => {
-                    let a = number(&bad, &key("opacity"), a)?;
-                    if !(0.0..=1.0).contains(&a) {
-                        return Err(bad(&key("opacity"), format!("{a} is out of range: expected 0 ..= 1")));
-                    }
-                    Some(a as f32)
-                }
-            },
+            opacity: ob.opacity.map(|a| fraction(&bad, &key("opacity"), a)).transpose()?,
             opacity_texture: ob.opacity_texture.map(|t| base.join(t)),
             part: ob.part,
-            alpha_cutoff: match ob.alpha_cutoff {
-                None => None,
-                Some(c) => {
-                    let c = number(&bad, &key("alpha_cutoff"), c)?;
-                    if !(0.0..=1.0).contains(&c) {
-                        return Err(bad(&key("alpha_cutoff"), format!("{c} is out of range: expected 0 ..= 1")));
-                    }
-                    Some(c as f32)
-                }
-            },
+            alpha_cutoff: ob.alpha_cutoff.map(|c| fraction(&bad, &key("alpha_cutoff"), c)).transpose()?,
         });
     }
 
@@ -647,6 +629,15 @@ fn choice<T: Copy>(bad: &Bad, key: &str, v: Option<&str>, options: &[(&str, T)])
             Err(bad(key, format!("unknown value \"{v}\": expected {}", names.join(", "))))
         }
     }
+}
+
+/// A finite number in 0 ..= 1 (an opacity, a cutoff).
+fn fraction(bad: &Bad, key: &str, v: f64) -> Result<f32> {
+    let v = number(bad, key, v)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(bad(key, format!("{v} is out of range: expected 0 ..= 1")));
+    }
+    Ok(v as f32)
 }
 
 fn number(bad: &Bad, key: &str, v: f64) -> Result<f64> {

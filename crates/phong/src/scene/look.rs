@@ -168,17 +168,17 @@ impl Framing {
     ) -> f64 {
         let (centre, radius) = bounding_sphere(objects);
         let (a, b) = self.margins(width, height);
+        // the vertices once, about the centre; every frame reads them
+        let mut points = Vec::new();
+        vertices(objects, |p| points.push(p - centre));
         let mut distance: f64 = 0.0;
         for az in azimuths {
             let o = Framing { direction: Some((az, elevation)), ..*self }.orientation(up);
-            let (mut need, mut any) = (0.0f64, false);
-            vertices(objects, |p| {
-                let q = p - centre;
+            let need = points.iter().fold(f64::NEG_INFINITY, |need, q| {
                 let (x, y, z) = (q.dot(o.right), q.dot(o.up), q.dot(o.dir));
-                need = need.max(z + x.abs() / a).max(z + y.abs() / b);
-                any = true;
+                need.max(z + x.abs() / a).max(z + y.abs() / b)
             });
-            distance = distance.max(if any { need } else { radius });
+            distance = distance.max(if points.is_empty() { radius } else { need });
         }
         distance.max(radius * 1e-3)
     }

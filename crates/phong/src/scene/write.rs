@@ -255,29 +255,23 @@ fn nameable_part<'a>(ob: &'a Object, files: &Written) -> Option<(&'a str, usize)
     if files.companions.embed() || file.starts_with("demo: ") || !(ext == "gltf" || ext == "glb" || several) {
         return None;
     }
-    let same = |a: &Option<std::sync::Arc<crate::Texture>>, b: &Option<std::sync::Arc<crate::Texture>>| match (a, b) {
-        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
-        (None, None) => true,
-        _ => false,
-    };
     let (m, own) = (&ob.maps, &part.maps);
-    let same_alpha = match (&m.alpha, &own.alpha) {
-        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
-        (None, None) => true,
-        _ => false,
-    };
-    let same_opacity = match (&m.opacity, &own.opacity) {
-        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
-        (None, None) => true,
-        _ => false,
-    };
     let unchanged = same(&ob.texture, &part.texture)
         && same(&m.specular, &own.specular)
         && same(&m.emissive, &own.emissive)
         && same(&m.normal, &own.normal)
-        && same_alpha
-        && same_opacity;
+        && same(&m.alpha, &own.alpha)
+        && same(&m.opacity, &own.opacity);
     unchanged.then_some((file, part.index))
+}
+
+/// Whether both are the same shared value, or both none.
+fn same<T>(a: &Option<std::sync::Arc<T>>, b: &Option<std::sync::Arc<T>>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
+    }
 }
 
 fn write_object(t: &mut String, k: usize, ob: &Object, scene: &Scene, files: &mut Written) -> Result<(), String> {
