@@ -488,7 +488,13 @@ impl Model {
     /// not gated. The paths that compute only this case
     /// ([`phong`]`::<_, true>`) need nothing else.
     pub fn is_chapter(&self) -> bool {
-        self.specular_model == SpecularModel::Phong && !self.gate_specular && self.directional() && !self.shadowed()
+        self.is_chapter_shadowed() && !self.shadowed()
+    }
+
+    /// The chapter's model, its directional lights perhaps casting
+    /// shadows ([`phong`]'s `CHAPTER` case takes the shares lit too).
+    pub fn is_chapter_shadowed(&self) -> bool {
+        self.specular_model == SpecularModel::Phong && !self.gate_specular && self.directional()
     }
 
     /// Whether every light is directional (no fragment position needed).
@@ -753,11 +759,17 @@ pub fn phong<S: Simd, const CHAPTER: bool>(
                 Some(faces) => faces[i],
                 None => facing(s, light, at.n, l),
             };
+            // beyond the chapter: the share of a shadowing light that
+            // reaches the point takes its diffuse and specular terms
+            let lit = match (light.shadow_slot, &at.lit) {
+                (Some(slot), Some(lit)) => Some(lit[slot]),
+                _ => None,
+            };
             if model.terms.diffuse {
-                colour.add(Some(diffuse(f.diffuse_light, at.m_d)));
+                colour.add(Some(scaled(diffuse(f.diffuse_light, at.m_d), lit)));
             }
             if model.terms.specular {
-                colour.add(Some(specular(s, f.r.dot(at.v), model.sh, &light.s_s_m_s)));
+                colour.add(Some(scaled(specular(s, f.r.dot(at.v), model.sh, &light.s_s_m_s), lit)));
             }
             if let Some(a) = light.ambient {
                 colour.add(Some(V3::splat(s, a)));

@@ -189,3 +189,104 @@ fn inputs_the_fuzzer_found_render_the_same_through_both_paths() {
         }
     }
 }
+
+/// A quad on y = `y`, `r` on a side from the centre: a floor that receives
+/// shadows (and casts none), reaching past the casters' map.
+fn floor(y: f32, r: f32) -> phong::scene::Object {
+    let mut mesh = Mesh::default();
+    for (x, z) in [(-r, -r), (-r, r), (r, r), (r, -r)] {
+        mesh.positions.push(Vec3::new(x, y, z));
+        mesh.normals.push(Vec3::Y);
+        mesh.texcoords.push(glam::Vec2::new(x, z));
+    }
+    mesh.triangles = vec![[0, 1, 2], [0, 2, 3]];
+    let mut floor = common::object(mesh, Material { specular: Vec3::splat(0.3), ..Material::default() });
+    floor.options.casts_shadows = false;
+    floor
+}
+
+/// Shadows inside the fused pass (the world position from each pixel's
+/// ray, the test with gathers) against the general path's lane loops:
+/// hard and PCF, one and two shadowing lights, small maps (much of the
+/// floor outside them) and the default, flat and smooth triangles, a
+/// texture or none, each term alone.
+#[test]
+fn shadowed_draw_calls_match_the_general_path() {
+    use phong::lighting::{Shadow, ShadowMode};
+    let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
+    let light = |d: Vec3, mode: ShadowMode, resolution: u32| Light {
+        shadow: Shadow { resolution, ..Shadow::new(mode) },
+        ..Light::directional(d, Vec3::ONE, Vec3::splat(0.8), Vec3::splat(0.15)).unwrap()
+    };
+    let cases = [
+        (vec![light(Vec3::new(0.3, 0.9, 0.4), ShadowMode::Pcf, 2048)], true),
+        (vec![light(Vec3::new(-0.4, 0.8, 0.2), ShadowMode::Hard, 64)], false),
+        (
+            vec![
+                light(Vec3::new(0.3, 0.9, 0.4), ShadowMode::Hard, 512),
+                // a light that casts none between two that do
+                Light::directional(Vec3::new(0.0, 0.3, 1.0), Vec3::splat(0.3), Vec3::ZERO, Vec3::ZERO).unwrap(),
+                light(Vec3::new(-0.5, 0.7, -0.3), ShadowMode::Pcf, 96),
+            ],
+            true,
+        ),
+    ];
+    for (case, (lights, textured)) in cases.into_iter().enumerate() {
+        let mut objects: Vec<_> = (0..2)
+            .map(|o| {
+                let material = Material { specular: Vec3::splat(0.5), shininess: 24.0, ..Material::default() };
+                let mut ob = common::object(soup(300, 11 + o + case as u32), material);
+                ob.world = DMat4::from_translation(DVec3::new(0.0, 0.8, 0.0)) * DMat4::from_rotation_y(0.4 * o as f64);
+                ob.texture = textured.then(|| texture.clone());
+                ob
+            })
+            .collect();
+        objects.push(floor(-1.2, 6.0));
+        let camera = common::camera(DVec3::new(0.5, 3.0, 5.5), DVec3::new(0.0, -0.3, 0.0), 50.0, 1.0, 20.0);
+        let scene = common::scene(263, 171, camera, objects, lights);
+        assert_same(&scene, &RenderOptions::default(), &format!("shadowed case {case}"));
+        for (t, name) in Terms::NAMES.iter().enumerate() {
+            let terms = Terms { diffuse: t == 0, specular: t == 1, ambient: t == 2, emissive: t == 3 };
+            let (fused, general) = both(&scene, &RenderOptions { terms, ..RenderOptions::default() });
+            assert!(fused == general, "shadowed case {case}, {name} alone");
+        }
+        // and some of the floor is in shadow: the test is not always lit
+        let unshadowed: Vec<Light> = scene.lights.iter().map(|l| Light { shadow: Shadow::default(), ..*l }).collect();
+        let lit = Scene { lights: unshadowed, ..scene.clone() };
+        let (a, b) = (both(&scene, &RenderOptions::default()).0, both(&lit, &RenderOptions::default()).0);
+        let darker = a.chunks(3).zip(b.chunks(3)).filter(|(s, l)| s.iter().sum::<u8>() < l.iter().sum::<u8>()).count();
+        assert!(darker > 500, "shadowed case {case}: {darker} pixels in shadow");
+    }
+}
+
+/// The flat cube's pairs of groups, shadowed onto a floor and onto itself.
+#[test]
+fn a_shadowed_flat_cube_renders_the_same_through_both_paths() {
+    use phong::lighting::{Shadow, ShadowMode};
+    let mut mesh = Mesh::default();
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let mut n = Vec3::ZERO;
+            n[axis] = sign;
+            let (u, v) = (Vec3::new(n.y, n.z, n.x), Vec3::new(n.z, n.x, n.y));
+            let first = mesh.positions.len() as u32;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                mesh.positions.push(n + u * a + v * b);
+                mesh.normals.push(n);
+                mesh.texcoords.push(glam::Vec2::ZERO);
+            }
+            mesh.triangles.push([first, first + 1, first + 2]);
+            mesh.triangles.push([first, first + 2, first + 3]);
+        }
+    }
+    for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
+        let cube = common::object(mesh.clone(), Material { specular: Vec3::splat(0.4), ..Material::default() });
+        let camera = common::camera(DVec3::new(3.1, 2.7, 4.2), DVec3::ZERO, 45.0, 1.0, 20.0);
+        let light = Light {
+            shadow: Shadow::new(mode),
+            ..Light::directional(Vec3::new(0.5, 0.8, 0.3), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
+        };
+        let scene = common::scene(300, 200, camera, vec![cube, floor(-1.0, 5.0)], vec![light]);
+        assert_same(&scene, &RenderOptions::default(), &format!("shadowed cube, {mode:?}"));
+    }
+}

@@ -118,7 +118,7 @@ impl<'a> FragmentUniforms<'a> {
             None => true,
             Some(_) => self.filter != Filter::Trilinear && self.output.colour == ColourSpace::Linear,
         };
-        if self.model.is_chapter()
+        if self.model.is_chapter_shadowed()
             && !self.two_sided
             && !self.vertex_colours
             && sampled_in_lanes
@@ -127,7 +127,9 @@ impl<'a> FragmentUniforms<'a> {
             if self.shading == Shading::Phong {
                 return Path::Fused;
             }
-            return Path::Chapter;
+            if !self.model.shadowed() {
+                return Path::Chapter;
+            }
         }
         Path::Lanes
     }
@@ -162,9 +164,11 @@ impl AlphaTest<'_> {
 pub enum Path {
     /// The chapter's case (directional lights, its specular, one-sided,
     /// nearest or bilinear textures in linear colour, no output transform)
-    /// with Phong shading: interpolation, shading and output in one AVX2
-    /// pass (`simd::x86_64::fused`), where the CPU has AVX2 and every draw
-    /// call of the frame takes it; else as [`Path::Chapter`].
+    /// with Phong shading, its lights perhaps casting shadows:
+    /// interpolation, the shadow test, shading and output in one AVX2 pass
+    /// (`simd::x86_64::fused`), where the CPU has AVX2 and every draw call
+    /// of the frame takes it; else as [`Path::Chapter`] (as
+    /// [`Path::Lanes`] where lights cast shadows).
     Fused,
     /// The chapter's case in lanes, straight to 8 bits.
     Chapter,
@@ -483,8 +487,9 @@ pub fn shade_tile_lanes(
                 let out = &mut rows.row(y)[3 * x0..];
                 let colour = match paths[index] {
                     // the chapter's own: lanes straight to 8 bits
-                    Path::Fused | Path::Chapter => shade_lanes::<N>(isa, u, varyings, mine, None),
-                    Path::Lanes => {
+                    Path::Chapter => shade_lanes::<N>(isa, u, varyings, mine, None),
+                    Path::Fused if !u.model.shadowed() => shade_lanes::<N>(isa, u, varyings, mine, None),
+                    Path::Fused | Path::Lanes => {
                         let at = lanes_at(u, triangles, fragments, k, target.ox + x0, target.oy + y, draw, mine);
                         shade_lanes::<N>(isa, u, varyings, mine, Some(&at))
                     }

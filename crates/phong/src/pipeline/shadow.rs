@@ -35,7 +35,7 @@ use super::setup::TILE;
 use crate::lighting::{Light, LightKind, Model, ShadowMode, MAX_SHADOWED_LIGHTS};
 use crate::mesh::Mesh;
 use crate::scene::Scene;
-use crate::simd::Isa;
+use crate::simd::{Isa, Real, Scalar, Simd, V3};
 
 /// The least |n·l| the slope bias takes (tan θ at most about 10).
 pub const MIN_COS_THETA: f32 = 0.1;
@@ -249,17 +249,9 @@ impl LightMap {
     }
 
     /// d, the bias and the texel coordinates of point `p` (normal `n`) on
-    /// `face`: the one place the test's arithmetic is written (the scalar
-    /// and lane lookups give the same bits).
+    /// `face`: [`prepare_at`] with l toward the light from `p`.
     #[inline(always)]
     fn prepare(&self, face: &Face, light: &Light, p: [f32; 3], n: [f32; 3]) -> Prepared {
-        let m = face.view_proj.to_cols_array();
-        // clip x, y and w of p: the matrix's rows 0, 1 and 3
-        let row = |r: usize| m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r];
-        let (cx, cy, cw) = (row(0), row(1), row(3));
-        let o = face.origin;
-        let a = face.axis;
-        let depth = (p[0] - o.x) * a.x + (p[1] - o.y) * a.y + (p[2] - o.z) * a.z;
         // l, toward the light
         let l = match light.kind {
             LightKind::Directional => light.direction.to_array(),
@@ -270,13 +262,8 @@ impl LightMap {
                 [d[0] * inv, d[1] * inv, d[2] * inv]
             }
         };
-        let cos = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).abs().max(MIN_COS_THETA);
-        let tan = (1.0 - cos * cos).max(0.0).sqrt() / cos;
-        let texel = if face.orthographic { face.texel } else { face.texel * depth.max(0.0) };
-        let bias = texel * (self.bias[0] + self.bias[1] * tan);
-        let size = self.size as f32;
-        let inv_w = 1.0 / cw;
-        Prepared { u: (cx * inv_w + 1.0) * 0.5 * size, v: (1.0 - cy * inv_w) * 0.5 * size, w: cw, depth, bias }
+        let v = |a: [f32; 3]| V3 { x: a[0], y: a[1], z: a[2] };
+        prepare_at(Scalar, self, face, v(p), v(n), v(l))
     }
 
     /// The index in [`Face::linear`] of the texel under `at`, `None` where
@@ -350,18 +337,52 @@ impl Face {
     }
 }
 
-/// What the shadow test finds of a point before reading the map.
+/// What the shadow test finds of a point before reading the map (of
+/// one point, or one per lane).
 #[derive(Clone, Copy, Debug, Default)]
-struct Prepared {
+pub struct Prepared<T = f32> {
     /// Texel coordinates (column, row from the top).
-    u: f32,
-    v: f32,
+    pub u: T,
+    /// See `u`.
+    pub v: T,
     /// Clip-space w (≤ 0 behind a perspective light camera).
-    w: f32,
+    pub w: T,
     /// d.
-    depth: f32,
+    pub depth: T,
     /// The bias, world units.
-    bias: f32,
+    pub bias: T,
+}
+
+/// d, the bias and the texel coordinates on `face` of `map` of point `p`
+/// with unit normal `n`, `l` the unit vector toward the light: the one
+/// place the test's arithmetic is written, for one point or many (the
+/// scalar, lane and AVX2 lookups give the same bits).
+#[inline(always)]
+pub fn prepare_at<S: Simd>(s: S, map: &LightMap, face: &Face, p: V3<S::F>, n: V3<S::F>, l: V3<S::F>) -> Prepared<S::F> {
+    let m = face.view_proj.to_cols_array();
+    // clip x, y and w of p: the matrix's rows 0, 1 and 3 (a function, not
+    // a closure: closures are not always inlined, and an AVX2 operation
+    // outside an AVX2 function is a call)
+    let (cx, cy, cw) = (clip_row(s, &m, 0, p), clip_row(s, &m, 1, p), clip_row(s, &m, 3, p));
+    let (o, a) = (face.origin, face.axis);
+    let depth =
+        (p.x - s.splat(o.x)) * s.splat(a.x) + (p.y - s.splat(o.y)) * s.splat(a.y) + (p.z - s.splat(o.z)) * s.splat(a.z);
+    let n_dot_l = n.dot(l);
+    // |n·l| (as max(x, −x): the same once clamped to MIN_COS_THETA)
+    let cos = n_dot_l.max(-n_dot_l).max(s.splat(MIN_COS_THETA));
+    let one = s.splat(1.0);
+    let tan = (one - cos * cos).max(s.splat(0.0)).sqrt() / cos;
+    let texel = if face.orthographic { s.splat(face.texel) } else { s.splat(face.texel) * depth.max(s.splat(0.0)) };
+    let bias = texel * (s.splat(map.bias[0]) + s.splat(map.bias[1]) * tan);
+    let (size, half) = (s.splat(map.size as f32), s.splat(0.5));
+    let inv_w = one / cw;
+    Prepared { u: (cx * inv_w + one) * half * size, v: (one - cy * inv_w) * half * size, w: cw, depth, bias }
+}
+
+/// Row `r` of the column-major matrix `m` times (p, 1).
+#[inline(always)]
+fn clip_row<S: Simd>(s: S, m: &[f32; 16], r: usize, p: V3<S::F>) -> S::F {
+    p.x * s.splat(m[r]) + p.y * s.splat(m[4 + r]) + p.z * s.splat(m[8 + r]) + s.splat(m[12 + r])
 }
 
 /// A light camera: its matrices and the face's constants.

@@ -24,13 +24,15 @@ use std::arch::x86_64::*;
 use glam::Vec3;
 
 use super::{Avx2, F8};
-use crate::lighting::{self, Facing, Model, Surface};
+use crate::lighting::{self, Facing, Model, Surface, MAX_SHADOWED_LIGHTS};
 use crate::options::Filter;
 use crate::pipeline::fragment::{FragmentUniforms, Path, TileTarget};
 use crate::pipeline::output::TileRows;
 use crate::pipeline::raster::TileFragments;
+use crate::pipeline::rays::PixelRays;
 use crate::pipeline::setup::{Triangles, TILE};
-use crate::simd::V3;
+use crate::pipeline::shadow::ShadowMaps;
+use crate::simd::{Simd, V3};
 use crate::texture::Texture;
 
 /// What the fused pass needs of one draw call: its texture and the model's
@@ -42,6 +44,9 @@ pub struct Kernel<'a> {
     /// m_d without a texture.
     diffuse: Vec3,
     model: Model,
+    /// The frame's shadow maps, where the draw call's lights cast shadows,
+    /// and the rays that give each fragment its world position.
+    shadows: Option<(&'a ShadowMaps, PixelRays)>,
 }
 
 impl<'a> Kernel<'a> {
@@ -56,6 +61,7 @@ impl<'a> Kernel<'a> {
             texture: u.texture.map(|t| (t, u.filter)),
             diffuse: u.material.diffuse,
             model: u.model.clone(),
+            shadows: u.shadows.filter(|_| u.model.shadowed()).map(|maps| (maps, u.rays)),
         })
     }
 }
@@ -83,11 +89,14 @@ pub fn shade_tile(
     if kernels.is_empty() {
         return;
     }
+    // (and the shadow test only where some light casts shadows)
+    let shadowed = kernels.iter().any(|k| k.shadows.is_some());
     unsafe {
-        if triangles.any_flat() {
-            shade_tile_avx2::<true>(kernels, triangles, f, target, clear, rows)
-        } else {
-            shade_tile_avx2::<false>(kernels, triangles, f, target, clear, rows)
+        match (triangles.any_flat(), shadowed) {
+            (true, false) => shade_tile_avx2::<true, false>(kernels, triangles, f, target, clear, rows),
+            (false, false) => shade_tile_avx2::<false, false>(kernels, triangles, f, target, clear, rows),
+            (true, true) => shade_tile_avx2::<true, true>(kernels, triangles, f, target, clear, rows),
+            (false, true) => shade_tile_avx2::<false, true>(kernels, triangles, f, target, clear, rows),
         }
     }
 }
@@ -191,7 +200,7 @@ impl Broadcast {
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn shade_tile_avx2<const FLAT: bool>(
+unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
     kernels: &[Kernel],
     triangles: &Triangles,
     f: &mut TileFragments,
@@ -231,6 +240,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 let x = x0;
                 x0 += 8;
                 let k = y * TILE + x;
+                // the group's first pixel in the image (the shadow test's rays)
+                let pixel = ((target.ox + x) as f32, (target.oy + y) as f32);
                 // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
                 let out = line.as_mut_ptr().add(3 * x);
                 let depth = f.depth.as_mut_ptr().add(k);
@@ -264,8 +275,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         if x0 < target.tile_w && wholly(f, k + 8, id) {
                             // (its depth, too, left clear for the next tile)
                             _mm256_store_ps(depth.add(8), one);
-                            let v0 = flat_values(avx2, &cached.attrs, l1, l2, varyings);
-                            let v1 = flat_values(
+                            let (v0, w0) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
+                            let (v1, w1) = flat_values(
                                 avx2,
                                 &cached.attrs,
                                 _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
@@ -273,14 +284,16 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                                 varyings,
                             );
                             let n = cached.normal;
-                            let [c0, c1] = shade_pair(kernel, n, &cached.faces, [&v0, &v1]);
+                            let at = [At { w: w0, pixel }, At { w: w1, pixel: (pixel.0 + 8.0, pixel.1) }];
+                            let [c0, c1] = shade_pair::<SHADOWED>(kernel, n, &cached.faces, [&v0, &v1], at);
                             write_rgb8(c0, out);
                             write_rgb8(c1, out.add(24));
                             x0 += 8;
                             continue;
                         }
-                        let v = flat_values(avx2, &cached.attrs, l1, l2, varyings);
-                        write_rgb8(shade::<true>(kernel, cached.normal, &cached.faces, &v, 0xff), out);
+                        let (v, w) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
+                        let at = At { w, pixel };
+                        write_rgb8(shade::<true, SHADOWED>(kernel, cached.normal, &cached.faces, &v, 0xff, at), out);
                         continue;
                     }
                     let mut a = [one; 9];
@@ -295,7 +308,10 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                         v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
                     }
                     let n = normalize(avx2, [v[0], v[1], v[2]]);
-                    write_rgb8(shade::<false>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff), out);
+                    let at = At { w, pixel };
+                    let c =
+                        shade::<false, SHADOWED>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff, at);
+                    write_rgb8(c, out);
                     continue;
                 }
                 let mut id_at = [0u32; 8];
@@ -338,8 +354,9 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 }
                 let n = normalize(avx2, [u[0], u[1], u[2]]);
                 let v = [u[3], u[4], u[5], u[6], u[7]];
+                let at = At { w, pixel };
                 if one_kernel {
-                    let rgb = pack_rgb8(shade::<false>(&kernels[0], n, &cached.faces, &v, covered));
+                    let rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[0], n, &cached.faces, &v, covered, at));
                     write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
                     continue;
                 }
@@ -349,7 +366,8 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                 let draw = draw_at[covered.trailing_zeros() as usize];
                 let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
                 let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-                let mut rgb = pack_rgb8(shade::<false>(&kernels[draw as usize], n, &cached.faces, &v, mine));
+                let mut rgb =
+                    pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached.faces, &v, mine, at));
                 let mut left = covered & !mine;
                 while left != 0 {
                     let draw = draw_at[left.trailing_zeros() as usize];
@@ -358,7 +376,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool>(
                     left &= !mine;
                     rgb = _mm256_blendv_epi8(
                         rgb,
-                        pack_rgb8(shade::<false>(&kernels[draw as usize], n, &cached.faces, &v, mine)),
+                        pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached.faces, &v, mine, at)),
                         same,
                     );
                 }
@@ -402,27 +420,71 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
     }
 }
 
+/// Where eight fragments of a row are: their clip-space w and the first
+/// one's pixel, which give their world positions (for the shadow test).
+#[derive(Clone, Copy)]
+struct At {
+    w: __m256,
+    pixel: (f32, f32),
+}
+
 /// The fragment shader on eight fragments: `n` is the normal, normalised;
 /// `v` holds v and the texture coordinates as interpolated; `mine` marks
-/// the fragments that are real.
+/// the fragments that are real; with `SHADOWED`, the shadow test at `at`.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[inline(always)]
-unsafe fn shade<const FACED: bool>(
+unsafe fn shade<const FACED: bool, const SHADOWED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
     v: &[__m256; 5],
     mine: u32,
+    at: At,
 ) -> [__m256; 3] {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
-    unsafe { light::<FACED>(kernel, n, faces, prepare(kernel, v, mine)) }
+    unsafe {
+        let lit = if SHADOWED { lit(kernel, n, at, mine) } else { None };
+        light::<FACED>(kernel, n, faces, prepare(kernel, v, mine), lit)
+    }
+}
+
+/// Each shadowing light's share lit at eight fragments (unit normals `n`,
+/// at `at`), for the lanes in `mine`: the world position p = eye + w ·
+/// (origin + x·dx + y·dy) ([`PixelRays::position`]), then the test
+/// ([`super::shadow::lit`]). `None` where the draw call's lights cast none.
+#[inline(always)]
+fn lit(kernel: &Kernel, n: [__m256; 3], at: At, mine: u32) -> Option<[F8; MAX_SHADOWED_LIGHTS]> {
+    let (maps, rays) = kernel.shadows?;
+    let t = kernel.avx2;
+    // SAFETY: the kernel's token proves AVX2; these intrinsics touch no memory.
+    let (x, y, on) = unsafe {
+        let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mine as i32), bit), bit);
+        (t.f8(_mm256_add_ps(_mm256_set1_ps(at.pixel.0), step)), t.splat(at.pixel.1), _mm256_castsi256_ps(on))
+    };
+    let w = t.f8(at.w);
+    let (e, o, dx, dy) = (rays.eye, rays.origin, rays.dx, rays.dy);
+    let p = V3 {
+        x: t.splat(e.x) + (t.splat(o.x) + t.splat(dx.x) * x + t.splat(dy.x) * y) * w,
+        y: t.splat(e.y) + (t.splat(o.y) + t.splat(dx.y) * x + t.splat(dy.y) * y) * w,
+        z: t.splat(e.z) + (t.splat(o.z) + t.splat(dx.z) * x + t.splat(dy.z) * y) * w,
+    };
+    let n = lanes(t, n);
+    let mut lit = [t.splat(1.0); MAX_SHADOWED_LIGHTS];
+    for terms in &kernel.model.lights {
+        if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
+            lit[slot] = t.f8(super::shadow::lit(t, map, &terms.light, p, n, on));
+        }
+    }
+    Some(lit)
 }
 
 /// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
 /// the texture coordinates: a flat triangle's values (of the first
-/// `varyings`: the texture coordinates only where they are read).
+/// `varyings`: the texture coordinates only where they are read), and w.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -433,13 +495,13 @@ unsafe fn flat_values(
     l1: __m256,
     l2: __m256,
     varyings: usize,
-) -> [__m256; 5] {
+) -> ([__m256; 5], __m256) {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
     unsafe {
         let at = |j: usize| plane(t, base[j], d1[j], d2[j], l1, l2);
         let w = _mm256_div_ps(_mm256_set1_ps(1.0), at(0));
         let uv = |j: usize| if j < varyings { _mm256_mul_ps(at(j), w) } else { w };
-        [_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)]
+        ([_mm256_mul_ps(at(4), w), _mm256_mul_ps(at(5), w), _mm256_mul_ps(at(6), w), uv(7), uv(8)], w)
     }
 }
 
@@ -451,11 +513,12 @@ unsafe fn flat_values(
 /// # Safety
 /// The CPU must support AVX2.
 #[inline(always)]
-unsafe fn shade_pair(
+unsafe fn shade_pair<const SHADOWED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
     v: [&[__m256; 5]; 2],
+    at: [At; 2],
 ) -> [[__m256; 3]; 2] {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
     unsafe {
@@ -465,7 +528,11 @@ unsafe fn shade_pair(
             Some((t, Filter::Bilinear)) => super::texture::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
             _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
         };
-        [light::<true>(kernel, n, faces, [e[0], m_d[0]]), light::<true>(kernel, n, faces, [e[1], m_d[1]])]
+        let lit = if SHADOWED { [lit(kernel, n, at[0], 0xff), lit(kernel, n, at[1], 0xff)] } else { [None, None] };
+        [
+            light::<true>(kernel, n, faces, [e[0], m_d[0]], lit[0]),
+            light::<true>(kernel, n, faces, [e[1], m_d[1]], lit[1]),
+        ]
     }
 }
 
@@ -489,17 +556,18 @@ unsafe fn prepare(kernel: &Kernel, v: &[__m256; 5], mine: u32) -> [[__m256; 3]; 
 
 /// The shader's second half: the model ([`lighting::phong`], the chapter's
 /// case) given n, and [`prepare`]'s v and m_d; with `FACED`, each light's
-/// [`Facing`] found once for a flat triangle. (Safe: the kernel's token
-/// proves AVX2.)
+/// [`Facing`] found once for a flat triangle; `lit`, the shares lit of
+/// shadowing lights. (Safe: the kernel's token proves AVX2.)
 #[inline(always)]
 fn light<const FACED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
     faces: &[Facing<F8>; FACES],
     [e, m_d]: [[__m256; 3]; 2],
+    lit: Option<[F8; MAX_SHADOWED_LIGHTS]>,
 ) -> [__m256; 3] {
     let t = kernel.avx2;
-    let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None, lit: None };
+    let at = Surface { n: lanes(t, n), v: lanes(t, e), p: None, m_d: lanes(t, m_d), maps: None, lit };
     let faces = if FACED { Some(&faces[..kernel.model.lights.len()]) } else { None };
     registers(lighting::phong::<Avx2, true>(t, &kernel.model, &at, faces))
 }

@@ -6,7 +6,8 @@
 //!   the chapter's case in one pass (the model itself is
 //!   [`crate::lighting`], instantiated here with [`F8`]);
 //! - `raster`: the rasterizer's coverage and depth test in 8-pixel rows;
-//! - `texture`: the bilinear sampler with gathers.
+//! - `texture`: the bilinear sampler with gathers;
+//! - `shadow`: the shadow test of eight fragments, the map read by gathers.
 //!
 //! A value of [`Avx2`] exists only where `Avx2::new` found AVX2 (and FMA
 //! is not used: every operation is the scalar one), so each operation on
@@ -19,6 +20,7 @@ pub(crate) mod fragment;
 #[doc(hidden)]
 pub mod fused;
 pub(crate) mod raster;
+pub(crate) mod shadow;
 pub(crate) mod texture;
 
 use std::arch::x86_64::*;

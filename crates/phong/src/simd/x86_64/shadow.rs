@@ -1,0 +1,90 @@
+//! The shadow test of eight fragments at once, for the fused pass:
+//! [`crate::pipeline::shadow::prepare_at`] in AVX2 lanes (d, the bias and
+//! the texel), then the map's depths along the light's axis gathered, one
+//! gather per sample (PCF's nine, with the map's empty border, need no
+//! bounds checks):
+//!
+//! ```text
+//! lit = 1 if d − bias ≤ d_s, else 0      (pcf: the mean over the 3×3 texels; 1 outside the map)
+//! ```
+//!
+//! The same operations as [`crate::pipeline::shadow::LightMap::lit_lanes`],
+//! so the same bits (a test holds the fused pass to the general path).
+
+use std::arch::x86_64::*;
+
+use super::{Avx2, F8};
+use crate::lighting::{Light, ShadowMode};
+use crate::pipeline::shadow::{prepare_at, LightMap};
+use crate::simd::{Simd, V3};
+
+/// The share of directional `light` that reaches each of eight points `p`
+/// (unit normals `n`) by `map` (of one face), for the lanes on in `lanes`
+/// (1 elsewhere).
+#[inline(always)]
+pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: __m256) -> __m256 {
+    let Some(face) = map.faces.first() else {
+        return t.splat(1.0).0;
+    };
+    let at = prepare_at(t, map, face, p, n, V3::splat(t, light.direction));
+    let stride = map.size as i32 + 2;
+    // SAFETY: the token proves AVX2; each gather reads only lanes inside
+    // the map (u, v in 0..size), at texel (v + 1)·stride + u + 1 and its
+    // eight neighbours, all within the (size + 2)² border-padded depths
+    // (checked below).
+    unsafe {
+        let one = _mm256_set1_ps(1.0);
+        if face.linear.len() != (stride * stride) as usize {
+            // (no depths: as if nothing was drawn)
+            return one;
+        }
+        let (zero, size) = (_mm256_setzero_ps(), _mm256_set1_ps(map.size as f32));
+        let inside = _mm256_and_ps(
+            _mm256_and_ps(lanes, _mm256_cmp_ps::<_CMP_GT_OQ>(at.w.0, zero)),
+            _mm256_and_ps(
+                _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(at.u.0, zero), _mm256_cmp_ps::<_CMP_GE_OQ>(at.v.0, zero)),
+                _mm256_and_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(at.u.0, size), _mm256_cmp_ps::<_CMP_LT_OQ>(at.v.0, size)),
+            ),
+        );
+        if _mm256_movemask_ps(inside) == 0 {
+            return one;
+        }
+        // (truncation, as `as usize` of values in 0..size)
+        let (col, row) = (_mm256_cvttps_epi32(at.u.0), _mm256_cvttps_epi32(at.v.0));
+        let k = _mm256_add_epi32(
+            _mm256_mullo_epi32(_mm256_add_epi32(row, _mm256_set1_epi32(1)), _mm256_set1_epi32(stride)),
+            _mm256_add_epi32(col, _mm256_set1_epi32(1)),
+        );
+        let threshold = _mm256_sub_ps(at.depth.0, at.bias.0);
+        let base = face.linear.as_ptr();
+        let share = if map.mode == ShadowMode::Pcf {
+            // the count of samples passed (each pass −1), over 9
+            let mut count = _mm256_setzero_si256();
+            for dy in [-stride, 0, stride] {
+                for dx in [-1, 0, 1] {
+                    count = _mm256_sub_epi32(count, passes(base, k, dy + dx, threshold, inside));
+                }
+            }
+            _mm256_div_ps(_mm256_cvtepi32_ps(count), _mm256_set1_ps(9.0))
+        } else {
+            _mm256_and_ps(_mm256_castsi256_ps(passes(base, k, 0, threshold, inside)), one)
+        };
+        _mm256_blendv_ps(one, share, inside)
+    }
+}
+
+/// Where `threshold ≤` the depth at texel `k + offset` (all bits set), for
+/// the lanes in `inside` (clear elsewhere: nothing read).
+///
+/// # Safety
+/// The CPU must support AVX2; `base` must hold the texels `k + offset` of
+/// the lanes in `inside`.
+#[inline(always)]
+unsafe fn passes(base: *const f32, k: __m256i, offset: i32, threshold: __m256, inside: __m256) -> __m256i {
+    // SAFETY: AVX2 and the texels are this function's preconditions.
+    unsafe {
+        let zero = _mm256_setzero_ps();
+        let d = _mm256_mask_i32gather_ps::<4>(zero, base, _mm256_add_epi32(k, _mm256_set1_epi32(offset)), inside);
+        _mm256_castps_si256(_mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, d), inside))
+    }
+}
