@@ -207,7 +207,8 @@ fn floor(y: f32, r: f32) -> phong::scene::Object {
 
 /// Shadows inside the fused pass (the world position from each pixel's
 /// ray, the test with gathers) against the general path's lane loops:
-/// hard and PCF, one and two shadowing lights, small maps (much of the
+/// hard and PCF, one and two shadowing lights, small maps (100 texels: a
+/// last block of texels part empty; much of the
 /// floor outside them) and the default, flat and smooth triangles, a
 /// texture or none, each term alone.
 #[test]
@@ -226,7 +227,7 @@ fn shadowed_draw_calls_match_the_general_path() {
                 light(Vec3::new(0.3, 0.9, 0.4), ShadowMode::Hard, 512),
                 // a light that casts none between two that do
                 Light::directional(Vec3::new(0.0, 0.3, 1.0), Vec3::splat(0.3), Vec3::ZERO, Vec3::ZERO).unwrap(),
-                light(Vec3::new(-0.5, 0.7, -0.3), ShadowMode::Pcf, 96),
+                light(Vec3::new(-0.5, 0.7, -0.3), ShadowMode::Pcf, 100),
             ],
             true,
         ),

@@ -760,6 +760,7 @@ mod tests {
                     texel: 6.0 / size as f32,
                     depth,
                     linear: Vec::new(),
+                    blocks: Default::default(),
                     camera: Default::default(),
                 };
                 LightMap { light, mode: l.shadow.mode, bias: l.shadow.bias, size, faces: vec![face] }

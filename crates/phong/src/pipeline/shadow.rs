@@ -66,6 +66,9 @@ pub struct Face {
     /// (infinite) texel all round, (`size` + 2)² in all: what the test
     /// reads, PCF's neighbours without bounds checks.
     pub linear: Vec<f32>,
+    /// The range of [`Face::linear`] over blocks of texels: what lets the
+    /// fast test settle most points without PCF's nine reads.
+    pub blocks: Blocks,
     /// The light camera's view and projection in f64, and its eye: what
     /// the depth pass draws with (`view_proj` is their product in f32).
     pub camera: (DMat4, DMat4, DVec3),
@@ -152,7 +155,7 @@ impl ShadowMaps {
     pub fn from_maps(mut maps: Vec<LightMap>) -> ShadowMaps {
         for map in &mut maps {
             for face in &mut map.faces {
-                face.linear = face.linear_depths(map.size);
+                (face.linear, face.blocks) = face.linear_depths(map.size);
             }
         }
         ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
@@ -316,14 +319,16 @@ impl LightMap {
 }
 
 impl Face {
-    /// [`Face::linear`] of a window depth buffer `depth` (`size` × `size`).
-    fn linear_depths(&self, size: u32) -> Vec<f32> {
+    /// [`Face::linear`] of a window depth buffer `depth` (`size` × `size`),
+    /// and its [`Blocks`].
+    fn linear_depths(&self, size: u32) -> (Vec<f32>, Blocks) {
         let (size, stride) = (size as usize, size as usize + 2);
         let (n, f) = (self.near, self.far);
         let mut out = vec![f32::INFINITY; stride * stride];
-        for (y, row) in self.depth.chunks_exact(size).enumerate() {
-            for (x, &z) in row.iter().enumerate() {
-                out[(y + 1) * stride + x + 1] = if z >= 1.0 {
+        // a row of the map per row of texels (the border rows stay empty)
+        out.par_chunks_mut(stride).skip(1).take(size).zip(self.depth.par_chunks(size)).for_each(|(out, row)| {
+            for (o, &z) in out[1..].iter_mut().zip(row) {
+                *o = if z >= 1.0 {
                     f32::INFINITY
                 } else if self.orthographic {
                     n + z * (f - n)
@@ -332,8 +337,54 @@ impl Face {
                     n * f / (f - z * (f - n))
                 };
             }
-        }
-        out
+        });
+        let blocks = Blocks::of(&out, size);
+        (out, blocks)
+    }
+}
+
+/// The least and greatest of a face's depths along the axis over each
+/// block of [`Blocks::SIDE`]² texels, with the texels around it (PCF's
+/// neighbours). Where d − bias ≤ the least, every sample a point in the
+/// block compares passes (lit = 9/9 = 1); where it is beyond the greatest,
+/// none does (0): the same shares as the nine reads, from two.
+#[derive(Clone, Debug, Default)]
+pub struct Blocks {
+    /// Blocks along a row.
+    pub across: usize,
+    /// By block, row by row.
+    pub least: Vec<f32>,
+    /// See `least`.
+    pub greatest: Vec<f32>,
+}
+
+impl Blocks {
+    /// Texels on a block's side.
+    pub const SIDE: usize = 8;
+
+    /// The blocks of `linear`, the border-padded depths of a map `size`
+    /// texels on a side.
+    fn of(linear: &[f32], size: usize) -> Blocks {
+        let stride = size + 2;
+        let across = size.div_ceil(Self::SIDE);
+        let mut least = vec![f32::INFINITY; across * across];
+        let mut greatest = vec![f32::INFINITY; across * across];
+        least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).enumerate().for_each(|(by, (lo, hi))| {
+            // padded rows by·SIDE ..= by·SIDE + SIDE + 1: the block's and one each side
+            let rows = by * Self::SIDE..(by * Self::SIDE + Self::SIDE + 2).min(stride);
+            for (bx, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
+                let cols = bx * Self::SIDE..(bx * Self::SIDE + Self::SIDE + 2).min(stride);
+                let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
+                for r in rows.clone() {
+                    for &d in &linear[r * stride + cols.start..r * stride + cols.end] {
+                        l = l.min(d);
+                        h = h.max(d);
+                    }
+                }
+                (*lo, *hi) = (l, h);
+            }
+        });
+        Blocks { across, least, greatest }
     }
 }
 
@@ -359,24 +410,53 @@ pub struct Prepared<T = f32> {
 /// scalar, lane and AVX2 lookups give the same bits).
 #[inline(always)]
 pub fn prepare_at<S: Simd>(s: S, map: &LightMap, face: &Face, p: V3<S::F>, n: V3<S::F>, l: V3<S::F>) -> Prepared<S::F> {
-    let m = face.view_proj.to_cols_array();
-    // clip x, y and w of p: the matrix's rows 0, 1 and 3 (a function, not
-    // a closure: closures are not always inlined, and an AVX2 operation
-    // outside an AVX2 function is a call)
-    let (cx, cy, cw) = (clip_row(s, &m, 0, p), clip_row(s, &m, 1, p), clip_row(s, &m, 3, p));
+    let depth = depth_at(s, face, p);
+    project(s, map, face, p, depth, bias_at(s, map, face, n, l, depth))
+}
+
+/// d = (p − o)·a, the depth of `p` along the light camera's axis.
+#[inline(always)]
+pub fn depth_at<S: Simd>(s: S, face: &Face, p: V3<S::F>) -> S::F {
     let (o, a) = (face.origin, face.axis);
-    let depth =
-        (p.x - s.splat(o.x)) * s.splat(a.x) + (p.y - s.splat(o.y)) * s.splat(a.y) + (p.z - s.splat(o.z)) * s.splat(a.z);
+    (p.x - s.splat(o.x)) * s.splat(a.x) + (p.y - s.splat(o.y)) * s.splat(a.y) + (p.z - s.splat(o.z)) * s.splat(a.z)
+}
+
+/// bias = t · (constant + slope · tan θ), cos θ = |n·l|, at depth `depth`
+/// (t, a texel's width there, is the same at every depth of an
+/// orthographic face: there the bias depends on n alone, and a flat
+/// triangle's is found once).
+#[inline(always)]
+pub fn bias_at<S: Simd>(s: S, map: &LightMap, face: &Face, n: V3<S::F>, l: V3<S::F>, depth: S::F) -> S::F {
     let n_dot_l = n.dot(l);
     // |n·l| (as max(x, −x): the same once clamped to MIN_COS_THETA)
     let cos = n_dot_l.max(-n_dot_l).max(s.splat(MIN_COS_THETA));
-    let one = s.splat(1.0);
-    let tan = (one - cos * cos).max(s.splat(0.0)).sqrt() / cos;
+    let tan = (s.splat(1.0) - cos * cos).max(s.splat(0.0)).sqrt() / cos;
     let texel = if face.orthographic { s.splat(face.texel) } else { s.splat(face.texel) * depth.max(s.splat(0.0)) };
-    let bias = texel * (s.splat(map.bias[0]) + s.splat(map.bias[1]) * tan);
+    texel * (s.splat(map.bias[0]) + s.splat(map.bias[1]) * tan)
+}
+
+/// The texel coordinates of `p` (at `depth`, with `bias`) on `face`:
+/// through the light camera's matrix to clip space, over w, to texels.
+#[inline(always)]
+pub fn project<S: Simd>(s: S, map: &LightMap, face: &Face, p: V3<S::F>, depth: S::F, bias: S::F) -> Prepared<S::F> {
+    let m = face.view_proj.to_cols_array();
+    let one = s.splat(1.0);
+    // clip x, y and w of p: the matrix's rows 0, 1 and 3 (a function, not
+    // a closure: closures are not always inlined, and an AVX2 operation
+    // outside an AVX2 function is a call)
+    let (cx, cy) = (clip_row(s, &m, 0, p), clip_row(s, &m, 1, p));
+    let (u, v, w) = if m[3] == 0.0 && m[7] == 0.0 && m[11] == 0.0 && m[15] == 1.0 {
+        // an affine camera (orthographic): w = 0·x + 0·y + 0·z + 1 = 1 for
+        // every finite p, and x/1 = x; where p is not finite, x is not
+        // either, so the point is outside the map as when w is NaN
+        (cx, cy, one)
+    } else {
+        let cw = clip_row(s, &m, 3, p);
+        let inv_w = one / cw;
+        (cx * inv_w, cy * inv_w, cw)
+    };
     let (size, half) = (s.splat(map.size as f32), s.splat(0.5));
-    let inv_w = one / cw;
-    Prepared { u: (cx * inv_w + one) * half * size, v: (one - cy * inv_w) * half * size, w: cw, depth, bias }
+    Prepared { u: (u + one) * half * size, v: (one - v) * half * size, w, depth, bias }
 }
 
 /// Row `r` of the column-major matrix `m` times (p, 1).
@@ -496,6 +576,7 @@ pub fn plan(scene: &Scene) -> Vec<LightMap> {
                 texel: cam.texel as f32,
                 depth: Vec::new(),
                 linear: Vec::new(),
+                blocks: Blocks::default(),
                 camera: (cam.view, cam.proj, cam.origin),
             })
             .collect();
@@ -522,7 +603,7 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
             pass.bins.reset(size, size);
             pass.bins.insert_all(&pass.triangles);
             face.depth = depth_buffer(pass, isa, size, alpha_test);
-            face.linear = face.linear_depths(size);
+            (face.linear, face.blocks) = face.linear_depths(size);
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }

@@ -152,6 +152,9 @@ struct Broadcast {
     normal: [__m256; 3],
     faces: [Facing<F8>; FACES],
     faced: bool,
+    /// With `faced`, each shadowing light's bias at n, by slot, where it
+    /// depends on n alone.
+    biases: [Option<F8>; MAX_SHADOWED_LIGHTS],
 }
 
 /// The most lights whose [`Facing`] a flat triangle keeps.
@@ -193,6 +196,14 @@ impl Broadcast {
             for (face, light) in self.faces.iter_mut().zip(&kernel.model.lights) {
                 *face = lighting::facing(t, light, lanes(t, self.normal), V3::splat(t, light.light.direction));
             }
+            self.biases = [None; MAX_SHADOWED_LIGHTS];
+            if let Some((maps, _)) = kernel.shadows {
+                for light in &kernel.model.lights {
+                    if let Some((slot, map)) = light.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
+                        self.biases[slot] = super::shadow::flat_bias(t, map, &light.light, lanes(t, self.normal));
+                    }
+                }
+            }
         }
     }
 }
@@ -227,6 +238,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
             normal: [one; 3],
             faces: [unlit; FACES],
             faced: false,
+            biases: [None; MAX_SHADOWED_LIGHTS],
         };
         // one draw call (most scenes): no sorting of fragments by draw call
         let one_kernel = kernels.len() == 1;
@@ -285,7 +297,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                             );
                             let n = cached.normal;
                             let at = [At { w: w0, pixel }, At { w: w1, pixel: (pixel.0 + 8.0, pixel.1) }];
-                            let [c0, c1] = shade_pair::<SHADOWED>(kernel, n, &cached.faces, [&v0, &v1], at);
+                            let [c0, c1] = shade_pair::<SHADOWED>(kernel, n, &cached, [&v0, &v1], at);
                             write_rgb8(c0, out);
                             write_rgb8(c1, out.add(24));
                             x0 += 8;
@@ -293,7 +305,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                         }
                         let (v, w) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
                         let at = At { w, pixel };
-                        write_rgb8(shade::<true, SHADOWED>(kernel, cached.normal, &cached.faces, &v, 0xff, at), out);
+                        write_rgb8(shade::<true, SHADOWED>(kernel, cached.normal, &cached, &v, 0xff, at), out);
                         continue;
                     }
                     let mut a = [one; 9];
@@ -309,8 +321,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                     }
                     let n = normalize(avx2, [v[0], v[1], v[2]]);
                     let at = At { w, pixel };
-                    let c =
-                        shade::<false, SHADOWED>(kernel, n, &cached.faces, &[v[3], v[4], v[5], v[6], v[7]], 0xff, at);
+                    let c = shade::<false, SHADOWED>(kernel, n, &cached, &[v[3], v[4], v[5], v[6], v[7]], 0xff, at);
                     write_rgb8(c, out);
                     continue;
                 }
@@ -356,7 +367,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                 let v = [u[3], u[4], u[5], u[6], u[7]];
                 let at = At { w, pixel };
                 if one_kernel {
-                    let rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[0], n, &cached.faces, &v, covered, at));
+                    let rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[0], n, &cached, &v, covered, at));
                     write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
                     continue;
                 }
@@ -366,8 +377,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                 let draw = draw_at[covered.trailing_zeros() as usize];
                 let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
                 let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-                let mut rgb =
-                    pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached.faces, &v, mine, at));
+                let mut rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached, &v, mine, at));
                 let mut left = covered & !mine;
                 while left != 0 {
                     let draw = draw_at[left.trailing_zeros() as usize];
@@ -376,7 +386,7 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                     left &= !mine;
                     rgb = _mm256_blendv_epi8(
                         rgb,
-                        pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached.faces, &v, mine, at)),
+                        pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached, &v, mine, at)),
                         same,
                     );
                 }
@@ -438,24 +448,31 @@ struct At {
 unsafe fn shade<const FACED: bool, const SHADOWED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
-    faces: &[Facing<F8>; FACES],
+    flat: &Broadcast,
     v: &[__m256; 5],
     mine: u32,
     at: At,
 ) -> [__m256; 3] {
     // SAFETY: AVX2 is this function's precondition; these intrinsics touch no memory.
     unsafe {
-        let lit = if SHADOWED { lit(kernel, n, at, mine) } else { None };
-        light::<FACED>(kernel, n, faces, prepare(kernel, v, mine), lit)
+        let lit = if SHADOWED { lit(kernel, n, at, mine, if FACED { Some(&flat.biases) } else { None }) } else { None };
+        light::<FACED>(kernel, n, &flat.faces, prepare(kernel, v, mine), lit)
     }
 }
 
 /// Each shadowing light's share lit at eight fragments (unit normals `n`,
 /// at `at`), for the lanes in `mine`: the world position p = eye + w ·
 /// (origin + x·dx + y·dy) ([`PixelRays::position`]), then the test
-/// ([`super::shadow::lit`]). `None` where the draw call's lights cast none.
+/// ([`super::shadow::lit`]; with `biases`, a flat triangle's found once).
+/// `None` where the draw call's lights cast none.
 #[inline(always)]
-fn lit(kernel: &Kernel, n: [__m256; 3], at: At, mine: u32) -> Option<[F8; MAX_SHADOWED_LIGHTS]> {
+fn lit(
+    kernel: &Kernel,
+    n: [__m256; 3],
+    at: At,
+    mine: u32,
+    biases: Option<&[Option<F8>; MAX_SHADOWED_LIGHTS]>,
+) -> Option<[F8; MAX_SHADOWED_LIGHTS]> {
     let (maps, rays) = kernel.shadows?;
     let t = kernel.avx2;
     // SAFETY: the kernel's token proves AVX2; these intrinsics touch no memory.
@@ -476,7 +493,11 @@ fn lit(kernel: &Kernel, n: [__m256; 3], at: At, mine: u32) -> Option<[F8; MAX_SH
     let mut lit = [t.splat(1.0); MAX_SHADOWED_LIGHTS];
     for terms in &kernel.model.lights {
         if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
-            lit[slot] = t.f8(super::shadow::lit(t, map, &terms.light, p, n, on));
+            let bias = match biases {
+                Some(b) => b[slot],
+                None => None,
+            };
+            lit[slot] = t.f8(super::shadow::lit(t, map, &terms.light, p, n, on, bias));
         }
     }
     Some(lit)
@@ -516,7 +537,7 @@ unsafe fn flat_values(
 unsafe fn shade_pair<const SHADOWED: bool>(
     kernel: &Kernel,
     n: [__m256; 3],
-    faces: &[Facing<F8>; FACES],
+    flat: &Broadcast,
     v: [&[__m256; 5]; 2],
     at: [At; 2],
 ) -> [[__m256; 3]; 2] {
@@ -528,7 +549,10 @@ unsafe fn shade_pair<const SHADOWED: bool>(
             Some((t, Filter::Bilinear)) => super::texture::bilinear_pair(t, [(v[0][3], v[0][4]), (v[1][3], v[1][4])]),
             _ => [prepare(kernel, v[0], 0xff)[1], prepare(kernel, v[1], 0xff)[1]],
         };
-        let lit = if SHADOWED { [lit(kernel, n, at[0], 0xff), lit(kernel, n, at[1], 0xff)] } else { [None, None] };
+        let b = Some(&flat.biases);
+        let lit =
+            if SHADOWED { [lit(kernel, n, at[0], 0xff, b), lit(kernel, n, at[1], 0xff, b)] } else { [None, None] };
+        let faces = &flat.faces;
         [
             light::<true>(kernel, n, faces, [e[0], m_d[0]], lit[0]),
             light::<true>(kernel, n, faces, [e[1], m_d[1]], lit[1]),

@@ -8,30 +8,42 @@
 //! lit = 1 if d − bias ≤ d_s, else 0      (pcf: the mean over the 3×3 texels; 1 outside the map)
 //! ```
 //!
-//! The same operations as [`crate::pipeline::shadow::LightMap::lit_lanes`],
-//! so the same bits (a test holds the fused pass to the general path).
+//! The range of depths over each point's block of texels ([`Blocks`], a
+//! small array that stays in cache, where the map itself does not) is read
+//! first: where d − bias is at most the least, every sample passes (1);
+//! beyond the greatest, none does (0). Only where some lane is left, near
+//! a shadow's edge, is the map read (PCF's nine, or the one texel). The same shares as
+//! [`crate::pipeline::shadow::LightMap::lit_lanes`], so the same bits (a
+//! test holds the fused pass to the general path).
 
 use std::arch::x86_64::*;
 
 use super::{Avx2, F8};
 use crate::lighting::{Light, ShadowMode};
-use crate::pipeline::shadow::{prepare_at, LightMap};
+use crate::pipeline::shadow::{bias_at, depth_at, project, Blocks, LightMap};
 use crate::simd::{Simd, V3};
 
 /// The share of directional `light` that reaches each of eight points `p`
 /// (unit normals `n`) by `map` (of one face), for the lanes on in `lanes`
-/// (1 elsewhere).
+/// (1 elsewhere); `bias`, where a flat triangle's was found once
+/// ([`flat_bias`]).
 #[inline(always)]
-pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: __m256) -> __m256 {
+pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: __m256, bias: Option<F8>) -> __m256 {
     let Some(face) = map.faces.first() else {
         return t.splat(1.0).0;
     };
-    let at = prepare_at(t, map, face, p, n, V3::splat(t, light.direction));
+    let depth = depth_at(t, face, p);
+    let bias = match bias {
+        Some(b) if face.orthographic => b,
+        _ => bias_at(t, map, face, n, V3::splat(t, light.direction), depth),
+    };
+    let at = project(t, map, face, p, depth, bias);
     let stride = map.size as i32 + 2;
     // SAFETY: the token proves AVX2; each gather reads only lanes inside
     // the map (u, v in 0..size), at texel (v + 1)·stride + u + 1 and its
     // eight neighbours, all within the (size + 2)² border-padded depths
-    // (checked below).
+    // (checked below), and block (v / SIDE)·across + u / SIDE, within the
+    // across² blocks (checked below: across·SIDE ≥ size).
     unsafe {
         let one = _mm256_set1_ps(1.0);
         if face.linear.len() != (stride * stride) as usize {
@@ -57,17 +69,38 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
         );
         let threshold = _mm256_sub_ps(at.depth.0, at.bias.0);
         let base = face.linear.as_ptr();
-        let share = if map.mode == ShadowMode::Pcf {
+        let blocks = &face.blocks;
+        // what the block's range settles: all samples pass, or none
+        let mut settled = _mm256_setzero_ps();
+        let mut left = inside;
+        if blocks.least.len() == blocks.across * blocks.across && blocks.across * Blocks::SIDE >= map.size as usize {
+            let log = _mm256_set1_epi32(Blocks::SIDE.trailing_zeros() as i32);
+            let b = _mm256_add_epi32(
+                _mm256_mullo_epi32(_mm256_srlv_epi32(row, log), _mm256_set1_epi32(blocks.across as i32)),
+                _mm256_srlv_epi32(col, log),
+            );
+            let least = _mm256_mask_i32gather_ps::<4>(zero, blocks.least.as_ptr(), b, inside);
+            let greatest = _mm256_mask_i32gather_ps::<4>(zero, blocks.greatest.as_ptr(), b, inside);
+            let pass = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, least), inside);
+            let fail = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(threshold, greatest), inside);
+            settled = _mm256_and_ps(pass, one);
+            left = _mm256_andnot_ps(_mm256_or_ps(pass, fail), inside);
+        }
+        let share = if _mm256_movemask_ps(left) == 0 {
+            settled
+        } else if map.mode == ShadowMode::Pcf {
             // the count of samples passed (each pass −1), over 9
             let mut count = _mm256_setzero_si256();
             for dy in [-stride, 0, stride] {
                 for dx in [-1, 0, 1] {
-                    count = _mm256_sub_epi32(count, passes(base, k, dy + dx, threshold, inside));
+                    count = _mm256_sub_epi32(count, passes(base, k, dy + dx, threshold, left));
                 }
             }
-            _mm256_div_ps(_mm256_cvtepi32_ps(count), _mm256_set1_ps(9.0))
+            let share = _mm256_div_ps(_mm256_cvtepi32_ps(count), _mm256_set1_ps(9.0));
+            _mm256_blendv_ps(settled, share, left)
         } else {
-            _mm256_and_ps(_mm256_castsi256_ps(passes(base, k, 0, threshold, inside)), one)
+            let share = _mm256_and_ps(_mm256_castsi256_ps(passes(base, k, 0, threshold, left)), one);
+            _mm256_blendv_ps(settled, share, left)
         };
         _mm256_blendv_ps(one, share, inside)
     }
@@ -87,4 +120,13 @@ unsafe fn passes(base: *const f32, k: __m256i, offset: i32, threshold: __m256, i
         let d = _mm256_mask_i32gather_ps::<4>(zero, base, _mm256_add_epi32(k, _mm256_set1_epi32(offset)), inside);
         _mm256_castps_si256(_mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, d), inside))
     }
+}
+
+/// The bias of directional `light`'s `map` on a flat triangle of unit
+/// normal `n`: [`bias_at`] once, where it depends on n alone (an
+/// orthographic face).
+#[inline(always)]
+pub fn flat_bias(t: Avx2, map: &LightMap, light: &Light, n: V3<F8>) -> Option<F8> {
+    let face = map.faces.first().filter(|f| f.orthographic)?;
+    Some(bias_at(t, map, face, n, V3::splat(t, light.direction), t.splat(0.0)))
 }
