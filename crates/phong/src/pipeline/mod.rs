@@ -286,7 +286,7 @@ impl Renderer {
             return;
         }
         let pass = self.shadow_pass.get_or_insert_with(Default::default);
-        self.shadows = Some(shadow::render_maps(scene, pass));
+        self.shadows = Some(shadow::render_maps(scene, pass, self.shadows.take()));
     }
 
     /// Vertex stage, clipping and triangle setup for every object, in draw

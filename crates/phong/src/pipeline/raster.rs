@@ -355,6 +355,10 @@ pub struct TileFragments {
     pub w: [f32; TILE * TILE],
     /// Whether `w` is written.
     pub want_w: bool,
+    /// Whether only `depth` is kept (a shadow map's pass): the AVX2
+    /// rasterizer then writes neither `triangle` nor λ, and takes a tie's
+    /// equal depth as it is.
+    pub depth_only: bool,
     /// Every depth is 1.0 (no fragment): the fused pass leaves the buffer
     /// so, which saves clearing it. Whatever writes `depth` other than
     /// through the rasterizer must set it to false.

@@ -155,7 +155,8 @@ impl ShadowMaps {
     pub fn from_maps(mut maps: Vec<LightMap>) -> ShadowMaps {
         for map in &mut maps {
             for face in &mut map.faces {
-                (face.linear, face.blocks) = face.linear_depths(map.size);
+                let reuse = (std::mem::take(&mut face.linear), std::mem::take(&mut face.blocks));
+                (face.linear, face.blocks) = face.linear_depths(map.size, reuse);
             }
         }
         ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
@@ -321,24 +322,31 @@ impl LightMap {
 impl Face {
     /// [`Face::linear`] of a window depth buffer `depth` (`size` × `size`),
     /// and its [`Blocks`].
-    fn linear_depths(&self, size: u32) -> (Vec<f32>, Blocks) {
+    /// (`reuse`: a former map's buffers, filled anew.)
+    fn linear_depths(&self, size: u32, reuse: (Vec<f32>, Blocks)) -> (Vec<f32>, Blocks) {
         let (size, stride) = (size as usize, size as usize + 2);
         let (n, f) = (self.near, self.far);
-        let mut out = vec![f32::INFINITY; stride * stride];
+        let mut out = reuse.0;
+        out.clear();
+        out.resize(stride * stride, f32::INFINITY);
         // a row of the map per row of texels (the border rows stay empty)
         out.par_chunks_mut(stride).skip(1).take(size).zip(self.depth.par_chunks(size)).for_each(|(out, row)| {
-            for (o, &z) in out[1..].iter_mut().zip(row) {
-                *o = if z >= 1.0 {
-                    f32::INFINITY
-                } else if self.orthographic {
-                    n + z * (f - n)
-                } else {
+            // (a loop per projection, each a select the compiler vectorises)
+            let out = &mut out[1..];
+            if self.orthographic {
+                for (o, &z) in out.iter_mut().zip(row) {
+                    let d = n + z * (f - n);
+                    *o = if z >= 1.0 { f32::INFINITY } else { d };
+                }
+            } else {
+                for (o, &z) in out.iter_mut().zip(row) {
                     // z = f (d − n) / (d (f − n)), the perspective projection's
-                    n * f / (f - z * (f - n))
-                };
+                    let d = n * f / (f - z * (f - n));
+                    *o = if z >= 1.0 { f32::INFINITY } else { d };
+                }
             }
         });
-        let blocks = Blocks::of(&out, size);
+        let blocks = Blocks::of(&out, size, reuse.1);
         (out, blocks)
     }
 }
@@ -363,27 +371,40 @@ impl Blocks {
     pub const SIDE: usize = 8;
 
     /// The blocks of `linear`, the border-padded depths of a map `size`
-    /// texels on a side.
-    fn of(linear: &[f32], size: usize) -> Blocks {
+    /// texels on a side (`reuse`: a former map's, filled anew).
+    fn of(linear: &[f32], size: usize, reuse: Blocks) -> Blocks {
         let stride = size + 2;
         let across = size.div_ceil(Self::SIDE);
-        let mut least = vec![f32::INFINITY; across * across];
-        let mut greatest = vec![f32::INFINITY; across * across];
-        least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).enumerate().for_each(|(by, (lo, hi))| {
-            // padded rows by·SIDE ..= by·SIDE + SIDE + 1: the block's and one each side
-            let rows = by * Self::SIDE..(by * Self::SIDE + Self::SIDE + 2).min(stride);
-            for (bx, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
-                let cols = bx * Self::SIDE..(bx * Self::SIDE + Self::SIDE + 2).min(stride);
-                let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
-                for r in rows.clone() {
-                    for &d in &linear[r * stride + cols.start..r * stride + cols.end] {
-                        l = l.min(d);
-                        h = h.max(d);
+        let (mut least, mut greatest) = (reuse.least, reuse.greatest);
+        least.clear();
+        least.resize(across * across, f32::INFINITY);
+        greatest.clear();
+        greatest.resize(across * across, f32::INFINITY);
+        // (no NaN among the depths: plain compares, which vectorise)
+        let min = |a: f32, b: f32| if b < a { b } else { a };
+        let max = |a: f32, b: f32| if b > a { b } else { a };
+        least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).enumerate().for_each_init(
+            || (vec![0.0f32; stride], vec![0.0f32; stride]),
+            |(low, high), (by, (lo, hi))| {
+                // padded rows by·SIDE ..= by·SIDE + SIDE + 1, the block's and
+                // one each side: their least and greatest column by column
+                let first = by * Self::SIDE;
+                low.copy_from_slice(&linear[first * stride..][..stride]);
+                high.copy_from_slice(low);
+                for r in first + 1..(first + Self::SIDE + 2).min(stride) {
+                    let row = &linear[r * stride..][..stride];
+                    for ((l, h), &d) in low.iter_mut().zip(high.iter_mut()).zip(row) {
+                        (*l, *h) = (min(*l, d), max(*h, d));
                     }
                 }
-                (*lo, *hi) = (l, h);
-            }
-        });
+                // then across each block's columns (and one each side)
+                for (bx, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
+                    let cols = bx * Self::SIDE..(bx * Self::SIDE + Self::SIDE + 2).min(stride);
+                    *lo = low[cols.clone()].iter().fold(f32::INFINITY, |a, &b| min(a, b));
+                    *hi = high[cols].iter().fold(f32::NEG_INFINITY, |a, &b| max(a, b));
+                }
+            },
+        );
         Blocks { across, least, greatest }
     }
 }
@@ -587,8 +608,10 @@ pub fn plan(scene: &Scene) -> Vec<LightMap> {
 
 /// The shadow maps of `scene`, each the depth pass of `pass` (a renderer
 /// of its own, whose buffers the next frame reuses) from the light.
-pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMaps {
+/// (`former`: the maps they replace, whose buffers are filled anew.)
+pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Option<ShadowMaps>) -> ShadowMaps {
     let isa = Isa::detect();
+    let mut former: Vec<Face> = former.into_iter().flat_map(|m| m.maps).flat_map(|m| m.faces).collect();
     // alpha-masked casters cast the shadow of what they keep
     let masks = super::alpha_masks(scene, &super::RenderOptions::default());
     let alpha_test = masks.as_deref().map(|masks| super::fragment::AlphaTest { masks });
@@ -602,26 +625,37 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer) -> ShadowMa
             pass.geometry_from(scene, &super::RenderOptions::default(), &viewpoint, false);
             pass.bins.reset(size, size);
             pass.bins.insert_all(&pass.triangles);
-            face.depth = depth_buffer(pass, isa, size, alpha_test);
-            (face.linear, face.blocks) = face.linear_depths(size);
+            let old = former.pop();
+            let (depth, linear, blocks) = match old {
+                Some(f) => (f.depth, f.linear, f.blocks),
+                None => Default::default(),
+            };
+            face.depth = depth_buffer(pass, isa, size, alpha_test, depth);
+            (face.linear, face.blocks) = face.linear_depths(size, (linear, blocks));
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }
 }
 
 /// The depth buffer of the pass's set-up triangles: the rasterizer's depth
-/// test, tile by tile, a row of tiles per task.
+/// test, tile by tile, a row of tiles per task (into `depth`'s memory).
 fn depth_buffer(
     pass: &super::Renderer,
     isa: Isa,
     size: u32,
     alpha_test: Option<super::fragment::AlphaTest>,
+    mut depth: Vec<f32>,
 ) -> Vec<f32> {
     let size = size as usize;
-    let mut depth = vec![1.0f32; size * size];
+    depth.clear();
+    depth.resize(size * size, 1.0);
     let (triangles, bins) = (&pass.triangles, &pass.bins);
     depth.par_chunks_mut(size * TILE).enumerate().for_each_init(
-        || (TileFragments::new(), Vec::new()),
+        || {
+            let mut fragments = TileFragments::new();
+            fragments.depth_only = true;
+            (fragments, Vec::new())
+        },
         |(fragments, scratch), (ty, band)| {
             let rows = band.len() / size;
             for tx in 0..bins.tiles_x {

@@ -86,6 +86,11 @@ unsafe fn store8(
         let depth = out.depth.as_mut_ptr().add(k);
         let stored = _mm256_load_ps(depth);
         let mut nearer = _mm256_cmp_ps::<_CMP_LT_OQ>(z, stored);
+        if out.depth_only {
+            // (of equally near fragments, whichever wins leaves this depth)
+            std::ptr::write_volatile(depth as *mut __m256, _mm256_blendv_ps(stored, z, _mm256_and_ps(cover, nearer)));
+            return;
+        }
         if any_order {
             // as near and drawn earlier (ids compared unsigned: both with
             // the sign bit flipped)
