@@ -325,29 +325,37 @@ impl Face {
     /// (`reuse`: a former map's buffers, filled anew.)
     fn linear_depths(&self, size: u32, reuse: (Vec<f32>, Blocks)) -> (Vec<f32>, Blocks) {
         let (size, stride) = (size as usize, size as usize + 2);
-        let (n, f) = (self.near, self.far);
         let mut out = reuse.0;
         out.clear();
         out.resize(stride * stride, f32::INFINITY);
         // a row of the map per row of texels (the border rows stay empty)
-        out.par_chunks_mut(stride).skip(1).take(size).zip(self.depth.par_chunks(size)).for_each(|(out, row)| {
-            // (a loop per projection, each a select the compiler vectorises)
-            let out = &mut out[1..];
-            if self.orthographic {
-                for (o, &z) in out.iter_mut().zip(row) {
-                    let d = n + z * (f - n);
-                    *o = if z >= 1.0 { f32::INFINITY } else { d };
-                }
-            } else {
-                for (o, &z) in out.iter_mut().zip(row) {
-                    // z = f (d − n) / (d (f − n)), the perspective projection's
-                    let d = n * f / (f - z * (f - n));
-                    *o = if z >= 1.0 { f32::INFINITY } else { d };
-                }
-            }
-        });
+        out.par_chunks_mut(stride)
+            .skip(1)
+            .take(size)
+            .zip(self.depth.par_chunks(size))
+            .for_each(|(out, row)| self.linear_row(row, &mut out[1..]));
         let blocks = Blocks::of(&out, size, reuse.1);
         (out, blocks)
+    }
+
+    /// `out` = the window depths `z` as depths along the axis (infinite
+    /// where nothing was drawn).
+    #[inline]
+    fn linear_row(&self, z: &[f32], out: &mut [f32]) {
+        let (n, f) = (self.near, self.far);
+        // (a loop per projection, each a select the compiler vectorises)
+        if self.orthographic {
+            for (o, &z) in out.iter_mut().zip(z) {
+                let d = n + z * (f - n);
+                *o = if z >= 1.0 { f32::INFINITY } else { d };
+            }
+        } else {
+            for (o, &z) in out.iter_mut().zip(z) {
+                // z = f (d − n) / (d (f − n)), the perspective projection's
+                let d = n * f / (f - z * (f - n));
+                *o = if z >= 1.0 { f32::INFINITY } else { d };
+            }
+        }
     }
 }
 
@@ -630,33 +638,39 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
                 Some(f) => (f.depth, f.linear, f.blocks),
                 None => Default::default(),
             };
-            face.depth = depth_buffer(pass, isa, size, alpha_test, depth);
-            (face.linear, face.blocks) = face.linear_depths(size, (linear, blocks));
+            (face.depth, face.linear) = depth_buffer(face, pass, isa, size, alpha_test, (depth, linear));
+            face.blocks = Blocks::of(&face.linear, size as usize, blocks);
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }
 }
 
 /// The depth buffer of the pass's set-up triangles: the rasterizer's depth
-/// test, tile by tile, a row of tiles per task (into `depth`'s memory).
+/// test, tile by tile, a row of tiles per task (into `reuse`'s memory),
+/// and [`Face::linear`] of it, each tile's made while it is in cache.
 fn depth_buffer(
+    face: &Face,
     pass: &super::Renderer,
     isa: Isa,
     size: u32,
     alpha_test: Option<super::fragment::AlphaTest>,
-    mut depth: Vec<f32>,
-) -> Vec<f32> {
-    let size = size as usize;
+    (mut depth, mut linear): (Vec<f32>, Vec<f32>),
+) -> (Vec<f32>, Vec<f32>) {
+    let (size, stride) = (size as usize, size as usize + 2);
     depth.clear();
     depth.resize(size * size, 1.0);
+    linear.clear();
+    linear.resize(stride * stride, f32::INFINITY);
     let (triangles, bins) = (&pass.triangles, &pass.bins);
-    depth.par_chunks_mut(size * TILE).enumerate().for_each_init(
+    // (the linear depths' rows from the second: the first is the border)
+    let bands = depth.par_chunks_mut(size * TILE).zip(linear[stride..].par_chunks_mut(stride * TILE));
+    bands.enumerate().for_each_init(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
             (fragments, Vec::new())
         },
-        |(fragments, scratch), (ty, band)| {
+        |(fragments, scratch), (ty, (band, linear))| {
             let rows = band.len() / size;
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty, scratch);
@@ -668,10 +682,12 @@ fn depth_buffer(
                 raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
                 let w = TILE.min(size - ox);
                 for y in 0..rows {
-                    band[y * size + ox..][..w].copy_from_slice(&fragments.depth[y * TILE..][..w]);
+                    let z = &fragments.depth[y * TILE..][..w];
+                    band[y * size + ox..][..w].copy_from_slice(z);
+                    face.linear_row(z, &mut linear[y * stride + 1 + ox..][..w]);
                 }
             }
         },
     );
-    depth
+    (depth, linear)
 }
