@@ -129,7 +129,15 @@ fn stages(c: &mut Criterion) {
                 fragments.clear();
                 raster::rasterize(isa, &triangles, &ids, ox, oy, &mut fragments);
                 let mut rows = TileRows::whole(&mut band, TILE, TILE);
-                phong::simd::x86_64::fused::shade_tile(&kernels, &triangles, &mut fragments, target, [26; 3], &mut rows)
+                phong::simd::x86_64::fused::shade_tile(
+                    &kernels,
+                    &triangles,
+                    &mut fragments,
+                    target,
+                    [26; 3],
+                    &mut rows,
+                    true,
+                )
             })
         });
     }

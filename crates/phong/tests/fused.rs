@@ -291,3 +291,38 @@ fn a_shadowed_flat_cube_renders_the_same_through_both_paths() {
         assert_same(&scene, &RenderOptions::default(), &format!("shadowed cube, {mode:?}"));
     }
 }
+
+/// Where no fragment can fall inside a map, the fused pass leaves the
+/// shadow test out ([`phong::pipeline::shadow::Reach`]): for a caster far
+/// to one side of a wide floor, its reach is a part of the image, holds
+/// every pixel the shadow darkens, and the image is the general path's.
+#[test]
+fn the_shadow_test_is_left_out_beyond_the_maps_reach() {
+    use phong::lighting::{Shadow, ShadowMode};
+    let light = Light {
+        shadow: Shadow::new(ShadowMode::Pcf),
+        ..Light::directional(Vec3::new(0.2, 1.0, 0.1), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap()
+    };
+    let mut caster = common::object(soup(200, 5), Material::default());
+    caster.world = DMat4::from_translation(DVec3::new(-3.0, 0.5, 0.0)) * DMat4::from_scale(DVec3::splat(0.5));
+    let camera = common::camera(DVec3::new(0.0, 6.0, 7.0), DVec3::new(0.0, -1.0, 0.0), 60.0, 1.0, 30.0);
+    let scene = common::scene(320, 240, camera, vec![caster, floor(-1.0, 8.0)], vec![light]);
+    assert_same(&scene, &RenderOptions::default(), "a caster to one side");
+    let mut r = Renderer::default();
+    let shadowed = r.render(&scene, &RenderOptions::default()).rgb;
+    let v = scene.camera.projection_matrix(320, 240) * scene.camera.view_matrix();
+    let reach = r.shadow_maps().expect("maps").reach(&scene, v, 320, 240);
+    let [lx, ly, hx, hy] = reach.0.expect("a rectangle, not the whole image");
+    assert!(lx > 0.0 || ly > 0.0 || hx < 320.0 || hy < 240.0, "the reach {:?} is the whole image", reach.0);
+    let unlit = Scene { lights: vec![Light { shadow: Shadow::default(), ..scene.lights[0] }], ..scene.clone() };
+    let lit = Renderer::default().render(&unlit, &RenderOptions::default()).rgb;
+    let mut darker = 0;
+    for (k, (s, l)) in shadowed.chunks(3).zip(lit.chunks(3)).enumerate() {
+        if s != l {
+            darker += 1;
+            let (x, y) = (k % 320, k / 320);
+            assert!(reach.meets(x, y, x + 1, y + 1), "pixel ({x}, {y}) is shadowed outside the reach {:?}", reach.0);
+        }
+    }
+    assert!(darker > 100, "{darker} pixels shadowed");
+}

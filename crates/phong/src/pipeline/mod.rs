@@ -467,6 +467,16 @@ impl Renderer {
         let kernels = kernels.as_deref();
         #[cfg(not(target_arch = "x86_64"))]
         let kernels: Option<&[()]> = None;
+        // where a fragment can fall inside a shadow map (elsewhere the fused
+        // pass leaves the test out)
+        #[cfg(target_arch = "x86_64")]
+        let reach = match &self.shadows {
+            Some(maps) if kernels.is_some() => {
+                let v = Viewpoint::of(scene);
+                maps.reach(scene, v.proj * v.view, scene.output.width, scene.output.height)
+            }
+            _ => shadow::Reach(None),
+        };
         // the fused pass writes every pixel, the clear colour included
         let clear = to_rgb8(self.background(scene));
         if kernels.is_some() {
@@ -553,7 +563,8 @@ impl Renderer {
                 #[cfg(target_arch = "x86_64")]
                 if let Some(kernels) = kernels {
                     raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
-                    fused::shade_tile(kernels, triangles, fragments, target, clear, &mut rows);
+                    let in_reach = reach.meets(ox, oy, ox + target.tile_w, oy + target.tile_h);
+                    fused::shade_tile(kernels, triangles, fragments, target, clear, &mut rows, in_reach);
                     return;
                 }
                 raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);

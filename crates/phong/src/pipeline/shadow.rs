@@ -148,7 +148,89 @@ pub struct Lookup {
     pub lit: f32,
 }
 
+/// The part of the image where a fragment can fall inside some map:
+/// `None` where that may be anywhere, else a rectangle of window
+/// coordinates (x from the left, y from the top; empty where min > max).
+/// Outside it every fragment's share lit is 1, so the fused pass shades
+/// those tiles without the test (the same bits: a term times 1 is itself).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reach(pub Option<[f64; 4]>);
+
+impl Reach {
+    /// Whether the tile of pixels x0..x1, y0..y1 (exclusive ends) may hold
+    /// a fragment inside some map.
+    pub fn meets(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> bool {
+        match self.0 {
+            None => true,
+            Some([lx, ly, hx, hy]) => (x0 as f64) <= hx && (x1 as f64) >= lx && (y0 as f64) <= hy && (y1 as f64) >= ly,
+        }
+    }
+}
+
 impl ShadowMaps {
+    /// Where in the image of `scene` (its objects, whose surfaces every
+    /// fragment lies on; `view_proj` its camera's) a fragment can fall
+    /// inside one of these maps. For an orthographic map that is inside
+    /// the prism the map's square sweeps along the light, within the
+    /// objects' bounding box: the corners of that intersection (the
+    /// prism's edges clipped to the box, the box's edges clipped to the
+    /// prism; both widened by 2 %), projected into the image (widened by 2
+    /// pixels). Anywhere when a map has another projection or a corner
+    /// lies behind the camera.
+    pub fn reach(&self, scene: &Scene, view_proj: DMat4, width: u32, height: u32) -> Reach {
+        let mut lo = DVec3::INFINITY;
+        let mut hi = DVec3::NEG_INFINITY;
+        for o in &scene.objects {
+            let Some((a, b)) = o.mesh.bounds() else { continue };
+            for k in 0..8 {
+                let p = o.world.transform_point3(corner(k, a.as_dvec3(), b.as_dvec3()));
+                (lo, hi) = (lo.min(p), hi.max(p));
+            }
+        }
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Reach(None);
+        }
+        let margin = DVec3::splat(0.02 * (hi - lo).length() + 1e-30);
+        let (lo, hi) = (lo - margin, hi + margin);
+        let mut rect = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        for face in self.maps.iter().flat_map(|m| &m.faces) {
+            let (view, proj, _) = face.camera;
+            if !face.orthographic || proj.x_axis.x <= 0.0 || proj.y_axis.y <= 0.0 {
+                return Reach(None);
+            }
+            // the light camera's x and y reach ±1/p00 and ±1/p11
+            let r = [1.02 / proj.x_axis.x, 1.02 / proj.y_axis.y];
+            let to_world = view.inverse();
+            let mut points = Vec::new();
+            // the prism's four edges, along the light camera's z, clipped to the box
+            let along = to_world.transform_vector3(DVec3::Z);
+            for k in 0..4 {
+                let x = if k & 1 == 0 { -r[0] } else { r[0] };
+                let y = if k & 2 == 0 { -r[1] } else { r[1] };
+                let o = to_world.transform_point3(DVec3::new(x, y, 0.0));
+                if let Some((t0, t1)) = clip_line_to_box(o, along, lo, hi) {
+                    points.extend([o + along * t0, o + along * t1]);
+                }
+            }
+            // the box's twelve edges, clipped to the prism (in the light's space)
+            for (a, b) in BOX_EDGES {
+                let (a, b) = (view.transform_point3(corner(a, lo, hi)), view.transform_point3(corner(b, lo, hi)));
+                if let Some((t0, t1)) = clip_segment_to_prism(a, b - a, r) {
+                    points.extend([a + (b - a) * t0, a + (b - a) * t1].map(|p| to_world.transform_point3(p)));
+                }
+            }
+            for p in points {
+                let clip = view_proj * p.extend(1.0);
+                if !clip.is_finite() || clip.w <= 1e-9 * clip.length() {
+                    return Reach(None);
+                }
+                let x = (clip.x / clip.w + 1.0) * 0.5 * width as f64;
+                let y = (1.0 - clip.y / clip.w) * 0.5 * height as f64;
+                rect = [rect[0].min(x), rect[1].min(y), rect[2].max(x), rect[3].max(y)];
+            }
+        }
+        Reach(Some([rect[0] - 2.0, rect[1] - 2.0, rect[2] + 2.0, rect[3] + 2.0]))
+    }
     /// Maps made elsewhere (by slot; [`Face::linear`] is found here from
     /// the window depths), which no scene's lights match, so a renderer
     /// never keeps them for a frame.
@@ -492,6 +574,52 @@ pub fn project<S: Simd>(s: S, map: &LightMap, face: &Face, p: V3<S::F>, depth: S
 #[inline(always)]
 fn clip_row<S: Simd>(s: S, m: &[f32; 16], r: usize, p: V3<S::F>) -> S::F {
     p.x * s.splat(m[r]) + p.y * s.splat(m[4 + r]) + p.z * s.splat(m[8 + r]) + s.splat(m[12 + r])
+}
+
+/// Corner `k` (bits: x, y, z at the high end) of the box `lo`..`hi`.
+fn corner(k: usize, lo: DVec3, hi: DVec3) -> DVec3 {
+    DVec3::new(
+        if k & 1 == 0 { lo.x } else { hi.x },
+        if k & 2 == 0 { lo.y } else { hi.y },
+        if k & 4 == 0 { lo.z } else { hi.z },
+    )
+}
+
+/// A box's edges, as pairs of [`corner`]s differing in one bit.
+const BOX_EDGES: [(usize, usize); 12] =
+    [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)];
+
+/// The part t0..=t1 of the line o + t·d inside the box `lo`..`hi`, if any.
+fn clip_line_to_box(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for i in 0..3 {
+        if d[i].abs() < 1e-300 {
+            if o[i] < lo[i] || o[i] > hi[i] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((lo[i] - o[i]) / d[i], (hi[i] - o[i]) / d[i]);
+        (t0, t1) = (t0.max(a.min(b)), t1.min(a.max(b)));
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+/// The part t0..=t1 (within 0..=1) of the segment a + t·d where |x| ≤ r[0]
+/// and |y| ≤ r[1], if any.
+fn clip_segment_to_prism(a: DVec3, d: DVec3, r: [f64; 2]) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..2 {
+        if d[i].abs() < 1e-300 {
+            if a[i].abs() > r[i] {
+                return None;
+            }
+            continue;
+        }
+        let (p, q) = ((-r[i] - a[i]) / d[i], (r[i] - a[i]) / d[i]);
+        (t0, t1) = (t0.max(p.min(q)), t1.min(p.max(q)));
+    }
+    (t0 <= t1).then_some((t0, t1))
 }
 
 /// A light camera: its matrices and the face's constants.

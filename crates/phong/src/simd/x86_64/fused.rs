@@ -74,6 +74,9 @@ pub fn kernels<'a>(avx2: Avx2, uniforms: &'a [FragmentUniforms<'a>]) -> Option<V
 /// Interpolates, shades and writes every fragment of the tile in `f`
 /// (rasterized, not interpolated), eight pixels at a time, `clear` where
 /// there is none, and leaves its depth cleared for the next tile.
+/// `in_reach`: whether a fragment of the tile may fall inside a shadow map
+/// ([`crate::pipeline::shadow::Reach`]); where not, every share lit is 1
+/// and the test is left out.
 pub fn shade_tile(
     kernels: &[Kernel],
     triangles: &Triangles,
@@ -81,6 +84,7 @@ pub fn shade_tile(
     target: TileTarget,
     clear: [u8; 3],
     rows: &mut TileRows,
+    in_reach: bool,
 ) {
     // SAFETY: a kernel holds an AVX2 token, made only on a CPU with AVX2
     // (an empty list has no tile to shade).
@@ -90,7 +94,7 @@ pub fn shade_tile(
         return;
     }
     // (and the shadow test only where some light casts shadows)
-    let shadowed = kernels.iter().any(|k| k.shadows.is_some());
+    let shadowed = in_reach && kernels.iter().any(|k| k.shadows.is_some());
     unsafe {
         match (triangles.any_flat(), shadowed) {
             (true, false) => shade_tile_avx2::<true, false>(kernels, triangles, f, target, clear, rows),
