@@ -344,3 +344,47 @@ fn explain_reports_the_shadow_test_and_gives_the_rendered_pixel() {
         }
     }
 }
+
+/// Maps redrawn into the buffers of the last frame's (as when a light
+/// moves: only the tiles drawn now or before are written) are the maps a
+/// fresh renderer makes, and so is the frame: for each kind of light, as
+/// it moves so that the casters' footprint on the map changes.
+#[test]
+fn maps_redrawn_into_former_buffers_are_fresh_maps() {
+    let options = phong::RenderOptions::default();
+    for (name, mut light) in lights(ShadowMode::Pcf) {
+        light.shadow.resolution = 300; // 5 × 5 tiles, the last ones part-empty
+        let mut scene = scene(light);
+        let mut kept = Renderer::default();
+        let moves = [Vec3::new(0.4, 1.0, 0.3), Vec3::new(3.0, 0.4, 0.2), Vec3::new(-0.2, 1.0, -3.0), Vec3::Y];
+        for (step, d) in moves.into_iter().enumerate() {
+            let d = d.normalize();
+            match name {
+                "directional" => scene.lights[0].direction = d,
+                _ => {
+                    scene.lights[0].position = d * 5.0;
+                    scene.lights[0].direction = -d;
+                }
+            }
+            let frame = kept.render(&scene, &options);
+            let mut fresh = Renderer::default();
+            let want = fresh.render(&scene, &options);
+            assert!(frame.rgb == want.rgb, "{name}, move {step}: the frame");
+            let (a, b) = (kept.shadow_maps().unwrap().map(0).unwrap(), fresh.shadow_maps().unwrap().map(0).unwrap());
+            assert_eq!(a.faces.len(), b.faces.len());
+            for (k, (a, b)) in a.faces.iter().zip(&b.faces).enumerate() {
+                assert!(a.depth == b.depth, "{name}, move {step}, face {k}: depth");
+                assert!(a.linear == b.linear, "{name}, move {step}, face {k}: linear depths");
+                assert!(
+                    a.blocks.least == b.blocks.least && a.blocks.greatest == b.blocks.greatest,
+                    "{name}, {step}, {k}"
+                );
+                assert_eq!(a.drawn, b.drawn, "{name}, move {step}, face {k}: tiles drawn");
+            }
+            // (some tiles drawn, some not: the case this holds)
+            if step == 1 {
+                assert!(a.faces.iter().any(|f| f.drawn.contains(&false) && f.drawn.contains(&true)), "{name}");
+            }
+        }
+    }
+}

@@ -761,6 +761,7 @@ mod tests {
                     depth,
                     linear: Vec::new(),
                     blocks: Default::default(),
+                    drawn: Vec::new(),
                     camera: Default::default(),
                 };
                 LightMap { light, mode: l.shadow.mode, bias: l.shadow.bias, size, faces: vec![face] }

@@ -640,10 +640,13 @@ impl Renderer {
         self.geometry_of = None;
     }
 
-    /// Drops the shadow maps kept, so that the next frame makes them anew
-    /// (what a frame whose light moved costs: `phong bench --fresh-shadows`).
+    /// Lets go of the shadow maps kept, so that the next frame makes them
+    /// anew, into their buffers: what a frame whose light moved costs
+    /// (`phong bench --fresh-shadows`).
     pub fn forget_shadow_maps(&mut self) {
-        self.shadows = None;
+        if let Some(maps) = &mut self.shadows {
+            maps.expire();
+        }
     }
 
     /// The shadow maps of the last frame (`None` where no light casts

@@ -69,6 +69,11 @@ pub struct Face {
     /// The range of [`Face::linear`] over blocks of texels: what lets the
     /// fast test settle most points without PCF's nine reads.
     pub blocks: Blocks,
+    /// Which tiles (of [`TILE`]² texels, row by row) of `depth` the depth
+    /// pass drew into; the others hold what a clear leaves (1.0, and
+    /// infinite depths). A map redrawn into these buffers writes only the
+    /// tiles it draws and those drawn before. Empty where not known.
+    pub drawn: Vec<bool>,
     /// The light camera's view and projection in f64, and its eye: what
     /// the depth pass draws with (`view_proj` is their product in f32).
     pub camera: (DMat4, DMat4, DVec3),
@@ -244,6 +249,12 @@ impl ShadowMaps {
         ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
     }
 
+    /// Makes these maps match no scene, so that the next frame draws them
+    /// anew (into their buffers, as when a light moves).
+    pub(crate) fn expire(&mut self) {
+        self.key = Key { lights: Vec::new(), casters: Vec::new() };
+    }
+
     /// Whether these maps are the ones `scene` would make (the same lights
     /// and casters; the camera and the image may differ).
     pub fn matches(&self, scene: &Scene) -> bool {
@@ -416,7 +427,7 @@ impl Face {
             .take(size)
             .zip(self.depth.par_chunks(size))
             .for_each(|(out, row)| self.linear_row(row, &mut out[1..]));
-        let blocks = Blocks::of(&out, size, reuse.1);
+        let blocks = Blocks::of(&out, size, reuse.1, None);
         (out, blocks)
     }
 
@@ -461,15 +472,22 @@ impl Blocks {
     pub const SIDE: usize = 8;
 
     /// The blocks of `linear`, the border-padded depths of a map `size`
-    /// texels on a side (`reuse`: a former map's, filled anew).
-    fn of(linear: &[f32], size: usize, reuse: Blocks) -> Blocks {
+    /// texels on a side (`reuse`: a former map's, filled anew). With
+    /// `tile_rows` (whether each row of [`TILE`]s was drawn now or in the
+    /// map `reuse` was made of), the block rows that see none of those
+    /// rows are kept as they are.
+    fn of(linear: &[f32], size: usize, reuse: Blocks, tile_rows: Option<&[bool]>) -> Blocks {
         let stride = size + 2;
         let across = size.div_ceil(Self::SIDE);
         let (mut least, mut greatest) = (reuse.least, reuse.greatest);
-        least.clear();
-        least.resize(across * across, f32::INFINITY);
-        greatest.clear();
-        greatest.resize(across * across, f32::INFINITY);
+        let tile_rows = tile_rows.filter(|_| reuse.across == across && least.len() == across * across);
+        if tile_rows.is_none() {
+            least.clear();
+            least.resize(across * across, f32::INFINITY);
+            greatest.clear();
+            greatest.resize(across * across, f32::INFINITY);
+        }
+        debug_assert_eq!(greatest.len(), least.len());
         // (no NaN among the depths: plain compares, which vectorise)
         let min = |a: f32, b: f32| if b < a { b } else { a };
         let max = |a: f32, b: f32| if b > a { b } else { a };
@@ -479,6 +497,13 @@ impl Blocks {
                 // padded rows by·SIDE ..= by·SIDE + SIDE + 1, the block's and
                 // one each side: their least and greatest column by column
                 let first = by * Self::SIDE;
+                // (the map's rows first − 1 ..= first + SIDE, which rows of tiles hold)
+                if let Some(rows) = tile_rows {
+                    let (top, bottom) = (first.saturating_sub(1) / TILE, (first + Self::SIDE).min(size - 1) / TILE);
+                    if !rows[top..=bottom.min(rows.len() - 1)].iter().any(|&r| r) {
+                        return;
+                    }
+                }
                 low.copy_from_slice(&linear[first * stride..][..stride]);
                 high.copy_from_slice(low);
                 for r in first + 1..(first + Self::SIDE + 2).min(stride) {
@@ -734,6 +759,7 @@ pub fn plan(scene: &Scene) -> Vec<LightMap> {
                 depth: Vec::new(),
                 linear: Vec::new(),
                 blocks: Blocks::default(),
+                drawn: Vec::new(),
                 camera: (cam.view, cam.proj, cam.origin),
             })
             .collect();
@@ -762,53 +788,90 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
             pass.bins.reset(size, size);
             pass.bins.insert_all(&pass.triangles);
             let old = former.pop();
-            let (depth, linear, blocks) = match old {
-                Some(f) => (f.depth, f.linear, f.blocks),
+            let (buffers, blocks) = match old {
+                Some(f) => ((f.depth, f.linear, f.drawn), f.blocks),
                 None => Default::default(),
             };
-            (face.depth, face.linear) = depth_buffer(face, pass, isa, size, alpha_test, (depth, linear));
-            face.blocks = Blocks::of(&face.linear, size as usize, blocks);
+            let former_drawn: Vec<bool>;
+            ((face.depth, face.linear, face.drawn), former_drawn) =
+                depth_buffer(face, pass, isa, size, alpha_test, buffers);
+            // (the block rows near a tile drawn now or before: the others
+            // stay as they were, the range of an empty window)
+            let tiles = (size as usize).div_ceil(TILE);
+            let row_drawn: Vec<bool> = (0..tiles)
+                .map(|ty| (0..tiles).any(|tx| face.drawn[ty * tiles + tx] || former_drawn[ty * tiles + tx]))
+                .collect();
+            face.blocks = Blocks::of(&face.linear, size as usize, blocks, Some(&row_drawn));
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }
 }
 
 /// The depth buffer of the pass's set-up triangles: the rasterizer's depth
-/// test, tile by tile, a row of tiles per task (into `reuse`'s memory),
-/// and [`Face::linear`] of it, each tile's made while it is in cache.
+/// test, tile by tile, a row of tiles per task (into the memory of a
+/// former map's buffers and [`Face::drawn`]), [`Face::linear`] of it, each
+/// tile's made while it is in cache, and which tiles it drew; and which
+/// the former map had drawn.
+#[allow(clippy::type_complexity)]
 fn depth_buffer(
     face: &Face,
     pass: &super::Renderer,
     isa: Isa,
     size: u32,
     alpha_test: Option<super::fragment::AlphaTest>,
-    (mut depth, mut linear): (Vec<f32>, Vec<f32>),
-) -> (Vec<f32>, Vec<f32>) {
+    (mut depth, mut linear, mut drawn): (Vec<f32>, Vec<f32>, Vec<bool>),
+) -> ((Vec<f32>, Vec<f32>, Vec<bool>), Vec<bool>) {
     let (size, stride) = (size as usize, size as usize + 2);
-    depth.clear();
-    depth.resize(size * size, 1.0);
-    linear.clear();
-    linear.resize(stride * stride, f32::INFINITY);
+    let tiles = size.div_ceil(TILE);
+    // A tile left empty is cleared only where the former map drew into it
+    // (the rest already hold the clear values): clearing the whole of a
+    // 2048² map's buffers would be 32 MiB written, most often to no end.
+    let known = depth.len() == size * size && linear.len() == stride * stride && drawn.len() == tiles * tiles;
+    if !known {
+        depth.clear();
+        depth.resize(size * size, 1.0);
+        linear.clear();
+        linear.resize(stride * stride, f32::INFINITY);
+        drawn = vec![false; tiles * tiles];
+    }
+    let former = drawn.clone();
+    // the border's first and last rows (its columns with each band)
+    linear[..stride].fill(f32::INFINITY);
+    linear[(size + 1) * stride..].fill(f32::INFINITY);
     let (triangles, bins) = (&pass.triangles, &pass.bins);
     // (the linear depths' rows from the second: the first is the border)
-    let bands = depth.par_chunks_mut(size * TILE).zip(linear[stride..].par_chunks_mut(stride * TILE));
+    let bands = depth
+        .par_chunks_mut(size * TILE)
+        .zip(linear[stride..].par_chunks_mut(stride * TILE))
+        .zip(drawn.par_chunks_mut(tiles));
     bands.enumerate().for_each_init(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
             (fragments, Vec::new())
         },
-        |(fragments, scratch), (ty, (band, linear))| {
+        |(fragments, scratch), (ty, ((band, linear), drawn))| {
             let rows = band.len() / size;
-            for tx in 0..bins.tiles_x {
+            for y in 0..rows {
+                linear[y * stride] = f32::INFINITY;
+                linear[y * stride + size + 1] = f32::INFINITY;
+            }
+            for (tx, drawn) in drawn.iter_mut().enumerate() {
+                let (ox, oy) = (tx * TILE, ty * TILE);
+                let w = TILE.min(size - ox);
                 let ids = bins.tile(tx, ty, scratch);
+                let was_drawn = std::mem::replace(drawn, !ids.is_empty());
                 if ids.is_empty() {
+                    if was_drawn {
+                        for y in 0..rows {
+                            band[y * size + ox..][..w].fill(1.0);
+                            linear[y * stride + 1 + ox..][..w].fill(f32::INFINITY);
+                        }
+                    }
                     continue;
                 }
-                let (ox, oy) = (tx * TILE, ty * TILE);
                 fragments.clear();
                 raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
-                let w = TILE.min(size - ox);
                 for y in 0..rows {
                     let z = &fragments.depth[y * TILE..][..w];
                     band[y * size + ox..][..w].copy_from_slice(z);
@@ -817,5 +880,5 @@ fn depth_buffer(
             }
         },
     );
-    (depth, linear)
+    ((depth, linear, drawn), former)
 }
