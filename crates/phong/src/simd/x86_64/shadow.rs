@@ -1,8 +1,8 @@
 //! The shadow test of eight fragments at once, for the fused pass:
 //! [`crate::pipeline::shadow::prepare_at`] in AVX2 lanes (d, the bias and
-//! the texel), then the map's depths along the light's axis gathered, one
-//! gather per sample (PCF's nine, with the map's empty border, need no
-//! bounds checks):
+//! the texel), then the map's depths along the light's axis read (the
+//! hard test's one texel gathered, PCF's nine as three rows of three
+//! texels lane by lane; with the map's empty border, no bounds checks):
 //!
 //! ```text
 //! lit = 1 if d − bias ≤ d_s, else 0      (pcf: the mean over the 3×3 texels; 1 outside the map)
@@ -89,13 +89,8 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
         let share = if _mm256_movemask_ps(left) == 0 {
             settled
         } else if map.mode == ShadowMode::Pcf {
-            // the count of samples passed (each pass −1), over 9
-            let mut count = _mm256_setzero_si256();
-            for dy in [-stride, 0, stride] {
-                for dx in [-1, 0, 1] {
-                    count = _mm256_sub_epi32(count, passes(base, k, dy + dx, threshold, left));
-                }
-            }
+            // the count of samples passed, over 9
+            let count = pcf_count(base, k, stride, threshold, left);
             let share = _mm256_div_ps(_mm256_cvtepi32_ps(count), _mm256_set1_ps(9.0));
             _mm256_blendv_ps(settled, share, left)
         } else {
@@ -103,6 +98,40 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
             _mm256_blendv_ps(settled, share, left)
         };
         _mm256_blendv_ps(one, share, inside)
+    }
+}
+
+/// How many of the nine texels around texel `k` (rows `stride` apart)
+/// hold a depth at least `threshold`, for the lanes in `left` (0
+/// elsewhere): lane by lane, each row's three texels in one masked load
+/// (the texels beyond the three not read), where nine gathers over all
+/// lanes cost more on processors whose gathers are slow.
+///
+/// # Safety
+/// The CPU must support AVX2; `base` must hold the texels `k − stride − 1
+/// ..= k + stride + 1` of the lanes in `left`.
+#[inline(always)]
+unsafe fn pcf_count(base: *const f32, k: __m256i, stride: i32, threshold: __m256, left: __m256) -> __m256i {
+    // SAFETY: AVX2 and the texels are this function's preconditions; the
+    // masked loads read three texels each, those preconditions name.
+    unsafe {
+        let (mut at, mut th, mut count) = ([0i32; 8], [0f32; 8], [0i32; 8]);
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, k);
+        _mm256_storeu_ps(th.as_mut_ptr(), threshold);
+        let three = _mm_setr_epi32(-1, -1, -1, 0);
+        let mut lanes = _mm256_movemask_ps(left) as u32;
+        while lanes != 0 {
+            let i = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let t = _mm_set1_ps(th[i]);
+            let centre = base.offset(at[i] as isize - 1);
+            let (up, down) = (centre.offset(-(stride as isize)), centre.offset(stride as isize));
+            let above = _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(t, _mm_maskload_ps(up, three))) & 7;
+            let middle = _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(t, _mm_maskload_ps(centre, three))) & 7;
+            let below = _mm_movemask_ps(_mm_cmp_ps::<_CMP_LE_OQ>(t, _mm_maskload_ps(down, three))) & 7;
+            count[i] = (above | middle << 3 | below << 6).count_ones() as i32;
+        }
+        _mm256_loadu_si256(count.as_ptr() as *const __m256i)
     }
 }
 
