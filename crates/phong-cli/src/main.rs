@@ -328,6 +328,7 @@ impl Backend {
             }
             #[cfg(not(feature = "gpu"))]
             BackendArg::Gpu => {
+                let _ = scene;
                 bail!("--backend gpu: this phong was built without the GPU backend (cargo feature `gpu`)")
             }
         }
@@ -792,6 +793,13 @@ fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -
     let n = threads.unwrap_or_else(default_threads);
     if !(1..=MAX_THREADS).contains(&n) {
         bail!("--threads {n}: expected 1 ..= {MAX_THREADS} threads");
+    }
+    // (WebAssembly under WASI has no threads to start: one thread is the
+    // current one, as on the web page; `phong bench` there times the
+    // page's renderer)
+    #[cfg(target_family = "wasm")]
+    if n == 1 {
+        return Ok(f());
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().context("cannot start the worker threads")?;
     Ok(pool.install(f))

@@ -446,6 +446,11 @@ pub fn interpolate(isa: Isa, triangles: &Triangles, f: &mut TileFragments) {
         crate::simd::x86_64::raster::interpolate_tile(avx2, triangles, f);
         return;
     }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    if let Some(simd128) = isa.simd128() {
+        crate::simd::wasm32::raster::interpolate_tile(simd128, triangles, f);
+        return;
+    }
     let _ = isa;
     interpolate_tile(triangles, f);
 }
@@ -456,6 +461,11 @@ pub fn rasterize(isa: Isa, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32,
     #[cfg(target_arch = "x86_64")]
     if let Some(avx2) = isa.avx2() {
         crate::simd::x86_64::raster::rasterize_tile(avx2, triangles, ids, ox, oy, out);
+        return;
+    }
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    if let Some(simd128) = isa.simd128() {
+        crate::simd::wasm32::raster::rasterize_tile(simd128, triangles, ids, ox, oy, out);
         return;
     }
     let _ = isa;

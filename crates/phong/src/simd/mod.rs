@@ -10,6 +10,9 @@
 //! | [`portable::Portable`] | [`portable::F`]`<N>` | N fragments, plain loops the compiler vectorises |
 //! | `x86_64::Avx2` | `x86_64::F8` (one `__m256`) | the fused pass, eight fragments in AVX2 registers |
 //!
+//! (`wasm32::Simd128`, on the web page, is a token for the rasterizer's
+//! SIMD128 path; the model there runs in the portable lanes.)
+//!
 //! Every operation of [`Real`] is one IEEE operation per lane (no fused
 //! multiply-add, no reassociation), so each instantiation gives each lane
 //! the bits the scalar one gives: the fast paths are the formula, not a
@@ -18,6 +21,8 @@
 //! its safe operations sound.
 
 pub mod portable;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+pub mod wasm32;
 #[cfg(target_arch = "x86_64")]
 pub mod x86_64;
 
@@ -286,8 +291,12 @@ pub enum Isa {
     /// AVX2 (x86-64): the fused pass and the gathers.
     #[cfg(target_arch = "x86_64")]
     Avx2(x86_64::Avx2),
+    /// SIMD128 (wasm32 compiled with it): the rasterizer and interpolation.
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    Simd128(wasm32::Simd128),
     /// Whatever the target has without asking: SSE2 on x86-64, SIMD128 on
-    /// wasm32 where compiled with it, scalar code elsewhere.
+    /// wasm32 where compiled with it (the lane loops the compiler
+    /// vectorises), scalar code elsewhere.
     Portable,
 }
 
@@ -305,6 +314,10 @@ impl Isa {
             if let Some(avx2) = x86_64::Avx2::new() {
                 return Isa::Avx2(avx2);
             }
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            if let Some(simd128) = wasm32::Simd128::new() {
+                return Isa::Simd128(simd128);
+            }
             Isa::Portable
         })
     }
@@ -314,6 +327,15 @@ impl Isa {
     pub fn avx2(self) -> Option<x86_64::Avx2> {
         match self {
             Isa::Avx2(t) => Some(t),
+            Isa::Portable => None,
+        }
+    }
+
+    /// The SIMD128 token, where this module was compiled with SIMD128.
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    pub fn simd128(self) -> Option<wasm32::Simd128> {
+        match self {
+            Isa::Simd128(t) => Some(t),
             Isa::Portable => None,
         }
     }

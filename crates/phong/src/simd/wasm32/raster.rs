@@ -1,0 +1,322 @@
+//! The rasterizer, depth test and interpolation of [`crate::pipeline::raster`]
+//! in SIMD128, as [`crate::simd::x86_64`]'s `raster` does them in AVX2:
+//! eight pixels of a row at a time (two 4-lane halves), the depth test as
+//! whole-vector selects and stores (the portable sink tests pixel by
+//! pixel: WebAssembly has no masked store for the compiler to use), the
+//! front faces in draw order, then the back faces, of which most are
+//! found hidden a block at a time. The same operations in the same order,
+//! so the same bits (`tests/rasterizer.rs` compares them with the
+//! portable code).
+
+use core::arch::wasm32::*;
+
+use super::Simd128;
+
+use crate::pipeline::raster::*;
+use crate::pipeline::setup::*;
+use crate::simd::portable::{F8, LANES, M8};
+
+/// The depth test of eight pixels at a time; in draw order (plain
+/// GL_LESS) or not (`.2`: the back faces' pass).
+struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest, bool);
+
+impl FragmentSink for Sink<'_> {
+    #[inline(always)]
+    fn fragment(&mut self, k: usize, id: u32, z: f32, l: [f32; 2]) {
+        self.0.fragment(k, id, z, l);
+    }
+
+    #[inline(always)]
+    fn hidden(&mut self, bx: i32, by: i32, least: f32) -> bool {
+        self.1.block_behind(self.0, (by * 8 + bx) as usize, least - DEPTH_SLACK)
+    }
+
+    #[inline(always)]
+    fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
+        let cover = mask.0.as_ptr() as *const f32;
+        let id = u32x4_splat(id);
+        for h in [0, 4] {
+            // SAFETY: each array holds eight lanes; h + 4 ≤ 8.
+            let (c, z, l1, l2) = unsafe {
+                (
+                    v128_load(cover.add(h) as *const v128),
+                    v128_load(z.0.as_ptr().add(h) as *const v128),
+                    v128_load(l1.0.as_ptr().add(h) as *const v128),
+                    v128_load(l2.0.as_ptr().add(h) as *const v128),
+                )
+            };
+            store4(self.0, k + h, c, id, z, l1, l2, self.2);
+        }
+    }
+}
+
+/// GL_LESS on four pixels from `k` (a multiple of 4), and the write of
+/// those that pass; `any_order`: as
+/// [`crate::pipeline::output::depth_test_in_any_order`], for fragments
+/// that may come before others drawn earlier.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn store4(out: &mut TileFragments, k: usize, cover: v128, id: v128, z: v128, l1: v128, l2: v128, any_order: bool) {
+    assert!(k.is_multiple_of(4) && k + 4 <= TILE * TILE);
+    // SAFETY: k + 4 ≤ TILE² (checked above): four lanes of each tile array.
+    unsafe {
+        let depth = out.depth.as_mut_ptr().add(k) as *mut v128;
+        let stored = v128_load(depth);
+        let mut nearer = f32x4_lt(z, stored);
+        if out.depth_only {
+            // (of equally near fragments, whichever wins leaves this depth)
+            v128_store(depth, v128_bitselect(z, stored, v128_and(cover, nearer)));
+            return;
+        }
+        let triangle = out.triangle.as_mut_ptr().add(k) as *mut v128;
+        let stored_id = v128_load(triangle);
+        if any_order {
+            // as near and drawn earlier
+            let earlier = u32x4_gt(stored_id, id);
+            nearer = v128_or(nearer, v128_and(f32x4_eq(z, stored), earlier));
+        }
+        let pass = v128_and(cover, nearer);
+        if !v128_any_true(pass) {
+            return;
+        }
+        v128_store(depth, v128_bitselect(z, stored, pass));
+        v128_store(triangle, v128_bitselect(id, stored_id, pass));
+        let lambda1 = out.lambda1.as_mut_ptr().add(k) as *mut v128;
+        v128_store(lambda1, v128_bitselect(l1, v128_load(lambda1), pass));
+        let lambda2 = out.lambda2.as_mut_ptr().add(k) as *mut v128;
+        v128_store(lambda2, v128_bitselect(l2, v128_load(lambda2), pass));
+    }
+}
+
+/// a₀ + λ₁·d₁ + λ₂·d₂ in four lanes: [`plane_at`]'s operations.
+#[inline(always)]
+fn plane4(a0: v128, d1: v128, d2: v128, l1: v128, l2: v128) -> v128 {
+    f32x4_add(f32x4_add(a0, f32x4_mul(l1, d1)), f32x4_mul(l2, d2))
+}
+
+/// [`crate::pipeline::raster::interpolate_tile`] in SIMD128.
+pub fn interpolate_tile(_: Simd128, triangles: &Triangles, f: &mut TileFragments) {
+    for k in (0..TILE * TILE).step_by(4) {
+        // SAFETY: k is a multiple of 4 below TILE²: four lanes of each tile array.
+        unsafe {
+            let depth = v128_load(f.depth.as_ptr().add(k) as *const v128);
+            let mut left = i32x4_bitmask(f32x4_lt(depth, f32x4_splat(1.0))) as u32;
+            if left == 0 {
+                continue;
+            }
+            let ids = v128_load(f.triangle.as_ptr().add(k) as *const v128);
+            let l1 = v128_load(f.lambda1.as_ptr().add(k) as *const v128);
+            let l2 = v128_load(f.lambda2.as_ptr().add(k) as *const v128);
+            let mut a = [f32x4_splat(1.0); 9];
+            let mut draw = u32x4_splat(0);
+            // w, or 1 in the lanes of flat normals (kept as they are)
+            let mut normal_w = u32x4_splat(0);
+            while left != 0 {
+                let id = f.triangle[k + left.trailing_zeros() as usize];
+                let mine = i32x4_eq(ids, u32x4_splat(id));
+                left &= !(i32x4_bitmask(mine) as u32);
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                for j in 0..9 {
+                    let v = plane4(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2);
+                    a[j] = v128_bitselect(v, a[j], mine);
+                }
+                draw = v128_bitselect(u32x4_splat(fragment_draw(tri.draw)), draw, mine);
+                if tri.flat_normal() {
+                    normal_w = v128_or(normal_w, mine);
+                }
+            }
+            let w = f32x4_div(f32x4_splat(1.0), a[0]);
+            let normal_w = v128_bitselect(f32x4_splat(1.0), w, normal_w);
+            if f.want_w {
+                v128_store(f.w.as_mut_ptr().add(k) as *mut v128, w);
+            }
+            v128_store(f.draw.as_mut_ptr().add(k) as *mut v128, draw);
+            for j in 0..VARYINGS {
+                let w = if j < 3 { normal_w } else { w };
+                v128_store(f.varyings[j].as_mut_ptr().add(k) as *mut v128, f32x4_mul(a[j + 1], w));
+            }
+        }
+    }
+}
+
+/// Slack on a triangle's least depth for the rounding of the depth
+/// interpolated at its pixels (as the AVX2 rasterizer's).
+const DEPTH_SLACK: f32 = 1.0 / 65536.0;
+
+/// Triangles wholly behind what a tile holds, found before they are
+/// rasterized: per 8×8 block an upper bound of the depths stored there
+/// (see the AVX2 rasterizer's, of which this is a copy in SIMD128).
+struct HiddenTest {
+    bound: [f32; 64],
+    stale: u64,
+}
+
+impl HiddenTest {
+    fn new() -> HiddenTest {
+        // every stored depth is at most 1.0, the clear value
+        HiddenTest { bound: [1.0; 64], stale: 0 }
+    }
+
+    /// The bits of the blocks `b` (x0, y0, x1, y1, inclusive).
+    #[inline(always)]
+    fn bits(b: [i32; 4]) -> u64 {
+        let row = ((1u64 << (b[2] + 1)) - 1) & !((1u64 << b[0]) - 1);
+        let mut bits = 0;
+        for by in b[1]..=b[3] {
+            bits |= row << (by * 8);
+        }
+        bits
+    }
+
+    #[inline(always)]
+    fn written(&mut self, b: [i32; 4]) {
+        self.stale |= Self::bits(b);
+    }
+
+    /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth is
+    /// no nearer than any depth stored there.
+    #[inline(always)]
+    fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
+        // the nearest vertex: z[1], z[2] are differences to vertex 0
+        let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
+        for by in b[1]..=b[3] {
+            for bx in b[0]..=b[2] {
+                if !self.block_behind(out, (by * 8 + bx) as usize, least) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Every depth stored in block `i` (< 64) is at or nearer than `least`.
+    #[inline(always)]
+    fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
+        if least >= self.bound[i] {
+            return true;
+        }
+        if self.stale & (1 << i) != 0 {
+            self.stale &= !(1 << i);
+            let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
+            let rows = &out.depth[k..k + (BLOCK as usize - 1) * TILE + 8];
+            let mut m = f32x4_splat(0.0);
+            for row in 0..BLOCK as usize {
+                // SAFETY: rows holds the block's eight rows of eight depths.
+                unsafe {
+                    let p = rows.as_ptr().add(row * TILE);
+                    m = f32x4_pmax(m, v128_load(p as *const v128));
+                    m = f32x4_pmax(m, v128_load(p.add(4) as *const v128));
+                }
+            }
+            let lanes = [f32x4_extract_lane::<0>(m), f32x4_extract_lane::<1>(m), f32x4_extract_lane::<2>(m)];
+            self.bound[i] = lanes.into_iter().fold(f32x4_extract_lane::<3>(m), f32::max);
+        }
+        least >= self.bound[i]
+    }
+}
+
+/// [`crate::pipeline::raster::rasterize_tile`] in SIMD128.
+pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+    out.begin_tile();
+    let mut hidden = HiddenTest::new();
+    // the front faces, then the back faces (see the portable rasterize_tile)
+    let mut backs = false;
+    rasterize_faces::<false>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+    if backs {
+        rasterize_faces::<true>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+    }
+}
+
+/// The front faces among `ids` (`ANY_ORDER` false; `backs` set where
+/// there are back faces), or the back faces.
+#[allow(clippy::too_many_arguments)]
+fn rasterize_faces<const ANY_ORDER: bool>(
+    triangles: &Triangles,
+    ids: &[u32],
+    ox: i32,
+    oy: i32,
+    out: &mut TileFragments,
+    hidden: &mut HiddenTest,
+    backs: &mut bool,
+) {
+    let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
+    for &id in ids {
+        let t = triangles.coverage(id);
+        if t.back != ANY_ORDER {
+            *backs |= t.back;
+            continue;
+        }
+        let b = t.bbox();
+        let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+        if r[0] > r[2] || r[1] > r[3] {
+            continue;
+        }
+        let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+        if !t.small {
+            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, ANY_ORDER));
+            hidden.written(blocks);
+            continue;
+        }
+        if hidden.behind(out, blocks, t) {
+            continue;
+        }
+        hidden.written(blocks);
+        small_triangle::<ANY_ORDER>(t, id, r, ox, oy, out);
+    }
+}
+
+/// A small triangle (edge functions in 32 bits), eight pixels of a row
+/// at a time over the column groups its box `r` touches, as the portable
+/// `small_triangle` does.
+#[inline(always)]
+fn small_triangle<const ANY_ORDER: bool>(
+    t: &Coverage,
+    id: u32,
+    r: [i32; 4],
+    ox: i32,
+    oy: i32,
+    out: &mut TileFragments,
+) {
+    let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
+    let e = t.edges_at(gx0, r[1]);
+    let ramp = [i32x4(0, 1, 2, 3), i32x4(4, 5, 6, 7)];
+    // each edge's values at the first group's pixels, in two halves
+    let start =
+        |k: usize, h: usize| i32x4_add(i32x4_splat(e[k] as i32), i32x4_mul(ramp[h], i32x4_splat(t.a[k] * ONE as i32)));
+    let mut row = [[start(0, 0), start(1, 0), start(2, 0)], [start(0, 1), start(1, 1), start(2, 1)]];
+    let group_step = t.a.map(|a| i32x4_splat(a * ONE as i32 * LANES as i32));
+    let row_step = t.b.map(|b| i32x4_splat(b * ONE as i32));
+    let inv_area = f32x4_splat(t.inv_area);
+    let z = t.z.map(|z| f32x4_splat(z));
+    let idv = u32x4_splat(id);
+    let groups = (r[2] - gx0) as usize / LANES + 1;
+    let zero = i32x4_splat(0);
+    for y in 0..(r[3] - r[1] + 1) as usize {
+        let mut g = row;
+        let k0 = (r[1] - oy) as usize * TILE + y * TILE + (gx0 - ox) as usize;
+        for gi in 0..groups {
+            let outside = [0, 1].map(|h| i32x4_lt(v128_or(v128_or(g[h][0], g[h][1]), g[h][2]), zero));
+            // (a group with no pixel inside is left out)
+            if !i32x4_all_true(v128_and(outside[0], outside[1])) {
+                for h in 0..2 {
+                    let cover = v128_not(outside[h]);
+                    let l1 = f32x4_mul(f32x4_convert_i32x4(g[h][1]), inv_area);
+                    let l2 = f32x4_mul(f32x4_convert_i32x4(g[h][2]), inv_area);
+                    let depth = plane4(z[0], z[1], z[2], l1, l2);
+                    store4(out, k0 + gi * LANES + 4 * h, cover, idv, depth, l1, l2, ANY_ORDER);
+                }
+            }
+            for half in &mut g {
+                for k in 0..3 {
+                    half[k] = i32x4_add(half[k], group_step[k]);
+                }
+            }
+        }
+        for half in &mut row {
+            for k in 0..3 {
+                half[k] = i32x4_add(half[k], row_step[k]);
+            }
+        }
+    }
+}
