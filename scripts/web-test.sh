@@ -27,8 +27,15 @@ PHONG_URL="http://127.0.0.1:$port" PHONG_SHA256="$(sha256sum "$tmp/demo.png" | c
     PHONG_BIN="$here/target/release/phong" \
     PHONG_BENCH="${bench:+1}" node web/test/page.test.mjs
 if [ -n "$bench" ]; then
-    echo "native phong, one thread, on this machine:"
-    echo "  demo  1280x720: $(target/release/phong bench demo --threads 1 --frames 20)"
+    # (the page's frames are the View's, its geometry kept while nothing
+    # moves: natively, --interaction material; whole frames beside them)
+    echo "native phong, one thread, on this machine (the View's frames, then whole frames):"
     bunny="${SHARED:-$here/../shared}/assets/StanfordBunny/StanfordBunny.toml"
-    [ -f "$bunny" ] && echo "  bunny 1280x720: $(target/release/phong bench "$bunny" --threads 1 --frames 20)"
+    for scene in demo "$bunny"; do
+        [ "$scene" = demo ] || [ -f "$scene" ] || continue
+        for how in "--interaction material" ""; do
+            # shellcheck disable=SC2086
+            echo "  $(basename "$scene" .toml) 1280x720 ${how:-whole}: $(target/release/phong bench "$scene" --size 1280x720 --threads 1 --frames 20 $how)"
+        done
+    done
 fi
