@@ -115,12 +115,10 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
     }
 }
 
-/// A cube with one normal per face (each corner repeated per face, as a
-/// flat-shaded mesh or an STL file has it), seen at an angle, textured:
-/// large flat triangles, whose groups the fused pass shades in pairs.
-#[test]
-fn a_cube_with_flat_faces_renders_the_same_through_both_paths() {
-    use glam::Vec2;
+/// A cube from −1 to 1 with one normal per face (each corner repeated per
+/// face, as a flat-shaded mesh or an STL file has it), the `i`th corner of
+/// each face at texture coordinate `uv(i)`.
+fn flat_cube(uv: impl Fn(usize) -> glam::Vec2) -> Mesh {
     let mut mesh = Mesh::default();
     for axis in 0..3 {
         for sign in [-1.0f32, 1.0] {
@@ -131,12 +129,21 @@ fn a_cube_with_flat_faces_renders_the_same_through_both_paths() {
             for (i, (a, b)) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].into_iter().enumerate() {
                 mesh.positions.push(n + u * a + v * b);
                 mesh.normals.push(n);
-                mesh.texcoords.push(Vec2::new(i as f32 * 0.37, (i % 2) as f32 * 0.61));
+                mesh.texcoords.push(uv(i));
             }
             mesh.triangles.push([first, first + 1, first + 2]);
             mesh.triangles.push([first, first + 2, first + 3]);
         }
     }
+    mesh
+}
+
+/// A cube with one normal per face (each corner repeated per face, as a
+/// flat-shaded mesh or an STL file has it), seen at an angle, textured:
+/// large flat triangles, whose groups the fused pass shades in pairs.
+#[test]
+fn a_cube_with_flat_faces_renders_the_same_through_both_paths() {
+    let mesh = flat_cube(|i| glam::Vec2::new(i as f32 * 0.37, (i % 2) as f32 * 0.61));
     let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
     let material = Material { specular: Vec3::splat(0.4), shininess: 32.0, ..Material::default() };
     let mut cube = common::object(mesh, material);
@@ -255,7 +262,9 @@ fn shadowed_draw_calls_match_the_general_path() {
         let unshadowed: Vec<Light> = scene.lights.iter().map(|l| Light { shadow: Shadow::default(), ..*l }).collect();
         let lit = Scene { lights: unshadowed, ..scene.clone() };
         let (a, b) = (both(&scene, &RenderOptions::default()).0, both(&lit, &RenderOptions::default()).0);
-        let darker = a.chunks(3).zip(b.chunks(3)).filter(|(s, l)| s.iter().sum::<u8>() < l.iter().sum::<u8>()).count();
+        // (a pixel's channels summed wide: three bytes overflow a u8)
+        let sum = |c: &[u8]| c.iter().map(|&b| u32::from(b)).sum::<u32>();
+        let darker = a.chunks(3).zip(b.chunks(3)).filter(|(s, l)| sum(s) < sum(l)).count();
         assert!(darker > 500, "shadowed case {case}: {darker} pixels in shadow");
     }
 }
@@ -264,22 +273,7 @@ fn shadowed_draw_calls_match_the_general_path() {
 #[test]
 fn a_shadowed_flat_cube_renders_the_same_through_both_paths() {
     use phong::lighting::{Shadow, ShadowMode};
-    let mut mesh = Mesh::default();
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let mut n = Vec3::ZERO;
-            n[axis] = sign;
-            let (u, v) = (Vec3::new(n.y, n.z, n.x), Vec3::new(n.z, n.x, n.y));
-            let first = mesh.positions.len() as u32;
-            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                mesh.positions.push(n + u * a + v * b);
-                mesh.normals.push(n);
-                mesh.texcoords.push(glam::Vec2::ZERO);
-            }
-            mesh.triangles.push([first, first + 1, first + 2]);
-            mesh.triangles.push([first, first + 2, first + 3]);
-        }
-    }
+    let mesh = flat_cube(|_| glam::Vec2::ZERO);
     for mode in [ShadowMode::Hard, ShadowMode::Pcf] {
         let cube = common::object(mesh.clone(), Material { specular: Vec3::splat(0.4), ..Material::default() });
         let camera = common::camera(DVec3::new(3.1, 2.7, 4.2), DVec3::ZERO, 45.0, 1.0, 20.0);

@@ -368,6 +368,98 @@ pub struct TileFragments {
 /// Bytes of one tile's working buffers (one per thread).
 pub const TILE_BUFFER_BYTES: usize = std::mem::size_of::<TileFragments>();
 
+/// Slack on a triangle's least depth for the rounding of the depth
+/// interpolated at its pixels (window depth lies in [0, 1]; the
+/// rounding is below 10⁻⁶).
+pub(crate) const DEPTH_SLACK: f32 = 1.0 / 65536.0;
+
+/// The greatest depth stored in one 8×8 block of a tile, in a SIMD
+/// rasterizer's own instructions (what [`HiddenTest`] asks of it).
+pub(crate) trait BlockMax {
+    /// The greatest of the 64 depths of the block whose top-left pixel is
+    /// tile index `k`.
+    ///
+    /// # Safety
+    /// The CPU must have the instructions the implementation uses; `k` is
+    /// a block's top-left pixel.
+    unsafe fn block_max(depth: &[f32; TILE * TILE], k: usize) -> f32;
+}
+
+/// Triangles wholly behind what a tile holds, found before they are
+/// rasterized (the SIMD rasterizers' [`FragmentSink::hidden`]): per 8×8
+/// block an upper bound of the depths stored there. Depths only ever
+/// fall, so a bound once true stays true; the blocks a triangle wrote are
+/// marked, and their bound is tightened (recomputed from the depths, by
+/// `M`) when a later triangle asks.
+pub(crate) struct HiddenTest<M> {
+    bound: [f32; 64],
+    stale: u64,
+    max: std::marker::PhantomData<M>,
+}
+
+impl<M: BlockMax> HiddenTest<M> {
+    pub(crate) fn new() -> HiddenTest<M> {
+        // every stored depth is at most 1.0, the clear value
+        HiddenTest { bound: [1.0; 64], stale: 0, max: std::marker::PhantomData }
+    }
+
+    /// The bits of the blocks `b` (x0, y0, x1, y1, inclusive).
+    #[inline(always)]
+    fn bits(b: [i32; 4]) -> u64 {
+        let row = ((1u64 << (b[2] + 1)) - 1) & !((1u64 << b[0]) - 1);
+        let mut bits = 0;
+        for by in b[1]..=b[3] {
+            bits |= row << (by * 8);
+        }
+        bits
+    }
+
+    /// The blocks `b` were written to.
+    #[inline(always)]
+    pub(crate) fn written(&mut self, b: [i32; 4]) {
+        self.stale |= Self::bits(b);
+    }
+
+    /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth
+    /// is no nearer than any depth stored there. (Exact: a triangle is
+    /// only left out when none of its fragments would pass.)
+    ///
+    /// # Safety
+    /// As [`BlockMax::block_max`]'s; `b` within the tile's blocks (0..8).
+    #[inline(always)]
+    pub(crate) unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
+        // the nearest vertex: z[1], z[2] are differences to vertex 0
+        let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
+        for by in b[1]..=b[3] {
+            for bx in b[0]..=b[2] {
+                // SAFETY: this function's preconditions; the block is the tile's
+                if !unsafe { self.block_behind(out, (by * 8 + bx) as usize, least) } {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Every depth stored in block `i` is at or nearer than `least`.
+    ///
+    /// # Safety
+    /// As [`BlockMax::block_max`]'s; `i` an 8×8 block of the tile (< 64).
+    #[inline(always)]
+    pub(crate) unsafe fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
+        if least >= self.bound[i] {
+            return true;
+        }
+        if self.stale & (1 << i) != 0 {
+            self.stale &= !(1 << i);
+            let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
+            // SAFETY: this function's preconditions; k is block i's top-left pixel
+            self.bound[i] = unsafe { M::block_max(&out.depth, k) };
+        }
+        least >= self.bound[i]
+    }
+}
+
 /// Components of the varyings: normal 3, view 3, texture coordinates 2.
 pub const VARYINGS: usize = 8;
 

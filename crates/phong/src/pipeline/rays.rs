@@ -12,6 +12,8 @@
 
 use glam::Vec3;
 
+use crate::simd::{Simd, V3};
+
 /// The world position of a fragment from its pixel and clip-space w:
 /// p = eye + w · (origin + x·dx + y·dy) for pixel (x, y) (row 0 at the
 /// top). For a perspective camera w is the depth along the view axis, and
@@ -63,6 +65,20 @@ impl PixelRays {
     /// p at pixel (x, y) for clip-space w.
     #[inline]
     pub fn position(&self, x: f32, y: f32, w: f32) -> Vec3 {
-        self.eye + (self.origin + self.dx * x + self.dy * y) * w
+        let p = self.position_at(crate::simd::Scalar, x, y, w);
+        Vec3::new(p.x, p.y, p.z)
+    }
+
+    /// p at pixels (x, y) for clip-space w, one per lane: the one place
+    /// the formula is written (the scalar [`PixelRays::position`] and the
+    /// fused pass's shadow test give the same bits).
+    #[inline(always)]
+    pub fn position_at<S: Simd>(&self, s: S, x: S::F, y: S::F, w: S::F) -> V3<S::F> {
+        let (e, o, dx, dy) = (self.eye, self.origin, self.dx, self.dy);
+        V3 {
+            x: s.splat(e.x) + (s.splat(o.x) + s.splat(dx.x) * x + s.splat(dy.x) * y) * w,
+            y: s.splat(e.y) + (s.splat(o.y) + s.splat(dx.y) * x + s.splat(dy.y) * y) * w,
+            z: s.splat(e.z) + (s.splat(o.z) + s.splat(dx.z) * x + s.splat(dy.z) * y) * w,
+        }
     }
 }

@@ -792,16 +792,11 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
                 Some(f) => ((f.depth, f.linear, f.drawn), f.blocks),
                 None => Default::default(),
             };
-            let former_drawn: Vec<bool>;
-            ((face.depth, face.linear, face.drawn), former_drawn) =
-                depth_buffer(face, pass, isa, size, alpha_test, buffers);
+            let touched: Vec<bool>;
+            ((face.depth, face.linear, face.drawn), touched) = depth_buffer(face, pass, isa, size, alpha_test, buffers);
             // (the block rows near a tile drawn now or before: the others
             // stay as they were, the range of an empty window)
-            let tiles = (size as usize).div_ceil(TILE);
-            let row_drawn: Vec<bool> = (0..tiles)
-                .map(|ty| (0..tiles).any(|tx| face.drawn[ty * tiles + tx] || former_drawn[ty * tiles + tx]))
-                .collect();
-            face.blocks = Blocks::of(&face.linear, size as usize, blocks, Some(&row_drawn));
+            face.blocks = Blocks::of(&face.linear, size as usize, blocks, Some(&touched));
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }
@@ -810,8 +805,8 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
 /// The depth buffer of the pass's set-up triangles: the rasterizer's depth
 /// test, tile by tile, a row of tiles per task (into the memory of a
 /// former map's buffers and [`Face::drawn`]), [`Face::linear`] of it, each
-/// tile's made while it is in cache, and which tiles it drew; and which
-/// the former map had drawn.
+/// tile's made while it is in cache, and which tiles it drew; and, for
+/// each row of tiles, whether it holds one drawn now or by the former map.
 #[allow(clippy::type_complexity)]
 fn depth_buffer(
     face: &Face,
@@ -834,7 +829,6 @@ fn depth_buffer(
         linear.resize(stride * stride, f32::INFINITY);
         drawn = vec![false; tiles * tiles];
     }
-    let former = drawn.clone();
     // the border's first and last rows (its columns with each band)
     linear[..stride].fill(f32::INFINITY);
     linear[(size + 1) * stride..].fill(f32::INFINITY);
@@ -844,7 +838,7 @@ fn depth_buffer(
         .par_chunks_mut(size * TILE)
         .zip(linear[stride..].par_chunks_mut(stride * TILE))
         .zip(drawn.par_chunks_mut(tiles));
-    bands.enumerate().for_each_init(
+    let touched = bands.enumerate().map_init(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
@@ -852,6 +846,7 @@ fn depth_buffer(
         },
         |(fragments, scratch), (ty, ((band, linear), drawn))| {
             let rows = band.len() / size;
+            let mut touched = false;
             for y in 0..rows {
                 linear[y * stride] = f32::INFINITY;
                 linear[y * stride + size + 1] = f32::INFINITY;
@@ -861,6 +856,7 @@ fn depth_buffer(
                 let w = TILE.min(size - ox);
                 let ids = bins.tile(tx, ty, scratch);
                 let was_drawn = std::mem::replace(drawn, !ids.is_empty());
+                touched |= was_drawn || *drawn;
                 if ids.is_empty() {
                     if was_drawn {
                         for y in 0..rows {
@@ -878,7 +874,9 @@ fn depth_buffer(
                     face.linear_row(z, &mut linear[y * stride + 1 + ox..][..w]);
                 }
             }
+            touched
         },
     );
-    ((depth, linear, drawn), former)
+    let touched: Vec<bool> = touched.collect();
+    ((depth, linear, drawn), touched)
 }

@@ -18,7 +18,7 @@ use crate::simd::portable::{F8, LANES, M8};
 
 /// The depth test of eight pixels at a time; in draw order (plain
 /// GL_LESS) or not (`.2`: the back faces' pass).
-struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest, bool);
+struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest<Simd128Max>, bool);
 
 impl FragmentSink for Sink<'_> {
     #[inline(always)]
@@ -28,7 +28,8 @@ impl FragmentSink for Sink<'_> {
 
     #[inline(always)]
     fn hidden(&mut self, bx: i32, by: i32, least: f32) -> bool {
-        self.1.block_behind(self.0, (by * 8 + bx) as usize, least - DEPTH_SLACK)
+        // SAFETY: SIMD128 is compiled in; the block is the tile's.
+        unsafe { self.1.block_behind(self.0, (by * 8 + bx) as usize, least - DEPTH_SLACK) }
     }
 
     #[inline(always)]
@@ -140,79 +141,24 @@ pub fn interpolate_tile(_: Simd128, triangles: &Triangles, f: &mut TileFragments
     }
 }
 
-/// Slack on a triangle's least depth for the rounding of the depth
-/// interpolated at its pixels (as the AVX2 rasterizer's).
-const DEPTH_SLACK: f32 = 1.0 / 65536.0;
+/// The block maximum of [`HiddenTest`] in SIMD128.
+struct Simd128Max;
 
-/// Triangles wholly behind what a tile holds, found before they are
-/// rasterized: per 8×8 block an upper bound of the depths stored there
-/// (see the AVX2 rasterizer's, of which this is a copy in SIMD128).
-struct HiddenTest {
-    bound: [f32; 64],
-    stale: u64,
-}
-
-impl HiddenTest {
-    fn new() -> HiddenTest {
-        // every stored depth is at most 1.0, the clear value
-        HiddenTest { bound: [1.0; 64], stale: 0 }
-    }
-
-    /// The bits of the blocks `b` (x0, y0, x1, y1, inclusive).
+impl BlockMax for Simd128Max {
     #[inline(always)]
-    fn bits(b: [i32; 4]) -> u64 {
-        let row = ((1u64 << (b[2] + 1)) - 1) & !((1u64 << b[0]) - 1);
-        let mut bits = 0;
-        for by in b[1]..=b[3] {
-            bits |= row << (by * 8);
-        }
-        bits
-    }
-
-    #[inline(always)]
-    fn written(&mut self, b: [i32; 4]) {
-        self.stale |= Self::bits(b);
-    }
-
-    /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth is
-    /// no nearer than any depth stored there.
-    #[inline(always)]
-    fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
-        // the nearest vertex: z[1], z[2] are differences to vertex 0
-        let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
-        for by in b[1]..=b[3] {
-            for bx in b[0]..=b[2] {
-                if !self.block_behind(out, (by * 8 + bx) as usize, least) {
-                    return false;
-                }
+    unsafe fn block_max(depth: &[f32; TILE * TILE], k: usize) -> f32 {
+        let rows = &depth[k..k + (BLOCK as usize - 1) * TILE + 8];
+        let mut m = f32x4_splat(0.0);
+        for row in 0..BLOCK as usize {
+            // SAFETY: rows holds the block's eight rows of eight depths.
+            unsafe {
+                let p = rows.as_ptr().add(row * TILE);
+                m = f32x4_pmax(m, v128_load(p as *const v128));
+                m = f32x4_pmax(m, v128_load(p.add(4) as *const v128));
             }
         }
-        true
-    }
-
-    /// Every depth stored in block `i` (< 64) is at or nearer than `least`.
-    #[inline(always)]
-    fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
-        if least >= self.bound[i] {
-            return true;
-        }
-        if self.stale & (1 << i) != 0 {
-            self.stale &= !(1 << i);
-            let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
-            let rows = &out.depth[k..k + (BLOCK as usize - 1) * TILE + 8];
-            let mut m = f32x4_splat(0.0);
-            for row in 0..BLOCK as usize {
-                // SAFETY: rows holds the block's eight rows of eight depths.
-                unsafe {
-                    let p = rows.as_ptr().add(row * TILE);
-                    m = f32x4_pmax(m, v128_load(p as *const v128));
-                    m = f32x4_pmax(m, v128_load(p.add(4) as *const v128));
-                }
-            }
-            let lanes = [f32x4_extract_lane::<0>(m), f32x4_extract_lane::<1>(m), f32x4_extract_lane::<2>(m)];
-            self.bound[i] = lanes.into_iter().fold(f32x4_extract_lane::<3>(m), f32::max);
-        }
-        least >= self.bound[i]
+        let lanes = [f32x4_extract_lane::<0>(m), f32x4_extract_lane::<1>(m), f32x4_extract_lane::<2>(m)];
+        lanes.into_iter().fold(f32x4_extract_lane::<3>(m), f32::max)
     }
 }
 
@@ -237,7 +183,7 @@ fn rasterize_faces<const ANY_ORDER: bool>(
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
-    hidden: &mut HiddenTest,
+    hidden: &mut HiddenTest<Simd128Max>,
     backs: &mut bool,
 ) {
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
@@ -258,7 +204,8 @@ fn rasterize_faces<const ANY_ORDER: bool>(
             hidden.written(blocks);
             continue;
         }
-        if hidden.behind(out, blocks, t) {
+        // SAFETY: SIMD128 is compiled in; blocks are the tile's.
+        if unsafe { hidden.behind(out, blocks, t) } {
             continue;
         }
         hidden.written(blocks);

@@ -466,7 +466,7 @@ unsafe fn shade<const FACED: bool, const SHADOWED: bool>(
 
 /// Each shadowing light's share lit at eight fragments (unit normals `n`,
 /// at `at`), for the lanes in `mine`: the world position p = eye + w ·
-/// (origin + x·dx + y·dy) ([`PixelRays::position`]), then the test
+/// (origin + x·dx + y·dy) ([`PixelRays::position_at`]), then the test
 /// ([`super::shadow::lit`]; with `biases`, a flat triangle's found once).
 /// `None` where the draw call's lights cast none.
 #[inline(always)]
@@ -486,13 +486,7 @@ fn lit(
         let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mine as i32), bit), bit);
         (t.f8(_mm256_add_ps(_mm256_set1_ps(at.pixel.0), step)), t.splat(at.pixel.1), _mm256_castsi256_ps(on))
     };
-    let w = t.f8(at.w);
-    let (e, o, dx, dy) = (rays.eye, rays.origin, rays.dx, rays.dy);
-    let p = V3 {
-        x: t.splat(e.x) + (t.splat(o.x) + t.splat(dx.x) * x + t.splat(dy.x) * y) * w,
-        y: t.splat(e.y) + (t.splat(o.y) + t.splat(dx.y) * x + t.splat(dy.y) * y) * w,
-        z: t.splat(e.z) + (t.splat(o.z) + t.splat(dx.z) * x + t.splat(dy.z) * y) * w,
-    };
+    let p = rays.position_at(t, x, y, t.f8(at.w));
     let n = lanes(t, n);
     let mut lit = [t.splat(1.0); MAX_SHADOWED_LIGHTS];
     for terms in &kernel.model.lights {

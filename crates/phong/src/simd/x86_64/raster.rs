@@ -13,7 +13,7 @@ use crate::simd::portable::{F8, LANES, M8};
 
 /// The depth test of eight pixels at a time; in draw order (plain
 /// GL_LESS) or not (`.2`: the back faces' pass).
-struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest, bool);
+struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest<Avx2Max>, bool);
 
 impl FragmentSink for Sink<'_> {
     #[inline(always)]
@@ -176,90 +176,23 @@ unsafe fn interpolate_tile_avx2(t: Avx2, triangles: &Triangles, f: &mut TileFrag
     }
 }
 
-/// Slack on a triangle's least depth for the rounding of the depth
-/// interpolated at its pixels (window depth lies in [0, 1]; the
-/// rounding is below 10⁻⁶).
-const DEPTH_SLACK: f32 = 1.0 / 65536.0;
+/// The block maximum of [`HiddenTest`] in AVX2.
+struct Avx2Max;
 
-/// Triangles wholly behind what a tile holds, found before they are
-/// rasterized: per 8×8 block an upper bound of the depths stored
-/// there. Depths only ever fall, so a bound once true stays true; the
-/// blocks a triangle wrote are marked, and their bound is tightened
-/// (recomputed from the depths) when a later triangle asks.
-struct HiddenTest {
-    bound: [f32; 64],
-    stale: u64,
-}
-
-impl HiddenTest {
-    fn new() -> HiddenTest {
-        // every stored depth is at most 1.0, the clear value
-        HiddenTest { bound: [1.0; 64], stale: 0 }
-    }
-
-    /// The bits of the blocks `b` (x0, y0, x1, y1, inclusive).
+impl BlockMax for Avx2Max {
     #[inline(always)]
-    fn bits(b: [i32; 4]) -> u64 {
-        let row = ((1u64 << (b[2] + 1)) - 1) & !((1u64 << b[0]) - 1);
-        let mut bits = 0;
-        for by in b[1]..=b[3] {
-            bits |= row << (by * 8);
-        }
-        bits
-    }
-
-    #[inline(always)]
-    fn written(&mut self, b: [i32; 4]) {
-        self.stale |= Self::bits(b);
-    }
-
-    /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth
-    /// is no nearer than any depth stored there. (Exact: a triangle is
-    /// only left out when none of its fragments would pass.)
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[inline(always)]
-    unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
-        // SAFETY: AVX2 is this function's precondition; block_behind is called with blocks of the tile, b within 0..8.
+    unsafe fn block_max(depth: &[f32; TILE * TILE], k: usize) -> f32 {
+        // SAFETY: AVX2 is this function's precondition; the block's rows
+        // of eight depths from k lie in `depth`, 32-byte aligned.
         unsafe {
-            // the nearest vertex: z[1], z[2] are differences to vertex 0
-            let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
-            for by in b[1]..=b[3] {
-                for bx in b[0]..=b[2] {
-                    if !self.block_behind(out, (by * 8 + bx) as usize, least) {
-                        return false;
-                    }
-                }
+            let mut m = _mm256_load_ps(depth.as_ptr().add(k));
+            for row in 1..BLOCK as usize {
+                m = _mm256_max_ps(m, _mm256_load_ps(depth.as_ptr().add(k + row * TILE)));
             }
-            true
-        }
-    }
-
-    /// Every depth stored in block `i` is at or nearer than `least`.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2; `i` an 8×8 block of the tile (< 64).
-    #[inline(always)]
-    unsafe fn block_behind(&mut self, out: &TileFragments, i: usize, least: f32) -> bool {
-        // SAFETY: AVX2 is this function's precondition; block i < 64 of the tile: its rows' eight depths lie in `out.depth`, 32-byte aligned.
-        unsafe {
-            if least >= self.bound[i] {
-                return true;
-            }
-            if self.stale & (1 << i) != 0 {
-                self.stale &= !(1 << i);
-                let k = i / 8 * BLOCK as usize * TILE + i % 8 * BLOCK as usize;
-                let mut m = _mm256_load_ps(out.depth.as_ptr().add(k));
-                for row in 1..BLOCK as usize {
-                    m = _mm256_max_ps(m, _mm256_load_ps(out.depth.as_ptr().add(k + row * TILE)));
-                }
-                let m = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps::<1>(m));
-                let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-                let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
-                self.bound[i] = _mm_cvtss_f32(m);
-            }
-            least >= self.bound[i]
+            let m = _mm_max_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps::<1>(m));
+            let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+            let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
+            _mm_cvtss_f32(m)
         }
     }
 }
@@ -337,7 +270,7 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
-    hidden: &mut HiddenTest,
+    hidden: &mut HiddenTest<Avx2Max>,
     backs: &mut Backs<N>,
 ) {
     // SAFETY: AVX2 is this function's precondition; every access is through store8 and block_behind at indices within the tile (rows and blocks clipped to it).
