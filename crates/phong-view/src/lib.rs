@@ -799,7 +799,10 @@ impl eframe::App for App {
             let tris: usize = self.view.scene.objects.iter().map(|o| o.mesh.triangles.len()).sum();
             let (w, h) = (self.view.scene.output.width, self.view.scene.output.height);
             let backend = match (self.view.backend_name(), &self.view.backend_error) {
-                (None, _) => format!("{} threads", threads()),
+                (None, _) => match threads() {
+                    1 => "1 thread".to_string(),
+                    n => format!("{n} threads"),
+                },
                 (Some(name), None) => name,
                 (Some(_), Some(e)) => format!("this frame on the CPU: {e}"),
             };

@@ -123,7 +123,7 @@ fn stages(c: &mut Criterion) {
     // merge (the pass clears the tile's depth, so each round rasterizes
     // again; compare with "rasterize one 64x64 tile")
     #[cfg(target_arch = "x86_64")]
-    if let Some(kernels) = isa.avx2().and_then(|avx2| phong::simd::x86_64::fused::kernels(avx2, &u)) {
+    if let Some(kernels) = phong::simd::x86_64::fused::kernels(isa, &u) {
         c.bench_function("rasterize + fused shade one 64x64 tile (textured)", |b| {
             b.iter(|| {
                 fragments.clear();

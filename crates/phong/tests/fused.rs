@@ -15,7 +15,7 @@ use phong::{demo, Light, Material, Mesh, Scene};
 fn both(scene: &Scene, options: &RenderOptions) -> (Vec<u8>, Vec<u8>) {
     if matches!(phong::simd::Isa::detect(), phong::simd::Isa::Portable) {
         eprintln!(
-            "skip: no AVX2 on this CPU (or PHONG_PORTABLE): no fused pass to compare, both sides are the general path"
+            "skip: no AVX2 or SIMD128 here (or PHONG_PORTABLE): no fused pass to compare, both sides are the general path"
         );
     }
     let fused = Renderer::default().render(scene, options).rgb;
@@ -68,7 +68,9 @@ fn the_demo_renders_the_same_through_both_paths() {
 
 #[test]
 fn every_case_the_fused_pass_takes_matches_the_general_path() {
-    let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
+    // a power-of-two texture (the samplers' integer blend) and not (the
+    // float blend)
+    let textures = [64, 48].map(|size| Arc::new(demo::checker(size, 8, [200, 40, 90], [30, 210, 140])));
     let lights = [
         Light::directional(Vec3::new(0.3, 0.8, 0.6), Vec3::ONE, Vec3::ONE, Vec3::splat(0.2)).unwrap(),
         // coloured, and no ambient (the fused pass leaves out a zero term
@@ -80,6 +82,7 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
         (Filter::Nearest, true, 24.0, 2),
         (Filter::Bilinear, false, 20.5, 2), // sh not a whole number: exp2 and log2
         (Filter::Bilinear, true, 200.0, 1), // a whole number past the squarings
+        (Filter::Bilinear, true, 16.0, 1),  // the texture not a power of two
     ]
     .into_iter()
     .enumerate()
@@ -97,7 +100,7 @@ fn every_case_the_fused_pass_takes_matches_the_general_path() {
                 };
                 let mut ob = common::object(soup(400, 7 + o + case as u32), material);
                 ob.world = DMat4::from_rotation_y(0.3 * o as f64);
-                ob.texture = textured.then(|| texture.clone());
+                ob.texture = textured.then(|| textures[case / 4].clone());
                 ob.options.filter = Some(filter);
                 ob
             })
@@ -221,7 +224,9 @@ fn floor(y: f32, r: f32) -> phong::scene::Object {
 #[test]
 fn shadowed_draw_calls_match_the_general_path() {
     use phong::lighting::{Shadow, ShadowMode};
-    let texture = Arc::new(demo::checker(64, 8, [200, 40, 90], [30, 210, 140]));
+    // a power-of-two texture (the samplers' integer blend) and not (the
+    // float blend)
+    let textures = [64, 48].map(|size| Arc::new(demo::checker(size, 8, [200, 40, 90], [30, 210, 140])));
     let light = |d: Vec3, mode: ShadowMode, resolution: u32| Light {
         shadow: Shadow { resolution, ..Shadow::new(mode) },
         ..Light::directional(d, Vec3::ONE, Vec3::splat(0.8), Vec3::splat(0.15)).unwrap()
@@ -245,7 +250,7 @@ fn shadowed_draw_calls_match_the_general_path() {
                 let material = Material { specular: Vec3::splat(0.5), shininess: 24.0, ..Material::default() };
                 let mut ob = common::object(soup(300, 11 + o + case as u32), material);
                 ob.world = DMat4::from_translation(DVec3::new(0.0, 0.8, 0.0)) * DMat4::from_rotation_y(0.4 * o as f64);
-                ob.texture = textured.then(|| texture.clone());
+                ob.texture = textured.then(|| textures[case / 4].clone());
                 ob
             })
             .collect();

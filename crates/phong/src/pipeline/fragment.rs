@@ -167,8 +167,9 @@ pub enum Path {
     /// with Phong shading, its lights perhaps casting shadows:
     /// interpolation, the shadow test, shading and output in one AVX2 pass
     /// (`simd::x86_64::fused`), where the CPU has AVX2 and every draw call
-    /// of the frame takes it; else as [`Path::Chapter`] (as
-    /// [`Path::Lanes`] where lights cast shadows).
+    /// of the frame takes it, or four pixels at a time in SIMD128 on the
+    /// web page (`simd::wasm32::fused`, without shadows); else as
+    /// [`Path::Chapter`] (as [`Path::Lanes`] where lights cast shadows).
     Fused,
     /// The chapter's case in lanes, straight to 8 bits.
     Chapter,

@@ -46,14 +46,11 @@ use web_time::Instant;
 
 use rayon::prelude::*;
 
-#[cfg(target_arch = "x86_64")]
-use crate::simd::x86_64::fused;
-
 use crate::lighting::{Model, Terms};
 use crate::options::Filter;
 use crate::options::Shading;
 use crate::scene::Scene;
-use crate::simd::Isa;
+use crate::simd::{fused, Isa};
 use bins::Bins;
 use clip::{ClipPlanes, Polygon};
 use fragment::{FragmentUniforms, PixelRays};
@@ -458,18 +455,13 @@ impl Renderer {
         let samples = scene.output.samples;
         let isa = Isa::detect();
         // the chapter's case, interpolated and shaded in one pass
-        #[cfg(target_arch = "x86_64")]
-        let kernels = match isa.avx2() {
-            Some(avx2) if samples == 1 && !self.general_path_only => fused::kernels(avx2, &uniforms),
-            _ => None,
+        let kernels = match samples == 1 && !self.general_path_only {
+            true => fused::kernels(isa, &uniforms),
+            false => None,
         };
-        #[cfg(target_arch = "x86_64")]
         let kernels = kernels.as_deref();
-        #[cfg(not(target_arch = "x86_64"))]
-        let kernels: Option<&[()]> = None;
         // where a fragment can fall inside a shadow map (elsewhere the fused
         // pass leaves the test out)
-        #[cfg(target_arch = "x86_64")]
         let reach = match &self.shadows {
             Some(maps) if kernels.is_some() => {
                 let v = Viewpoint::of(scene);
@@ -522,7 +514,6 @@ impl Renderer {
                             &mut rows,
                         );
                     } else {
-                        #[cfg(target_arch = "x86_64")]
                         if kernels.is_some() {
                             fused::clear_tile(target, clear, &mut rows);
                         }
@@ -544,7 +535,6 @@ impl Renderer {
                     return;
                 }
                 if ids.is_empty() {
-                    #[cfg(target_arch = "x86_64")]
                     if kernels.is_some() {
                         fused::clear_tile(target, clear, &mut rows);
                     }
@@ -560,7 +550,6 @@ impl Renderer {
                 let fragments = state.fragments.get();
                 fragments.clear();
                 fragments.want_w = want_w;
-                #[cfg(target_arch = "x86_64")]
                 if let Some(kernels) = kernels {
                     raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
                     let in_reach = reach.meets(ox, oy, ox + target.tile_w, oy + target.tile_h);

@@ -21,7 +21,7 @@
 
 use super::setup::*;
 use crate::simd::portable::{F, F8, I8, LANES, M8};
-use crate::simd::Isa;
+use crate::simd::{Isa, Real};
 
 /// Where the rasterizer delivers covered pixels.
 pub trait FragmentSink {
@@ -166,7 +166,8 @@ pub(crate) fn large_triangle<S: FragmentSink>(t: &Coverage, id: u32, r: [i32; 4]
     // fall over the block (z = z0 + λ1·dz1 + λ2·dz2, λ_i = E_i / area)
     let [[l1x, l1y], [l2x, l2y]] = t.barycentric_steps();
     let (zx, zy) = (t.z[1] * l1x + t.z[2] * l2x, t.z[1] * l1y + t.z[2] * l2y);
-    let z_fall = (zx * (BLOCK - 1) as f32).min(0.0) + (zy * (BLOCK - 1) as f32).min(0.0);
+    // (Real::min, a compare: f32::min is a library call on wasm32)
+    let z_fall = Real::min(zx * (BLOCK - 1) as f32, 0.0) + Real::min(zy * (BLOCK - 1) as f32, 0.0);
     let mut by = by0;
     while by <= r[3] {
         let mut e = t.edges_at(bx0, by);
@@ -373,6 +374,42 @@ pub const TILE_BUFFER_BYTES: usize = std::mem::size_of::<TileFragments>();
 /// rounding is below 10⁻⁶).
 pub(crate) const DEPTH_SLACK: f32 = 1.0 / 65536.0;
 
+/// The back faces a SIMD rasterizer's front-face pass met in a tile, for
+/// its back-face pass (the front faces in draw order, then the back faces:
+/// see [`rasterize_tile`]): their ids, up to `N`, and how many there were.
+pub(crate) struct Backs<const N: usize> {
+    ids: [u32; N],
+    count: usize,
+}
+
+/// How many back faces of a tile [`Backs`] lists.
+pub(crate) const BACKS: usize = 1024;
+
+impl<const N: usize> Backs<N> {
+    pub(crate) fn new() -> Backs<N> {
+        Backs { ids: [0; N], count: 0 }
+    }
+
+    /// Back face `id` met (listed while there is room, counted always).
+    #[inline(always)]
+    pub(crate) fn push(&mut self, id: u32) {
+        if let Some(slot) = self.ids.get_mut(self.count) {
+            *slot = id;
+        }
+        self.count += 1;
+    }
+
+    /// The ids the back-face pass looks through: those listed, or all the
+    /// tile's `ids` again where more than `N` were met; none where none were.
+    pub(crate) fn pass<'a>(&'a self, ids: &'a [u32]) -> Option<&'a [u32]> {
+        match self.count {
+            0 => None,
+            n if n > N => Some(ids),
+            n => Some(&self.ids[..n]),
+        }
+    }
+}
+
 /// The greatest depth stored in one 8×8 block of a tile, in a SIMD
 /// rasterizer's own instructions (what [`HiddenTest`] asks of it).
 pub(crate) trait BlockMax {
@@ -429,7 +466,8 @@ impl<M: BlockMax> HiddenTest<M> {
     #[inline(always)]
     pub(crate) unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
         // the nearest vertex: z[1], z[2] are differences to vertex 0
-        let least = t.z[0] + t.z[1].min(0.0).min(t.z[2]) - DEPTH_SLACK;
+        // (Real::min, a compare: f32::min is a library call on wasm32)
+        let least = t.z[0] + Real::min(Real::min(t.z[1], 0.0), t.z[2]) - DEPTH_SLACK;
         for by in b[1]..=b[3] {
             for bx in b[0]..=b[2] {
                 // SAFETY: this function's preconditions; the block is the tile's

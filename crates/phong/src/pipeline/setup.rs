@@ -603,6 +603,18 @@ impl Triangles {
         &self.chunks[(id >> 16) as usize].interpolants[(id & 0xffff) as usize]
     }
 
+    /// An address in each cache line of triangle `id`'s coverage (80
+    /// bytes: always two 64-byte lines) and interpolants (112 bytes: two
+    /// or three), for a rasterizer to ask for them a few triangles ahead:
+    /// each record's first and last byte, and the interpolants' 65th.
+    #[inline(always)]
+    pub fn lines(&self, id: u32) -> [*const u8; 5] {
+        let c = self.coverage(id) as *const Coverage as *const u8;
+        let i = self.interpolants(id) as *const Interpolants as *const u8;
+        let (cn, i_n) = (size_of::<Coverage>(), size_of::<Interpolants>());
+        [c, c.wrapping_add(cn - 1), i, i.wrapping_add(64), i.wrapping_add(i_n - 1)]
+    }
+
     /// Triangles set up.
     pub fn len(&self) -> usize {
         self.chunks.iter().map(Chunk::len).sum()

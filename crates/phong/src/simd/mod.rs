@@ -9,9 +9,7 @@
 //! | [`Scalar`] | `f32` | one fragment: vertices (Gouraud), maps, `explain`, tests |
 //! | [`portable::Portable`] | [`portable::F`]`<N>` | N fragments, plain loops the compiler vectorises |
 //! | `x86_64::Avx2` | `x86_64::F8` (one `__m256`) | the fused pass, eight fragments in AVX2 registers |
-//!
-//! (`wasm32::Simd128`, on the web page, is a token for the rasterizer's
-//! SIMD128 path; the model there runs in the portable lanes.)
+//! | `wasm32::Simd128` | `wasm32::F4` (one `v128`) | the web page's fused pass, four fragments in SIMD128 |
 //!
 //! Every operation of [`Real`] is one IEEE operation per lane (no fused
 //! multiply-add, no reassociation), so each instantiation gives each lane
@@ -27,6 +25,48 @@ pub mod wasm32;
 pub mod x86_64;
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+pub use wasm32::fused;
+/// The chapter's case in one pass (interpolation, fragment shader and
+/// output merge), in this target's instructions: AVX2 on x86-64, SIMD128
+/// on the web page; each takes an [`Isa`] and gives its kernels only
+/// where the ISA has its token.
+#[cfg(target_arch = "x86_64")]
+pub use x86_64::fused;
+
+/// No fused pass on this target: every draw call takes the general path.
+#[cfg(not(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128"))))]
+pub mod fused {
+    use crate::pipeline::fragment::{FragmentUniforms, TileTarget};
+    use crate::pipeline::output::TileRows;
+    use crate::pipeline::raster::TileFragments;
+    use crate::pipeline::setup::Triangles;
+
+    /// No kernel exists here.
+    #[derive(Clone, Debug)]
+    pub enum Kernel {}
+
+    /// None: the general path computes every draw call.
+    pub fn kernels(_: super::Isa, _: &[FragmentUniforms]) -> Option<Vec<Kernel>> {
+        None
+    }
+
+    /// Never called: there are no kernels.
+    pub fn shade_tile(
+        _: &[Kernel],
+        _: &Triangles,
+        _: &mut TileFragments,
+        _: TileTarget,
+        _: [u8; 3],
+        _: &mut TileRows,
+        _: bool,
+    ) {
+    }
+
+    /// Never called: there are no kernels.
+    pub fn clear_tile(_: TileTarget, _: [u8; 3], _: &mut TileRows) {}
+}
 
 /// An instruction set, as a token: what makes numbers of its kind.
 pub trait Simd: Copy {

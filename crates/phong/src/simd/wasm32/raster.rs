@@ -1,6 +1,7 @@
 //! The rasterizer, depth test and interpolation of [`crate::pipeline::raster`]
 //! in SIMD128, as [`crate::simd::x86_64`]'s `raster` does them in AVX2:
-//! eight pixels of a row at a time (two 4-lane halves), the depth test as
+//! eight pixels of a row at a time (two 4-lane halves; a small triangle's
+//! four at a time, the same groups' halves in turn), the depth test as
 //! whole-vector selects and stores (the portable sink tests pixel by
 //! pixel: WebAssembly has no masked store for the compiler to use), the
 //! front faces in draw order, then the back faces, of which most are
@@ -158,7 +159,8 @@ impl BlockMax for Simd128Max {
             }
         }
         let lanes = [f32x4_extract_lane::<0>(m), f32x4_extract_lane::<1>(m), f32x4_extract_lane::<2>(m)];
-        lanes.into_iter().fold(f32x4_extract_lane::<3>(m), f32::max)
+        // (a compare: f32::max is a library call on wasm32)
+        lanes.into_iter().fold(f32x4_extract_lane::<3>(m), |a, b| if a > b { a } else { b })
     }
 }
 
@@ -166,31 +168,59 @@ impl BlockMax for Simd128Max {
 pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
     out.begin_tile();
     let mut hidden = HiddenTest::new();
-    // the front faces, then the back faces (see the portable rasterize_tile)
-    let mut backs = false;
-    rasterize_faces::<false>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-    if backs {
-        rasterize_faces::<true>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+    // the front faces, then the back faces (see the portable rasterize_tile),
+    // whose ids the first pass lists
+    let mut backs = Backs::<BACKS>::new();
+    rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
+    if let Some(backs) = backs.pass(ids) {
+        rasterize_faces::<true, 0>(triangles, backs, ox, oy, out, &mut hidden, &mut Backs::new());
     }
 }
 
-/// The front faces among `ids` (`ANY_ORDER` false; `backs` set where
-/// there are back faces), or the back faces.
+/// How many triangles the rasterizer reads ahead at once, and how far
+/// ahead: every eighth triangle, the next eight's data.
+const READ_AHEAD: usize = 8;
+
+/// Reads a byte of each cache line of triangle `id`'s coverage and
+/// interpolants ([`Triangles::lines`]), so that they are on their way into
+/// the cache before the rasterizer and the fused pass need them.
+/// WebAssembly has no prefetch instruction, and a plain load holds up the
+/// processor's retirement until it is answered: loads issued one by one
+/// wait one by one, the lines of eight triangles asked for together are
+/// awaited once.
+#[inline(always)]
+fn read_ahead(triangles: &Triangles, id: u32) {
+    for line in triangles.lines(id) {
+        // SAFETY: each address is within a live record (Triangles::lines);
+        // volatile, so that the loads stay.
+        unsafe { std::ptr::read_volatile(line) };
+    }
+}
+
+/// The front faces among `ids` (`ANY_ORDER` false), listing the back
+/// faces among them in `backs`, or the back faces.
 #[allow(clippy::too_many_arguments)]
-fn rasterize_faces<const ANY_ORDER: bool>(
+fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
     triangles: &Triangles,
     ids: &[u32],
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
     hidden: &mut HiddenTest<Simd128Max>,
-    backs: &mut bool,
+    backs: &mut Backs<N>,
 ) {
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
-    for &id in ids {
+    for (n, &id) in ids.iter().enumerate() {
+        if n.is_multiple_of(READ_AHEAD) {
+            for &ahead in ids.get(n + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
+                read_ahead(triangles, ahead);
+            }
+        }
         let t = triangles.coverage(id);
         if t.back != ANY_ORDER {
-            *backs |= t.back;
+            if !ANY_ORDER {
+                backs.push(id);
+            }
             continue;
         }
         let b = t.bbox();
@@ -213,9 +243,9 @@ fn rasterize_faces<const ANY_ORDER: bool>(
     }
 }
 
-/// A small triangle (edge functions in 32 bits), eight pixels of a row
-/// at a time over the column groups its box `r` touches, as the portable
-/// `small_triangle` does.
+/// A small triangle (edge functions in 32 bits), four pixels of a row at
+/// a time over the halves of the groups of eight its box `r` touches (the
+/// portable `small_triangle`'s groups, in the same order).
 #[inline(always)]
 fn small_triangle<const ANY_ORDER: bool>(
     t: &Coverage,
@@ -227,43 +257,38 @@ fn small_triangle<const ANY_ORDER: bool>(
 ) {
     let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
     let e = t.edges_at(gx0, r[1]);
-    let ramp = [i32x4(0, 1, 2, 3), i32x4(4, 5, 6, 7)];
-    // each edge's values at the first group's pixels, in two halves
-    let start =
-        |k: usize, h: usize| i32x4_add(i32x4_splat(e[k] as i32), i32x4_mul(ramp[h], i32x4_splat(t.a[k] * ONE as i32)));
-    let mut row = [[start(0, 0), start(1, 0), start(2, 0)], [start(0, 1), start(1, 1), start(2, 1)]];
-    let group_step = t.a.map(|a| i32x4_splat(a * ONE as i32 * LANES as i32));
+    // each edge's values at the first four pixels of the row; each next
+    // four are `half_step` on (the same bits as the eight-lane groups'
+    // two halves, with three vectors kept rather than six)
+    let ramp = i32x4(0, 1, 2, 3);
+    let mut row =
+        [0, 1, 2].map(|k| i32x4_add(i32x4_splat(e[k] as i32), i32x4_mul(ramp, i32x4_splat(t.a[k] * ONE as i32))));
+    let half_step = t.a.map(|a| i32x4_splat(a * ONE as i32 * 4));
     let row_step = t.b.map(|b| i32x4_splat(b * ONE as i32));
     let inv_area = f32x4_splat(t.inv_area);
     let z = t.z.map(|z| f32x4_splat(z));
     let idv = u32x4_splat(id);
-    let groups = (r[2] - gx0) as usize / LANES + 1;
+    // the halves of the groups of eight the box touches
+    let halves = ((r[2] - gx0) as usize / LANES + 1) * 2;
     let zero = i32x4_splat(0);
     for y in 0..(r[3] - r[1] + 1) as usize {
         let mut g = row;
         let k0 = (r[1] - oy) as usize * TILE + y * TILE + (gx0 - ox) as usize;
-        for gi in 0..groups {
-            let outside = [0, 1].map(|h| i32x4_lt(v128_or(v128_or(g[h][0], g[h][1]), g[h][2]), zero));
-            // (a group with no pixel inside is left out)
-            if !i32x4_all_true(v128_and(outside[0], outside[1])) {
-                for h in 0..2 {
-                    let cover = v128_not(outside[h]);
-                    let l1 = f32x4_mul(f32x4_convert_i32x4(g[h][1]), inv_area);
-                    let l2 = f32x4_mul(f32x4_convert_i32x4(g[h][2]), inv_area);
-                    let depth = plane4(z[0], z[1], z[2], l1, l2);
-                    store4(out, k0 + gi * LANES + 4 * h, cover, idv, depth, l1, l2, ANY_ORDER);
-                }
+        for h in 0..halves {
+            let outside = i32x4_lt(v128_or(v128_or(g[0], g[1]), g[2]), zero);
+            // (four pixels with none inside are left out)
+            if !i32x4_all_true(outside) {
+                let l1 = f32x4_mul(f32x4_convert_i32x4(g[1]), inv_area);
+                let l2 = f32x4_mul(f32x4_convert_i32x4(g[2]), inv_area);
+                let depth = plane4(z[0], z[1], z[2], l1, l2);
+                store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, ANY_ORDER);
             }
-            for half in &mut g {
-                for k in 0..3 {
-                    half[k] = i32x4_add(half[k], group_step[k]);
-                }
+            for k in 0..3 {
+                g[k] = i32x4_add(g[k], half_step[k]);
             }
         }
-        for half in &mut row {
-            for k in 0..3 {
-                half[k] = i32x4_add(half[k], row_step[k]);
-            }
+        for k in 0..3 {
+            row[k] = i32x4_add(row[k], row_step[k]);
         }
     }
 }

@@ -32,7 +32,7 @@ use crate::pipeline::raster::TileFragments;
 use crate::pipeline::rays::PixelRays;
 use crate::pipeline::setup::{Triangles, TILE};
 use crate::pipeline::shadow::ShadowMaps;
-use crate::simd::{Simd, V3};
+use crate::simd::{Isa, Simd, V3};
 use crate::texture::Texture;
 
 /// What the fused pass needs of one draw call: its texture and the model's
@@ -66,8 +66,10 @@ impl<'a> Kernel<'a> {
     }
 }
 
-/// The kernels of every draw call, if the fused pass computes them all.
-pub fn kernels<'a>(avx2: Avx2, uniforms: &'a [FragmentUniforms<'a>]) -> Option<Vec<Kernel<'a>>> {
+/// The kernels of every draw call, if this CPU has AVX2 and the fused
+/// pass computes them all.
+pub fn kernels<'a>(isa: Isa, uniforms: &'a [FragmentUniforms<'a>]) -> Option<Vec<Kernel<'a>>> {
+    let avx2 = isa.avx2()?;
     uniforms.iter().map(|u| Kernel::new(avx2, u)).collect()
 }
 

@@ -225,35 +225,13 @@ unsafe fn rasterize_tile_avx2(
         out.begin_tile();
         let mut hidden = HiddenTest::new();
         // the front faces, then the back faces (see super::rasterize_tile),
-        // whose ids the first pass lists (or, past BACKS of them, counts:
-        // the second pass then looks through them all again)
-        let mut backs = Backs { ids: [0; BACKS], count: 0 };
+        // whose ids the first pass lists
+        let mut backs = Backs::<BACKS>::new();
         rasterize_faces::<false, BACKS>(avx2, triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-        if backs.count > BACKS {
-            rasterize_faces::<true, BACKS>(avx2, triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-        } else if backs.count > 0 {
-            let listed = &backs.ids[..backs.count];
-            rasterize_faces::<true, 0>(
-                avx2,
-                triangles,
-                listed,
-                ox,
-                oy,
-                out,
-                &mut hidden,
-                &mut Backs { ids: [], count: 0 },
-            );
+        if let Some(backs) = backs.pass(ids) {
+            rasterize_faces::<true, 0>(avx2, triangles, backs, ox, oy, out, &mut hidden, &mut Backs::new());
         }
     }
-}
-
-/// How many back faces of a tile [`crate::pipeline::raster::rasterize_tile`] lists.
-const BACKS: usize = 1024;
-
-/// Back faces met in the front faces' pass.
-struct Backs<const N: usize> {
-    ids: [u32; N],
-    count: usize,
 }
 
 /// [`crate::pipeline::raster::rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
@@ -279,20 +257,16 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
         for (n, &id) in ids.iter().enumerate() {
             if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
-                // a triangle's data is rarely in cache yet
-                _mm_prefetch::<_MM_HINT_T0>(triangles.coverage(ahead) as *const Coverage as *const i8);
-                // and what interpolation will read of it (two cache lines)
-                let i = triangles.interpolants(ahead) as *const Interpolants as *const i8;
-                _mm_prefetch::<_MM_HINT_T0>(i);
-                _mm_prefetch::<_MM_HINT_T0>(i.add(64));
+                // a triangle's data is rarely in cache yet (and what
+                // interpolation will read of it)
+                for line in triangles.lines(ahead) {
+                    _mm_prefetch::<_MM_HINT_T0>(line as *const i8);
+                }
             }
             let t = triangles.coverage(id);
             if t.back != any_order {
                 if !ANY_ORDER {
-                    if let Some(slot) = backs.ids.get_mut(backs.count) {
-                        *slot = id;
-                    }
-                    backs.count += 1;
+                    backs.push(id);
                 }
                 continue;
             }
