@@ -1,5 +1,8 @@
 //! Indexed triangle meshes, as every loader hands them to the renderer.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Weak};
+
 use glam::{Vec2, Vec3};
 
 /// Triangles over shared vertices; each vertex has a position, a normal and,
@@ -81,6 +84,34 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
         }
     }
     sum.into_iter().map(|s| s.normalize_or_zero().as_vec3()).collect()
+}
+
+/// Meshes' [`Mesh::bounds`], found once per mesh: a frame that asks for
+/// every object's box would otherwise walk every triangle each time.
+/// Keyed by the mesh's address, with a `Weak` that keeps the address from
+/// being reused and the mesh from being changed (`Arc::get_mut` gives
+/// nothing while a `Weak` exists; `Arc::make_mut` moves it).
+#[derive(Debug, Default)]
+pub struct KnownBounds(HashMap<usize, (Weak<Mesh>, Option<Bounds>)>);
+
+/// A box's smallest and largest corner.
+type Bounds = (Vec3, Vec3);
+
+impl KnownBounds {
+    /// `mesh.bounds()`, found the first time it is asked for.
+    pub fn of(&mut self, mesh: &Arc<Mesh>) -> Option<(Vec3, Vec3)> {
+        let key = Arc::as_ptr(mesh) as usize;
+        if let Some((weak, bounds)) = self.0.get(&key) {
+            if weak.strong_count() > 0 {
+                return *bounds;
+            }
+        }
+        // (meshes dropped since, whose addresses may come again)
+        self.0.retain(|_, (weak, _)| weak.strong_count() > 0);
+        let bounds = mesh.bounds();
+        self.0.insert(key, (Arc::downgrade(mesh), bounds));
+        bounds
+    }
 }
 
 #[cfg(test)]

@@ -310,7 +310,7 @@ fn the_shadow_test_is_left_out_beyond_the_maps_reach() {
     let mut r = Renderer::default();
     let shadowed = r.render(&scene, &RenderOptions::default()).rgb;
     let v = scene.camera.projection_matrix(320, 240) * scene.camera.view_matrix();
-    let reach = r.shadow_maps().expect("maps").reach(&scene, v, 320, 240);
+    let reach = r.shadow_maps().expect("maps").reach(&scene, &mut phong::mesh::KnownBounds::default(), v, 320, 240);
     let [lx, ly, hx, hy] = reach.0.expect("a rectangle, not the whole image");
     assert!(lx > 0.0 || ly > 0.0 || hx < 320.0 || hy < 240.0, "the reach {:?} is the whole image", reach.0);
     let unlit = Scene { lights: vec![Light { shadow: Shadow::default(), ..scene.lights[0] }], ..scene.clone() };

@@ -10,6 +10,7 @@ mod common;
 use common::{camera, pixel_ray, ray_triangle};
 use glam::{DVec3, Vec2, Vec3};
 use phong::lighting::{Shadow, ShadowMode};
+use phong::pipeline::shadow::Blocks;
 use phong::{Light, Material, Mesh, Renderer, Terms};
 
 const W: u32 = 320;
@@ -379,11 +380,51 @@ fn maps_redrawn_into_former_buffers_are_fresh_maps() {
                     a.blocks.least == b.blocks.least && a.blocks.greatest == b.blocks.greatest,
                     "{name}, {step}, {k}"
                 );
+                assert!(a.blocks.cells == b.blocks.cells, "{name}, move {step}, face {k}: cells");
                 assert_eq!(a.drawn, b.drawn, "{name}, move {step}, face {k}: tiles drawn");
             }
             // (some tiles drawn, some not: the case this holds)
             if step == 1 {
                 assert!(a.faces.iter().any(|f| f.drawn.contains(&false) && f.drawn.contains(&true)), "{name}");
+            }
+        }
+    }
+}
+
+/// Each 2×2-texel cell's bound is at most the least depth PCF can read
+/// around any of its texels (so "at most the bound" means all nine pass),
+/// and above its block's least somewhere (so it settles more than the
+/// block does): on each kind of light's map, at a size that is not a
+/// multiple of the blocks' or the cells'.
+#[test]
+fn cell_bounds_are_lower_bounds_of_pcf_neighbourhoods() {
+    for (name, mut light) in lights(ShadowMode::Pcf) {
+        light.shadow.resolution = 301;
+        let scene = scene(light);
+        let mut r = Renderer::default();
+        r.render(&scene, &phong::RenderOptions::default());
+        let map = r.shadow_maps().unwrap().map(0).unwrap();
+        let (size, stride) = (map.size as usize, map.size as usize + 2);
+        for (k, face) in map.faces.iter().enumerate() {
+            let b = &face.blocks;
+            assert_eq!(b.cells.len(), b.cells_across * b.cells_across + 3, "{name}, face {k}");
+            let mut above = 0;
+            for v in 0..size {
+                for u in 0..size {
+                    let block = (v / Blocks::SIDE) * b.across + u / Blocks::SIDE;
+                    let q = b.cells[(v / 2) * b.cells_across + u / 2];
+                    let bound = Blocks::bound(b.least[block], q, b.step);
+                    let k9 = (v + 1) * stride + u + 1;
+                    let least9 = [k9 - stride, k9, k9 + stride]
+                        .iter()
+                        .flat_map(|&row| &face.linear[row - 1..=row + 1])
+                        .fold(f32::INFINITY, |a, &d| a.min(d));
+                    assert!(bound <= least9, "{name}, face {k}, texel ({u}, {v}): {bound} > {least9}");
+                    above += (bound > b.least[block]) as usize;
+                }
+            }
+            if face.linear.iter().any(|d| d.is_finite()) {
+                assert!(above > 0, "{name}, face {k}: no cell above its block's least");
             }
         }
     }

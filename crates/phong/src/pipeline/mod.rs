@@ -114,6 +114,8 @@ pub struct Renderer {
     geometry_of: Option<GeometryKey>,
     /// How many frames so far kept the last frame's geometry.
     pub kept_geometry_frames: usize,
+    /// The meshes' boxes, which the shadow maps' reach reads each frame.
+    bounds: crate::mesh::KnownBounds,
 }
 
 /// What the vertex stage, clipping, setup and binning read. Under Phong
@@ -465,7 +467,7 @@ impl Renderer {
         let reach = match &self.shadows {
             Some(maps) if kernels.is_some() => {
                 let v = Viewpoint::of(scene);
-                maps.reach(scene, v.proj * v.view, scene.output.width, scene.output.height)
+                maps.reach(scene, &mut self.bounds, v.proj * v.view, scene.output.width, scene.output.height)
             }
             _ => shadow::Reach(None),
         };

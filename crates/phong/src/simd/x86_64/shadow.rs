@@ -12,7 +12,10 @@
 //! small array that stays in cache, where the map itself does not) is read
 //! first: where d − bias is at most the least, every sample passes (1);
 //! beyond the greatest, none does (0). Only where some lane is left, near
-//! a shadow's edge, is the map read (PCF's nine, or the one texel). The same shares as
+//! a shadow's edge, is the next bound read: the point's 2×2-texel cell's
+//! ([`Blocks::cells`], a byte each, in cache too), at most which every
+//! sample passes; it settles most of a caster's lit side. Only lanes
+//! still left read the map (PCF's nine, or the one texel). The same shares as
 //! [`crate::pipeline::shadow::LightMap::lit_lanes`], so the same bits (a
 //! test holds the fused pass to the general path).
 
@@ -20,7 +23,7 @@ use std::arch::x86_64::*;
 
 use super::{Avx2, F8};
 use crate::lighting::{Light, ShadowMode};
-use crate::pipeline::shadow::{bias_at, depth_at, project, Blocks, LightMap};
+use crate::pipeline::shadow::{bias_at, depth_at, project, BlockRows, Blocks, LightMap};
 use crate::simd::{Simd, V3};
 
 /// The share of directional `light` that reaches each of eight points `p`
@@ -43,7 +46,9 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
     // the map (u, v in 0..size), at texel (v + 1)·stride + u + 1 and its
     // eight neighbours, all within the (size + 2)² border-padded depths
     // (checked below), and block (v / SIDE)·across + u / SIDE, within the
-    // across² blocks (checked below: across·SIDE ≥ size).
+    // across² blocks (checked below: across·SIDE ≥ size), and the four
+    // bytes from cell (v / 2)·cells_across + u / 2, within the cells and
+    // their 3 bytes more (checked below: 2·cells_across ≥ size).
     unsafe {
         let one = _mm256_set1_ps(1.0);
         if face.linear.len() != (stride * stride) as usize {
@@ -85,6 +90,25 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
             let fail = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(threshold, greatest), inside);
             settled = _mm256_and_ps(pass, one);
             left = _mm256_andnot_ps(_mm256_or_ps(pass, fail), inside);
+            // then the 2×2-texel cell's bound: at most it, all pass
+            let across = blocks.cells_across;
+            if _mm256_movemask_ps(left) != 0
+                && blocks.cells.len() == across * across + 3
+                && 2 * across >= map.size as usize
+            {
+                let c = _mm256_add_epi32(
+                    _mm256_mullo_epi32(_mm256_srli_epi32::<1>(row), _mm256_set1_epi32(across as i32)),
+                    _mm256_srli_epi32::<1>(col),
+                );
+                let cells = blocks.cells.as_ptr() as *const i32;
+                let q = _mm256_mask_i32gather_epi32::<1>(_mm256_setzero_si256(), cells, c, _mm256_castps_si256(left));
+                let q = _mm256_cvtepi32_ps(_mm256_and_si256(q, _mm256_set1_epi32(0xff)));
+                // (Blocks::bound's operations)
+                let bound = _mm256_add_ps(least, _mm256_mul_ps(q, _mm256_set1_ps(blocks.step)));
+                let pass = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, bound), left);
+                settled = _mm256_or_ps(settled, _mm256_and_ps(pass, one));
+                left = _mm256_andnot_ps(pass, left);
+            }
         }
         let share = if _mm256_movemask_ps(left) == 0 {
             settled
@@ -158,4 +182,127 @@ unsafe fn passes(base: *const f32, k: __m256i, offset: i32, threshold: __m256, i
 pub fn flat_bias(t: Avx2, map: &LightMap, light: &Light, n: V3<F8>) -> Option<F8> {
     let face = map.faces.first().filter(|f| f.orthographic)?;
     Some(bias_at(t, map, face, n, V3::splat(t, light.direction), t.splat(0.0)))
+}
+
+/// [`BlockRows::fill`] in AVX2: its plain loops, eight texels wide, and
+/// the cells' bounds eight at a time ([`cell_row`]).
+pub(crate) fn fill_block_row(
+    avx2: Avx2,
+    rows: &BlockRows,
+    by: usize,
+    lo: &mut [f32],
+    hi: &mut [f32],
+    cells: &mut [u8],
+    scratch: &mut [Vec<f32>; 3],
+) {
+    // SAFETY: the token proves the CPU has AVX2.
+    unsafe { fill_block_row_avx2(avx2, rows, by, lo, hi, cells, scratch) }
+}
+
+#[target_feature(enable = "avx2")]
+fn fill_block_row_avx2(
+    avx2: Avx2,
+    rows: &BlockRows,
+    by: usize,
+    lo: &mut [f32],
+    hi: &mut [f32],
+    cells: &mut [u8],
+    scratch: &mut [Vec<f32>; 3],
+) {
+    rows.fill(by, (lo, hi), cells, scratch, |rows, pair, lo, row| cell_row(avx2, rows, pair, lo, row));
+}
+
+/// [`BlockRows::cell_row`], eight cells (two blocks' four) at a time: the
+/// same operations as [`Blocks::quantize`] lane by lane, so the same bytes;
+/// the last cells by the plain loop.
+#[inline(always)]
+fn cell_row(_: Avx2, rows: &BlockRows, pair: &[f32], lo: &[f32], row: &mut [u8]) {
+    let (step, inv_step) = (rows.step, rows.inv_step);
+    let mut i = 0;
+    // SAFETY: the token proves AVX2; the loads read pair[2i .. 2i + 18],
+    // within pair (checked), lo[i / 4 + 1] within lo (cell i + 4 is in the
+    // row, so its block is), and the stores row[i .. i + 8], in the row.
+    unsafe {
+        let (zero, top) = (_mm256_setzero_ps(), _mm256_set1_ps(254.0));
+        let (steps, inv) = (_mm256_set1_ps(step), _mm256_set1_ps(inv_step));
+        while i + 8 <= row.len() && 2 * i + 18 <= pair.len() && i / 4 + 1 < lo.len() {
+            let p = pair.as_ptr().add(2 * i);
+            let a = _mm256_min_ps(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(2)));
+            let b = _mm256_min_ps(_mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(10)));
+            // the even lanes of a then b: m for cells i .. i + 8
+            let evens = _mm256_shuffle_ps::<0b10_00_10_00>(a, b);
+            let m = _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(evens)));
+            let least = _mm256_setr_m128(_mm_set1_ps(lo[i / 4]), _mm_set1_ps(lo[i / 4 + 1]));
+            // (Blocks::quantize: the estimate, clamped, NaN to 0)
+            let e = _mm256_mul_ps(_mm256_sub_ps(m, least), inv);
+            let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(e, zero);
+            let e = _mm256_and_ps(_mm256_blendv_ps(top, e, _mm256_cmp_ps::<_CMP_LT_OQ>(e, top)), positive);
+            let mut q = _mm256_cvttps_epi32(e);
+            let above = |q: __m256i| {
+                let bound = _mm256_add_ps(least, _mm256_mul_ps(_mm256_cvtepi32_ps(q), steps));
+                _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(bound, m))
+            };
+            for _ in 0..2 {
+                let down = _mm256_and_si256(_mm256_cmpgt_epi32(q, _mm256_setzero_si256()), above(q));
+                q = _mm256_add_epi32(q, down);
+            }
+            q = _mm256_andnot_si256(above(q), q);
+            let bytes = _mm256_packus_epi16(_mm256_packus_epi32(q, q), _mm256_setzero_si256());
+            let out = row.as_mut_ptr().add(i);
+            (out as *mut i32).write_unaligned(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
+            (out.add(4) as *mut i32).write_unaligned(_mm_cvtsi128_si32(_mm256_extracti128_si256::<1>(bytes)));
+            i += 8;
+        }
+    }
+    let (pair, lo) = (&pair[2 * i..], &lo[i / 4..]);
+    rows.cell_row(pair, lo, &mut row[i..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Isa;
+
+    /// The AVX2 block rows give the plain loops' ranges and cells, byte
+    /// for byte: on depths with steps, plateaus, empty (infinite) patches
+    /// and sizes that are not multiples of a block or a cell.
+    #[test]
+    fn block_rows_in_avx2_are_the_plain_ones() {
+        let Some(avx2) = Isa::detect().avx2() else { return };
+        let mut seed = 12345u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for size in [5usize, 37, 64, 301] {
+            let stride = size + 2;
+            let mut linear = vec![f32::INFINITY; stride * stride];
+            for y in 0..size {
+                for x in 0..size {
+                    let d = match (x / 7 + y / 5) % 4 {
+                        0 => f32::INFINITY,
+                        1 => 3.0 + 0.01 * x as f32,
+                        2 => 2.0 + next() * 0.05,
+                        _ => 1.0 + next() * 4.0,
+                    };
+                    linear[(y + 1) * stride + x + 1] = d;
+                }
+            }
+            for step in [4.0 / 16384.0, 1e-9, 0.0, 0.5] {
+                let rows = BlockRows::new(&linear, size, step);
+                let across = size.div_ceil(Blocks::SIDE);
+                let cells_across = size.div_ceil(2);
+                for by in 0..across {
+                    let cell_rows = (size.div_ceil(2) - by * Blocks::SIDE / 2).min(Blocks::SIDE / 2);
+                    let mut plain = (vec![0.0; across], vec![0.0; across], vec![0u8; cells_across * cell_rows]);
+                    let mut fast = plain.clone();
+                    let mut scratch = [vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]];
+                    rows.fill(by, (&mut plain.0, &mut plain.1), &mut plain.2, &mut scratch, BlockRows::cell_row);
+                    fill_block_row(avx2, &rows, by, &mut fast.0, &mut fast.1, &mut fast.2, &mut scratch);
+                    assert_eq!(plain, fast, "size {size}, step {step}, block row {by}");
+                    assert!(plain.2.iter().any(|&q| q > 0) || step == 0.0 || size < 8, "size {size}, step {step}");
+                }
+            }
+        }
+    }
 }
