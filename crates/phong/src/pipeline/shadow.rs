@@ -885,7 +885,13 @@ fn orthographic(r: f64, near: f64, far: f64) -> DMat4 {
 /// ([`Face::depth`] and [`Face::linear`] empty): what the CPU's depth pass
 /// fills in, and what another backend draws its own maps from.
 pub fn plan(scene: &Scene) -> Vec<LightMap> {
-    let (centre, radius) = crate::scene::bounding_sphere_of(scene.objects.iter().filter(|o| o.options.casts_shadows));
+    plan_with(scene, &mut KnownBounds::default())
+}
+
+/// [`plan`], with the casters' boxes from `bounds`.
+fn plan_with(scene: &Scene, bounds: &mut KnownBounds) -> Vec<LightMap> {
+    let casters = scene.objects.iter().filter(|o| o.options.casts_shadows);
+    let (centre, radius) = crate::scene::bounding_sphere_with(casters, bounds);
     let mut maps = Vec::new();
     for (index, light) in scene.lights.iter().enumerate() {
         if !light.shadow.is_on() || maps.len() == MAX_SHADOWED_LIGHTS {
@@ -923,7 +929,7 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
     // alpha-masked casters cast the shadow of what they keep
     let masks = super::alpha_masks(scene, &super::RenderOptions::default());
     let alpha_test = masks.as_deref().map(|masks| super::fragment::AlphaTest { masks });
-    let mut maps = plan(scene);
+    let mut maps = plan_with(scene, &mut pass.bounds);
     for map in &mut maps {
         let size = map.size;
         for face in &mut map.faces {

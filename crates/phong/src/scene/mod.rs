@@ -303,10 +303,19 @@ pub fn bounding_sphere(objects: &[Object]) -> (DVec3, f64) {
 /// [`bounding_sphere`] of any objects (the shadow maps': those that cast
 /// shadows).
 pub fn bounding_sphere_of<'a>(objects: impl IntoIterator<Item = &'a Object>) -> (DVec3, f64) {
+    bounding_sphere_with(objects, &mut crate::mesh::KnownBounds::default())
+}
+
+/// [`bounding_sphere_of`], with the meshes' boxes from `bounds` (found once
+/// per mesh, where it is kept from frame to frame).
+pub fn bounding_sphere_with<'a>(
+    objects: impl IntoIterator<Item = &'a Object>,
+    bounds: &mut crate::mesh::KnownBounds,
+) -> (DVec3, f64) {
     let (lo, hi) = objects
         .into_iter()
         .filter_map(|o| {
-            let (lo, hi) = o.mesh.bounds()?;
+            let (lo, hi) = bounds.of(&o.mesh)?;
             // the eight corners of the box, in world space
             let corners = (0..8).map(move |k| {
                 let c = DVec3::new(

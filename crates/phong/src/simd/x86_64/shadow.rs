@@ -84,12 +84,12 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
                 _mm256_mullo_epi32(_mm256_srlv_epi32(row, log), _mm256_set1_epi32(blocks.across as i32)),
                 _mm256_srlv_epi32(col, log),
             );
+            // (each read only where the ones before it left some lane: the
+            // lit ground needs the least alone, a caster's lit side the cell)
             let least = _mm256_mask_i32gather_ps::<4>(zero, blocks.least.as_ptr(), b, inside);
-            let greatest = _mm256_mask_i32gather_ps::<4>(zero, blocks.greatest.as_ptr(), b, inside);
             let pass = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, least), inside);
-            let fail = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(threshold, greatest), inside);
             settled = _mm256_and_ps(pass, one);
-            left = _mm256_andnot_ps(_mm256_or_ps(pass, fail), inside);
+            left = _mm256_andnot_ps(pass, inside);
             // then the 2×2-texel cell's bound: at most it, all pass
             let across = blocks.cells_across;
             if _mm256_movemask_ps(left) != 0
@@ -108,6 +108,12 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
                 let pass = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, bound), left);
                 settled = _mm256_or_ps(settled, _mm256_and_ps(pass, one));
                 left = _mm256_andnot_ps(pass, left);
+            }
+            // and beyond the block's greatest, none passes (settled stays 0)
+            if _mm256_movemask_ps(left) != 0 {
+                let greatest = _mm256_mask_i32gather_ps::<4>(zero, blocks.greatest.as_ptr(), b, left);
+                let fail = _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(threshold, greatest), left);
+                left = _mm256_andnot_ps(fail, left);
             }
         }
         let share = if _mm256_movemask_ps(left) == 0 {
