@@ -25,7 +25,9 @@ dist="$here/web/dist"
 rm -rf "$dist"
 mkdir -p "$dist"
 wasm-bindgen --target web --no-typescript --out-dir "$dist" target/wasm32-unknown-unknown/release/phong_web.wasm
-if command -v wasm-opt > /dev/null; then
+# (binaryen's wasm-opt only when asked for: Debian 12's, version 108, made a
+# module the page never became ready with)
+if [ -n "${PHONG_WASM_OPT:-}" ] && command -v wasm-opt > /dev/null; then
     wasm-opt -O2 --enable-simd --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
         --enable-mutable-globals "$dist/phong_web_bg.wasm" -o "$dist/phong_web_bg.wasm"
 fi

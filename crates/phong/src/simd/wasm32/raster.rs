@@ -15,7 +15,7 @@ use super::Simd128;
 
 use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
-use crate::simd::portable::{F8, LANES, M8};
+use crate::simd::portable::{F8, M8};
 
 /// The depth test of eight pixels at a time; in draw order (plain
 /// GL_LESS) or not (`.2`: the back faces' pass).
@@ -244,8 +244,10 @@ fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
 }
 
 /// A small triangle (edge functions in 32 bits), four pixels of a row at
-/// a time over the halves of the groups of eight its box `r` touches (the
-/// portable `small_triangle`'s groups, in the same order).
+/// a time over the fours its box `r` touches: the halves of the portable
+/// `small_triangle`'s groups of eight, in the same order, less those
+/// outside the box (which cover nothing), so a triangle a few pixels wide
+/// costs one or two fours a row rather than two to four.
 #[inline(always)]
 fn small_triangle<const ANY_ORDER: bool>(
     t: &Coverage,
@@ -255,7 +257,7 @@ fn small_triangle<const ANY_ORDER: bool>(
     oy: i32,
     out: &mut TileFragments,
 ) {
-    let gx0 = ox + (r[0] - ox) / LANES as i32 * LANES as i32;
+    let gx0 = ox + (r[0] - ox) / 4 * 4;
     let e = t.edges_at(gx0, r[1]);
     // each edge's values at the first four pixels of the row; each next
     // four are `half_step` on (the same bits as the eight-lane groups'
@@ -268,8 +270,8 @@ fn small_triangle<const ANY_ORDER: bool>(
     let inv_area = f32x4_splat(t.inv_area);
     let z = t.z.map(|z| f32x4_splat(z));
     let idv = u32x4_splat(id);
-    // the halves of the groups of eight the box touches
-    let halves = ((r[2] - gx0) as usize / LANES + 1) * 2;
+    // the fours the box touches
+    let halves = (r[2] - gx0) as usize / 4 + 1;
     let zero = i32x4_splat(0);
     for y in 0..(r[3] - r[1] + 1) as usize {
         let mut g = row;
