@@ -92,24 +92,31 @@ pub fn smooth_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
 /// being reused and the mesh from being changed (`Arc::get_mut` gives
 /// nothing while a `Weak` exists; `Arc::make_mut` moves it).
 #[derive(Debug, Default)]
-pub struct KnownBounds(HashMap<usize, (Weak<Mesh>, Option<Bounds>)>);
+pub struct KnownBounds {
+    known: HashMap<usize, (Weak<Mesh>, Option<Bounds>)>,
+    /// How many entries before those of dropped meshes are let go.
+    prune_at: usize,
+}
 
 /// A box's smallest and largest corner.
 type Bounds = (Vec3, Vec3);
 
 impl KnownBounds {
-    /// `mesh.bounds()`, found the first time it is asked for.
-    pub fn of(&mut self, mesh: &Arc<Mesh>) -> Option<(Vec3, Vec3)> {
+    /// `mesh.bounds()`, found the first time it is asked for. (The `Weak`
+    /// keeps the allocation, so an entry at a live mesh's address is that
+    /// mesh's.)
+    pub fn of(&mut self, mesh: &Arc<Mesh>) -> Option<Bounds> {
         let key = Arc::as_ptr(mesh) as usize;
-        if let Some((weak, bounds)) = self.0.get(&key) {
-            if weak.strong_count() > 0 {
-                return *bounds;
-            }
+        if let Some((_, bounds)) = self.known.get(&key) {
+            return *bounds;
         }
-        // (meshes dropped since, whose addresses may come again)
-        self.0.retain(|_, (weak, _)| weak.strong_count() > 0);
+        // (the entries of meshes dropped since, let go as the map doubles)
+        if self.known.len() >= self.prune_at {
+            self.known.retain(|_, (weak, _)| weak.strong_count() > 0);
+            self.prune_at = 2 * self.known.len().max(32);
+        }
         let bounds = mesh.bounds();
-        self.0.insert(key, (Arc::downgrade(mesh), bounds));
+        self.known.insert(key, (Arc::downgrade(mesh), bounds));
         bounds
     }
 }

@@ -303,19 +303,19 @@ pub fn bounding_sphere(objects: &[Object]) -> (DVec3, f64) {
 /// [`bounding_sphere`] of any objects (the shadow maps': those that cast
 /// shadows).
 pub fn bounding_sphere_of<'a>(objects: impl IntoIterator<Item = &'a Object>) -> (DVec3, f64) {
-    bounding_sphere_with(objects, &mut crate::mesh::KnownBounds::default())
+    bounding_sphere_with(objects, |mesh| mesh.bounds())
 }
 
-/// [`bounding_sphere_of`], with the meshes' boxes from `bounds` (found once
-/// per mesh, where it is kept from frame to frame).
+/// [`bounding_sphere_of`], with each mesh's box from `bounds` (such as
+/// [`crate::mesh::KnownBounds::of`], which finds it once per mesh).
 pub fn bounding_sphere_with<'a>(
     objects: impl IntoIterator<Item = &'a Object>,
-    bounds: &mut crate::mesh::KnownBounds,
+    mut bounds: impl FnMut(&Arc<Mesh>) -> Option<(Vec3, Vec3)>,
 ) -> (DVec3, f64) {
     let (lo, hi) = objects
         .into_iter()
         .filter_map(|o| {
-            let (lo, hi) = bounds.of(&o.mesh)?;
+            let (lo, hi) = bounds(&o.mesh)?;
             // the eight corners of the box, in world space
             let corners = (0..8).map(move |k| {
                 let c = DVec3::new(

@@ -1,7 +1,7 @@
 //! The rasterizer, depth test and interpolation of [`crate::pipeline::raster`]
 //! in SIMD128, as [`crate::simd::x86_64`]'s `raster` does them in AVX2:
 //! eight pixels of a row at a time (two 4-lane halves; a small triangle's
-//! four at a time, the same groups' halves in turn), the depth test as
+//! four at a time over the fours its box touches), the depth test as
 //! whole-vector selects and stores (the portable sink tests pixel by
 //! pixel: WebAssembly has no masked store for the compiler to use), the
 //! front faces in draw order, then the back faces, of which most are
@@ -260,23 +260,23 @@ fn small_triangle<const ANY_ORDER: bool>(
     let gx0 = ox + (r[0] - ox) / 4 * 4;
     let e = t.edges_at(gx0, r[1]);
     // each edge's values at the first four pixels of the row; each next
-    // four are `half_step` on (the same bits as the eight-lane groups'
+    // four are `four_step` on (the same bits as the eight-lane groups'
     // two halves, with three vectors kept rather than six)
     let ramp = i32x4(0, 1, 2, 3);
     let mut row =
         [0, 1, 2].map(|k| i32x4_add(i32x4_splat(e[k] as i32), i32x4_mul(ramp, i32x4_splat(t.a[k] * ONE as i32))));
-    let half_step = t.a.map(|a| i32x4_splat(a * ONE as i32 * 4));
+    let four_step = t.a.map(|a| i32x4_splat(a * ONE as i32 * 4));
     let row_step = t.b.map(|b| i32x4_splat(b * ONE as i32));
     let inv_area = f32x4_splat(t.inv_area);
     let z = t.z.map(|z| f32x4_splat(z));
     let idv = u32x4_splat(id);
     // the fours the box touches
-    let halves = (r[2] - gx0) as usize / 4 + 1;
+    let fours = (r[2] - gx0) as usize / 4 + 1;
     let zero = i32x4_splat(0);
     for y in 0..(r[3] - r[1] + 1) as usize {
         let mut g = row;
         let k0 = (r[1] - oy) as usize * TILE + y * TILE + (gx0 - ox) as usize;
-        for h in 0..halves {
+        for h in 0..fours {
             let outside = i32x4_lt(v128_or(v128_or(g[0], g[1]), g[2]), zero);
             // (four pixels with none inside are left out)
             if !i32x4_all_true(outside) {
@@ -286,7 +286,7 @@ fn small_triangle<const ANY_ORDER: bool>(
                 store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, ANY_ORDER);
             }
             for k in 0..3 {
-                g[k] = i32x4_add(g[k], half_step[k]);
+                g[k] = i32x4_add(g[k], four_step[k]);
             }
         }
         for k in 0..3 {

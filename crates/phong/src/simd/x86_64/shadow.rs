@@ -23,7 +23,8 @@ use std::arch::x86_64::*;
 
 use super::{Avx2, F8};
 use crate::lighting::{Light, ShadowMode};
-use crate::pipeline::shadow::{bias_at, depth_at, project, BlockRows, Blocks, LightMap};
+use crate::pipeline::shadow::blocks::BlockRows;
+use crate::pipeline::shadow::{bias_at, depth_at, project, Blocks, LightMap};
 use crate::simd::{Simd, V3};
 
 /// The share of directional `light` that reaches each of eight points `p`

@@ -1,0 +1,234 @@
+//! The ranges of a shadow map's depths that settle most points before
+//! the map is read: over blocks of 8×8 texels (the least and greatest) and
+//! cells of 2×2 (a lower bound of the least PCF can read), made with the
+//! map, row of blocks by row of blocks.
+
+use rayon::prelude::*;
+
+use super::TILE;
+use crate::simd::Isa;
+
+/// The least and greatest of a face's depths along the axis over each
+/// block of [`Blocks::SIDE`]² texels, with the texels around it (PCF's
+/// neighbours). Where d − bias ≤ the least, every sample a point in the
+/// block compares passes (lit = 9/9 = 1); where it is beyond the greatest,
+/// none does (0): the same shares as the nine reads, from two.
+#[derive(Clone, Debug, Default)]
+pub struct Blocks {
+    /// Blocks along a row.
+    pub across: usize,
+    /// By block, row by row.
+    pub least: Vec<f32>,
+    /// See `least`.
+    pub greatest: Vec<f32>,
+    /// Cells of 2×2 texels along a row.
+    pub cells_across: usize,
+    /// For each cell, row by row (and 3 bytes more, for 4-byte gathers), a
+    /// lower bound of the least depth of its texels' 3×3 neighbourhoods:
+    /// its block's least + q · [`Blocks::step`]. Where d − bias is at most
+    /// it, every sample passes, as where it is at most a block's least;
+    /// that settles most of a caster's lit side (the point's own surface,
+    /// whose block's range straddles d) from a byte of a 1 MiB array
+    /// (for 2048²), which stays in cache, where PCF reads the map.
+    pub cells: Vec<u8>,
+    /// The depth a cell's step q stands for.
+    pub step: f32,
+}
+
+impl Blocks {
+    /// Texels on a block's side.
+    pub const SIDE: usize = 8;
+
+    /// The blocks of `linear`, the border-padded depths of a map `size`
+    /// texels on a side (`reuse`: a former map's, filled anew). With
+    /// `tile_rows` (whether each row of [`TILE`]s was drawn now or in the
+    /// map `reuse` was made of), the block rows that see none of those
+    /// rows are kept as they are.
+    /// (`near`, `far`: the face's depths, which give [`Blocks::step`].)
+    pub(super) fn of(
+        linear: &[f32],
+        size: usize,
+        (near, far): (f32, f32),
+        reuse: Blocks,
+        tile_rows: Option<&[bool]>,
+    ) -> Blocks {
+        let step = Self::step_of(near, far);
+        let stride = size + 2;
+        let across = size.div_ceil(Self::SIDE);
+        let cells_across = size.div_ceil(2);
+        let (mut least, mut greatest, mut cells) = (reuse.least, reuse.greatest, reuse.cells);
+        let tile_rows = tile_rows.filter(|_| {
+            reuse.across == across
+                && least.len() == across * across
+                && cells.len() == cells_across * cells_across + 3
+                && reuse.step == step
+        });
+        if tile_rows.is_none() {
+            least.clear();
+            least.resize(across * across, f32::INFINITY);
+            greatest.clear();
+            greatest.resize(across * across, f32::INFINITY);
+            cells.clear();
+            cells.resize(cells_across * cells_across + 3, 0);
+        }
+        debug_assert_eq!(greatest.len(), least.len());
+        let made = BlockRows::new(linear, size, step);
+        let isa = Isa::detect();
+        // a block row's cells: SIDE / 2 rows of them
+        let cell_rows = cells[..cells_across * cells_across].par_chunks_mut(cells_across * Self::SIDE / 2);
+        let rows = least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).zip(cell_rows);
+        rows.enumerate().for_each_init(
+            || [vec![0.0f32; stride], vec![0.0f32; stride], vec![0.0f32; stride]],
+            |scratch, (by, ((lo, hi), cells))| {
+                // (the map's rows first − 1 ..= first + SIDE, which rows of tiles hold)
+                if let Some(rows) = tile_rows {
+                    let first = by * Self::SIDE;
+                    let (top, bottom) = (first.saturating_sub(1) / TILE, (first + Self::SIDE).min(size - 1) / TILE);
+                    if !rows[top..=bottom.min(rows.len() - 1)].iter().any(|&r| r) {
+                        return;
+                    }
+                }
+                #[cfg(target_arch = "x86_64")]
+                if let Some(avx2) = isa.avx2() {
+                    crate::simd::x86_64::shadow::fill_block_row(avx2, &made, by, lo, hi, cells, scratch);
+                    return;
+                }
+                let _ = isa;
+                made.fill(by, (lo, hi), cells, scratch, BlockRows::cell_row);
+            },
+        );
+        Blocks { across, least, greatest, cells_across, cells, step }
+    }
+
+    /// A q ≤ 254 with [`Blocks::bound`]`(least, q, step)` ≤ `m`, the
+    /// greatest or near it (0 where nothing is found: the bound is then
+    /// `least`, at most `m`). Branch-free, so that a row of cells
+    /// vectorises: an estimate through `inv_step` (≈ 1 / step), taken down
+    /// while its bound is above `m`.
+    #[inline(always)]
+    pub(crate) fn quantize(m: f32, least: f32, step: f32, inv_step: f32) -> u8 {
+        // (NaN, where both are infinite, gives 0; in 0..=254 the conversion
+        // is exact, and a plain one vectorises)
+        let e = (m - least) * inv_step;
+        let e = if e > 0.0 {
+            if e < 254.0 {
+                e
+            } else {
+                254.0
+            }
+        } else {
+            0.0
+        };
+        // SAFETY: e is in 0..=254, not NaN.
+        let mut q = unsafe { e.to_int_unchecked::<i32>() } as u8;
+        q -= ((q > 0) & (Self::bound(least, q, step) > m)) as u8;
+        q -= ((q > 0) & (Self::bound(least, q, step) > m)) as u8;
+        if Self::bound(least, q, step) > m {
+            0
+        } else {
+            q
+        }
+    }
+
+    /// The bound of cell `q`'s texels in a block of least `least`.
+    #[inline(always)]
+    pub fn bound(least: f32, q: u8, step: f32) -> f32 {
+        least + q as f32 * step
+    }
+
+    /// [`Blocks::step`] for a face whose depths run from `near` to `far`.
+    fn step_of(near: f32, far: f32) -> f32 {
+        let step = (far - near) / 16384.0;
+        if step.is_finite() && step > 0.0 {
+            step
+        } else {
+            0.0
+        }
+    }
+}
+
+/// What a map's [`Blocks`] are made from, a row of blocks at a time.
+pub(crate) struct BlockRows<'a> {
+    /// The border-padded depths.
+    linear: &'a [f32],
+    /// Texels on a side.
+    size: usize,
+    /// [`Blocks::step`], and about its inverse.
+    pub(crate) step: f32,
+    pub(crate) inv_step: f32,
+}
+
+impl<'a> BlockRows<'a> {
+    /// The rows of `linear`, the border-padded depths of a map `size`
+    /// texels on a side, with [`Blocks::step`] `step`.
+    pub(crate) fn new(linear: &'a [f32], size: usize, step: f32) -> BlockRows<'a> {
+        // (an estimate of 1 / step: quantize checks what it finds)
+        BlockRows { linear, size, step, inv_step: 1.0 / step }
+    }
+
+    /// Block row `by`: each block's least and greatest (`lo`, `hi`) and
+    /// its cells' bounds (`cells`: SIDE / 2 rows of them), in plain loops
+    /// that vectorise (`scratch`: three rows of `size` + 2).
+    /// (`cell_row`: [`BlockRows::cell_row`], or the same in another ISA.)
+    #[inline(always)]
+    pub(crate) fn fill(
+        &self,
+        by: usize,
+        (lo, hi): (&mut [f32], &mut [f32]),
+        cells: &mut [u8],
+        scratch: &mut [Vec<f32>; 3],
+        cell_row: impl Fn(&Self, &[f32], &[f32], &mut [u8]),
+    ) {
+        let (linear, size, stride) = (self.linear, self.size, self.size + 2);
+        let cells_across = size.div_ceil(2);
+        let [low, high, pair] = scratch;
+        // (no NaN among the depths: plain compares, which vectorise)
+        let min = |a: f32, b: f32| if b < a { b } else { a };
+        let max = |a: f32, b: f32| if b > a { b } else { a };
+        // padded rows by·SIDE ..= by·SIDE + SIDE + 1, the block's and
+        // one each side: their least and greatest column by column
+        let first = by * Blocks::SIDE;
+        low.copy_from_slice(&linear[first * stride..][..stride]);
+        high.copy_from_slice(low);
+        for r in first + 1..(first + Blocks::SIDE + 2).min(stride) {
+            let row = &linear[r * stride..][..stride];
+            for ((l, h), &d) in low.iter_mut().zip(high.iter_mut()).zip(row) {
+                (*l, *h) = (min(*l, d), max(*h, d));
+            }
+        }
+        // then across each block's columns (and one each side)
+        for (bx, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
+            let cols = bx * Blocks::SIDE..(bx * Blocks::SIDE + Blocks::SIDE + 2).min(stride);
+            *lo = low[cols.clone()].iter().fold(f32::INFINITY, |a, &b| min(a, b));
+            *hi = high[cols].iter().fold(f32::NEG_INFINITY, |a, &b| max(a, b));
+        }
+        // each cell's bound: the least over its 4×4 texels (the 3×3
+        // around each of its four), padded rows and columns 2i ..= 2i + 3
+        for (j, row) in cells.chunks_mut(cells_across).enumerate() {
+            let y = first + 2 * j;
+            low.copy_from_slice(&linear[y * stride..][..stride]);
+            for r in y + 1..(y + 4).min(stride) {
+                for (l, &d) in low.iter_mut().zip(&linear[r * stride..][..stride]) {
+                    *l = min(*l, d);
+                }
+            }
+            // (of pairs of columns, then of pairs of pairs)
+            for (p, w) in pair.iter_mut().zip(low.windows(2)) {
+                *p = min(w[0], w[1]);
+            }
+            pair[stride - 1] = low[stride - 1];
+            cell_row(self, pair, lo, row);
+        }
+    }
+
+    /// A row of cells from `pair` (the least of each two columns of its
+    /// four rows) and its blocks' least `lo`: cell i's bound is of
+    /// min(pair[2i], pair[2i + 2]) (2i + 2 ≤ size + 1: within the row).
+    #[inline(always)]
+    pub(crate) fn cell_row(&self, pair: &[f32], lo: &[f32], row: &mut [u8]) {
+        for (i, cell) in row.iter_mut().enumerate() {
+            let m = if pair[2 * i + 2] < pair[2 * i] { pair[2 * i + 2] } else { pair[2 * i] };
+            *cell = Blocks::quantize(m, lo[i / (Blocks::SIDE / 2)], self.step, self.inv_step);
+        }
+    }
+}
