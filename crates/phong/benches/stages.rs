@@ -100,18 +100,19 @@ fn stages(c: &mut Criterion) {
         .flat_map(|ty| (0..bins.tiles_x).map(move |tx| (tx, ty)))
         .max_by_key(|&(tx, ty)| bins.tile(tx, ty, &mut Vec::new()).len())
         .unwrap_or((0, 0));
-    let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
+    let mut scratch = Vec::new();
+    let ids = bins.tile(tx, ty, &mut scratch);
     let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
     let mut fragments = TileFragments::new();
     let isa = phong::simd::Isa::detect();
     c.bench_function("rasterize one 64x64 tile", |b| {
         b.iter(|| {
             fragments.clear();
-            raster::resolve_tile(isa, &triangles, &ids, ox, oy, &mut fragments)
+            raster::resolve_tile(isa, &triangles, ids, ox, oy, &mut fragments)
         })
     });
     fragments.clear();
-    raster::resolve_tile(isa, &triangles, &ids, ox, oy, &mut fragments);
+    raster::resolve_tile(isa, &triangles, ids, ox, oy, &mut fragments);
     let u =
         [FragmentUniforms::new(&object.material, object.texture.as_deref(), phong::Filter::Bilinear, &scene.lights)];
     let mut band = vec![0u8; TILE * TILE * 3];
@@ -127,7 +128,7 @@ fn stages(c: &mut Criterion) {
         c.bench_function("rasterize + fused shade one 64x64 tile (textured)", |b| {
             b.iter(|| {
                 fragments.clear();
-                raster::rasterize(isa, &triangles, &ids, ox, oy, &mut fragments);
+                raster::rasterize(isa, &triangles, ids, ox, oy, &mut fragments);
                 let mut rows = TileRows::whole(&mut band, TILE, TILE);
                 phong::simd::x86_64::fused::shade_tile(
                     &kernels,

@@ -527,17 +527,18 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
     for ty in 0..bins.tiles_y {
         for tx in 0..bins.tiles_x {
             let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
-            let ids = bins.tile(tx, ty, &mut Vec::new()).to_vec();
+            let mut scratch = Vec::new();
+            let ids = bins.tile(tx, ty, &mut scratch);
             let mut first = First([u32::MAX; TILE * TILE]);
-            rasterize_tile(&triangles, &ids, ox, oy, &mut first);
+            rasterize_tile(&triangles, ids, ox, oy, &mut first);
             fast.clear();
             portable.clear();
             // (where no fragment is, the id is whatever was left: here the
             // largest, which any fragment at depth 1.0 would precede)
             fast.triangle.fill(u32::MAX);
             portable.triangle.fill(u32::MAX);
-            resolve_tile(simd_isa(), &triangles, &ids, ox, oy, &mut fast);
-            rasterize_tile(&triangles, &ids, ox, oy, portable.as_mut());
+            resolve_tile(simd_isa(), &triangles, ids, ox, oy, &mut fast);
+            rasterize_tile(&triangles, ids, ox, oy, portable.as_mut());
             for k in 0..TILE * TILE {
                 let expected = (first.0[k] != u32::MAX).then_some(first.0[k]);
                 for (name, f) in [("SIMD", &fast), ("portable", &portable)] {
@@ -602,4 +603,70 @@ fn simd_isa() -> phong::simd::Isa {
         eprintln!("skip: no AVX2 on this CPU: the SIMD side of this comparison is the portable code");
     }
     isa
+}
+
+/// The bins give each tile its front faces and its back faces apart, each
+/// in draw order, and together every triangle whose box touches the tile:
+/// over several setup chunks, with triangles too large to be binned tile
+/// by tile among them (the lists that are merged).
+#[test]
+fn bins_keep_each_tiles_front_and_back_faces_apart_in_draw_order() {
+    let (w, h) = (700u32, 500u32);
+    let mut rng = Lcg(5);
+    let mut chunks = vec![Chunk::default(), Chunk::default(), Chunk::default()];
+    for i in 0..900 {
+        let size = if i % 25 == 0 { 650.0 } else { 40.0 };
+        let c = Vec2::new(rng.next() * w as f32, rng.next() * h as f32);
+        let poly: Vec<ClipVertex> = (0..3)
+            .map(|_| {
+                let p = c + Vec2::new(rng.next() - 0.5, rng.next() - 0.5) * size;
+                ClipVertex {
+                    position: Vec4::new(2.0 * p.x / w as f32 - 1.0, 1.0 - 2.0 * p.y / h as f32, 0.5, 1.0),
+                    ..Default::default()
+                }
+            })
+            .collect();
+        setup_polygon(
+            &poly,
+            None,
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            w,
+            h,
+            &mut chunks[i % 3],
+        );
+    }
+    let triangles = Triangles { chunks };
+    let mut bins = Bins::default();
+    bins.reset(w, h);
+    bins.insert_all(&triangles);
+    let (mut fronts, mut backs, mut large) = (0, 0, 0);
+    for (_, t) in triangles.iter() {
+        let b = t.bbox().map(|c| c as usize / TILE);
+        large += ((b[2] - b[0] + 1) * (b[3] - b[1] + 1) > phong::pipeline::bins::MAX_BINNED_TILES) as usize;
+    }
+    assert!(large > 10, "{large} large triangles");
+    for ty in 0..bins.tiles_y {
+        for tx in 0..bins.tiles_x {
+            // every triangle over the tile, in draw order (ids grow in it)
+            let mut over: Vec<(u32, bool)> = triangles
+                .iter()
+                .filter(|(_, t)| {
+                    let b = t.bbox().map(|c| c as usize / TILE);
+                    (b[0]..=b[2]).contains(&tx) && (b[1]..=b[3]).contains(&ty)
+                })
+                .map(|(id, t)| (id, t.back))
+                .collect();
+            over.sort_by_key(|&(id, _)| id);
+            let mut scratch = Vec::new();
+            let ids = bins.tile(tx, ty, &mut scratch);
+            let front: Vec<u32> = over.iter().filter(|(_, b)| !b).map(|&(id, _)| id).collect();
+            let back: Vec<u32> = over.iter().filter(|(_, b)| *b).map(|&(id, _)| id).collect();
+            assert_eq!(ids.front, front, "front faces, tile {tx},{ty}");
+            assert_eq!(ids.back, back, "back faces, tile {tx},{ty}");
+            let all: Vec<u32> = over.iter().map(|&(id, _)| id).collect();
+            assert_eq!(ids.in_draw_order().collect::<Vec<_>>(), all, "draw order, tile {tx},{ty}");
+            (fronts, backs) = (fronts + front.len(), backs + back.len());
+        }
+    }
+    assert!(fronts > 1000 && backs > 1000, "{fronts} front and {backs} back entries");
 }

@@ -348,7 +348,7 @@ struct Covering {
 fn covering_in(r: &Renderer, x: u32, y: u32) -> Vec<Covering> {
     let (tx, ty) = (x as usize / TILE, y as usize / TILE);
     let mut scratch = Vec::new();
-    let ids = r.bins.tile(tx, ty, &mut scratch).to_vec();
+    let ids: Vec<u32> = r.bins.tile(tx, ty, &mut scratch).in_draw_order().collect();
     let mut out = Vec::new();
     for id in ids {
         let c = r.triangles.coverage(id);

@@ -1,6 +1,10 @@
 //! Binning: set-up triangles sorted into the 64×64 screen tiles their
 //! bounding boxes touch, in draw order, so that tiles can be rasterized
-//! independently (in parallel) with their buffers in cache.
+//! independently (in parallel) with their buffers in cache. Front and back
+//! faces are binned apart: the rasterizer takes a tile's front faces first,
+//! then its back faces, most of which are then hidden
+//! ([`super::raster::rasterize_tile`]), and so never reads a back face's
+//! data while it draws the front ones.
 
 use super::setup::{Coverage, Triangles, TILE};
 
@@ -17,18 +21,59 @@ pub struct Bins {
     chunks: Vec<ChunkBins>,
 }
 
+/// The triangles over one tile: its front faces and its back faces
+/// ([`Coverage::back`]), each in draw order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TileIds<'a> {
+    /// The front faces, in draw order.
+    pub front: &'a [u32],
+    /// The back faces, in draw order.
+    pub back: &'a [u32],
+}
+
+impl<'a> TileIds<'a> {
+    /// One triangle, as a list of its own (a front face or not: a single
+    /// triangle's pixels are the same in either pass).
+    pub fn one(id: &'a u32) -> TileIds<'a> {
+        TileIds { front: std::slice::from_ref(id), back: &[] }
+    }
+
+    /// How many triangles.
+    pub fn len(&self) -> usize {
+        self.front.len() + self.back.len()
+    }
+
+    /// Whether no triangle touches the tile.
+    pub fn is_empty(&self) -> bool {
+        self.front.is_empty() && self.back.is_empty()
+    }
+
+    /// Every triangle in draw order (ids grow in draw order: the two lists
+    /// merged), for what must take them so (blending, multisampling).
+    pub fn in_draw_order(&self) -> impl Iterator<Item = u32> + 'a {
+        let (mut front, mut back) = (self.front.iter().copied().peekable(), self.back.iter().copied().peekable());
+        std::iter::from_fn(move || match (front.peek(), back.peek()) {
+            (Some(f), Some(b)) if b < f => back.next(),
+            (Some(_), _) => front.next(),
+            (None, _) => back.next(),
+        })
+    }
+}
+
 /// One setup chunk's bins (128-byte aligned, as [`Chunk`] is: chunks are
 /// binned in parallel, side by side).
 #[derive(Clone, Debug, Default)]
 #[repr(align(128))]
 struct ChunkBins {
-    /// Per tile, the chunk's triangles touching it.
-    tiles: Vec<Vec<u32>>,
+    /// Per tile, the chunk's front faces touching it.
+    front: Vec<Vec<u32>>,
+    /// Per tile, the chunk's back faces touching it.
+    back: Vec<Vec<u32>>,
     /// Triangles whose bounding box spans more than [`MAX_BINNED_TILES`]
-    /// tiles, with that box in tiles: kept once here rather than in every
-    /// tile's bin, so the bins' memory is at most `MAX_BINNED_TILES` entries
-    /// per triangle whatever the triangles' sizes.
-    large: Vec<(u32, [u16; 4])>,
+    /// tiles, with that box in tiles and whether they face away: kept once
+    /// here rather than in every tile's bin, so the bins' memory is at most
+    /// `MAX_BINNED_TILES` entries per triangle whatever the triangles' sizes.
+    large: Vec<(u32, [u16; 4], bool)>,
 }
 
 /// The most tiles a triangle is binned into one by one; larger ones go on
@@ -37,9 +82,11 @@ pub const MAX_BINNED_TILES: usize = 16;
 
 impl ChunkBins {
     fn reset(&mut self, tiles: usize) {
-        self.tiles.resize_with(tiles, Vec::new);
-        self.tiles.truncate(tiles);
-        self.tiles.iter_mut().for_each(Vec::clear);
+        for lists in [&mut self.front, &mut self.back] {
+            lists.resize_with(tiles, Vec::new);
+            lists.truncate(tiles);
+            lists.iter_mut().for_each(Vec::clear);
+        }
         self.large.clear();
     }
 
@@ -47,22 +94,31 @@ impl ChunkBins {
     fn insert(&mut self, id: u32, t: &Coverage, tiles_x: usize) {
         let [x0, y0, x1, y1] = t.bbox().map(|c| c as usize / TILE);
         if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_BINNED_TILES {
-            self.large.push((id, [x0, y0, x1, y1].map(|c| c as u16)));
+            self.large.push((id, [x0, y0, x1, y1].map(|c| c as u16), t.back));
             return;
         }
+        let lists = if t.back { &mut self.back } else { &mut self.front };
         for ty in y0..=y1 {
             for tx in x0..=x1 {
-                self.tiles[ty * tiles_x + tx].push(id);
+                lists[ty * tiles_x + tx].push(id);
             }
         }
     }
 
-    /// The large triangles over tile (tx, ty), in draw order.
-    fn large_over(&self, tx: u16, ty: u16) -> impl Iterator<Item = u32> + '_ {
+    /// The large triangles over tile (tx, ty) facing `back` or not, in draw
+    /// order.
+    fn large_over(&self, tx: u16, ty: u16, back: bool) -> impl Iterator<Item = u32> + '_ {
         self.large
             .iter()
-            .filter(move |(_, [x0, y0, x1, y1])| (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty))
-            .map(|&(id, _)| id)
+            .filter(move |(_, [x0, y0, x1, y1], b)| {
+                *b == back && (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty)
+            })
+            .map(|&(id, _, _)| id)
+    }
+
+    /// Whether some large triangle of the chunk lies over tile (tx, ty).
+    fn any_large_over(&self, tx: u16, ty: u16) -> bool {
+        self.large.iter().any(|(_, [x0, y0, x1, y1], _)| (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty))
     }
 }
 
@@ -115,46 +171,56 @@ impl Bins {
         });
     }
 
-    /// The triangles touching tile (`tx`, `ty`), in draw order: the chunks'
-    /// bins one after another, each merged with its large triangles over the
-    /// tile (`scratch` holds the result where there is more than one list).
-    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut Vec<u32>) -> &'a [u32] {
+    /// The triangles touching tile (`tx`, `ty`), front and back faces apart,
+    /// each in draw order: the chunks' bins one after another, each merged
+    /// with its large triangles over the tile (`scratch` holds the result
+    /// where there is more than one list of each).
+    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut Vec<u32>) -> TileIds<'a> {
         let k = ty * self.tiles_x + tx;
         let (tx, ty) = (tx as u16, ty as u16);
-        // usually one list holds them all: no copy
-        let mut only: Option<&[u32]> = None;
+        // usually one chunk's lists hold them all: no copy
+        let mut only: Option<&ChunkBins> = None;
         let mut several = false;
         for c in &self.chunks {
-            let own = &c.tiles[k][..];
-            if c.large_over(tx, ty).next().is_some() || (!own.is_empty() && only.is_some()) {
+            let large = c.any_large_over(tx, ty);
+            if !large && c.front[k].is_empty() && c.back[k].is_empty() {
+                continue;
+            }
+            if large || only.is_some() {
                 several = true;
                 break;
             }
-            if !own.is_empty() {
-                only = Some(own);
-            }
+            only = Some(c);
         }
         if !several {
-            return only.unwrap_or(&[]);
+            return only.map_or_else(TileIds::default, |c| TileIds { front: &c.front[k], back: &c.back[k] });
         }
         scratch.clear();
-        for c in &self.chunks {
-            // ids grow in draw order: merge the two sorted lists
-            let mut own = c.tiles[k].iter().copied().peekable();
-            for l in c.large_over(tx, ty) {
-                while let Some(o) = own.next_if(|&o| o < l) {
-                    scratch.push(o);
+        let mut fronts = 0;
+        for back in [false, true] {
+            for c in &self.chunks {
+                // ids grow in draw order: merge the two sorted lists
+                let lists = if back { &c.back } else { &c.front };
+                let mut own = lists[k].iter().copied().peekable();
+                for l in c.large_over(tx, ty, back) {
+                    while let Some(o) = own.next_if(|&o| o < l) {
+                        scratch.push(o);
+                    }
+                    scratch.push(l);
                 }
-                scratch.push(l);
+                scratch.extend(own);
             }
-            scratch.extend(own);
+            if !back {
+                fronts = scratch.len();
+            }
         }
-        scratch
+        let (front, back) = scratch.split_at(fronts);
+        TileIds { front, back }
     }
 
     /// Entries held, for the memory estimate's check.
     pub fn len(&self) -> usize {
-        self.chunks.iter().map(|c| c.tiles.iter().map(Vec::len).sum::<usize>() + c.large.len()).sum()
+        self.chunks.iter().map(|c| c.front.iter().chain(&c.back).map(Vec::len).sum::<usize>() + c.large.len()).sum()
     }
 
     /// Whether no triangle is binned.

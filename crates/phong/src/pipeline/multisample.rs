@@ -24,6 +24,7 @@
 
 use glam::Vec3;
 
+use super::bins::TileIds;
 use super::fragment::{self, AlphaTest, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8, TileRows};
 use super::raster::{interpolate, TileFragments};
@@ -133,7 +134,7 @@ fn each_sample(
 /// transparent background.
 pub fn covered_samples(
     triangles: &Triangles,
-    ids: &[u32],
+    ids: TileIds,
     samples: u32,
     target: TileTarget,
     alpha_test: Option<AlphaTest>,
@@ -142,7 +143,7 @@ pub fn covered_samples(
 ) {
     let s_count = sample_offsets(samples).len();
     depth.fill(1.0);
-    for &id in ids {
+    for &id in ids.front.iter().chain(ids.back) {
         each_sample(triangles, id, samples, target, alpha_test, |i, z| depth[i] = depth[i].min(z));
     }
     for (k, count) in counts.iter_mut().enumerate() {
@@ -156,7 +157,7 @@ pub fn render_tile(
     isa: Isa,
     uniforms: &[FragmentUniforms],
     triangles: &Triangles,
-    ids: &[u32],
+    ids: TileIds,
     samples: u32,
     target: TileTarget,
     background: Vec3,
@@ -168,7 +169,7 @@ pub fn render_tile(
     let s_count = sample_offsets(samples).len();
     buffers.depth.fill(1.0);
     // coverage and depth, sample by sample, triangles in draw order
-    for &id in ids {
+    for id in ids.in_draw_order() {
         each_sample(triangles, id, samples, target, alpha_test, |i, z| {
             if depth_test(z, buffers.depth[i]) {
                 buffers.depth[i] = z;

@@ -19,6 +19,7 @@
 //! they come in the mesh, with a depth test that gives draw order's
 //! result in any order: the least (depth, triangle id) wins.
 
+use super::bins::TileIds;
 use super::setup::*;
 use crate::simd::portable::{F, F8, I8, LANES, M8};
 use crate::simd::{Isa, Real};
@@ -52,32 +53,21 @@ pub trait FragmentSink {
     }
 }
 
-/// Rasterizes the triangles `ids` (in draw order) over the tile whose
-/// top-left pixel is (`ox`, `oy`), handing every covered pixel to `sink`.
+/// Rasterizes the triangles `ids` over the tile whose top-left pixel is
+/// (`ox`, `oy`), handing every covered pixel to `sink`.
 ///
-/// The front faces go first, then the back faces: of a closed mesh, these
+/// The front faces go first, then the back faces (binned apart: see
+/// [`super::bins`]), each in draw order: of a closed mesh, the back faces
 /// lie behind the front faces, and, with the front faces' depths stored,
 /// most are found hidden a block at a time ([`FragmentSink::hidden`]) and
 /// never rasterized. The sink's depth test then takes fragments in any
 /// order ([`super::output::depth_test_in_any_order`]), so the pixels are
 /// those of GL's draw order, ties included.
 #[inline(always)]
-pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, sink: &mut S) {
+pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, sink: &mut S) {
     sink.begin_tile();
-    let mut backs = false;
-    for &id in ids {
-        let back = triangles.coverage(id).back;
-        backs |= back;
-        if !back {
-            rasterize_triangle(triangles, id, ox, oy, sink);
-        }
-    }
-    if backs {
-        for &id in ids {
-            if triangles.coverage(id).back {
-                rasterize_triangle(triangles, id, ox, oy, sink);
-            }
-        }
+    for &id in ids.front.iter().chain(ids.back) {
+        rasterize_triangle(triangles, id, ox, oy, sink);
     }
 }
 
@@ -374,42 +364,6 @@ pub const TILE_BUFFER_BYTES: usize = std::mem::size_of::<TileFragments>();
 /// rounding is below 10⁻⁶).
 pub(crate) const DEPTH_SLACK: f32 = 1.0 / 65536.0;
 
-/// The back faces a SIMD rasterizer's front-face pass met in a tile, for
-/// its back-face pass (the front faces in draw order, then the back faces:
-/// see [`rasterize_tile`]): their ids, up to `N`, and how many there were.
-pub(crate) struct Backs<const N: usize> {
-    ids: [u32; N],
-    count: usize,
-}
-
-/// How many back faces of a tile [`Backs`] lists.
-pub(crate) const BACKS: usize = 1024;
-
-impl<const N: usize> Backs<N> {
-    pub(crate) fn new() -> Backs<N> {
-        Backs { ids: [0; N], count: 0 }
-    }
-
-    /// Back face `id` met (listed while there is room, counted always).
-    #[inline(always)]
-    pub(crate) fn push(&mut self, id: u32) {
-        if let Some(slot) = self.ids.get_mut(self.count) {
-            *slot = id;
-        }
-        self.count += 1;
-    }
-
-    /// The ids the back-face pass looks through: those listed, or all the
-    /// tile's `ids` again where more than `N` were met; none where none were.
-    pub(crate) fn pass<'a>(&'a self, ids: &'a [u32]) -> Option<&'a [u32]> {
-        match self.count {
-            0 => None,
-            n if n > N => Some(ids),
-            n => Some(&self.ids[..n]),
-        }
-    }
-}
-
 /// The greatest depth stored in one 8×8 block of a tile, in a SIMD
 /// rasterizer's own instructions (what [`HiddenTest`] asks of it).
 pub(crate) trait BlockMax {
@@ -587,7 +541,7 @@ pub fn interpolate(isa: Isa, triangles: &Triangles, f: &mut TileFragments) {
 
 /// Coverage and the depth test of a whole tile: [`rasterize_tile`], with
 /// AVX2 where `isa` has it.
-pub fn rasterize(isa: Isa, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize(isa: Isa, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
     #[cfg(target_arch = "x86_64")]
     if let Some(avx2) = isa.avx2() {
         crate::simd::x86_64::raster::rasterize_tile(avx2, triangles, ids, ox, oy, out);
@@ -637,7 +591,7 @@ impl<S: FragmentSink> FragmentSink for AlphaTested<'_, S> {
 pub fn rasterize_tested(
     isa: Isa,
     triangles: &Triangles,
-    ids: &[u32],
+    ids: TileIds,
     (ox, oy): (i32, i32),
     test: Option<super::fragment::AlphaTest>,
     out: &mut TileFragments,
@@ -650,7 +604,7 @@ pub fn rasterize_tested(
 
 /// Rasterizes a whole tile: coverage and the depth test, then the varyings
 /// of the fragments that won.
-pub fn resolve_tile(isa: Isa, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn resolve_tile(isa: Isa, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
     rasterize(isa, triangles, ids, ox, oy, out);
     interpolate(isa, triangles, out);
 }

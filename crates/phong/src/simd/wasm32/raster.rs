@@ -13,6 +13,7 @@ use core::arch::wasm32::*;
 
 use super::Simd128;
 
+use crate::pipeline::bins::TileIds;
 use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
 use crate::simd::portable::{F8, M8};
@@ -165,15 +166,13 @@ impl BlockMax for Simd128Max {
 }
 
 /// [`crate::pipeline::raster::rasterize_tile`] in SIMD128.
-pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
     out.begin_tile();
     let mut hidden = HiddenTest::new();
-    // the front faces, then the back faces (see the portable rasterize_tile),
-    // whose ids the first pass lists
-    let mut backs = Backs::<BACKS>::new();
-    rasterize_faces::<false, BACKS>(triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-    if let Some(backs) = backs.pass(ids) {
-        rasterize_faces::<true, 0>(triangles, backs, ox, oy, out, &mut hidden, &mut Backs::new());
+    // the front faces, then the back faces (see the portable rasterize_tile)
+    rasterize_faces::<false>(triangles, ids.front, ox, oy, out, &mut hidden);
+    if !ids.back.is_empty() {
+        rasterize_faces::<true>(triangles, ids.back, ox, oy, out, &mut hidden);
     }
 }
 
@@ -187,42 +186,35 @@ const READ_AHEAD: usize = 8;
 /// WebAssembly has no prefetch instruction, and a plain load holds up the
 /// processor's retirement until it is answered: loads issued one by one
 /// wait one by one, the lines of eight triangles asked for together are
-/// awaited once.
+/// awaited once. Of back faces (`COVERAGE_ONLY`), most found hidden, only
+/// the coverage.
 #[inline(always)]
-fn read_ahead(triangles: &Triangles, id: u32) {
-    for line in triangles.lines(id) {
+fn read_ahead<const COVERAGE_ONLY: bool>(triangles: &Triangles, id: u32) {
+    let lines = triangles.lines(id);
+    for &line in &lines[..if COVERAGE_ONLY { 2 } else { lines.len() }] {
         // SAFETY: each address is within a live record (Triangles::lines);
         // volatile, so that the loads stay.
         unsafe { std::ptr::read_volatile(line) };
     }
 }
 
-/// The front faces among `ids` (`ANY_ORDER` false), listing the back
-/// faces among them in `backs`, or the back faces.
-#[allow(clippy::too_many_arguments)]
-fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
+/// The front faces `ids` (`ANY_ORDER` false), or the back faces.
+fn rasterize_faces<const ANY_ORDER: bool>(
     triangles: &Triangles,
     ids: &[u32],
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
     hidden: &mut HiddenTest<Simd128Max>,
-    backs: &mut Backs<N>,
 ) {
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
     for (n, &id) in ids.iter().enumerate() {
         if n.is_multiple_of(READ_AHEAD) {
             for &ahead in ids.get(n + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
-                read_ahead(triangles, ahead);
+                read_ahead::<ANY_ORDER>(triangles, ahead);
             }
         }
         let t = triangles.coverage(id);
-        if t.back != ANY_ORDER {
-            if !ANY_ORDER {
-                backs.push(id);
-            }
-            continue;
-        }
         let b = t.bbox();
         let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
         if r[0] > r[2] || r[1] > r[3] {

@@ -7,6 +7,7 @@ use std::arch::x86_64::*;
 
 use super::Avx2;
 
+use crate::pipeline::bins::TileIds;
 use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
 use crate::simd::portable::{F8, LANES, M8};
@@ -204,7 +205,7 @@ const PREFETCH_AHEAD: usize = 8;
 /// [`crate::pipeline::raster::rasterize_tile`] on a CPU with AVX2.
 ///
 #[inline]
-pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
     // SAFETY: the token proves the CPU has AVX2.
     unsafe { rasterize_tile_avx2(avx2, triangles, ids, ox, oy, out) }
 }
@@ -215,7 +216,7 @@ pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: &[u32], ox: i32, o
 unsafe fn rasterize_tile_avx2(
     avx2: Avx2,
     triangles: &Triangles,
-    ids: &[u32],
+    ids: TileIds,
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
@@ -224,24 +225,21 @@ unsafe fn rasterize_tile_avx2(
     unsafe {
         out.begin_tile();
         let mut hidden = HiddenTest::new();
-        // the front faces, then the back faces (see super::rasterize_tile),
-        // whose ids the first pass lists
-        let mut backs = Backs::<BACKS>::new();
-        rasterize_faces::<false, BACKS>(avx2, triangles, ids, ox, oy, out, &mut hidden, &mut backs);
-        if let Some(backs) = backs.pass(ids) {
-            rasterize_faces::<true, 0>(avx2, triangles, backs, ox, oy, out, &mut hidden, &mut Backs::new());
+        // the front faces, then the back faces (see super::rasterize_tile)
+        rasterize_faces::<false>(avx2, triangles, ids.front, ox, oy, out, &mut hidden);
+        if !ids.back.is_empty() {
+            rasterize_faces::<true>(avx2, triangles, ids.back, ox, oy, out, &mut hidden);
         }
     }
 }
 
-/// [`crate::pipeline::raster::rasterize_tile`]'s front faces (`ANY_ORDER` false), listing the
-/// back faces among `ids` in `backs`, or its back faces.
+/// [`crate::pipeline::raster::rasterize_tile`]'s front faces `ids`
+/// (`ANY_ORDER` false), or its back faces.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
+unsafe fn rasterize_faces<const ANY_ORDER: bool>(
     avx2: Avx2,
     triangles: &Triangles,
     ids: &[u32],
@@ -249,7 +247,6 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
     oy: i32,
     out: &mut TileFragments,
     hidden: &mut HiddenTest<Avx2Max>,
-    backs: &mut Backs<N>,
 ) {
     // SAFETY: AVX2 is this function's precondition; every access is through store8 and block_behind at indices within the tile (rows and blocks clipped to it).
     unsafe {
@@ -264,12 +261,6 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool, const N: usize>(
                 }
             }
             let t = triangles.coverage(id);
-            if t.back != any_order {
-                if !ANY_ORDER {
-                    backs.push(id);
-                }
-                continue;
-            }
             let b = t.bbox();
             let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
             if r[0] > r[2] || r[1] > r[3] {
