@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DMat4, DVec3, Vec3};
-use phong::pipeline::bins::Bins;
+use phong::pipeline::bins::{Bins, TileScratch};
 use phong::pipeline::clip::ClipPlanes;
 use phong::pipeline::fragment::{shade_tile, FragmentUniforms, TileTarget};
 use phong::pipeline::output::TileRows;
@@ -98,9 +98,9 @@ fn stages(c: &mut Criterion) {
     // first 32k)
     let (tx, ty) = (0..bins.tiles_y)
         .flat_map(|ty| (0..bins.tiles_x).map(move |tx| (tx, ty)))
-        .max_by_key(|&(tx, ty)| bins.tile(tx, ty, &mut Vec::new()).len())
+        .max_by_key(|&(tx, ty)| bins.tile(tx, ty, &mut Default::default()).len())
         .unwrap_or((0, 0));
-    let mut scratch = Vec::new();
+    let mut scratch = TileScratch::default();
     let ids = bins.tile(tx, ty, &mut scratch);
     let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
     let mut fragments = TileFragments::new();

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use common::*;
 use glam::{DVec3, Vec2, Vec3, Vec4};
 use phong::options::Cull;
-use phong::pipeline::bins::Bins;
+use phong::pipeline::bins::{Bins, TileScratch};
 use phong::pipeline::raster::{interpolate_tile, rasterize_tile, FragmentSink};
 use phong::pipeline::setup::{setup_polygon, Chunk, Draw, Triangles, TILE};
 use phong::pipeline::vertex::ClipVertex;
@@ -57,7 +57,13 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
     for ty in 0..bins.tiles_y {
         for tx in 0..bins.tiles_x {
             (sink.ox, sink.oy) = (tx * TILE, ty * TILE);
-            rasterize_tile(&set_up, bins.tile(tx, ty, &mut Vec::new()), sink.ox as i32, sink.oy as i32, &mut sink);
+            rasterize_tile(
+                &set_up,
+                bins.tile(tx, ty, &mut Default::default()),
+                sink.ox as i32,
+                sink.oy as i32,
+                &mut sink,
+            );
         }
     }
     sink.count
@@ -391,7 +397,7 @@ fn a_flat_normal_reaches_every_pixel_unchanged() {
             resolve_tile(
                 simd_isa(),
                 &triangles,
-                bins.tile(tx, ty, &mut Vec::new()),
+                bins.tile(tx, ty, &mut Default::default()),
                 (tx * TILE) as i32,
                 (ty * TILE) as i32,
                 &mut f,
@@ -527,7 +533,7 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
     for ty in 0..bins.tiles_y {
         for tx in 0..bins.tiles_x {
             let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
-            let mut scratch = Vec::new();
+            let mut scratch = TileScratch::default();
             let ids = bins.tile(tx, ty, &mut scratch);
             let mut first = First([u32::MAX; TILE * TILE]);
             rasterize_tile(&triangles, ids, ox, oy, &mut first);
@@ -572,8 +578,8 @@ fn simd_matches_portable(triangles: Triangles, w: u32, h: u32) -> usize {
             let (ox, oy) = ((tx * TILE) as i32, (ty * TILE) as i32);
             fast.clear();
             portable.clear();
-            resolve_tile(simd_isa(), &triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, &mut fast);
-            rasterize_tile(&triangles, bins.tile(tx, ty, &mut Vec::new()), ox, oy, portable.as_mut());
+            resolve_tile(simd_isa(), &triangles, bins.tile(tx, ty, &mut Default::default()), ox, oy, &mut fast);
+            rasterize_tile(&triangles, bins.tile(tx, ty, &mut Default::default()), ox, oy, portable.as_mut());
             interpolate_tile(&triangles, &mut portable);
             assert_eq!(fast.depth.map(f32::to_bits), portable.depth.map(f32::to_bits), "depth, tile {tx},{ty}");
             for k in 0..TILE * TILE {
@@ -657,12 +663,17 @@ fn bins_keep_each_tiles_front_and_back_faces_apart_in_draw_order() {
                 .map(|(id, t)| (id, t.back))
                 .collect();
             over.sort_by_key(|&(id, _)| id);
-            let mut scratch = Vec::new();
+            let mut scratch = TileScratch::default();
             let ids = bins.tile(tx, ty, &mut scratch);
             let front: Vec<u32> = over.iter().filter(|(_, b)| !b).map(|&(id, _)| id).collect();
             let back: Vec<u32> = over.iter().filter(|(_, b)| *b).map(|&(id, _)| id).collect();
             assert_eq!(ids.front, front, "front faces, tile {tx},{ty}");
-            assert_eq!(ids.back, back, "back faces, tile {tx},{ty}");
+            assert_eq!(ids.back_ids().collect::<Vec<_>>(), back, "back faces, tile {tx},{ty}");
+            // each back face with its box and least depth
+            for b in ids.back {
+                let t = triangles.coverage(b.id);
+                assert_eq!((b.bbox(), b.least.to_bits()), (t.bbox(), t.least_depth().to_bits()), "{b:?}");
+            }
             let all: Vec<u32> = over.iter().map(|&(id, _)| id).collect();
             assert_eq!(ids.in_draw_order().collect::<Vec<_>>(), all, "draw order, tile {tx},{ty}");
             (fronts, backs) = (fronts + front.len(), backs + back.len());

@@ -347,7 +347,7 @@ struct Covering {
 /// centre, by the rasterizer's own edge functions and fill rule.
 fn covering_in(r: &Renderer, x: u32, y: u32) -> Vec<Covering> {
     let (tx, ty) = (x as usize / TILE, y as usize / TILE);
-    let mut scratch = Vec::new();
+    let mut scratch = crate::pipeline::bins::TileScratch::default();
     let ids: Vec<u32> = r.bins.tile(tx, ty, &mut scratch).in_draw_order().collect();
     let mut out = Vec::new();
     for id in ids {

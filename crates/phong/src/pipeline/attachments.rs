@@ -143,7 +143,7 @@ impl Renderer {
             .collect::<Vec<_>>();
         let (triangles, bins) = (&self.triangles, &self.bins);
         bands.into_par_iter().for_each(|(ty, ((((depth, position), normal), object), triangle))| {
-            let mut scratch = Vec::new();
+            let mut scratch = super::bins::TileScratch::default();
             let mut fragments = TileFragments::new();
             for tx in 0..bins.tiles_x {
                 let ids = bins.tile(tx, ty, &mut scratch);

@@ -28,7 +28,38 @@ pub struct TileIds<'a> {
     /// The front faces, in draw order.
     pub front: &'a [u32],
     /// The back faces, in draw order.
-    pub back: &'a [u32],
+    pub back: &'a [BackFace],
+}
+
+/// A back face as the bins hold it: its id, and what the rasterizer's
+/// hidden test asks of it (its box and its least depth), so that the
+/// back faces found hidden behind a tile's front faces, most of a closed
+/// mesh's, are left out without their own data being read (16 bytes in
+/// the tile's list, read in order, rather than the 80 of its coverage
+/// wherever it lies).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct BackFace {
+    /// The triangle.
+    pub id: u32,
+    /// Its least window depth, [`Coverage::least_depth`].
+    pub least: f32,
+    /// Its pixels, as [`Coverage::bbox`].
+    bbox: [u16; 4],
+}
+
+impl BackFace {
+    /// Back face `id`, of coverage `t`.
+    #[inline]
+    pub fn of(id: u32, t: &Coverage) -> BackFace {
+        BackFace { id, least: t.least_depth(), bbox: t.bbox().map(|c| c as u16) }
+    }
+
+    /// Pixels `x0..=x1`, `y0..=y1` it may cover, as [`Coverage::bbox`].
+    #[inline(always)]
+    pub fn bbox(&self) -> [i32; 4] {
+        self.bbox.map(i32::from)
+    }
 }
 
 impl<'a> TileIds<'a> {
@@ -48,16 +79,28 @@ impl<'a> TileIds<'a> {
         self.front.is_empty() && self.back.is_empty()
     }
 
+    /// The back faces' ids, in draw order.
+    pub fn back_ids(&self) -> impl Iterator<Item = u32> + 'a {
+        self.back.iter().map(|b| b.id)
+    }
+
     /// Every triangle in draw order (ids grow in draw order: the two lists
     /// merged), for what must take them so (blending, multisampling).
     pub fn in_draw_order(&self) -> impl Iterator<Item = u32> + 'a {
-        let (mut front, mut back) = (self.front.iter().copied().peekable(), self.back.iter().copied().peekable());
+        let (mut front, mut back) = (self.front.iter().copied().peekable(), self.back_ids().peekable());
         std::iter::from_fn(move || match (front.peek(), back.peek()) {
             (Some(f), Some(b)) if b < f => back.next(),
             (Some(_), _) => front.next(),
             (None, _) => back.next(),
         })
     }
+}
+
+/// Room for a tile's lists where [`Bins::tile`] must merge several.
+#[derive(Clone, Debug, Default)]
+pub struct TileScratch {
+    front: Vec<u32>,
+    back: Vec<BackFace>,
 }
 
 /// One setup chunk's bins (128-byte aligned, as [`Chunk`] is: chunks are
@@ -68,12 +111,12 @@ struct ChunkBins {
     /// Per tile, the chunk's front faces touching it.
     front: Vec<Vec<u32>>,
     /// Per tile, the chunk's back faces touching it.
-    back: Vec<Vec<u32>>,
+    back: Vec<Vec<BackFace>>,
     /// Triangles whose bounding box spans more than [`MAX_BINNED_TILES`]
     /// tiles, with that box in tiles and whether they face away: kept once
     /// here rather than in every tile's bin, so the bins' memory is at most
     /// `MAX_BINNED_TILES` entries per triangle whatever the triangles' sizes.
-    large: Vec<(u32, [u16; 4], bool)>,
+    large: Vec<(BackFace, [u16; 4], bool)>,
 }
 
 /// The most tiles a triangle is binned into one by one; larger ones go on
@@ -82,11 +125,12 @@ pub const MAX_BINNED_TILES: usize = 16;
 
 impl ChunkBins {
     fn reset(&mut self, tiles: usize) {
-        for lists in [&mut self.front, &mut self.back] {
-            lists.resize_with(tiles, Vec::new);
-            lists.truncate(tiles);
-            lists.iter_mut().for_each(Vec::clear);
-        }
+        self.front.resize_with(tiles, Vec::new);
+        self.front.truncate(tiles);
+        self.front.iter_mut().for_each(Vec::clear);
+        self.back.resize_with(tiles, Vec::new);
+        self.back.truncate(tiles);
+        self.back.iter_mut().for_each(Vec::clear);
         self.large.clear();
     }
 
@@ -94,32 +138,47 @@ impl ChunkBins {
     fn insert(&mut self, id: u32, t: &Coverage, tiles_x: usize) {
         let [x0, y0, x1, y1] = t.bbox().map(|c| c as usize / TILE);
         if (x1 - x0 + 1) * (y1 - y0 + 1) > MAX_BINNED_TILES {
-            self.large.push((id, [x0, y0, x1, y1].map(|c| c as u16), t.back));
+            self.large.push((BackFace::of(id, t), [x0, y0, x1, y1].map(|c| c as u16), t.back));
             return;
         }
-        let lists = if t.back { &mut self.back } else { &mut self.front };
+        let back = t.back.then(|| BackFace::of(id, t));
         for ty in y0..=y1 {
             for tx in x0..=x1 {
-                lists[ty * tiles_x + tx].push(id);
+                match back {
+                    Some(b) => self.back[ty * tiles_x + tx].push(b),
+                    None => self.front[ty * tiles_x + tx].push(id),
+                }
             }
         }
     }
 
     /// The large triangles over tile (tx, ty) facing `back` or not, in draw
     /// order.
-    fn large_over(&self, tx: u16, ty: u16, back: bool) -> impl Iterator<Item = u32> + '_ {
+    fn large_over(&self, tx: u16, ty: u16, back: bool) -> impl Iterator<Item = BackFace> + '_ {
         self.large
             .iter()
             .filter(move |(_, [x0, y0, x1, y1], b)| {
                 *b == back && (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty)
             })
-            .map(|&(id, _, _)| id)
+            .map(|&(face, _, _)| face)
     }
 
     /// Whether some large triangle of the chunk lies over tile (tx, ty).
     fn any_large_over(&self, tx: u16, ty: u16) -> bool {
         self.large.iter().any(|(_, [x0, y0, x1, y1], _)| (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty))
     }
+}
+
+/// `own` (in draw order) and `large` (in draw order too) merged into `out`.
+fn merge<T: Copy>(own: &[T], large: impl Iterator<Item = T>, id: impl Fn(&T) -> u32, out: &mut Vec<T>) {
+    let mut own = own.iter().copied().peekable();
+    for l in large {
+        while let Some(o) = own.next_if(|o| id(o) < id(&l)) {
+            out.push(o);
+        }
+        out.push(l);
+    }
+    out.extend(own);
 }
 
 impl Bins {
@@ -175,7 +234,7 @@ impl Bins {
     /// each in draw order: the chunks' bins one after another, each merged
     /// with its large triangles over the tile (`scratch` holds the result
     /// where there is more than one list of each).
-    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut Vec<u32>) -> TileIds<'a> {
+    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut TileScratch) -> TileIds<'a> {
         let k = ty * self.tiles_x + tx;
         let (tx, ty) = (tx as u16, ty as u16);
         // usually one chunk's lists hold them all: no copy
@@ -195,32 +254,21 @@ impl Bins {
         if !several {
             return only.map_or_else(TileIds::default, |c| TileIds { front: &c.front[k], back: &c.back[k] });
         }
-        scratch.clear();
-        let mut fronts = 0;
-        for back in [false, true] {
-            for c in &self.chunks {
-                // ids grow in draw order: merge the two sorted lists
-                let lists = if back { &c.back } else { &c.front };
-                let mut own = lists[k].iter().copied().peekable();
-                for l in c.large_over(tx, ty, back) {
-                    while let Some(o) = own.next_if(|&o| o < l) {
-                        scratch.push(o);
-                    }
-                    scratch.push(l);
-                }
-                scratch.extend(own);
-            }
-            if !back {
-                fronts = scratch.len();
-            }
+        scratch.front.clear();
+        scratch.back.clear();
+        for c in &self.chunks {
+            merge(&c.front[k], c.large_over(tx, ty, false).map(|f| f.id), |&id| id, &mut scratch.front);
+            merge(&c.back[k], c.large_over(tx, ty, true), |b| b.id, &mut scratch.back);
         }
-        let (front, back) = scratch.split_at(fronts);
-        TileIds { front, back }
+        TileIds { front: &scratch.front, back: &scratch.back }
     }
 
     /// Entries held, for the memory estimate's check.
     pub fn len(&self) -> usize {
-        self.chunks.iter().map(|c| c.front.iter().chain(&c.back).map(Vec::len).sum::<usize>() + c.large.len()).sum()
+        let entries = |c: &ChunkBins| {
+            c.front.iter().map(Vec::len).sum::<usize>() + c.back.iter().map(Vec::len).sum::<usize>() + c.large.len()
+        };
+        self.chunks.iter().map(entries).sum()
     }
 
     /// Whether no triangle is binned.

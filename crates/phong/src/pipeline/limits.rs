@@ -14,8 +14,10 @@ pub const BYTES_PER_VERTEX: u64 = 32 + 48 + 64;
 
 /// Bytes per triangle: the mesh's indices (12 B), and once set up its
 /// coverage and interpolation data (80 + 112 B) and its entries in the
-/// tile bins (at most [`super::bins::MAX_BINNED_TILES`] × 4 B).
-pub const BYTES_PER_TRIANGLE: u64 = 12 + 200 + 4 * super::bins::MAX_BINNED_TILES as u64;
+/// tile bins (at most [`super::bins::MAX_BINNED_TILES`], each 4 B, or 16
+/// for a back face: [`super::bins::BackFace`]).
+pub const BYTES_PER_TRIANGLE: u64 =
+    12 + 200 + (std::mem::size_of::<super::bins::BackFace>() * super::bins::MAX_BINNED_TILES) as u64;
 
 /// Bytes per output pixel: the framebuffer (RGB8) and the PNG encoder's copy.
 pub const BYTES_PER_PIXEL: u64 = 3 + 3;

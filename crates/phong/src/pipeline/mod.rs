@@ -492,10 +492,10 @@ impl Renderer {
             TILE,
             || TileState {
                 fragments: self.take_tile_buffer(),
-                scratch: Vec::new(),
+                scratch: bins::TileScratch::default(),
                 sample_buffers: (samples > 1).then(|| multisample::SampleBuffers::new(samples)),
                 layer: None,
-                blend_scratch: Vec::new(),
+                blend_scratch: bins::TileScratch::default(),
             },
             |state, tx, ty, mut rows| {
                 let ids = bins.tile(tx, ty, &mut state.scratch);
@@ -593,7 +593,7 @@ impl Renderer {
         let mut alpha = vec![0u8; width * height];
         let rows: Vec<(usize, &mut [u8])> = alpha.chunks_mut(width * TILE).enumerate().collect();
         rows.into_par_iter().for_each(|(ty, band)| {
-            let mut scratch = Vec::new();
+            let mut scratch = bins::TileScratch::default();
             let mut depth = vec![1.0f32; s_count * TILE * TILE];
             let mut counts = vec![0u8; TILE * TILE];
             for tx in 0..self.bins.tiles_x {
@@ -714,13 +714,13 @@ pub(crate) fn per_draw<'a, T>(
 /// What a thread keeps from one tile to the next.
 struct TileState<'a> {
     fragments: PooledTileBuffer<'a>,
-    /// Room for a tile's triangle ids where they are merged from two lists.
-    scratch: Vec<u32>,
+    /// Room for a tile's triangle ids where they are merged from several lists.
+    scratch: bins::TileScratch,
     sample_buffers: Option<multisample::SampleBuffers>,
     /// The blended triangles' buffers, made where a tile has some.
     layer: Option<blend::Layer>,
     /// Room for a tile's blended triangle ids.
-    blend_scratch: Vec<u32>,
+    blend_scratch: bins::TileScratch,
 }
 
 /// A tile buffer that goes back to the renderer's pool when dropped, for

@@ -143,7 +143,7 @@ pub fn covered_samples(
 ) {
     let s_count = sample_offsets(samples).len();
     depth.fill(1.0);
-    for &id in ids.front.iter().chain(ids.back) {
+    for id in ids.front.iter().copied().chain(ids.back_ids()) {
         each_sample(triangles, id, samples, target, alpha_test, |i, z| depth[i] = depth[i].min(z));
     }
     for (k, count) in counts.iter_mut().enumerate() {

@@ -19,7 +19,7 @@
 //! they come in the mesh, with a depth test that gives draw order's
 //! result in any order: the least (depth, triangle id) wins.
 
-use super::bins::TileIds;
+use super::bins::{BackFace, TileIds};
 use super::setup::*;
 use crate::simd::portable::{F, F8, I8, LANES, M8};
 use crate::simd::{Isa, Real};
@@ -66,7 +66,7 @@ pub trait FragmentSink {
 #[inline(always)]
 pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, sink: &mut S) {
     sink.begin_tile();
-    for &id in ids.front.iter().chain(ids.back) {
+    for id in ids.front.iter().copied().chain(ids.back_ids()) {
         rasterize_triangle(triangles, id, ox, oy, sink);
     }
 }
@@ -376,6 +376,43 @@ pub(crate) trait BlockMax {
     unsafe fn block_max(depth: &[f32; TILE * TILE], k: usize) -> f32;
 }
 
+/// An entry of a tile's list as a SIMD rasterizer's pass takes it: a front
+/// face's id, or a [`BackFace`], whose hidden test is made from the entry
+/// itself, before the triangle's own data is read.
+pub(crate) trait Listed: Copy {
+    /// Whether the entries are back faces: their pass comes after the
+    /// front faces', its depth test taking fragments in any order.
+    const BACK: bool;
+    /// The triangle's id.
+    fn id(self) -> u32;
+    /// Its box and least depth, where the entry holds them.
+    fn hidden_key(self) -> Option<([i32; 4], f32)>;
+}
+
+impl Listed for u32 {
+    const BACK: bool = false;
+    #[inline(always)]
+    fn id(self) -> u32 {
+        self
+    }
+    #[inline(always)]
+    fn hidden_key(self) -> Option<([i32; 4], f32)> {
+        None
+    }
+}
+
+impl Listed for BackFace {
+    const BACK: bool = true;
+    #[inline(always)]
+    fn id(self) -> u32 {
+        self.id
+    }
+    #[inline(always)]
+    fn hidden_key(self) -> Option<([i32; 4], f32)> {
+        Some((self.bbox(), self.least))
+    }
+}
+
 /// Triangles wholly behind what a tile holds, found before they are
 /// rasterized (the SIMD rasterizers' [`FragmentSink::hidden`]): per 8×8
 /// block an upper bound of the depths stored there. Depths only ever
@@ -411,17 +448,16 @@ impl<M: BlockMax> HiddenTest<M> {
         self.stale |= Self::bits(b);
     }
 
-    /// Every pixel of `t` in blocks `b` fails GL_LESS: its least depth
-    /// is no nearer than any depth stored there. (Exact: a triangle is
-    /// only left out when none of its fragments would pass.)
+    /// Every pixel in blocks `b` of a triangle whose nearest vertex lies at
+    /// depth `least_depth` ([`Coverage::least_depth`]) fails GL_LESS: none
+    /// is nearer than any depth stored there. (Exact: a triangle is only
+    /// left out when none of its fragments would pass.)
     ///
     /// # Safety
     /// As [`BlockMax::block_max`]'s; `b` within the tile's blocks (0..8).
     #[inline(always)]
-    pub(crate) unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], t: &Coverage) -> bool {
-        // the nearest vertex: z[1], z[2] are differences to vertex 0
-        // (Real::min, a compare: f32::min is a library call on wasm32)
-        let least = t.z[0] + Real::min(Real::min(t.z[1], 0.0), t.z[2]) - DEPTH_SLACK;
+    pub(crate) unsafe fn behind(&mut self, out: &TileFragments, b: [i32; 4], least_depth: f32) -> bool {
+        let least = least_depth - DEPTH_SLACK;
         for by in b[1]..=b[3] {
             for bx in b[0]..=b[2] {
                 // SAFETY: this function's preconditions; the block is the tile's

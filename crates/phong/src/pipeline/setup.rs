@@ -108,6 +108,14 @@ impl Coverage {
         self.bbox.map(i32::from)
     }
 
+    /// The window depth of its nearest vertex (z[1], z[2] are differences
+    /// to vertex 0): none of its fragments lies nearer but for rounding.
+    #[inline(always)]
+    pub fn least_depth(&self) -> f32 {
+        // (Real::min, a compare: f32::min is a library call on wasm32)
+        self.z[0] + Real::min(Real::min(self.z[1], 0.0), self.z[2])
+    }
+
     /// The edge functions at the centre of pixel (x, y).
     #[inline]
     pub fn edges_at(&self, x: i32, y: i32) -> [i64; 3] {

@@ -779,7 +779,7 @@ fn depth_buffer(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
-            (fragments, Vec::new())
+            (fragments, super::bins::TileScratch::default())
         },
         |(fragments, scratch), (ty, ((band, linear), drawn))| {
             let rows = band.len() / size;

@@ -170,9 +170,9 @@ pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: TileIds, ox: i32, 
     out.begin_tile();
     let mut hidden = HiddenTest::new();
     // the front faces, then the back faces (see the portable rasterize_tile)
-    rasterize_faces::<false>(triangles, ids.front, ox, oy, out, &mut hidden);
+    rasterize_faces(triangles, ids.front, ox, oy, out, &mut hidden);
     if !ids.back.is_empty() {
-        rasterize_faces::<true>(triangles, ids.back, ox, oy, out, &mut hidden);
+        rasterize_faces(triangles, ids.back, ox, oy, out, &mut hidden);
     }
 }
 
@@ -186,52 +186,60 @@ const READ_AHEAD: usize = 8;
 /// WebAssembly has no prefetch instruction, and a plain load holds up the
 /// processor's retirement until it is answered: loads issued one by one
 /// wait one by one, the lines of eight triangles asked for together are
-/// awaited once. Of back faces (`COVERAGE_ONLY`), most found hidden, only
-/// the coverage.
+/// awaited once.
 #[inline(always)]
-fn read_ahead<const COVERAGE_ONLY: bool>(triangles: &Triangles, id: u32) {
-    let lines = triangles.lines(id);
-    for &line in &lines[..if COVERAGE_ONLY { 2 } else { lines.len() }] {
+fn read_ahead(triangles: &Triangles, id: u32) {
+    for line in triangles.lines(id) {
         // SAFETY: each address is within a live record (Triangles::lines);
         // volatile, so that the loads stay.
         unsafe { std::ptr::read_volatile(line) };
     }
 }
 
-/// The front faces `ids` (`ANY_ORDER` false), or the back faces.
-fn rasterize_faces<const ANY_ORDER: bool>(
+/// The front faces, or the back faces (each found hidden, where it is,
+/// from its entry, before its data is read: no read ahead for them).
+fn rasterize_faces<F: Listed>(
     triangles: &Triangles,
-    ids: &[u32],
+    faces: &[F],
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
     hidden: &mut HiddenTest<Simd128Max>,
 ) {
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
-    for (n, &id) in ids.iter().enumerate() {
-        if n.is_multiple_of(READ_AHEAD) {
-            for &ahead in ids.get(n + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
-                read_ahead::<ANY_ORDER>(triangles, ahead);
+    let clip = |b: [i32; 4]| [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+    let blocks_of = |r: [i32; 4]| [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+    for (n, &face) in faces.iter().enumerate() {
+        let id = face.id();
+        if let Some((b, least)) = face.hidden_key() {
+            // a back face: most are hidden, found so from the list
+            let r = clip(b);
+            // SAFETY: SIMD128 is compiled in; the blocks are the tile's.
+            if r[0] > r[2] || r[1] > r[3] || unsafe { hidden.behind(out, blocks_of(r), least) } {
+                continue;
+            }
+        } else if n.is_multiple_of(READ_AHEAD) {
+            for &ahead in faces.get(n + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
+                read_ahead(triangles, ahead.id());
             }
         }
         let t = triangles.coverage(id);
-        let b = t.bbox();
-        let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+        let r = clip(t.bbox());
         if r[0] > r[2] || r[1] > r[3] {
             continue;
         }
-        let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+        let blocks = blocks_of(r);
         if !t.small {
-            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, ANY_ORDER));
+            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, F::BACK));
             hidden.written(blocks);
             continue;
         }
         // SAFETY: SIMD128 is compiled in; blocks are the tile's.
-        if unsafe { hidden.behind(out, blocks, t) } {
+        if !F::BACK && unsafe { hidden.behind(out, blocks, t.least_depth()) } {
             continue;
         }
         hidden.written(blocks);
-        small_triangle::<ANY_ORDER>(t, id, r, ox, oy, out);
+        small_triangle(t, id, r, ox, oy, out, F::BACK);
     }
 }
 
@@ -241,14 +249,7 @@ fn rasterize_faces<const ANY_ORDER: bool>(
 /// outside the box (which cover nothing), so a triangle a few pixels wide
 /// costs one or two fours a row rather than two to four.
 #[inline(always)]
-fn small_triangle<const ANY_ORDER: bool>(
-    t: &Coverage,
-    id: u32,
-    r: [i32; 4],
-    ox: i32,
-    oy: i32,
-    out: &mut TileFragments,
-) {
+fn small_triangle(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, out: &mut TileFragments, any_order: bool) {
     let gx0 = ox + (r[0] - ox) / 4 * 4;
     let e = t.edges_at(gx0, r[1]);
     // each edge's values at the first four pixels of the row; each next
@@ -275,7 +276,7 @@ fn small_triangle<const ANY_ORDER: bool>(
                 let l1 = f32x4_mul(f32x4_convert_i32x4(g[1]), inv_area);
                 let l2 = f32x4_mul(f32x4_convert_i32x4(g[2]), inv_area);
                 let depth = plane4(z[0], z[1], z[2], l1, l2);
-                store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, ANY_ORDER);
+                store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, any_order);
             }
             for k in 0..3 {
                 g[k] = i32x4_add(g[k], four_step[k]);

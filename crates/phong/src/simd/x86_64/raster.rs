@@ -226,23 +226,23 @@ unsafe fn rasterize_tile_avx2(
         out.begin_tile();
         let mut hidden = HiddenTest::new();
         // the front faces, then the back faces (see super::rasterize_tile)
-        rasterize_faces::<false>(avx2, triangles, ids.front, ox, oy, out, &mut hidden);
+        rasterize_faces(avx2, triangles, ids.front, ox, oy, out, &mut hidden);
         if !ids.back.is_empty() {
-            rasterize_faces::<true>(avx2, triangles, ids.back, ox, oy, out, &mut hidden);
+            rasterize_faces(avx2, triangles, ids.back, ox, oy, out, &mut hidden);
         }
     }
 }
 
-/// [`crate::pipeline::raster::rasterize_tile`]'s front faces `ids`
-/// (`ANY_ORDER` false), or its back faces.
+/// [`crate::pipeline::raster::rasterize_tile`]'s front faces, or its back
+/// faces (each found hidden, where it is, before its data is read).
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[target_feature(enable = "avx2")]
-unsafe fn rasterize_faces<const ANY_ORDER: bool>(
+unsafe fn rasterize_faces<F: Listed>(
     avx2: Avx2,
     triangles: &Triangles,
-    ids: &[u32],
+    faces: &[F],
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
@@ -250,29 +250,38 @@ unsafe fn rasterize_faces<const ANY_ORDER: bool>(
 ) {
     // SAFETY: AVX2 is this function's precondition; every access is through store8 and block_behind at indices within the tile (rows and blocks clipped to it).
     unsafe {
-        let any_order = ANY_ORDER;
+        let any_order = F::BACK;
         let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
-        for (n, &id) in ids.iter().enumerate() {
-            if let Some(&ahead) = ids.get(n + PREFETCH_AHEAD) {
+        let clip = |b: [i32; 4]| [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+        let blocks_of =
+            |r: [i32; 4]| [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+        for (n, &face) in faces.iter().enumerate() {
+            let id = face.id();
+            if let Some((b, least)) = face.hidden_key() {
+                // a back face: most are hidden, found so from the list
+                let r = clip(b);
+                if r[0] > r[2] || r[1] > r[3] || hidden.behind(out, blocks_of(r), least) {
+                    continue;
+                }
+            } else if let Some(&ahead) = faces.get(n + PREFETCH_AHEAD) {
                 // a triangle's data is rarely in cache yet (and what
                 // interpolation will read of it)
-                for line in triangles.lines(ahead) {
+                for line in triangles.lines(ahead.id()) {
                     _mm_prefetch::<_MM_HINT_T0>(line as *const i8);
                 }
             }
             let t = triangles.coverage(id);
-            let b = t.bbox();
-            let r = [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
+            let r = clip(t.bbox());
             if r[0] > r[2] || r[1] > r[3] {
                 continue;
             }
-            let blocks = [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
+            let blocks = blocks_of(r);
             if !t.small {
                 large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, any_order));
                 hidden.written(blocks);
                 continue;
             }
-            if hidden.behind(out, blocks, t) {
+            if !F::BACK && hidden.behind(out, blocks, t.least_depth()) {
                 continue;
             }
             hidden.written(blocks);
