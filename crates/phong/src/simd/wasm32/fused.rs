@@ -93,7 +93,6 @@ pub fn shade_tile(
     // group's 12 bytes are written as one 16-byte store (the next group's
     // store, or the end of the buffer, takes the other 4)
     let mut line = [0u8; TILE * 3 + 4];
-    let mut cached = Broadcast { id: u32::MAX, attrs: [[one; 9]; 3], draw: 0, flat: false };
     // one draw call (most scenes): no sorting of fragments by draw call
     let one_kernel = kernels.len() == 1;
     // the varyings read: the texture coordinates (the last two) only where
@@ -127,21 +126,22 @@ pub fn shade_tile(
             let id = f.triangle[k];
             if covered == 0xf && i32x4_all_true(i32x4_eq(ids, u32x4_splat(id))) {
                 // the most common group inside a large triangle: all four
-                // pixels, one triangle, no bookkeeping
-                if cached.id != id {
-                    cached.load(triangles, id);
-                }
-                let [base, d1, d2] = &cached.attrs;
+                // pixels, one triangle, no bookkeeping (its values splat as
+                // they are read: V8 keeps no more of them in registers when
+                // kept from group to group, and a cache of them in memory
+                // cost a store of each at every new triangle)
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
                 let mut a = [one; 9];
                 for j in 0..varyings {
-                    a[j] = plane(base[j], d1[j], d2[j], l1, l2);
+                    a[j] = plane(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2);
                 }
                 let w = f32x4_div(one, a[0]);
                 // (a flat normal as it is)
-                let normal_w = if cached.flat { one } else { w };
+                let normal_w = if tri.flat_normal() { one } else { w };
                 let v: [v128; 8] = std::array::from_fn(|j| f32x4_mul(a[j + 1], if j < 3 { normal_w } else { w }));
                 let n = normalize(t, [v[0], v[1], v[2]]);
-                let c = shade(&kernels[cached.draw], n, &[v[3], v[4], v[5], v[6], v[7]], 0xf);
+                let c = shade(&kernels[tri.draw_call() as usize], n, &[v[3], v[4], v[5], v[6], v[7]], 0xf);
                 write_rgb8(c, out);
                 continue;
             }
@@ -205,32 +205,6 @@ pub fn clear_tile(target: TileTarget, clear: [u8; 3], rows: &mut TileRows) {
     }
     for y in 0..target.tile_h {
         rows.row(y).copy_from_slice(&pattern[..3 * target.tile_w]);
-    }
-}
-
-/// A triangle's interpolants as vectors (each value in all four lanes),
-/// kept while consecutive groups of a row come from the same triangle, as
-/// most do: the broadcasts then happen once per run, not once per group.
-struct Broadcast {
-    id: u32,
-    attrs: [[v128; 9]; 3],
-    draw: usize,
-    /// Whether the triangle's normal is flat (kept as it is, not over w).
-    flat: bool,
-}
-
-impl Broadcast {
-    #[inline(always)]
-    fn load(&mut self, triangles: &Triangles, id: u32) {
-        let tri = triangles.interpolants(id);
-        for (v, a) in self.attrs.iter_mut().zip(&tri.attrs) {
-            for j in 0..9 {
-                v[j] = f32x4_splat(a[j]);
-            }
-        }
-        self.draw = tri.draw_call() as usize;
-        self.flat = tri.flat_normal();
-        self.id = id;
     }
 }
 
