@@ -146,14 +146,13 @@ pub fn shade_tile(
                 continue;
             }
             // a = base + λ1·d1 + λ2·d2 for each triangle among the four
-            let id_at = [0, 1, 2, 3].map(|i| f.triangle[k + i]);
             let mut a = [one; 9];
             let mut draws = u32x4_splat(0);
             // the lanes of flat normals (kept as they are, not times w)
             let mut flat = u32x4_splat(0);
             let mut left = covered;
             while left != 0 {
-                let id = id_at[left.trailing_zeros() as usize];
+                let id = f.triangle[k + left.trailing_zeros() as usize];
                 let mine = i32x4_eq(ids, u32x4_splat(id));
                 left &= !(i32x4_bitmask(mine) as u32);
                 let tri = triangles.interpolants(id);
@@ -180,7 +179,12 @@ pub fn shade_tile(
                 continue;
             }
             // usually one draw call covers all four; otherwise each in turn
-            let draw_at = [0, 1, 2, 3].map(|i| lane(draws, i));
+            // (the lanes by one vector store: an array's map of `lane` was
+            // four stores, each lane found through memory, that a vector
+            // load then waited on)
+            let mut draw_at = [0u32; 4];
+            // SAFETY: `draw_at` is 16 bytes; SIMD128 stores need no alignment.
+            unsafe { v128_store(draw_at.as_mut_ptr() as *mut v128, draws) };
             let mut rgb = background;
             let mut left = covered;
             while left != 0 {
@@ -249,7 +253,7 @@ fn normalize(t: Simd128, v: [v128; 3]) -> [v128; 3] {
 }
 
 /// Lane `i` of four 32-bit integers.
-#[inline(always)]
+#[cfg(test)]
 fn lane(v: v128, i: usize) -> u32 {
     match i {
         0 => u32x4_extract_lane::<0>(v),
@@ -262,7 +266,12 @@ fn lane(v: v128, i: usize) -> u32 {
 /// Nearest texels, lane by lane with the scalar sampler.
 #[inline(always)]
 fn nearest(tex: &Texture, s: v128, t: v128, mine: u32) -> [v128; 3] {
-    let (ss, ts) = ([0, 1, 2, 3].map(|i| f32::from_bits(lane(s, i))), [0, 1, 2, 3].map(|i| f32::from_bits(lane(t, i))));
+    let (mut ss, mut ts) = ([0f32; 4], [0f32; 4]);
+    // SAFETY: each array is 16 bytes; SIMD128 stores need no alignment.
+    unsafe {
+        v128_store(ss.as_mut_ptr() as *mut v128, s);
+        v128_store(ts.as_mut_ptr() as *mut v128, t);
+    }
     let mut c = [[0f32; 4]; 3];
     for i in (0..4).filter(|i| mine & (1 << i) != 0) {
         let m = tex.sample(glam::Vec2::new(ss[i], ts[i]), Filter::Nearest);
