@@ -3,8 +3,9 @@
 //! independently (in parallel) with their buffers in cache. Front and back
 //! faces are binned apart: the rasterizer takes a tile's front faces first,
 //! then its back faces, most of which are then hidden
-//! ([`super::raster::rasterize_tile`]), and so never reads a back face's
-//! data while it draws the front ones.
+//! ([`super::raster::rasterize_tile`]); a back face is binned with its box
+//! and least depth ([`BackFace`]), so that the hidden ones are found so
+//! without their own data being read.
 
 use super::setup::{Coverage, Triangles, TILE};
 
@@ -24,7 +25,7 @@ pub struct Bins {
 /// The triangles over one tile: its front faces and its back faces
 /// ([`Coverage::back`]), each in draw order.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct TileIds<'a> {
+pub struct TileFaces<'a> {
     /// The front faces, in draw order.
     pub front: &'a [u32],
     /// The back faces, in draw order.
@@ -62,11 +63,11 @@ impl BackFace {
     }
 }
 
-impl<'a> TileIds<'a> {
+impl<'a> TileFaces<'a> {
     /// One triangle, as a list of its own (a front face or not: a single
     /// triangle's pixels are the same in either pass).
-    pub fn one(id: &'a u32) -> TileIds<'a> {
-        TileIds { front: std::slice::from_ref(id), back: &[] }
+    pub fn one(id: &'a u32) -> TileFaces<'a> {
+        TileFaces { front: std::slice::from_ref(id), back: &[] }
     }
 
     /// How many triangles.
@@ -113,7 +114,8 @@ struct ChunkBins {
     /// Per tile, the chunk's back faces touching it.
     back: Vec<Vec<BackFace>>,
     /// Triangles whose bounding box spans more than [`MAX_BINNED_TILES`]
-    /// tiles, with that box in tiles and whether they face away: kept once
+    /// tiles (each as a [`BackFace`], whichever way it faces), with that
+    /// box in tiles and whether they face away: kept once
     /// here rather than in every tile's bin, so the bins' memory is at most
     /// `MAX_BINNED_TILES` entries per triangle whatever the triangles' sizes.
     large: Vec<(BackFace, [u16; 4], bool)>,
@@ -234,7 +236,7 @@ impl Bins {
     /// each in draw order: the chunks' bins one after another, each merged
     /// with its large triangles over the tile (`scratch` holds the result
     /// where there is more than one list of each).
-    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut TileScratch) -> TileIds<'a> {
+    pub fn tile<'a>(&'a self, tx: usize, ty: usize, scratch: &'a mut TileScratch) -> TileFaces<'a> {
         let k = ty * self.tiles_x + tx;
         let (tx, ty) = (tx as u16, ty as u16);
         // usually one chunk's lists hold them all: no copy
@@ -252,7 +254,7 @@ impl Bins {
             only = Some(c);
         }
         if !several {
-            return only.map_or_else(TileIds::default, |c| TileIds { front: &c.front[k], back: &c.back[k] });
+            return only.map_or_else(TileFaces::default, |c| TileFaces { front: &c.front[k], back: &c.back[k] });
         }
         scratch.front.clear();
         scratch.back.clear();
@@ -260,7 +262,7 @@ impl Bins {
             merge(&c.front[k], c.large_over(tx, ty, false).map(|f| f.id), |&id| id, &mut scratch.front);
             merge(&c.back[k], c.large_over(tx, ty, true), |b| b.id, &mut scratch.back);
         }
-        TileIds { front: &scratch.front, back: &scratch.back }
+        TileFaces { front: &scratch.front, back: &scratch.back }
     }
 
     /// Entries held, for the memory estimate's check.

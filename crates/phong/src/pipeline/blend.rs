@@ -19,7 +19,7 @@
 //! a transparent background (GL's `glBlendFuncSeparate(SRC_ALPHA,
 //! ONE_MINUS_SRC_ALPHA, ONE, ONE_MINUS_SRC_ALPHA)` alpha: 1 − (1 − a)·Π(1 − α)).
 
-use super::bins::TileIds;
+use super::bins::TileFaces;
 use super::fragment::{self, FragmentUniforms, TileTarget};
 use super::output::TileRows;
 use super::raster::{self, FragmentSink, TileFragments};
@@ -112,7 +112,7 @@ impl Blend<'_> {
     /// neighbours in the mesh's order.
     pub(crate) fn tile(
         &self,
-        ids: TileIds,
+        ids: TileFaces,
         opaque: &TileFragments,
         target: TileTarget,
         rows: &mut TileRows,
@@ -126,14 +126,14 @@ impl Blend<'_> {
         for id in ids.in_draw_order() {
             // a pixel of this triangle already in the layer: blend the layer first
             let mut probe = Probe { layer: &layer.fragments, opaque: &opaque.depth, hit: false };
-            raster::rasterize_tile(self.triangles, TileIds::one(&id), ox, oy, &mut probe);
+            raster::rasterize_tile(self.triangles, TileFaces::one(&id), ox, oy, &mut probe);
             if probe.hit {
                 self.flush(layer, target, rows, transmittance);
                 filled = false;
             }
             // GL_LESS against the opaque surfaces; no depth written
             let mut write = Write { layer: &mut layer.fragments, opaque: &opaque.depth, any: false };
-            raster::rasterize_tile(self.triangles, TileIds::one(&id), ox, oy, &mut write);
+            raster::rasterize_tile(self.triangles, TileFaces::one(&id), ox, oy, &mut write);
             filled |= write.any;
         }
         if filled {

@@ -504,7 +504,7 @@ impl Renderer {
                     fragment::TileTarget { ox, oy, tile_w: TILE.min(width - ox), tile_h: TILE.min(height - oy) };
                 let blended = match &blend {
                     Some(_) => blend_bins.tile(tx, ty, &mut state.blend_scratch),
-                    None => bins::TileIds::default(),
+                    None => bins::TileFaces::default(),
                 };
                 if let (Some(blend), false) = (&blend, blended.is_empty()) {
                     // the opaque draw calls through the general path, which

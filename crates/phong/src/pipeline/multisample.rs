@@ -24,7 +24,7 @@
 
 use glam::Vec3;
 
-use super::bins::TileIds;
+use super::bins::TileFaces;
 use super::fragment::{self, AlphaTest, FragmentUniforms, TileTarget};
 use super::output::{depth_test, to_rgb8, TileRows};
 use super::raster::{interpolate, TileFragments};
@@ -134,7 +134,7 @@ fn each_sample(
 /// transparent background.
 pub fn covered_samples(
     triangles: &Triangles,
-    ids: TileIds,
+    ids: TileFaces,
     samples: u32,
     target: TileTarget,
     alpha_test: Option<AlphaTest>,
@@ -157,7 +157,7 @@ pub fn render_tile(
     isa: Isa,
     uniforms: &[FragmentUniforms],
     triangles: &Triangles,
-    ids: TileIds,
+    ids: TileFaces,
     samples: u32,
     target: TileTarget,
     background: Vec3,

@@ -19,7 +19,7 @@
 //! they come in the mesh, with a depth test that gives draw order's
 //! result in any order: the least (depth, triangle id) wins.
 
-use super::bins::{BackFace, TileIds};
+use super::bins::{BackFace, TileFaces};
 use super::setup::*;
 use crate::simd::portable::{F, F8, I8, LANES, M8};
 use crate::simd::{Isa, Real};
@@ -64,7 +64,7 @@ pub trait FragmentSink {
 /// order ([`super::output::depth_test_in_any_order`]), so the pixels are
 /// those of GL's draw order, ties included.
 #[inline(always)]
-pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, sink: &mut S) {
+pub fn rasterize_tile<S: FragmentSink>(triangles: &Triangles, ids: TileFaces, ox: i32, oy: i32, sink: &mut S) {
     sink.begin_tile();
     for id in ids.front.iter().copied().chain(ids.back_ids()) {
         rasterize_triangle(triangles, id, ox, oy, sink);
@@ -577,7 +577,7 @@ pub fn interpolate(isa: Isa, triangles: &Triangles, f: &mut TileFragments) {
 
 /// Coverage and the depth test of a whole tile: [`rasterize_tile`], with
 /// AVX2 where `isa` has it.
-pub fn rasterize(isa: Isa, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize(isa: Isa, triangles: &Triangles, ids: TileFaces, ox: i32, oy: i32, out: &mut TileFragments) {
     #[cfg(target_arch = "x86_64")]
     if let Some(avx2) = isa.avx2() {
         crate::simd::x86_64::raster::rasterize_tile(avx2, triangles, ids, ox, oy, out);
@@ -627,7 +627,7 @@ impl<S: FragmentSink> FragmentSink for AlphaTested<'_, S> {
 pub fn rasterize_tested(
     isa: Isa,
     triangles: &Triangles,
-    ids: TileIds,
+    ids: TileFaces,
     (ox, oy): (i32, i32),
     test: Option<super::fragment::AlphaTest>,
     out: &mut TileFragments,
@@ -640,7 +640,7 @@ pub fn rasterize_tested(
 
 /// Rasterizes a whole tile: coverage and the depth test, then the varyings
 /// of the fragments that won.
-pub fn resolve_tile(isa: Isa, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn resolve_tile(isa: Isa, triangles: &Triangles, ids: TileFaces, ox: i32, oy: i32, out: &mut TileFragments) {
     rasterize(isa, triangles, ids, ox, oy, out);
     interpolate(isa, triangles, out);
 }

@@ -13,7 +13,7 @@ use core::arch::wasm32::*;
 
 use super::Simd128;
 
-use crate::pipeline::bins::TileIds;
+use crate::pipeline::bins::TileFaces;
 use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
 use crate::simd::portable::{F8, M8};
@@ -166,7 +166,7 @@ impl BlockMax for Simd128Max {
 }
 
 /// [`crate::pipeline::raster::rasterize_tile`] in SIMD128.
-pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: TileFaces, ox: i32, oy: i32, out: &mut TileFragments) {
     out.begin_tile();
     let mut hidden = HiddenTest::new();
     // the front faces, then the back faces (see the portable rasterize_tile)

@@ -7,7 +7,7 @@ use std::arch::x86_64::*;
 
 use super::Avx2;
 
-use crate::pipeline::bins::TileIds;
+use crate::pipeline::bins::TileFaces;
 use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
 use crate::simd::portable::{F8, LANES, M8};
@@ -205,7 +205,7 @@ const PREFETCH_AHEAD: usize = 8;
 /// [`crate::pipeline::raster::rasterize_tile`] on a CPU with AVX2.
 ///
 #[inline]
-pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: TileIds, ox: i32, oy: i32, out: &mut TileFragments) {
+pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: TileFaces, ox: i32, oy: i32, out: &mut TileFragments) {
     // SAFETY: the token proves the CPU has AVX2.
     unsafe { rasterize_tile_avx2(avx2, triangles, ids, ox, oy, out) }
 }
@@ -216,7 +216,7 @@ pub fn rasterize_tile(avx2: Avx2, triangles: &Triangles, ids: TileIds, ox: i32, 
 unsafe fn rasterize_tile_avx2(
     avx2: Avx2,
     triangles: &Triangles,
-    ids: TileIds,
+    ids: TileFaces,
     ox: i32,
     oy: i32,
     out: &mut TileFragments,
