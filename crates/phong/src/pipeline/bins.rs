@@ -127,12 +127,13 @@ pub const MAX_BINNED_TILES: usize = 16;
 
 impl ChunkBins {
     fn reset(&mut self, tiles: usize) {
-        self.front.resize_with(tiles, Vec::new);
-        self.front.truncate(tiles);
-        self.front.iter_mut().for_each(Vec::clear);
-        self.back.resize_with(tiles, Vec::new);
-        self.back.truncate(tiles);
-        self.back.iter_mut().for_each(Vec::clear);
+        fn empty<T>(lists: &mut Vec<Vec<T>>, tiles: usize) {
+            lists.resize_with(tiles, Vec::new);
+            lists.truncate(tiles);
+            lists.iter_mut().for_each(Vec::clear);
+        }
+        empty(&mut self.front, tiles);
+        empty(&mut self.back, tiles);
         self.large.clear();
     }
 
@@ -157,18 +158,18 @@ impl ChunkBins {
     /// The large triangles over tile (tx, ty) facing `back` or not, in draw
     /// order.
     fn large_over(&self, tx: u16, ty: u16, back: bool) -> impl Iterator<Item = BackFace> + '_ {
-        self.large
-            .iter()
-            .filter(move |(_, [x0, y0, x1, y1], b)| {
-                *b == back && (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty)
-            })
-            .map(|&(face, _, _)| face)
+        self.large.iter().filter(move |(_, tiles, b)| *b == back && over(tiles, tx, ty)).map(|&(face, _, _)| face)
     }
 
     /// Whether some large triangle of the chunk lies over tile (tx, ty).
     fn any_large_over(&self, tx: u16, ty: u16) -> bool {
-        self.large.iter().any(|(_, [x0, y0, x1, y1], _)| (*x0..=*x1).contains(&tx) && (*y0..=*y1).contains(&ty))
+        self.large.iter().any(|(_, tiles, _)| over(tiles, tx, ty))
     }
+}
+
+/// Whether the box of tiles `[x0, y0, x1, y1]` holds tile (tx, ty).
+fn over(&[x0, y0, x1, y1]: &[u16; 4], tx: u16, ty: u16) -> bool {
+    (x0..=x1).contains(&tx) && (y0..=y1).contains(&ty)
 }
 
 /// `own` (in draw order) and `large` (in draw order too) merged into `out`.
