@@ -18,6 +18,9 @@ use phong::options::Shading;
 use phong::view::View;
 use phong::{Framebuffer, RenderOptions, Terms};
 
+/// How long [`App::bench`] renders before it times frames.
+pub const BENCH_WARM_UP: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// A scene file or a mesh file, framed at the viewer's size.
 pub fn open(path: &Path) -> Result<View, String> {
     open_with(path, &phong::scene::look::Look::default(), None)
@@ -527,10 +530,18 @@ impl App {
         self.last_ms
     }
 
-    /// Renders the current state `frames` times (after one warm-up frame)
-    /// and gives the median time, in milliseconds.
+    /// Renders the current state `frames` times and gives the median time,
+    /// in milliseconds, after warm-up frames for [`BENCH_WARM_UP`] (at
+    /// least one): on the web page the first frames run in the browser's
+    /// baseline compiler's code until its optimising compiler, in the
+    /// background, has finished the renderer's functions, and a median of
+    /// frames timed from the start mixed the two.
     pub fn bench(&mut self, frames: usize) -> f64 {
+        let start = Instant::now();
         self.view.render();
+        while start.elapsed() < BENCH_WARM_UP {
+            std::hint::black_box(self.view.render());
+        }
         let mut times: Vec<f64> = (0..frames.max(1))
             .map(|_| {
                 let start = Instant::now();

@@ -86,6 +86,26 @@ pub fn shade_tile(
     if kernels.is_empty() {
         return;
     }
+    // the varyings read: the texture coordinates (the last two) only where
+    // a draw call has a texture (a constant, so that the loops over them
+    // unroll and the values stay out of memory)
+    if kernels.iter().any(|k| k.texture.is_some()) {
+        shade_rows::<9>(kernels, triangles, f, target, clear, rows);
+    } else {
+        shade_rows::<7>(kernels, triangles, f, target, clear, rows);
+    }
+}
+
+/// [`shade_tile`] reading the first `VARYINGS` of each triangle's
+/// interpolants.
+fn shade_rows<const VARYINGS: usize>(
+    kernels: &[Kernel],
+    triangles: &Triangles,
+    f: &mut TileFragments,
+    target: TileTarget,
+    clear: [u8; 3],
+    rows: &mut TileRows,
+) {
     let t = kernels[0].simd128;
     let one = f32x4_splat(1.0);
     let background = u32x4_splat(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]));
@@ -95,9 +115,6 @@ pub fn shade_tile(
     let mut line = [0u8; TILE * 3 + 4];
     // one draw call (most scenes): no sorting of fragments by draw call
     let one_kernel = kernels.len() == 1;
-    // the varyings read: the texture coordinates (the last two) only where
-    // a draw call has a texture
-    let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
     for y in 0..target.tile_h {
         // (the rasterizer's groups of eight may cover pixels past the
         // image's edge, up to their end: those too are visited, for their
@@ -133,7 +150,7 @@ pub fn shade_tile(
                 let tri = triangles.interpolants(id);
                 let [base, d1, d2] = &tri.attrs;
                 let mut a = [one; 9];
-                for j in 0..varyings {
+                for j in 0..VARYINGS {
                     a[j] = plane(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2);
                 }
                 let w = f32x4_div(one, a[0]);
@@ -157,7 +174,7 @@ pub fn shade_tile(
                 left &= !(i32x4_bitmask(mine) as u32);
                 let tri = triangles.interpolants(id);
                 let [base, d1, d2] = &tri.attrs;
-                for j in 0..varyings {
+                for j in 0..VARYINGS {
                     let v = plane(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2);
                     a[j] = v128_bitselect(v, a[j], mine);
                 }
@@ -185,8 +202,15 @@ pub fn shade_tile(
             let mut draw_at = [0u32; 4];
             // SAFETY: `draw_at` is 16 bytes; SIMD128 stores need no alignment.
             unsafe { v128_store(draw_at.as_mut_ptr() as *mut v128, draws) };
-            let mut rgb = background;
-            let mut left = covered;
+            // the first draw call outside the loop: inside it, LLVM hoists
+            // what every texture path computes of the coordinates (the
+            // nearest sampler's per-lane wrap among them) above the match
+            // on the texture, so every group paid for all of them
+            let draw = draw_at[covered.trailing_zeros() as usize];
+            let same = v128_and(i32x4_eq(draws, u32x4_splat(draw)), covered_lanes);
+            let mine = i32x4_bitmask(same) as u32;
+            let mut rgb = v128_bitselect(pack_rgb8(shade(&kernels[draw as usize], n, &v, mine)), background, same);
+            let mut left = covered & !mine;
             while left != 0 {
                 let draw = draw_at[left.trailing_zeros() as usize];
                 let same = v128_and(i32x4_eq(draws, u32x4_splat(draw)), covered_lanes);
