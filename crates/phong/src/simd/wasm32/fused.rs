@@ -162,27 +162,36 @@ fn shade_rows<const VARYINGS: usize>(
                 write_rgb8(c, out);
                 continue;
             }
-            // a = base + λ1·d1 + λ2·d2 for each triangle among the four
+            // a = base + λ1·d1 + λ2·d2 for each triangle among the four: the
+            // first's in every lane (those of no fragment are left out at
+            // the end), each other's blended into its lanes
+            let values = |id: u32| {
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                let a: [v128; VARYINGS] = std::array::from_fn(|j| {
+                    plane(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2)
+                });
+                (a, tri.flat_normal(), tri.draw_call())
+            };
+            let id = f.triangle[k + covered.trailing_zeros() as usize];
+            let (first, flat_normal, draw) = values(id);
             let mut a = [one; 9];
-            let mut draws = u32x4_splat(0);
+            a[..VARYINGS].copy_from_slice(&first);
+            let mut draws = u32x4_splat(draw);
             // the lanes of flat normals (kept as they are, not times w)
-            let mut flat = u32x4_splat(0);
-            let mut left = covered;
+            let mut flat = u32x4_splat(if flat_normal { u32::MAX } else { 0 });
+            let mut left = covered & !(i32x4_bitmask(i32x4_eq(ids, u32x4_splat(id))) as u32);
             while left != 0 {
                 let id = f.triangle[k + left.trailing_zeros() as usize];
                 let mine = i32x4_eq(ids, u32x4_splat(id));
                 left &= !(i32x4_bitmask(mine) as u32);
-                let tri = triangles.interpolants(id);
-                let [base, d1, d2] = &tri.attrs;
+                let (values, flat_normal, draw) = values(id);
                 for j in 0..VARYINGS {
-                    let v = plane(f32x4_splat(base[j]), f32x4_splat(d1[j]), f32x4_splat(d2[j]), l1, l2);
-                    a[j] = v128_bitselect(v, a[j], mine);
+                    a[j] = v128_bitselect(values[j], a[j], mine);
                 }
-                if tri.flat_normal() {
-                    flat = v128_or(flat, mine);
-                }
+                flat = v128_bitselect(u32x4_splat(if flat_normal { u32::MAX } else { 0 }), flat, mine);
                 if !one_kernel {
-                    draws = v128_bitselect(u32x4_splat(tri.draw_call()), draws, mine);
+                    draws = v128_bitselect(u32x4_splat(draw), draws, mine);
                 }
             }
             let w = f32x4_div(one, a[0]);
