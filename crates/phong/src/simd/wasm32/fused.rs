@@ -141,7 +141,7 @@ fn shade_rows<const VARYINGS: usize>(
             // the depth buffer left clear for the next tile
             f.depth[k..k + 4].fill(1.0);
             let id = f.triangle[k];
-            if covered == 0xf && i32x4_all_true(i32x4_eq(ids, u32x4_splat(id))) {
+            if covered == 0xf && i32x4_bitmask(i32x4_eq(ids, u32x4_splat(id))) == 0xf {
                 // the most common group inside a large triangle: all four
                 // pixels, one triangle, no bookkeeping (its values splat as
                 // they are read: V8 keeps no more of them in registers when

@@ -38,6 +38,7 @@ impl FragmentSink for Sink<'_> {
     fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
         let cover = mask.0.as_ptr() as *const f32;
         let id = u32x4_splat(id);
+        let how = Store { depth_only: self.0.depth_only, any_order: self.2 };
         for h in [0, 4] {
             // SAFETY: each array holds eight lanes; h + 4 ≤ 8.
             let (c, z, l1, l2) = unsafe {
@@ -48,38 +49,49 @@ impl FragmentSink for Sink<'_> {
                     v128_load(l2.0.as_ptr().add(h) as *const v128),
                 )
             };
-            store4(self.0, k + h, c, id, z, l1, l2, self.2);
+            store4(self.0, k + h, c, id, z, l1, l2, how);
         }
     }
 }
 
+/// How [`store4`] writes: the tile's `depth_only`, read once per
+/// triangle (the stores through the tile's pointers could be to it, as
+/// far as the compiler knows, so it was read again at every four), and
+/// whether fragments may come before others drawn earlier.
+#[derive(Clone, Copy)]
+struct Store {
+    depth_only: bool,
+    any_order: bool,
+}
+
 /// GL_LESS on four pixels from `k` (a multiple of 4), and the write of
-/// those that pass; `any_order`: as
+/// those that pass; `how.any_order`: as
 /// [`crate::pipeline::output::depth_test_in_any_order`], for fragments
 /// that may come before others drawn earlier.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn store4(out: &mut TileFragments, k: usize, cover: v128, id: v128, z: v128, l1: v128, l2: v128, any_order: bool) {
+fn store4(out: &mut TileFragments, k: usize, cover: v128, id: v128, z: v128, l1: v128, l2: v128, how: Store) {
     assert!(k.is_multiple_of(4) && k + 4 <= TILE * TILE);
     // SAFETY: k + 4 ≤ TILE² (checked above): four lanes of each tile array.
     unsafe {
         let depth = out.depth.as_mut_ptr().add(k) as *mut v128;
         let stored = v128_load(depth);
         let mut nearer = f32x4_lt(z, stored);
-        if out.depth_only {
+        if how.depth_only {
             // (of equally near fragments, whichever wins leaves this depth)
             v128_store(depth, v128_bitselect(z, stored, v128_and(cover, nearer)));
             return;
         }
         let triangle = out.triangle.as_mut_ptr().add(k) as *mut v128;
         let stored_id = v128_load(triangle);
-        if any_order {
+        if how.any_order {
             // as near and drawn earlier
             let earlier = u32x4_gt(stored_id, id);
             nearer = v128_or(nearer, v128_and(f32x4_eq(z, stored), earlier));
         }
         let pass = v128_and(cover, nearer);
-        if !v128_any_true(pass) {
+        // (a bitmask: V8 compiles any_true to four instructions)
+        if i32x4_bitmask(pass) == 0 {
             return;
         }
         v128_store(depth, v128_bitselect(z, stored, pass));
@@ -266,17 +278,19 @@ fn small_triangle(t: &Coverage, id: u32, r: [i32; 4], ox: i32, oy: i32, out: &mu
     // the fours the box touches
     let fours = (r[2] - gx0) as usize / 4 + 1;
     let zero = i32x4_splat(0);
+    let how = Store { depth_only: out.depth_only, any_order };
     for y in 0..(r[3] - r[1] + 1) as usize {
         let mut g = row;
         let k0 = (r[1] - oy) as usize * TILE + y * TILE + (gx0 - ox) as usize;
         for h in 0..fours {
             let outside = i32x4_lt(v128_or(v128_or(g[0], g[1]), g[2]), zero);
             // (four pixels with none inside are left out)
-            if !i32x4_all_true(outside) {
+            // (a bitmask: V8 compiles all_true to six instructions)
+            if i32x4_bitmask(outside) != 0xf {
                 let l1 = f32x4_mul(f32x4_convert_i32x4(g[1]), inv_area);
                 let l2 = f32x4_mul(f32x4_convert_i32x4(g[2]), inv_area);
                 let depth = plane4(z[0], z[1], z[2], l1, l2);
-                store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, any_order);
+                store4(out, k0 + 4 * h, v128_not(outside), idv, depth, l1, l2, how);
             }
             for k in 0..3 {
                 g[k] = i32x4_add(g[k], four_step[k]);
