@@ -15,7 +15,7 @@ cargo build --release --locked -p phong-cli > /dev/null 2>&1
 (cd web/test && npm ci --no-audit --no-fund --silent)
 tmp="$(mktemp -d)"
 port=$((20000 + RANDOM % 20000))
-python3 -m http.server -d web/dist -b 127.0.0.1 "$port" > "$tmp/http.log" 2>&1 &
+python3 web/test/serve.py web/dist "$port" > "$tmp/http.log" 2>&1 &
 server=$!
 trap 'kill $server 2> /dev/null || true; rm -rf "$tmp"' EXIT
 target/release/phong demo --width 640 --height 360 -o "$tmp/demo.png"

@@ -3,7 +3,9 @@
 // 20, one thread), for each served page given, in turn, ROUNDS times:
 //   node bench.mjs ROUNDS URL...
 // (scripts/web-test.sh --bench runs the same through page.test.mjs; this
-// compares builds, e.g. two commits' web/dist served side by side.)
+// compares builds, e.g. two commits' web/dist served side by side, each
+// by `python3 web/test/serve.py DIST PORT`: cross-origin isolated, so that
+// the page's clock counts in 5 µs steps, not 100 µs.)
 import { chromium } from "playwright-core";
 
 const [rounds, ...urls] = process.argv.slice(2);
