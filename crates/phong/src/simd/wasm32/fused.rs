@@ -26,6 +26,7 @@ use core::arch::wasm32::*;
 
 use glam::Vec3;
 
+use super::texture::Sampler;
 use super::{Simd128, F4};
 use crate::lighting::{self, Model, Surface};
 use crate::options::Filter;
@@ -41,7 +42,7 @@ use crate::texture::Texture;
 #[derive(Clone, Debug)]
 pub struct Kernel<'a> {
     simd128: Simd128,
-    texture: Option<(&'a Texture, Filter)>,
+    texture: Option<(Sampler<'a>, Filter)>,
     /// m_d without a texture.
     diffuse: Vec3,
     model: Model,
@@ -56,7 +57,7 @@ impl<'a> Kernel<'a> {
         }
         Some(Kernel {
             simd128,
-            texture: u.texture.map(|t| (t, u.filter)),
+            texture: u.texture.map(|t| (Sampler::new(t), u.filter)),
             diffuse: u.material.diffuse,
             model: u.model.clone(),
         })
@@ -252,10 +253,10 @@ pub fn clear_tile(target: TileTarget, clear: [u8; 3], rows: &mut TileRows) {
 fn shade(kernel: &Kernel, n: [v128; 3], v: &[v128; 5], mine: u32) -> [v128; 3] {
     let t = kernel.simd128;
     let e = normalize(t, [v[0], v[1], v[2]]);
-    let m_d = match kernel.texture {
+    let m_d = match &kernel.texture {
         None => [f32x4_splat(kernel.diffuse.x), f32x4_splat(kernel.diffuse.y), f32x4_splat(kernel.diffuse.z)],
-        Some((tex, Filter::Bilinear)) => super::texture::bilinear(tex, v[3], v[4]),
-        Some((tex, _)) => nearest(tex, v[3], v[4], mine),
+        Some((sampler, Filter::Bilinear)) => super::texture::bilinear(sampler, v[3], v[4]),
+        Some((sampler, _)) => nearest(sampler.texture(), v[3], v[4], mine),
     };
     let at = Surface { n: lanes(n), v: lanes(e), p: None, m_d: lanes(m_d), maps: None, lit: None };
     registers(lighting::phong::<Simd128, true>(t, &kernel.model, &at, None))

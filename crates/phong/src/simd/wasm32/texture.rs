@@ -9,20 +9,60 @@ use core::arch::wasm32::*;
 
 use crate::texture::Texture;
 
+/// What the sampler needs of a texture, found once per draw call rather
+/// than at every four samples: whether both sizes are powers of two (the
+/// integer blend), and its constants splat (V8 builds each from a scalar,
+/// or an immediate, in three or four instructions where a vector from
+/// memory is one).
+#[derive(Clone, Copy, Debug)]
+pub struct Sampler<'a> {
+    tex: &'a Texture,
+    pow2: bool,
+    /// n·256 along each axis, for [`fixed_taps`].
+    scale: [v128; 2],
+    /// n − 1 along each axis.
+    mask: [v128; 2],
+    /// log₂ of the width: a row's first texel index.
+    shift: u32,
+    /// The last texel's byte offset, the most any fetch reads from.
+    end: v128,
+}
+
+impl<'a> Sampler<'a> {
+    /// The sampler of `tex`.
+    pub fn new(tex: &'a Texture) -> Sampler<'a> {
+        let (w, h) = (tex.width as i32, tex.height as i32);
+        Sampler {
+            tex,
+            pow2: (w as u32).is_power_of_two() && (h as u32).is_power_of_two(),
+            scale: [f32x4_splat(w as f32 * 256.0), f32x4_splat(h as f32 * 256.0)],
+            mask: [i32x4_splat(w - 1), i32x4_splat(h - 1)],
+            shift: w.trailing_zeros(),
+            end: u32x4_splat(3 * (tex.width * tex.height - 1)),
+        }
+    }
+
+    /// The texture.
+    pub fn texture(&self) -> &'a Texture {
+        self.tex
+    }
+}
+
 /// Red, green and blue of four bilinear samples at (s, t).
 #[inline(always)]
-pub fn bilinear(tex: &Texture, s: v128, t: v128) -> [v128; 3] {
-    let (w, h) = (tex.width as i32, tex.height as i32);
-    if (w as u32).is_power_of_two() && (h as u32).is_power_of_two() {
-        let (x0, x1, a) = fixed_taps(s, w);
-        let (y0, y1, b) = fixed_taps(t, h);
-        let shift = w.trailing_zeros();
-        let rows = fetch(tex, x0, x1, i32x4_shl(y0, shift), i32x4_shl(y1, shift));
+pub fn bilinear(sampler: &Sampler, s: v128, t: v128) -> [v128; 3] {
+    let tex = sampler.tex;
+    if sampler.pow2 {
+        let (x0, x1, a) = fixed_taps(s, sampler.scale[0], sampler.mask[0]);
+        let (y0, y1, b) = fixed_taps(t, sampler.scale[1], sampler.mask[1]);
+        let shift = sampler.shift;
+        let rows = fetch(tex, sampler.end, x0, x1, i32x4_shl(y0, shift), i32x4_shl(y1, shift));
         // the columns' weights as 16-bit pairs (256 − a, a), for the dot
         let a = v128_or(i32x4_sub(i32x4_splat(256), a), i32x4_shl(a, 16));
         let (bottom, top) = (row_fixed(rows[0], a), row_fixed(rows[1], a));
         std::array::from_fn(|c| rows_fixed(bottom[c], top[c], b))
     } else {
+        let (w, h) = (tex.width as i32, tex.height as i32);
         let (s, t) = (wrap_unit(s), wrap_unit(t));
         let u = f32x4_sub(f32x4_mul(s, f32x4_splat(w as f32)), f32x4_splat(0.5));
         let v = f32x4_sub(f32x4_mul(t, f32x4_splat(h as f32)), f32x4_splat(0.5));
@@ -31,7 +71,7 @@ pub fn bilinear(tex: &Texture, s: v128, t: v128) -> [v128; 3] {
         let (x0, x1) = indices(u0, w);
         let (y0, y1) = indices(v0, h);
         let width = i32x4_splat(w);
-        let rows = fetch(tex, x0, x1, i32x4_mul(y0, width), i32x4_mul(y1, width));
+        let rows = fetch(tex, sampler.end, x0, x1, i32x4_mul(y0, width), i32x4_mul(y1, width));
         let (bottom, top) = (row_channels(rows[0]), row_channels(rows[1]));
         std::array::from_fn(|c| {
             let bottom = lerp(bottom[c].0, bottom[c].1, a);
@@ -41,14 +81,13 @@ pub fn bilinear(tex: &Texture, s: v128, t: v128) -> [v128; 3] {
     }
 }
 
-/// The texture's `fixed_taps` in lanes, for a power-of-two size n: the
-/// first and second texel index along one axis and the second's weight
-/// in 256ths. Out of range (|s·n·256| ≥ 2³¹) or NaN reads texel 0, as
-/// the scalar code's i32::MIN does.
+/// The texture's `fixed_taps` in lanes, for a power-of-two size n (`scale`
+/// n·256, `mask` n − 1): the first and second texel index along one axis
+/// and the second's weight in 256ths. Out of range (|s·n·256| ≥ 2³¹) or
+/// NaN reads texel 0, as the scalar code's i32::MIN does.
 #[inline(always)]
-fn fixed_taps(s: v128, n: i32) -> (v128, v128, v128) {
-    let mask = i32x4_splat(n - 1);
-    let scaled = f32x4_mul(s, f32x4_splat(n as f32 * 256.0));
+fn fixed_taps(s: v128, scale: v128, mask: v128) -> (v128, v128, v128) {
+    let scaled = f32x4_mul(s, scale);
     let in_range = f32x4_lt(f32x4_abs(scaled), f32x4_splat(2_147_483_648.0));
     let fixed = v128_bitselect(i32x4_trunc_sat_f32x4(f32x4_nearest(scaled)), i32x4_splat(i32::MIN), in_range);
     let u = i32x4_sub(fixed, i32x4_splat(128));
@@ -91,20 +130,22 @@ fn indices(c0: v128, n: i32) -> (v128, v128) {
 struct Row(v128, v128);
 
 /// The two texel rows of each lane: (x0, r0) and (x1, r0), then (x0, r1)
-/// and (x1, r1), where r0 and r1 are the rows' first texels.
+/// and (x1, r1), where r0 and r1 are the rows' first texels; `last`, the
+/// last texel's byte offset ([`Sampler`]).
 #[inline(always)]
-fn fetch(tex: &Texture, x0: v128, x1: v128, r0: v128, r1: v128) -> [Row; 2] {
+fn fetch(tex: &Texture, last: v128, x0: v128, x1: v128, r0: v128, r1: v128) -> [Row; 2] {
     // every offset at most the last texel's, whatever the coordinates were
     // (the taps give only such indices; this makes the loads sound
     // regardless: the padding covers 8 bytes from the last texel)
-    let last = u32x4_splat(3 * (tex.width * tex.height - 1));
+    debug_assert_eq!(u32x4_extract_lane::<0>(last), 3 * (tex.width * tex.height - 1));
     let at = |r: v128, x: v128| {
         let i = i32x4_add(r, x);
         u32x4_min(i32x4_add(i32x4_add(i, i), i), last)
     };
     let base = tex.texels.as_ptr() as *const u8;
     let next = i32x4_add(x0, i32x4_splat(1));
-    if i32x4_all_true(i32x4_eq(x1, next)) {
+    // (a bitmask: V8 compiles all_true to six instructions)
+    if i32x4_bitmask(i32x4_eq(x1, next)) == 0xf {
         // the usual case: no lane at the last column, so each lane's two
         // texels of a row are one 8-byte load
         [pairs(base, at(r0, x0)), pairs(base, at(r1, x0))]
@@ -224,7 +265,7 @@ mod tests {
                     }
                 }
                 t.rotate_left(1);
-                let c = bilinear(&tex, f32x4(s[0], s[1], s[2], s[3]), f32x4(t[0], t[1], t[2], t[3]));
+                let c = bilinear(&Sampler::new(&tex), f32x4(s[0], s[1], s[2], s[3]), f32x4(t[0], t[1], t[2], t[3]));
                 for i in 0..4 {
                     let want = tex.sample(glam::Vec2::new(s[i], t[i]), Filter::Bilinear);
                     let got = [c[0], c[1], c[2]].map(|v| {
