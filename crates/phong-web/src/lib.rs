@@ -18,8 +18,8 @@
 //!
 //! The page's address may say what to show first:
 //! `?scene=demo&width=640&height=360` (the built-in demo at that size; the
-//! default) and `&bench=N` (render N frames and put their median time in
-//! `data-phong-ms`).
+//! default) and `&bench=N` (render for half a second, then N frames, and
+//! put their median time in `data-phong-ms`).
 
 #[cfg(target_arch = "wasm32")]
 mod page;
