@@ -144,7 +144,14 @@ await test("a model dropped on the page opens", async (page) => {
 });
 
 if (process.env.PHONG_BENCH) {
-  const page = await browser.newPage({ viewport: { width: 1400, height: 850 } });
+  // a browser of its own without a GPU process: the tests' SwiftShader
+  // draws the page's canvas on the same two cores as the bench and took
+  // the bunny's frames from 6 to 8 ms (web/test/bench.mjs does the same)
+  const quiet = await chromium.launch({
+    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+  });
+  const page = await quiet.newPage({ viewport: { width: 1400, height: 850 } });
   await page.goto(`${url}/?scene=demo&width=1280&height=720&bench=20`);
   await ready(page);
   console.log(`bench demo 1280x720: ${await attr(page, "data-phong-ms")} ms per frame (median of 20, one thread)`);
@@ -152,6 +159,7 @@ if (process.env.PHONG_BENCH) {
   await page.goto(`${url}/?${bunny}&bench=20`);
   await page.waitForSelector('body[data-phong-size="1280x720"][data-phong-message^="opened"]', { timeout: 60000 });
   console.log(`bench bunny 1280x720: ${await attr(page, "data-phong-ms")} ms per frame (median of 20, one thread)`);
+  await quiet.close();
 }
 
 await browser.close();
