@@ -6,13 +6,10 @@
 // compares builds, e.g. two commits' web/dist served side by side, each
 // by `python3 web/test/serve.py DIST PORT`: cross-origin isolated, so that
 // the page's clock counts in 5 µs steps, not 100 µs.)
-import { chromium } from "playwright-core";
+import { launchQuiet } from "./quiet.mjs";
 
 const [rounds, ...urls] = process.argv.slice(2);
-const browser = await chromium.launch({
-  executablePath: "/usr/bin/chromium",
-  args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync"],
-});
+const browser = await launchQuiet();
 const bunny = "url=samples/StanfordBunny/StanfordBunny.toml&with=stanford-bunny.obj";
 for (let r = 0; r < Number(rounds); r++) {
   for (const url of urls) {

@@ -9,6 +9,7 @@
 //   PHONG_BIN      the phong program, to render a downloaded scene file
 //   PHONG_BENCH    if set: print ms per frame for the demo and the bunny at 1280×720
 import { chromium } from "playwright-core";
+import { launchQuiet } from "./quiet.mjs";
 import { createHash } from "node:crypto";
 import { readFileSync, writeFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
@@ -146,11 +147,8 @@ await test("a model dropped on the page opens", async (page) => {
 if (process.env.PHONG_BENCH) {
   // a browser of its own without a GPU process: the tests' SwiftShader
   // draws the page's canvas on the same two cores as the bench and took
-  // the bunny's frames from 6 to 8 ms (web/test/bench.mjs does the same)
-  const quiet = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync"],
-  });
+  // the bunny's frames from 6 to 8 ms (as web/test/bench.mjs runs it)
+  const quiet = await launchQuiet();
   const page = await quiet.newPage({ viewport: { width: 1400, height: 850 } });
   await page.goto(`${url}/?scene=demo&width=1280&height=720&bench=20`);
   await ready(page);

@@ -4,20 +4,10 @@
 //   perf inject --jit -i page.data -o page.jit.data && perf report -i page.jit.data --sort sym
 // (URL a served web/dist; N frames; V8's jit-*.dump files land in the
 // working folder.)
-import { chromium } from "playwright-core";
+import { launchQuiet } from "./quiet.mjs";
 
 const [frames, url, scene] = process.argv.slice(2);
-const browser = await chromium.launch({
-  executablePath: "/usr/bin/chromium",
-  args: [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--js-flags=--perf-prof --no-wasm-lazy-compilation",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-  ],
-});
+const browser = await launchQuiet(["--js-flags=--perf-prof --no-wasm-lazy-compilation"]);
 const page = await browser.newPage({ viewport: { width: 1400, height: 850 } });
 const [query, done] =
   scene === "demo"

@@ -18,9 +18,10 @@ use crate::pipeline::raster::*;
 use crate::pipeline::setup::*;
 use crate::simd::portable::{F8, M8};
 
-/// The depth test of eight pixels at a time; in draw order (plain
-/// GL_LESS) or not (`.2`: the back faces' pass).
-struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest<Simd128Max>, bool);
+/// The depth test of eight pixels at a time; how it writes (`.2`: in draw
+/// order, plain GL_LESS, or not: the back faces' pass), found once per
+/// triangle.
+struct Sink<'a>(&'a mut TileFragments, &'a mut HiddenTest<Simd128Max>, Store);
 
 impl FragmentSink for Sink<'_> {
     #[inline(always)]
@@ -38,7 +39,6 @@ impl FragmentSink for Sink<'_> {
     fn fragments(&mut self, k: usize, mask: M8, id: u32, z: F8, l1: F8, l2: F8) {
         let cover = mask.0.as_ptr() as *const f32;
         let id = u32x4_splat(id);
-        let how = Store { depth_only: self.0.depth_only, any_order: self.2 };
         for h in [0, 4] {
             // SAFETY: each array holds eight lanes; h + 4 ≤ 8.
             let (c, z, l1, l2) = unsafe {
@@ -49,7 +49,7 @@ impl FragmentSink for Sink<'_> {
                     v128_load(l2.0.as_ptr().add(h) as *const v128),
                 )
             };
-            store4(self.0, k + h, c, id, z, l1, l2, how);
+            store4(self.0, k + h, c, id, z, l1, l2, self.2);
         }
     }
 }
@@ -242,7 +242,8 @@ fn rasterize_faces<F: Listed>(
         }
         let blocks = blocks_of(r);
         if !t.small {
-            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, F::BACK));
+            let how = Store { depth_only: out.depth_only, any_order: F::BACK };
+            large_triangle(t, id, r, ox, oy, &mut Sink(out, hidden, how));
             hidden.written(blocks);
             continue;
         }

@@ -56,7 +56,7 @@ pub fn bilinear(sampler: &Sampler, s: v128, t: v128) -> [v128; 3] {
         let (x0, x1, a) = fixed_taps(s, sampler.scale[0], sampler.mask[0]);
         let (y0, y1, b) = fixed_taps(t, sampler.scale[1], sampler.mask[1]);
         let shift = sampler.shift;
-        let rows = fetch(tex, sampler.end, x0, x1, i32x4_shl(y0, shift), i32x4_shl(y1, shift));
+        let rows = fetch(sampler, x0, x1, i32x4_shl(y0, shift), i32x4_shl(y1, shift));
         // the columns' weights as 16-bit pairs (256 − a, a), for the dot
         let a = v128_or(i32x4_sub(i32x4_splat(256), a), i32x4_shl(a, 16));
         let (bottom, top) = (row_fixed(rows[0], a), row_fixed(rows[1], a));
@@ -71,7 +71,7 @@ pub fn bilinear(sampler: &Sampler, s: v128, t: v128) -> [v128; 3] {
         let (x0, x1) = indices(u0, w);
         let (y0, y1) = indices(v0, h);
         let width = i32x4_splat(w);
-        let rows = fetch(tex, sampler.end, x0, x1, i32x4_mul(y0, width), i32x4_mul(y1, width));
+        let rows = fetch(sampler, x0, x1, i32x4_mul(y0, width), i32x4_mul(y1, width));
         let (bottom, top) = (row_channels(rows[0]), row_channels(rows[1]));
         std::array::from_fn(|c| {
             let bottom = lerp(bottom[c].0, bottom[c].1, a);
@@ -130,19 +130,17 @@ fn indices(c0: v128, n: i32) -> (v128, v128) {
 struct Row(v128, v128);
 
 /// The two texel rows of each lane: (x0, r0) and (x1, r0), then (x0, r1)
-/// and (x1, r1), where r0 and r1 are the rows' first texels; `last`, the
-/// last texel's byte offset ([`Sampler`]).
+/// and (x1, r1), where r0 and r1 are the rows' first texels.
 #[inline(always)]
-fn fetch(tex: &Texture, last: v128, x0: v128, x1: v128, r0: v128, r1: v128) -> [Row; 2] {
+fn fetch(sampler: &Sampler, x0: v128, x1: v128, r0: v128, r1: v128) -> [Row; 2] {
     // every offset at most the last texel's, whatever the coordinates were
     // (the taps give only such indices; this makes the loads sound
     // regardless: the padding covers 8 bytes from the last texel)
-    debug_assert_eq!(u32x4_extract_lane::<0>(last), 3 * (tex.width * tex.height - 1));
     let at = |r: v128, x: v128| {
         let i = i32x4_add(r, x);
-        u32x4_min(i32x4_add(i32x4_add(i, i), i), last)
+        u32x4_min(i32x4_add(i32x4_add(i, i), i), sampler.end)
     };
-    let base = tex.texels.as_ptr() as *const u8;
+    let base = sampler.tex.texels.as_ptr() as *const u8;
     let next = i32x4_add(x0, i32x4_splat(1));
     // (a bitmask: V8 compiles all_true to six instructions)
     if i32x4_bitmask(i32x4_eq(x1, next)) == 0xf {
