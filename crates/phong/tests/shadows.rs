@@ -380,7 +380,7 @@ fn maps_redrawn_into_former_buffers_are_fresh_maps() {
                     a.blocks.least == b.blocks.least && a.blocks.greatest == b.blocks.greatest,
                     "{name}, {step}, {k}"
                 );
-                assert!(a.blocks.cells == b.blocks.cells, "{name}, move {step}, face {k}: cells");
+                assert!(a.blocks.texels == b.blocks.texels, "{name}, move {step}, face {k}: texels");
                 assert_eq!(a.drawn, b.drawn, "{name}, move {step}, face {k}: tiles drawn");
             }
             // (some tiles drawn, some not: the case this holds)
@@ -391,13 +391,14 @@ fn maps_redrawn_into_former_buffers_are_fresh_maps() {
     }
 }
 
-/// Each 2×2-texel cell's bound is at most the least depth PCF can read
-/// around any of its texels (so "at most the bound" means all nine pass),
-/// and above its block's least somewhere (so it settles more than the
-/// block does): on each kind of light's map, at a size that is not a
-/// multiple of the blocks' or the cells'.
+/// Each texel's bound is at most the least depth PCF reads around it (so
+/// "at most the bound" means all nine pass), and above its block's least
+/// somewhere (so it settles more than the block does), and most texels'
+/// bounds are near that least (within a few steps, where the block's
+/// range allows): on each kind of light's map, at a size that is not a
+/// multiple of the blocks'.
 #[test]
-fn cell_bounds_are_lower_bounds_of_pcf_neighbourhoods() {
+fn texel_bounds_are_lower_bounds_of_pcf_neighbourhoods() {
     for (name, mut light) in lights(ShadowMode::Pcf) {
         light.shadow.resolution = 301;
         let scene = scene(light);
@@ -407,12 +408,12 @@ fn cell_bounds_are_lower_bounds_of_pcf_neighbourhoods() {
         let (size, stride) = (map.size as usize, map.size as usize + 2);
         for (k, face) in map.faces.iter().enumerate() {
             let b = &face.blocks;
-            assert_eq!(b.cells.len(), b.cells_across * b.cells_across + 3, "{name}, face {k}");
-            let mut above = 0;
+            assert_eq!(b.texels.len(), b.across * b.across * Blocks::TEXELS + 3, "{name}, face {k}");
+            let (mut above, mut near, mut finite) = (0, 0, 0);
             for v in 0..size {
                 for u in 0..size {
                     let block = (v / Blocks::SIDE) * b.across + u / Blocks::SIDE;
-                    let q = b.cells[(v / 2) * b.cells_across + u / 2];
+                    let q = b.texels[Blocks::texel_index(b.across, u, v)];
                     let bound = Blocks::bound(b.least[block], q, b.step);
                     let k9 = (v + 1) * stride + u + 1;
                     let least9 = [k9 - stride, k9, k9 + stride]
@@ -421,10 +422,17 @@ fn cell_bounds_are_lower_bounds_of_pcf_neighbourhoods() {
                         .fold(f32::INFINITY, |a, &d| a.min(d));
                     assert!(bound <= least9, "{name}, face {k}, texel ({u}, {v}): {bound} > {least9}");
                     above += (bound > b.least[block]) as usize;
+                    // (q as high as it goes: 254 steps above the least at most)
+                    if least9.is_finite() && b.least[block].is_finite() {
+                        finite += 1;
+                        let reach = Blocks::bound(b.least[block], 254, b.step).min(least9);
+                        near += (reach - bound <= 2.0 * b.step) as usize;
+                    }
                 }
             }
             if face.linear.iter().any(|d| d.is_finite()) {
-                assert!(above > 0, "{name}, face {k}: no cell above its block's least");
+                assert!(above > 0, "{name}, face {k}: no texel above its block's least");
+                assert!(near == finite, "{name}, face {k}: {near} of {finite} texels' bounds within 2 steps");
             }
         }
     }

@@ -113,8 +113,10 @@ pub fn covered_pixels(scene: &Scene) -> u64 {
 }
 
 /// [`memory_estimate`] with the counts already made. Shadows add their
-/// maps (4 B a texel, six faces for a point light) and the maps' own pass,
-/// which holds the casters' vertices and triangles a second time.
+/// maps (9 B a texel: the window depth, the depth along the axis and its
+/// bound, [`super::shadow::Blocks::texels`]; six faces for a point light)
+/// and the maps' own pass, which holds the casters' vertices and
+/// triangles a second time.
 fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
     let pixels = scene.output.width as u64 * scene.output.height as u64;
     let tiles = rayon::current_num_threads() as u64 * super::raster::TILE_BUFFER_BYTES as u64;
@@ -135,7 +137,7 @@ fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
         .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
         .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
         .saturating_add(tiles)
-        .saturating_add(texels.saturating_mul(4))
+        .saturating_add(texels.saturating_mul(9))
         .saturating_add(pass)
 }
 

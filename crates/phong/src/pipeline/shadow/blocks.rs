@@ -1,7 +1,7 @@
 //! The ranges of a shadow map's depths that settle most points before
 //! the map is read: over blocks of 8×8 texels (the least and greatest) and
-//! cells of 2×2 (a lower bound of the least PCF can read), made with the
-//! map, row of blocks by row of blocks.
+//! for each texel (a lower bound of the least of the nine PCF reads
+//! there), made with the map, row of blocks by row of blocks.
 
 use rayon::prelude::*;
 
@@ -21,23 +21,32 @@ pub struct Blocks {
     pub least: Vec<f32>,
     /// See `least`.
     pub greatest: Vec<f32>,
-    /// Cells of 2×2 texels along a row.
-    pub cells_across: usize,
-    /// For each cell, row by row (and 3 bytes more, for 4-byte gathers), a
-    /// lower bound of the least depth of its texels' 3×3 neighbourhoods:
-    /// its block's least + q · [`Blocks::step`]. Where d − bias is at most
-    /// it, every sample passes, as where it is at most a block's least;
-    /// that settles most of a caster's lit side (the point's own surface,
-    /// whose block's range straddles d) from a byte of a 1 MiB array
-    /// (for 2048²), which stays in cache, where PCF reads the map.
-    pub cells: Vec<u8>,
-    /// The depth a cell's step q stands for.
+    /// For each texel, a lower bound of the least depth of its 3×3
+    /// neighbourhood (the nine texels PCF reads there): its block's
+    /// least plus q · [`Blocks::step`]. Where d − bias is at most it, every
+    /// sample passes, as where it is at most a block's least; that settles
+    /// most of a caster's lit side (the point's own surface, whose block's
+    /// range straddles d) from one byte where PCF reads nine depths.
+    /// Block by block, each block's 8×8 texels row by row in 64 bytes (one
+    /// cache line: a group of nearby points reads a line or two, not a
+    /// line per row), and 3 bytes more for 4-byte gathers.
+    pub texels: Vec<u8>,
+    /// The depth a texel's step q stands for.
     pub step: f32,
 }
 
 impl Blocks {
     /// Texels on a block's side.
     pub const SIDE: usize = 8;
+    /// A block's texels (and bytes in [`Blocks::texels`]).
+    pub const TEXELS: usize = Self::SIDE * Self::SIDE;
+
+    /// Where texel (u, v)'s byte lies in [`Blocks::texels`], in a map of
+    /// `across` blocks a side.
+    #[inline(always)]
+    pub fn texel_index(across: usize, u: usize, v: usize) -> usize {
+        ((v / Self::SIDE) * across + u / Self::SIDE) * Self::TEXELS + (v % Self::SIDE) * Self::SIDE + u % Self::SIDE
+    }
 
     /// The blocks of `linear`, the border-padded depths of a map `size`
     /// texels on a side (`reuse`: a former map's, filled anew). With
@@ -55,12 +64,11 @@ impl Blocks {
         let step = Self::step_of(near, far);
         let stride = size + 2;
         let across = size.div_ceil(Self::SIDE);
-        let cells_across = size.div_ceil(2);
-        let (mut least, mut greatest, mut cells) = (reuse.least, reuse.greatest, reuse.cells);
+        let (mut least, mut greatest, mut texels) = (reuse.least, reuse.greatest, reuse.texels);
         let tile_rows = tile_rows.filter(|_| {
             reuse.across == across
                 && least.len() == across * across
-                && cells.len() == cells_across * cells_across + 3
+                && texels.len() == across * across * Self::TEXELS + 3
                 && reuse.step == step
         });
         if tile_rows.is_none() {
@@ -68,18 +76,18 @@ impl Blocks {
             least.resize(across * across, f32::INFINITY);
             greatest.clear();
             greatest.resize(across * across, f32::INFINITY);
-            cells.clear();
-            cells.resize(cells_across * cells_across + 3, 0);
+            texels.clear();
+            texels.resize(across * across * Self::TEXELS + 3, 0);
         }
         debug_assert_eq!(greatest.len(), least.len());
         let made = BlockRows::new(linear, size, step);
         let isa = Isa::detect();
-        // a block row's cells: SIDE / 2 rows of them
-        let cell_rows = cells[..cells_across * cells_across].par_chunks_mut(cells_across * Self::SIDE / 2);
-        let rows = least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).zip(cell_rows);
+        // a block row's texels: its blocks' 64 bytes each
+        let texel_rows = texels[..across * across * Self::TEXELS].par_chunks_mut(across * Self::TEXELS);
+        let rows = least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).zip(texel_rows);
         rows.enumerate().for_each_init(
             || [vec![0.0f32; stride], vec![0.0f32; stride], vec![0.0f32; stride]],
-            |scratch, (by, ((lo, hi), cells))| {
+            |scratch, (by, ((lo, hi), texels))| {
                 // (the map's rows first − 1 ..= first + SIDE, which rows of tiles hold)
                 if let Some(rows) = tile_rows {
                     let first = by * Self::SIDE;
@@ -90,19 +98,19 @@ impl Blocks {
                 }
                 #[cfg(target_arch = "x86_64")]
                 if let Some(avx2) = isa.avx2() {
-                    crate::simd::x86_64::shadow::fill_block_row(avx2, &made, by, lo, hi, cells, scratch);
+                    crate::simd::x86_64::shadow::fill_block_row(avx2, &made, by, lo, hi, texels, scratch);
                     return;
                 }
                 let _ = isa;
-                made.fill(by, (lo, hi), cells, scratch, BlockRows::cell_row);
+                made.fill(by, (lo, hi), texels, scratch, BlockRows::texel_row);
             },
         );
-        Blocks { across, least, greatest, cells_across, cells, step }
+        Blocks { across, least, greatest, texels, step }
     }
 
     /// A q ≤ 254 with [`Blocks::bound`]`(least, q, step)` ≤ `m`, the
     /// greatest or near it (0 where nothing is found: the bound is then
-    /// `least`, at most `m`). Branch-free, so that a row of cells
+    /// `least`, at most `m`). Branch-free, so that a row of texels
     /// vectorises: an estimate through `inv_step` (≈ 1 / step), taken down
     /// while its bound is above `m`.
     #[inline(always)]
@@ -130,7 +138,7 @@ impl Blocks {
         }
     }
 
-    /// The bound of cell `q`'s texels in a block of least `least`.
+    /// The bound of a texel's `q` in a block of least `least`.
     #[inline(always)]
     pub fn bound(least: f32, q: u8, step: f32) -> f32 {
         least + q as f32 * step
@@ -167,21 +175,20 @@ impl<'a> BlockRows<'a> {
     }
 
     /// Block row `by`: each block's least and greatest (`lo`, `hi`) and
-    /// its cells' bounds (`cells`: SIDE / 2 rows of them), in plain loops
+    /// its texels' bounds (`texels`: 64 bytes a block), in plain loops
     /// that vectorise (`scratch`: three rows of `size` + 2).
-    /// (`cell_row`: [`BlockRows::cell_row`], or the same in another ISA.)
+    /// (`texel_row`: [`BlockRows::texel_row`], or the same in another ISA.)
     #[inline(always)]
     pub(crate) fn fill(
         &self,
         by: usize,
         (lo, hi): (&mut [f32], &mut [f32]),
-        cells: &mut [u8],
+        texels: &mut [u8],
         scratch: &mut [Vec<f32>; 3],
-        cell_row: impl Fn(&Self, &[f32], &[f32], &mut [u8]),
+        texel_row: impl Fn(&Self, &[f32], &[f32], &mut [u8], usize),
     ) {
         let (linear, size, stride) = (self.linear, self.size, self.size + 2);
-        let cells_across = size.div_ceil(2);
-        let [low, high, pair] = scratch;
+        let [low, high, least3] = scratch;
         // (no NaN among the depths: plain compares, which vectorise)
         let min = |a: f32, b: f32| if b < a { b } else { a };
         let max = |a: f32, b: f32| if b > a { b } else { a };
@@ -202,33 +209,34 @@ impl<'a> BlockRows<'a> {
             *lo = low[cols.clone()].iter().fold(f32::INFINITY, |a, &b| min(a, b));
             *hi = high[cols].iter().fold(f32::NEG_INFINITY, |a, &b| max(a, b));
         }
-        // each cell's bound: the least over its 4×4 texels (the 3×3
-        // around each of its four), padded rows and columns 2i ..= 2i + 3
-        for (j, row) in cells.chunks_mut(cells_across).enumerate() {
-            let y = first + 2 * j;
+        // each texel's bound: the least over its 3×3, padded rows and
+        // columns t ..= t + 2 for texel t (rows of the last block row
+        // beyond the map stay 0, a bound of the block's least)
+        for j in 0..Blocks::SIDE.min(size - first) {
+            let y = first + j;
             low.copy_from_slice(&linear[y * stride..][..stride]);
-            for r in y + 1..(y + 4).min(stride) {
+            for r in y + 1..y + 3 {
                 for (l, &d) in low.iter_mut().zip(&linear[r * stride..][..stride]) {
                     *l = min(*l, d);
                 }
             }
-            // (of pairs of columns, then of pairs of pairs)
-            for (p, w) in pair.iter_mut().zip(low.windows(2)) {
-                *p = min(w[0], w[1]);
+            for (m, w) in least3.iter_mut().zip(low.windows(3)) {
+                *m = min(min(w[0], w[1]), w[2]);
             }
-            pair[stride - 1] = low[stride - 1];
-            cell_row(self, pair, lo, row);
+            texel_row(self, &least3[..size], lo, texels, j);
         }
     }
 
-    /// A row of cells from `pair` (the least of each two columns of its
-    /// four rows) and its blocks' least `lo`: cell i's bound is of
-    /// min(pair[2i], pair[2i + 2]) (2i + 2 ≤ size + 1: within the row).
+    /// Row `j` of each block's texels (of `texels`, a block row's) from
+    /// `least3` (the least of each texel's 3×3, `size` of them) and the
+    /// blocks' least `lo`.
     #[inline(always)]
-    pub(crate) fn cell_row(&self, pair: &[f32], lo: &[f32], row: &mut [u8]) {
-        for (i, cell) in row.iter_mut().enumerate() {
-            let m = if pair[2 * i + 2] < pair[2 * i] { pair[2 * i + 2] } else { pair[2 * i] };
-            *cell = Blocks::quantize(m, lo[i / (Blocks::SIDE / 2)], self.step, self.inv_step);
+    pub(crate) fn texel_row(&self, least3: &[f32], lo: &[f32], texels: &mut [u8], j: usize) {
+        let blocks = texels.chunks_mut(Blocks::TEXELS).zip(least3.chunks(Blocks::SIDE)).zip(lo);
+        for ((block, least3), &least) in blocks {
+            for (q, &m) in block[j * Blocks::SIDE..].iter_mut().zip(least3) {
+                *q = Blocks::quantize(m, least, self.step, self.inv_step);
+            }
         }
     }
 }

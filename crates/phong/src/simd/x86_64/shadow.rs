@@ -12,10 +12,10 @@
 //! small array that stays in cache, where the map itself does not) is read
 //! first: where d − bias is at most the least, every sample passes (1);
 //! beyond the greatest, none does (0). Only where some lane is left, near
-//! a shadow's edge, is the next bound read: the point's 2×2-texel cell's
-//! ([`Blocks::cells`], a byte each, in cache too), at most which every
-//! sample passes; it settles most of a caster's lit side. Only lanes
-//! still left read the map (PCF's nine, or the one texel). The same shares as
+//! a shadow's edge, is the next bound read: the point's texel's
+//! ([`Blocks::texels`], a byte each, a block's in one cache line), at most
+//! which all nine samples pass; it settles most of a caster's lit side.
+//! Only lanes still left read the map (PCF's nine, or the one texel). The same shares as
 //! [`crate::pipeline::shadow::LightMap::lit_lanes`], so the same bits (a
 //! test holds the fused pass to the general path).
 
@@ -48,8 +48,8 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
     // eight neighbours, all within the (size + 2)² border-padded depths
     // (checked below), and block (v / SIDE)·across + u / SIDE, within the
     // across² blocks (checked below: across·SIDE ≥ size), and the four
-    // bytes from cell (v / 2)·cells_across + u / 2, within the cells and
-    // their 3 bytes more (checked below: 2·cells_across ≥ size).
+    // bytes from that block's texel (v % SIDE)·SIDE + u % SIDE, within
+    // the texels and their 3 bytes more (checked below).
     unsafe {
         let one = _mm256_set1_ps(1.0);
         if face.linear.len() != (stride * stride) as usize {
@@ -86,23 +86,22 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
                 _mm256_srlv_epi32(col, log),
             );
             // (each read only where the ones before it left some lane: the
-            // lit ground needs the least alone, a caster's lit side the cell)
+            // lit ground needs the least alone, a caster's lit side the texel)
             let least = _mm256_mask_i32gather_ps::<4>(zero, blocks.least.as_ptr(), b, inside);
             let pass = _mm256_and_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(threshold, least), inside);
             settled = _mm256_and_ps(pass, one);
             left = _mm256_andnot_ps(pass, inside);
-            // then the 2×2-texel cell's bound: at most it, all pass
-            let across = blocks.cells_across;
-            if _mm256_movemask_ps(left) != 0
-                && blocks.cells.len() == across * across + 3
-                && 2 * across >= map.size as usize
-            {
-                let c = _mm256_add_epi32(
-                    _mm256_mullo_epi32(_mm256_srli_epi32::<1>(row), _mm256_set1_epi32(across as i32)),
-                    _mm256_srli_epi32::<1>(col),
+            // then the texel's own bound: at most it, all nine pass
+            if _mm256_movemask_ps(left) != 0 && blocks.texels.len() == blocks.least.len() * Blocks::TEXELS + 3 {
+                // (Blocks::texel_index)
+                let in_block = |i: __m256i| _mm256_and_si256(i, _mm256_set1_epi32(Blocks::SIDE as i32 - 1));
+                const LOG_SIDE: i32 = Blocks::SIDE.trailing_zeros() as i32;
+                let t = _mm256_add_epi32(
+                    _mm256_slli_epi32::<{ 2 * LOG_SIDE }>(b),
+                    _mm256_add_epi32(_mm256_slli_epi32::<LOG_SIDE>(in_block(row)), in_block(col)),
                 );
-                let cells = blocks.cells.as_ptr() as *const i32;
-                let q = _mm256_mask_i32gather_epi32::<1>(_mm256_setzero_si256(), cells, c, _mm256_castps_si256(left));
+                let texels = blocks.texels.as_ptr() as *const i32;
+                let q = _mm256_mask_i32gather_epi32::<1>(_mm256_setzero_si256(), texels, t, _mm256_castps_si256(left));
                 let q = _mm256_cvtepi32_ps(_mm256_and_si256(q, _mm256_set1_epi32(0xff)));
                 // (Blocks::bound's operations)
                 let bound = _mm256_add_ps(least, _mm256_mul_ps(q, _mm256_set1_ps(blocks.step)));
@@ -192,18 +191,18 @@ pub fn flat_bias(t: Avx2, map: &LightMap, light: &Light, n: V3<F8>) -> Option<F8
 }
 
 /// [`BlockRows::fill`] in AVX2: its plain loops, eight texels wide, and
-/// the cells' bounds eight at a time ([`cell_row`]).
+/// the texels' bounds a block's row at a time ([`texel_row`]).
 pub(crate) fn fill_block_row(
     avx2: Avx2,
     rows: &BlockRows,
     by: usize,
     lo: &mut [f32],
     hi: &mut [f32],
-    cells: &mut [u8],
+    texels: &mut [u8],
     scratch: &mut [Vec<f32>; 3],
 ) {
     // SAFETY: the token proves the CPU has AVX2.
-    unsafe { fill_block_row_avx2(avx2, rows, by, lo, hi, cells, scratch) }
+    unsafe { fill_block_row_avx2(avx2, rows, by, lo, hi, texels, scratch) }
 }
 
 #[target_feature(enable = "avx2")]
@@ -213,33 +212,31 @@ fn fill_block_row_avx2(
     by: usize,
     lo: &mut [f32],
     hi: &mut [f32],
-    cells: &mut [u8],
+    texels: &mut [u8],
     scratch: &mut [Vec<f32>; 3],
 ) {
-    rows.fill(by, (lo, hi), cells, scratch, |rows, pair, lo, row| cell_row(avx2, rows, pair, lo, row));
+    rows.fill(by, (lo, hi), texels, scratch, |rows, least3, lo, texels, j| {
+        texel_row(avx2, rows, least3, lo, texels, j)
+    });
 }
 
-/// [`BlockRows::cell_row`], eight cells (two blocks' four) at a time: the
-/// same operations as [`Blocks::quantize`] lane by lane, so the same bytes;
-/// the last cells by the plain loop.
+/// [`BlockRows::texel_row`], a block's eight texels at a time: the same
+/// operations as [`Blocks::quantize`] lane by lane, so the same bytes; a
+/// last block narrower than eight by the plain loop.
 #[inline(always)]
-fn cell_row(_: Avx2, rows: &BlockRows, pair: &[f32], lo: &[f32], row: &mut [u8]) {
+fn texel_row(_: Avx2, rows: &BlockRows, least3: &[f32], lo: &[f32], texels: &mut [u8], j: usize) {
     let (step, inv_step) = (rows.step, rows.inv_step);
-    let mut i = 0;
-    // SAFETY: the token proves AVX2; the loads read pair[2i .. 2i + 18],
-    // within pair (checked), lo[i / 4 + 1] within lo (cell i + 4 is in the
-    // row, so its block is), and the stores row[i .. i + 8], in the row.
+    let mut bx = 0;
+    // SAFETY: the token proves AVX2; the loads read least3[8·bx .. 8·bx + 8]
+    // (checked) and lo[bx] (checked), the store texels[64·bx + 8·j ..][..8],
+    // within the block's 64 bytes (checked: j < 8).
     unsafe {
         let (zero, top) = (_mm256_setzero_ps(), _mm256_set1_ps(254.0));
         let (steps, inv) = (_mm256_set1_ps(step), _mm256_set1_ps(inv_step));
-        while i + 8 <= row.len() && 2 * i + 18 <= pair.len() && i / 4 + 1 < lo.len() {
-            let p = pair.as_ptr().add(2 * i);
-            let a = _mm256_min_ps(_mm256_loadu_ps(p), _mm256_loadu_ps(p.add(2)));
-            let b = _mm256_min_ps(_mm256_loadu_ps(p.add(8)), _mm256_loadu_ps(p.add(10)));
-            // the even lanes of a then b: m for cells i .. i + 8
-            let evens = _mm256_shuffle_ps::<0b10_00_10_00>(a, b);
-            let m = _mm256_castpd_ps(_mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_castps_pd(evens)));
-            let least = _mm256_setr_m128(_mm_set1_ps(lo[i / 4]), _mm_set1_ps(lo[i / 4 + 1]));
+        while (bx + 1) * Blocks::SIDE <= least3.len() && bx < lo.len() && (bx + 1) * Blocks::TEXELS <= texels.len() {
+            assert!(j < Blocks::SIDE);
+            let m = _mm256_loadu_ps(least3.as_ptr().add(bx * Blocks::SIDE));
+            let least = _mm256_set1_ps(lo[bx]);
             // (Blocks::quantize: the estimate, clamped, NaN to 0)
             let e = _mm256_mul_ps(_mm256_sub_ps(m, least), inv);
             let positive = _mm256_cmp_ps::<_CMP_GT_OQ>(e, zero);
@@ -254,15 +251,17 @@ fn cell_row(_: Avx2, rows: &BlockRows, pair: &[f32], lo: &[f32], row: &mut [u8])
                 q = _mm256_add_epi32(q, down);
             }
             q = _mm256_andnot_si256(above(q), q);
+            // (eight 32-bit values in 0..=254 to bytes: 0 1 2 3 of each half)
             let bytes = _mm256_packus_epi16(_mm256_packus_epi32(q, q), _mm256_setzero_si256());
-            let out = row.as_mut_ptr().add(i);
+            let out = texels.as_mut_ptr().add(bx * Blocks::TEXELS + j * Blocks::SIDE);
             (out as *mut i32).write_unaligned(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
             (out.add(4) as *mut i32).write_unaligned(_mm_cvtsi128_si32(_mm256_extracti128_si256::<1>(bytes)));
-            i += 8;
+            bx += 1;
         }
     }
-    let (pair, lo) = (&pair[2 * i..], &lo[i / 4..]);
-    rows.cell_row(pair, lo, &mut row[i..]);
+    let (least3, lo) = (&least3[bx * Blocks::SIDE..], &lo[bx.min(lo.len())..]);
+    let rest = (bx * Blocks::TEXELS).min(texels.len());
+    rows.texel_row(least3, lo, &mut texels[rest..], j);
 }
 
 #[cfg(test)]
@@ -270,9 +269,9 @@ mod tests {
     use super::*;
     use crate::simd::Isa;
 
-    /// The AVX2 block rows give the plain loops' ranges and cells, byte
+    /// The AVX2 block rows give the plain loops' ranges and texels, byte
     /// for byte: on depths with steps, plateaus, empty (infinite) patches
-    /// and sizes that are not multiples of a block or a cell.
+    /// and sizes that are not multiples of a block.
     #[test]
     fn block_rows_in_avx2_are_the_plain_ones() {
         let Some(avx2) = Isa::detect().avx2() else { return };
@@ -298,13 +297,11 @@ mod tests {
             for step in [4.0 / 16384.0, 1e-9, 0.0, 0.5] {
                 let rows = BlockRows::new(&linear, size, step);
                 let across = size.div_ceil(Blocks::SIDE);
-                let cells_across = size.div_ceil(2);
                 for by in 0..across {
-                    let cell_rows = (size.div_ceil(2) - by * Blocks::SIDE / 2).min(Blocks::SIDE / 2);
-                    let mut plain = (vec![0.0; across], vec![0.0; across], vec![0u8; cells_across * cell_rows]);
+                    let mut plain = (vec![0.0; across], vec![0.0; across], vec![0u8; across * Blocks::TEXELS]);
                     let mut fast = plain.clone();
                     let mut scratch = [vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]];
-                    rows.fill(by, (&mut plain.0, &mut plain.1), &mut plain.2, &mut scratch, BlockRows::cell_row);
+                    rows.fill(by, (&mut plain.0, &mut plain.1), &mut plain.2, &mut scratch, BlockRows::texel_row);
                     fill_block_row(avx2, &rows, by, &mut fast.0, &mut fast.1, &mut fast.2, &mut scratch);
                     assert_eq!(plain, fast, "size {size}, step {step}, block row {by}");
                     assert!(plain.2.iter().any(|&q| q > 0) || step == 0.0 || size < 8, "size {size}, step {step}");
