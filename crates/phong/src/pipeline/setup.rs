@@ -203,6 +203,7 @@ pub fn plane_at<T: Real>(a0: T, d1: T, d2: T, l1: T, l2: T) -> T {
 
 // the sizes the memory estimate (crate::limits) and the cache lines assume
 const _: () = assert!(std::mem::size_of::<Coverage>() == 80 && std::mem::size_of::<Interpolants>() == 112);
+const _: () = assert!(std::mem::size_of::<ProjectedVertex>() == 64);
 
 /// One triangle's setup: its coverage and its interpolants.
 #[derive(Clone, Copy, Debug)]
@@ -219,8 +220,10 @@ pub struct Triangle {
 /// A vertex in window coordinates, after the perspective divide.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WindowVertex {
-    x: i64,
-    y: i64,
+    /// x and y in fixed point: at most 2²³ in size (the guard band's
+    /// MAX_COORD · ONE), so 32 bits; setup's products take 64.
+    x: i32,
+    y: i32,
     z: f32,
     /// 1/w and the varyings over w.
     attrs: [f32; ATTRS],
@@ -232,7 +235,10 @@ pub struct WindowVertex {
 /// A vertex after the vertex stage, ready for setup: which clip planes it is
 /// outside of and, when it is inside all, its window coordinates, so that
 /// the perspective divide happens once per vertex, not once per triangle.
+/// One cache line: setup reads the vertices in the mesh's index order,
+/// which on a large mesh is mostly a miss each.
 #[derive(Clone, Copy, Debug, Default)]
+#[repr(align(64))]
 pub struct ProjectedVertex {
     /// Which clip planes the vertex is outside of, one bit each.
     pub outcode: u32,
@@ -313,18 +319,19 @@ pub fn setup_projected(
     height: u32,
     out: &mut Chunk,
 ) {
-    set_up([v[0].window, v[1].window, v[2].window], flat, draw, width, height, out);
+    set_up([&v[0].window, &v[1].window, &v[2].window], flat, draw, width, height, out);
 }
 
-/// [`setup_triangle`], or [`setup_flat`] with a `flat` normal, appended to
-/// `out`.
+/// [`setup_triangle`], made flat ([`make_flat`]) with a `flat` normal,
+/// appended to `out`. (The vertices by reference and the triangle built
+/// where it is pushed: copied by value, their 216 and 228 bytes were a
+/// fifth of setup's time on a large mesh.)
 #[inline(always)]
-fn set_up(v: [WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32, height: u32, out: &mut Chunk) {
-    let t = match flat {
-        None => setup_triangle(v, draw, width, height),
-        Some(n) => setup_flat(v, n, draw, width, height),
-    };
-    if let Some(t) = t {
+fn set_up(v: [&WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32, height: u32, out: &mut Chunk) {
+    if let Some(mut t) = setup_triangle(v, draw, width, height) {
+        if let Some(n) = flat {
+            make_flat(&mut t, n);
+        }
         out.flat |= flat.is_some();
         if draw.colours {
             out.colours.push(t.colours);
@@ -344,7 +351,7 @@ fn to_window(v: &ClipVertex, width: u32, height: u32) -> WindowVertex {
     // and subtracting 1.5·2⁵² (no rounding instruction on baseline x86-64).
     let snap = |c: f32| {
         const MAGIC: f64 = 6_755_399_441_055_744.0;
-        ((c.clamp(-MAX_COORD, MAX_COORD) as f64 * ONE as f64 + MAGIC) - MAGIC) as i64
+        ((c.clamp(-MAX_COORD, MAX_COORD) as f64 * ONE as f64 + MAGIC) - MAGIC) as i32
     };
     let f = &v.varyings;
     WindowVertex {
@@ -376,33 +383,32 @@ pub fn setup_polygon(
     let mut prev = to_window(&poly[1], width, height);
     for v in &poly[2..] {
         let next = to_window(v, width, height);
-        set_up([first, prev, next], flat, draw, width, height, out);
+        set_up([&first, &prev, &next], flat, draw, width, height, out);
         prev = next;
     }
 }
 
-/// [`setup_triangle`] for a triangle whose normal is `n` at all three
-/// vertices: `n` is kept as it is (not over w), with no differences, and
-/// the triangle marked [`FLAT_NORMAL`].
-fn setup_flat(mut v: [WindowVertex; 3], n: glam::Vec3, draw: Draw, width: u32, height: u32) -> Option<Triangle> {
-    for w in &mut v {
-        w.attrs[1..4].copy_from_slice(&n.to_array());
-    }
-    let mut t = setup_triangle(v, draw, width, height)?;
+/// A set-up triangle whose normal is `n` at all three vertices: `n` is
+/// kept as it is (not over w), with no differences, and the triangle
+/// marked [`FLAT_NORMAL`].
+#[inline(always)]
+fn make_flat(t: &mut Triangle, n: glam::Vec3) {
     let i = &mut t.interpolants;
     i.draw |= FLAT_NORMAL;
+    i.attrs[0][1..4].copy_from_slice(&n.to_array());
     // exactly 0, even for infinities
     i.attrs[1][1..4].fill(0.0);
     i.attrs[2][1..4].fill(0.0);
-    Some(t)
 }
 
-fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32) -> Option<Triangle> {
+#[inline(always)]
+fn setup_triangle(mut v: [&WindowVertex; 3], draw: Draw, width: u32, height: u32) -> Option<Triangle> {
     // Pixel x is a candidate when lo ≤ 256·x + 128 ≤ hi.
     let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
     let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
-    let (lo_x, hi_x) = (v[0].x.min(v[1].x).min(v[2].x), v[0].x.max(v[1].x).max(v[2].x));
-    let (lo_y, hi_y) = (v[0].y.min(v[1].y).min(v[2].y), v[0].y.max(v[1].y).max(v[2].y));
+    let mut xy = v.map(|v| [v.x as i64, v.y as i64]);
+    let (lo_x, hi_x) = (xy[0][0].min(xy[1][0]).min(xy[2][0]), xy[0][0].max(xy[1][0]).max(xy[2][0]));
+    let (lo_y, hi_y) = (xy[0][1].min(xy[1][1]).min(xy[2][1]), xy[0][1].max(xy[1][1]).max(xy[2][1]));
     // samples lie within half a pixel of the centre
     let spread = if draw.multisample { HALF - 1 } else { 0 };
     let x0 = first_px(lo_x - spread).max(0);
@@ -416,7 +422,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     // Twice the signed area, in window coordinates with y down: negative
     // for a triangle counter-clockwise in GL's y-up view, GL's front face.
     // Culled as asked; the rest made positive by swapping two vertices.
-    let area2 = (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[2].x - v[0].x) * (v[1].y - v[0].y);
+    let area2 = (xy[1][0] - xy[0][0]) * (xy[2][1] - xy[0][1]) - (xy[2][0] - xy[0][0]) * (xy[1][1] - xy[0][1]);
     if area2 == 0 {
         return None;
     }
@@ -428,6 +434,7 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     }
     if area2 < 0 {
         v.swap(1, 2);
+        xy.swap(1, 2);
     }
     let draw = draw.call | if back { BACK_FACING } else { 0 };
     let mut a = [0i64; 3];
@@ -435,10 +442,10 @@ fn setup_triangle(mut v: [WindowVertex; 3], draw: Draw, width: u32, height: u32)
     let mut c = [0i64; 3];
     for i in 0..3 {
         // edge from P to Q, opposite vertex i: E = (Q − P) × (S − P)
-        let (p, q) = (&v[(i + 1) % 3], &v[(i + 2) % 3]);
-        a[i] = p.y - q.y;
-        b[i] = q.x - p.x;
-        c[i] = -(a[i] * p.x + b[i] * p.y);
+        let ([px, py], [qx, qy]) = (xy[(i + 1) % 3], xy[(i + 2) % 3]);
+        a[i] = py - qy;
+        b[i] = qx - px;
+        c[i] = -(a[i] * px + b[i] * py);
         // Fill rule: coverage is tested as E ≥ 0 on edges that own the
         // samples lying on them, E > 0 (for integers, E − 1 ≥ 0) on the
         // others.
