@@ -222,6 +222,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Framebuffer {
 /// chunk of [`Triangles`].
 const SETUP_CHUNK: usize = 8192;
 
+/// How many triangles ahead setup asks for a triangle's vertices.
+const VERTEX_PREFETCH_AHEAD: usize = 8;
+
 impl Renderer {
     /// Renders one frame of `scene` into a new framebuffer.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
@@ -369,6 +372,11 @@ impl Renderer {
             // keeps them, to list every fragment that lost
             let mut last = [u32::MAX; 3];
             for (index, tri) in (start..).zip(&mesh.triangles[start..end]) {
+                // the vertices of a triangle further on (in a large mesh's
+                // order, mostly not in cache)
+                if let Some(ahead) = mesh.triangles.get(index + VERTEX_PREFETCH_AHEAD) {
+                    ahead.iter().filter_map(|&i| projected.get(i as usize)).for_each(crate::simd::prefetch);
+                }
                 if tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2] {
                     if *tri == last && !sources {
                         continue;

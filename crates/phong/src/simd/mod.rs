@@ -26,6 +26,21 @@ pub mod x86_64;
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
+/// Asks for the cache line holding `value` ahead of its use: where a
+/// stage reads memory in an order the processor cannot foresee (a mesh's
+/// vertices by its indices). Nothing on other targets.
+#[inline(always)]
+pub fn prefetch<T>(value: &T) {
+    // SAFETY: SSE is part of x86-64; a prefetch reads nothing the
+    // program sees and cannot fault.
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(value as *const T as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}
+
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 pub use wasm32::fused;
 /// The chapter's case in one pass (interpolation, fragment shader and
