@@ -80,10 +80,12 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
         let mut settled = _mm256_setzero_ps();
         let mut left = inside;
         if blocks.least.len() == blocks.across * blocks.across && blocks.across * Blocks::SIDE >= map.size as usize {
-            let log = _mm256_set1_epi32(Blocks::SIDE.trailing_zeros() as i32);
+            // (a block's side and a texel's place in it as shifts: SIDE is a
+            // power of two)
+            const LOG_SIDE: i32 = Blocks::SIDE.trailing_zeros() as i32;
             let b = _mm256_add_epi32(
-                _mm256_mullo_epi32(_mm256_srlv_epi32(row, log), _mm256_set1_epi32(blocks.across as i32)),
-                _mm256_srlv_epi32(col, log),
+                _mm256_mullo_epi32(_mm256_srli_epi32::<LOG_SIDE>(row), _mm256_set1_epi32(blocks.across as i32)),
+                _mm256_srli_epi32::<LOG_SIDE>(col),
             );
             // (each read only where the ones before it left some lane: the
             // lit ground needs the least alone, a caster's lit side the texel)
@@ -95,7 +97,6 @@ pub fn lit(t: Avx2, map: &LightMap, light: &Light, p: V3<F8>, n: V3<F8>, lanes: 
             if _mm256_movemask_ps(left) != 0 && blocks.texels.len() == blocks.least.len() * Blocks::TEXELS + 3 {
                 // (Blocks::texel_index)
                 let in_block = |i: __m256i| _mm256_and_si256(i, _mm256_set1_epi32(Blocks::SIDE as i32 - 1));
-                const LOG_SIDE: i32 = Blocks::SIDE.trailing_zeros() as i32;
                 let t = _mm256_add_epi32(
                     _mm256_slli_epi32::<{ 2 * LOG_SIDE }>(b),
                     _mm256_add_epi32(_mm256_slli_epi32::<LOG_SIDE>(in_block(row)), in_block(col)),
@@ -227,6 +228,7 @@ fn fill_block_row_avx2(
 fn texel_row(_: Avx2, rows: &BlockRows, least3: &[f32], lo: &[f32], texels: &mut [u8], j: usize) {
     let (step, inv_step) = (rows.step, rows.inv_step);
     let mut bx = 0;
+    assert!(j < Blocks::SIDE);
     // SAFETY: the token proves AVX2; the loads read least3[8·bx .. 8·bx + 8]
     // (checked) and lo[bx] (checked), the store texels[64·bx + 8·j ..][..8],
     // within the block's 64 bytes (checked: j < 8).
@@ -234,7 +236,6 @@ fn texel_row(_: Avx2, rows: &BlockRows, least3: &[f32], lo: &[f32], texels: &mut
         let (zero, top) = (_mm256_setzero_ps(), _mm256_set1_ps(254.0));
         let (steps, inv) = (_mm256_set1_ps(step), _mm256_set1_ps(inv_step));
         while (bx + 1) * Blocks::SIDE <= least3.len() && bx < lo.len() && (bx + 1) * Blocks::TEXELS <= texels.len() {
-            assert!(j < Blocks::SIDE);
             let m = _mm256_loadu_ps(least3.as_ptr().add(bx * Blocks::SIDE));
             let least = _mm256_set1_ps(lo[bx]);
             // (Blocks::quantize: the estimate, clamped, NaN to 0)
