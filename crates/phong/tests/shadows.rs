@@ -304,19 +304,19 @@ fn the_maps_are_kept_while_only_the_camera_moves() {
     let mut scene = scene(light);
     let mut r = Renderer::default();
     r.render(&scene, &phong::RenderOptions::default());
-    let first = r.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.as_ptr();
+    let first = r.shadow_maps().unwrap().map(0).unwrap().faces[0].linear.as_ptr();
     scene.camera.eye = DVec3::new(3.0, 5.0, 5.0);
     r.render(&scene, &phong::RenderOptions::default());
-    assert_eq!(r.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.as_ptr(), first, "kept");
+    assert_eq!(r.shadow_maps().unwrap().map(0).unwrap().faces[0].linear.as_ptr(), first, "kept");
     scene.lights[0].direction = Vec3::new(-0.4, 1.0, 0.3).normalize();
     r.render(&scene, &phong::RenderOptions::default());
     let again = &r.shadow_maps().unwrap().map(0).unwrap().faces[0];
     let fresh = {
         let mut f = Renderer::default();
         f.render(&scene, &phong::RenderOptions::default());
-        f.shadow_maps().unwrap().map(0).unwrap().faces[0].depth.clone()
+        f.shadow_maps().unwrap().map(0).unwrap().faces[0].linear.clone()
     };
-    assert!(again.depth == fresh, "made anew for the new light");
+    assert!(again.linear == fresh, "made anew for the new light");
 }
 
 /// `explain` reports each light's shadow test, and its sum is the pixel
@@ -374,7 +374,6 @@ fn maps_redrawn_into_former_buffers_are_fresh_maps() {
             let (a, b) = (kept.shadow_maps().unwrap().map(0).unwrap(), fresh.shadow_maps().unwrap().map(0).unwrap());
             assert_eq!(a.faces.len(), b.faces.len());
             for (k, (a, b)) in a.faces.iter().zip(&b.faces).enumerate() {
-                assert!(a.depth == b.depth, "{name}, move {step}, face {k}: depth");
                 assert!(a.linear == b.linear, "{name}, move {step}, face {k}: linear depths");
                 assert!(
                     a.blocks.least == b.blocks.least && a.blocks.greatest == b.blocks.greatest,

@@ -113,8 +113,8 @@ pub fn covered_pixels(scene: &Scene) -> u64 {
 }
 
 /// [`memory_estimate`] with the counts already made. Shadows add their
-/// maps (9 B a texel: the window depth, the depth along the axis and its
-/// bound, [`super::shadow::Blocks::texels`]; six faces for a point light)
+/// maps (5 B a texel: the depth along the axis and its bound,
+/// [`super::shadow::Blocks::texels`]; six faces for a point light)
 /// and the maps' own pass, which holds the casters' vertices and
 /// triangles a second time.
 fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
@@ -137,7 +137,7 @@ fn estimate(scene: &Scene, vertices: u64, triangles: u64) -> u64 {
         .saturating_add(triangles.saturating_mul(BYTES_PER_TRIANGLE))
         .saturating_add(pixels.saturating_mul(BYTES_PER_PIXEL))
         .saturating_add(tiles)
-        .saturating_add(texels.saturating_mul(9))
+        .saturating_add(texels.saturating_mul(5))
         .saturating_add(pass)
 }
 

@@ -63,7 +63,9 @@ pub struct Face {
     /// (perspective: times d at depth d).
     pub texel: f32,
     /// Window depths, `size` × `size`, row 0 at the top; 1.0 where
-    /// nothing was drawn.
+    /// nothing was drawn: what [`ShadowMaps::from_maps`] is given. Empty
+    /// in the maps a renderer draws, which keep only [`Face::linear`]
+    /// (16 MiB a 2048² map that nothing would read).
     pub depth: Vec<f32>,
     /// The same as depths along the axis, with a border of one empty
     /// (infinite) texel all round, (`size` + 2)² in all: what the test
@@ -726,11 +728,11 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
             pass.bins.insert_all(&pass.triangles);
             let old = former.pop();
             let (buffers, blocks) = match old {
-                Some(f) => ((f.depth, f.linear, f.drawn), f.blocks),
+                Some(f) => ((f.linear, f.drawn), f.blocks),
                 None => Default::default(),
             };
             let touched: Vec<bool>;
-            ((face.depth, face.linear, face.drawn), touched) = depth_buffer(face, pass, isa, size, alpha_test, buffers);
+            ((face.linear, face.drawn), touched) = depth_buffer(face, pass, isa, size, alpha_test, buffers);
             // (the block rows near a tile drawn now or before: the others
             // stay as they were, the range of an empty window)
             face.blocks = Blocks::of(&face.linear, size as usize, (face.near, face.far), blocks, Some(&touched));
@@ -739,11 +741,12 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
     ShadowMaps { maps, key: Key::of(scene) }
 }
 
-/// The depth buffer of the pass's set-up triangles: the rasterizer's depth
+/// The depth pass of the pass's set-up triangles: the rasterizer's depth
 /// test, tile by tile, a row of tiles per task (into the memory of a
-/// former map's buffers and [`Face::drawn`]), [`Face::linear`] of it, each
-/// tile's made while it is in cache, and which tiles it drew; and, for
-/// each row of tiles, whether it holds one drawn now or by the former map.
+/// former map's buffers and [`Face::drawn`]), as [`Face::linear`], each
+/// tile's made while its window depths are in cache, and which tiles it
+/// drew; and, for each row of tiles, whether it holds one drawn now or by
+/// the former map.
 #[allow(clippy::type_complexity)]
 fn depth_buffer(
     face: &Face,
@@ -751,17 +754,15 @@ fn depth_buffer(
     isa: Isa,
     size: u32,
     alpha_test: Option<super::fragment::AlphaTest>,
-    (mut depth, mut linear, mut drawn): (Vec<f32>, Vec<f32>, Vec<bool>),
-) -> ((Vec<f32>, Vec<f32>, Vec<bool>), Vec<bool>) {
+    (mut linear, mut drawn): (Vec<f32>, Vec<bool>),
+) -> ((Vec<f32>, Vec<bool>), Vec<bool>) {
     let (size, stride) = (size as usize, size as usize + 2);
     let tiles = size.div_ceil(TILE);
     // A tile left empty is cleared only where the former map drew into it
     // (the rest already hold the clear values): clearing the whole of a
-    // 2048² map's buffers would be 32 MiB written, most often to no end.
-    let known = depth.len() == size * size && linear.len() == stride * stride && drawn.len() == tiles * tiles;
+    // 2048² map's buffer would be 16 MiB written, most often to no end.
+    let known = linear.len() == stride * stride && drawn.len() == tiles * tiles;
     if !known {
-        depth.clear();
-        depth.resize(size * size, 1.0);
         linear.clear();
         linear.resize(stride * stride, f32::INFINITY);
         drawn = vec![false; tiles * tiles];
@@ -771,18 +772,15 @@ fn depth_buffer(
     linear[(size + 1) * stride..].fill(f32::INFINITY);
     let (triangles, bins) = (&pass.triangles, &pass.bins);
     // (the linear depths' rows from the second: the first is the border)
-    let bands = depth
-        .par_chunks_mut(size * TILE)
-        .zip(linear[stride..].par_chunks_mut(stride * TILE))
-        .zip(drawn.par_chunks_mut(tiles));
+    let bands = linear[stride..].par_chunks_mut(stride * TILE).take(tiles).zip(drawn.par_chunks_mut(tiles));
     let touched = bands.enumerate().map_init(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
             (fragments, super::bins::TileScratch::default())
         },
-        |(fragments, scratch), (ty, ((band, linear), drawn))| {
-            let rows = band.len() / size;
+        |(fragments, scratch), (ty, (linear, drawn))| {
+            let rows = TILE.min(size - ty * TILE);
             let mut touched = false;
             for y in 0..rows {
                 linear[y * stride] = f32::INFINITY;
@@ -797,7 +795,6 @@ fn depth_buffer(
                 if ids.is_empty() {
                     if was_drawn {
                         for y in 0..rows {
-                            band[y * size + ox..][..w].fill(1.0);
                             linear[y * stride + 1 + ox..][..w].fill(f32::INFINITY);
                         }
                     }
@@ -807,7 +804,6 @@ fn depth_buffer(
                 raster::rasterize_tested(isa, triangles, ids, (ox as i32, oy as i32), alpha_test, fragments);
                 for y in 0..rows {
                     let z = &fragments.depth[y * TILE..][..w];
-                    band[y * size + ox..][..w].copy_from_slice(z);
                     face.linear_row(z, &mut linear[y * stride + 1 + ox..][..w]);
                 }
             }
@@ -815,5 +811,5 @@ fn depth_buffer(
         },
     );
     let touched: Vec<bool> = touched.collect();
-    ((depth, linear, drawn), touched)
+    ((linear, drawn), touched)
 }
