@@ -194,12 +194,15 @@ impl<'a> BlockRows<'a> {
         let max = |a: f32, b: f32| if b > a { b } else { a };
         // padded rows by·SIDE ..= by·SIDE + SIDE + 1, the block's and
         // one each side: their least and greatest column by column
-        let first = by * Blocks::SIDE;
-        low.copy_from_slice(&linear[first * stride..][..stride]);
-        high.copy_from_slice(low);
-        for r in first + 1..(first + Blocks::SIDE + 2).min(stride) {
-            let row = &linear[r * stride..][..stride];
-            for ((l, h), &d) in low.iter_mut().zip(high.iter_mut()).zip(row) {
+        // (the first two rows in one pass, no copy first: the same
+        // operations in the same order)
+        let (first, end) = (by * Blocks::SIDE, (by * Blocks::SIDE + Blocks::SIDE + 2).min(stride));
+        let row = |r: usize| &linear[r * stride..][..stride];
+        for (((l, h), &a), &b) in low.iter_mut().zip(high.iter_mut()).zip(row(first)).zip(row(first + 1)) {
+            (*l, *h) = (min(a, b), max(a, b));
+        }
+        for r in first + 2..end {
+            for ((l, h), &d) in low.iter_mut().zip(high.iter_mut()).zip(row(r)) {
                 (*l, *h) = (min(*l, d), max(*h, d));
             }
         }
@@ -214,11 +217,8 @@ impl<'a> BlockRows<'a> {
         // beyond the map stay 0, a bound of the block's least)
         for j in 0..Blocks::SIDE.min(size - first) {
             let y = first + j;
-            low.copy_from_slice(&linear[y * stride..][..stride]);
-            for r in y + 1..y + 3 {
-                for (l, &d) in low.iter_mut().zip(&linear[r * stride..][..stride]) {
-                    *l = min(*l, d);
-                }
+            for (((l, &a), &b), &c) in low.iter_mut().zip(row(y)).zip(row(y + 1)).zip(row(y + 2)) {
+                *l = min(min(a, b), c);
             }
             for (m, w) in least3.iter_mut().zip(low.windows(3)) {
                 *m = min(min(w[0], w[1]), w[2]);

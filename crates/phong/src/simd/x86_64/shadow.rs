@@ -227,15 +227,17 @@ fn fill_block_row_avx2(
 #[inline(always)]
 fn texel_row(_: Avx2, rows: &BlockRows, least3: &[f32], lo: &[f32], texels: &mut [u8], j: usize) {
     let (step, inv_step) = (rows.step, rows.inv_step);
-    let mut bx = 0;
     assert!(j < Blocks::SIDE);
+    // the whole blocks of eight texels (the bounds checked once, here)
+    let whole = (least3.len() / Blocks::SIDE).min(lo.len()).min(texels.len() / Blocks::TEXELS);
+    let mut bx = 0;
     // SAFETY: the token proves AVX2; the loads read least3[8·bx .. 8·bx + 8]
     // (checked) and lo[bx] (checked), the store texels[64·bx + 8·j ..][..8],
     // within the block's 64 bytes (checked: j < 8).
     unsafe {
         let (zero, top) = (_mm256_setzero_ps(), _mm256_set1_ps(254.0));
         let (steps, inv) = (_mm256_set1_ps(step), _mm256_set1_ps(inv_step));
-        while (bx + 1) * Blocks::SIDE <= least3.len() && bx < lo.len() && (bx + 1) * Blocks::TEXELS <= texels.len() {
+        while bx < whole {
             let m = _mm256_loadu_ps(least3.as_ptr().add(bx * Blocks::SIDE));
             let least = _mm256_set1_ps(lo[bx]);
             // (Blocks::quantize: the estimate, clamped, NaN to 0)
