@@ -63,9 +63,9 @@ pub struct Face {
     /// (perspective: times d at depth d).
     pub texel: f32,
     /// Window depths, `size` × `size`, row 0 at the top; 1.0 where
-    /// nothing was drawn: what [`ShadowMaps::from_maps`] is given. Empty
-    /// in the maps a renderer draws, which keep only [`Face::linear`]
-    /// (16 MiB a 2048² map that nothing would read).
+    /// nothing was drawn: what [`ShadowMaps::from_maps`] is given, and
+    /// turns into [`Face::linear`]. Empty in every map made (a map keeps
+    /// only its depths along the axis: a 2048² map's 16 MiB nothing reads).
     pub depth: Vec<f32>,
     /// The same as depths along the axis, with a border of one empty
     /// (infinite) texel all round, (`size` + 2)² in all: what the test
@@ -74,7 +74,7 @@ pub struct Face {
     /// The range of [`Face::linear`] over blocks of texels: what lets the
     /// fast test settle most points without PCF's nine reads.
     pub blocks: Blocks,
-    /// Which tiles (of [`TILE`]² texels, row by row) of `depth` the depth
+    /// Which tiles (of [`TILE`]² texels, row by row) of the map the depth
     /// pass drew into; the others hold what a clear leaves (1.0, and
     /// infinite depths). A map redrawn into these buffers writes only the
     /// tiles it draws and those drawn before. Empty where not known.
@@ -242,13 +242,14 @@ impl ShadowMaps {
         Reach(Some([rect[0] - 2.0, rect[1] - 2.0, rect[2] + 2.0, rect[3] + 2.0]))
     }
     /// Maps made elsewhere (by slot; [`Face::linear`] is found here from
-    /// the window depths), which no scene's lights match, so a renderer
-    /// never keeps them for a frame.
+    /// the window depths [`Face::depth`], which are then let go), which no
+    /// scene's lights match, so a renderer never keeps them for a frame.
     pub fn from_maps(mut maps: Vec<LightMap>) -> ShadowMaps {
         for map in &mut maps {
             for face in &mut map.faces {
-                let reuse = (std::mem::take(&mut face.linear), std::mem::take(&mut face.blocks));
-                (face.linear, face.blocks) = face.linear_depths(map.size, reuse);
+                let (depth, reuse) = (std::mem::take(&mut face.depth), std::mem::take(&mut face.linear));
+                let blocks = std::mem::take(&mut face.blocks);
+                (face.linear, face.blocks) = face.linear_depths(&depth, map.size, (reuse, blocks));
             }
         }
         ShadowMaps { maps, key: Key { lights: Vec::new(), casters: Vec::new() } }
@@ -421,7 +422,7 @@ impl Face {
     /// [`Face::linear`] of a window depth buffer `depth` (`size` × `size`),
     /// and its [`Blocks`].
     /// (`reuse`: a former map's buffers, filled anew.)
-    fn linear_depths(&self, size: u32, reuse: (Vec<f32>, Blocks)) -> (Vec<f32>, Blocks) {
+    fn linear_depths(&self, depth: &[f32], size: u32, reuse: (Vec<f32>, Blocks)) -> (Vec<f32>, Blocks) {
         let (size, stride) = (size as usize, size as usize + 2);
         let mut out = reuse.0;
         out.clear();
@@ -430,7 +431,7 @@ impl Face {
         out.par_chunks_mut(stride)
             .skip(1)
             .take(size)
-            .zip(self.depth.par_chunks(size))
+            .zip(depth.par_chunks(size))
             .for_each(|(out, row)| self.linear_row(row, &mut out[1..]));
         let blocks = Blocks::of(&out, size, (self.near, self.far), reuse.1, None);
         (out, blocks)
