@@ -413,6 +413,68 @@ impl Listed for BackFace {
     }
 }
 
+/// The back faces of a tile that their entries did not find hidden,
+/// found up to `N` ahead of the one being drawn, so that each one's data
+/// is asked for as it is found and has arrived by the time it is drawn
+/// (the SIMD rasterizers' back-face pass; most back faces are hidden, so
+/// their data is not asked for blindly). Testing a face before the faces
+/// ahead of it are drawn can only find fewer hidden (depths only fall):
+/// the same faces or a few more are drawn, and the same fragments pass.
+#[cfg(any(target_arch = "x86_64", target_arch = "wasm32"))]
+pub(crate) struct Ahead<const N: usize> {
+    ids: [u32; N],
+    /// Where the oldest id is, and how many there are.
+    first: usize,
+    len: usize,
+}
+
+#[cfg(any(target_arch = "x86_64", target_arch = "wasm32"))]
+impl<const N: usize> Ahead<N> {
+    pub(crate) fn new() -> Ahead<N> {
+        Ahead { ids: [0; N], first: 0, len: 0 }
+    }
+
+    /// Whether `N` faces wait.
+    #[inline(always)]
+    pub(crate) fn is_full(&self) -> bool {
+        self.len == N
+    }
+
+    /// Whether none waits.
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// A face found not hidden.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, id: u32) {
+        self.ids[(self.first + self.len) % N] = id;
+        self.len += 1;
+    }
+
+    /// The faces waiting, the first found first (for the page's plain
+    /// loads, which are best made side by side: natively a prefetch is made
+    /// as each face is found).
+    #[inline(always)]
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+    pub(crate) fn waiting(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len).map(|k| self.ids[(self.first + k) % N])
+    }
+
+    /// The face found first of those waiting.
+    #[inline(always)]
+    pub(crate) fn pop(&mut self) -> Option<u32> {
+        (self.len > 0).then(|| {
+            let id = self.ids[self.first];
+            self.first = (self.first + 1) % N;
+            self.len -= 1;
+            id
+        })
+    }
+}
+
 /// Triangles wholly behind what a tile holds, found before they are
 /// rasterized (the SIMD rasterizers' [`FragmentSink::hidden`]): per 8×8
 /// block an upper bound of the depths stored there. Depths only ever

@@ -189,7 +189,8 @@ pub fn rasterize_tile(_: Simd128, triangles: &Triangles, ids: TileFaces, ox: i32
 }
 
 /// How many triangles the rasterizer reads ahead at once, and how far
-/// ahead: every eighth triangle, the next eight's data.
+/// ahead: every eighth front face, the next eight's data; of the back
+/// faces not found hidden from their entries, eight found together.
 const READ_AHEAD: usize = 8;
 
 /// Reads a byte of each cache line of triangle `id`'s coverage and
@@ -209,7 +210,8 @@ fn read_ahead(triangles: &Triangles, id: u32) {
 }
 
 /// The front faces, or the back faces (each found hidden, where it is,
-/// from its entry, before its data is read: no read ahead for them).
+/// from its entry, before its data is read: only those that are not are
+/// read ahead, [`Ahead`]).
 fn rasterize_faces<F: Listed>(
     triangles: &Triangles,
     faces: &[F],
@@ -221,20 +223,43 @@ fn rasterize_faces<F: Listed>(
     let tile = [ox, oy, ox + TILE as i32 - 1, oy + TILE as i32 - 1];
     let clip = |b: [i32; 4]| [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
     let blocks_of = |r: [i32; 4]| [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
-    for (n, &face) in faces.iter().enumerate() {
-        let id = face.id();
-        if let Some((b, least)) = face.hidden_key() {
-            // a back face: most are hidden, found so from the list
-            let r = clip(b);
-            // SAFETY: SIMD128 is compiled in; the blocks are the tile's.
-            if r[0] > r[2] || r[1] > r[3] || unsafe { hidden.behind(out, blocks_of(r), least) } {
-                continue;
+    let (mut next, mut ahead) = (0, Ahead::<READ_AHEAD>::new());
+    loop {
+        let id = if F::BACK {
+            // back faces: most are hidden, found so from the list; when
+            // none waits, the next few that are not, then their data read
+            // together (loads side by side, awaited once)
+            if ahead.is_empty() {
+                while !ahead.is_full() && next < faces.len() {
+                    let face = faces[next];
+                    next += 1;
+                    if let Some((b, least)) = face.hidden_key() {
+                        let r = clip(b);
+                        // SAFETY: SIMD128 is compiled in; the blocks are the tile's.
+                        if r[0] > r[2] || r[1] > r[3] || unsafe { hidden.behind(out, blocks_of(r), least) } {
+                            continue;
+                        }
+                    }
+                    ahead.push(face.id());
+                }
+                for id in ahead.waiting() {
+                    read_ahead(triangles, id);
+                }
             }
-        } else if n.is_multiple_of(READ_AHEAD) {
-            for &ahead in faces.get(n + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
-                read_ahead(triangles, ahead.id());
+            match ahead.pop() {
+                Some(id) => id,
+                None => break,
             }
-        }
+        } else {
+            let Some(&face) = faces.get(next) else { break };
+            if next.is_multiple_of(READ_AHEAD) {
+                for &later in faces.get(next + READ_AHEAD..).unwrap_or(&[]).iter().take(READ_AHEAD) {
+                    read_ahead(triangles, later.id());
+                }
+            }
+            next += 1;
+            face.id()
+        };
         let t = triangles.coverage(id);
         let r = clip(t.bbox());
         if r[0] > r[2] || r[1] > r[3] {

@@ -199,7 +199,8 @@ impl BlockMax for Avx2Max {
 }
 
 /// How many triangles ahead the rasterizer asks for a triangle's data:
-/// far enough for memory to answer before it is needed.
+/// far enough for memory to answer before it is needed (for the back
+/// faces, how many of those not found hidden are found ahead).
 const PREFETCH_AHEAD: usize = 8;
 
 /// [`crate::pipeline::raster::rasterize_tile`] on a CPU with AVX2.
@@ -234,7 +235,8 @@ unsafe fn rasterize_tile_avx2(
 }
 
 /// [`crate::pipeline::raster::rasterize_tile`]'s front faces, or its back
-/// faces (each found hidden, where it is, before its data is read).
+/// faces (each found hidden, where it is, before its data is read; those
+/// that are not, found ahead and their data asked for: [`Ahead`]).
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -255,21 +257,42 @@ unsafe fn rasterize_faces<F: Listed>(
         let clip = |b: [i32; 4]| [b[0].max(tile[0]), b[1].max(tile[1]), b[2].min(tile[2]), b[3].min(tile[3])];
         let blocks_of =
             |r: [i32; 4]| [(r[0] - ox) / BLOCK, (r[1] - oy) / BLOCK, (r[2] - ox) / BLOCK, (r[3] - oy) / BLOCK];
-        for (n, &face) in faces.iter().enumerate() {
-            let id = face.id();
-            if let Some((b, least)) = face.hidden_key() {
-                // a back face: most are hidden, found so from the list
-                let r = clip(b);
-                if r[0] > r[2] || r[1] > r[3] || hidden.behind(out, blocks_of(r), least) {
-                    continue;
+        let prefetch = |id: u32| {
+            for line in triangles.lines(id) {
+                _mm_prefetch::<_MM_HINT_T0>(line as *const i8);
+            }
+        };
+        let (mut next, mut ahead) = (0, Ahead::<PREFETCH_AHEAD>::new());
+        loop {
+            let id = if F::BACK {
+                // back faces: most are hidden, found so from the list;
+                // those that are not, found ahead and their data asked for
+                while !ahead.is_full() && next < faces.len() {
+                    let face = faces[next];
+                    next += 1;
+                    if let Some((b, least)) = face.hidden_key() {
+                        let r = clip(b);
+                        if r[0] > r[2] || r[1] > r[3] || hidden.behind(out, blocks_of(r), least) {
+                            continue;
+                        }
+                    }
+                    prefetch(face.id());
+                    ahead.push(face.id());
                 }
-            } else if let Some(&ahead) = faces.get(n + PREFETCH_AHEAD) {
+                match ahead.pop() {
+                    Some(id) => id,
+                    None => break,
+                }
+            } else {
+                let Some(&face) = faces.get(next) else { break };
                 // a triangle's data is rarely in cache yet (and what
                 // interpolation will read of it)
-                for line in triangles.lines(ahead.id()) {
-                    _mm_prefetch::<_MM_HINT_T0>(line as *const i8);
+                if let Some(&later) = faces.get(next + PREFETCH_AHEAD) {
+                    prefetch(later.id());
                 }
-            }
+                next += 1;
+                face.id()
+            };
             let t = triangles.coverage(id);
             let r = clip(t.bbox());
             if r[0] > r[2] || r[1] > r[3] {
