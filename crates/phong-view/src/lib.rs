@@ -167,7 +167,14 @@ impl App {
             self.view.scene.output.height = (h / 2).max(1);
         }
         let start = Instant::now();
-        let image = if self.five && !coarse { self.five_panels() } else { self.view.render() };
+        // (the last frame's memory reused: a 1280×720 image is 2.7 MB)
+        let image = if self.five && !coarse {
+            self.five_panels()
+        } else {
+            let mut image = self.image.take().unwrap_or_else(|| Framebuffer::new(0, 0, [0; 3]));
+            self.view.render_into(&mut image);
+            image
+        };
         let ms = start.elapsed().as_secs_f64() * 1e3;
         self.view.scene.output.width = w;
         self.view.scene.output.height = h;
@@ -537,18 +544,21 @@ impl App {
     /// background, has finished the renderer's functions, and a median of
     /// frames timed from the start mixed the two.
     pub fn bench(&mut self, frames: usize) -> f64 {
+        // the frames as the viewer draws them, into the last one's memory
+        let mut image = self.image.take().unwrap_or_else(|| Framebuffer::new(0, 0, [0; 3]));
         let start = Instant::now();
-        self.view.render();
+        self.view.render_into(&mut image);
         while start.elapsed() < BENCH_WARM_UP {
-            std::hint::black_box(self.view.render());
+            self.view.render_into(std::hint::black_box(&mut image));
         }
         let mut times: Vec<f64> = (0..frames.max(1))
             .map(|_| {
                 let start = Instant::now();
-                std::hint::black_box(self.view.render());
+                self.view.render_into(std::hint::black_box(&mut image));
                 start.elapsed().as_secs_f64() * 1e3
             })
             .collect();
+        self.image = Some(image);
         times.sort_by(f64::total_cmp);
         times[times.len() / 2]
     }

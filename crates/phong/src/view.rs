@@ -237,17 +237,27 @@ impl View {
     /// option it does not have), the frame is the CPU's and
     /// [`View::backend_error`] says why.
     pub fn render(&mut self) -> Framebuffer {
+        let mut fb = Framebuffer::new(0, 0, [0; 3]);
+        self.render_into(&mut fb);
+        fb
+    }
+
+    /// [`View::render`] into `fb`, reusing its memory: what a viewer that
+    /// draws frame after frame does (a 1280×720 image is 2.7 MB to allocate
+    /// and clear otherwise), and what `phong bench` times.
+    pub fn render_into(&mut self, fb: &mut Framebuffer) {
         self.scene.camera = self.camera();
         if let Some(b) = self.backend.as_mut() {
             match b.render(&self.scene, &self.options) {
-                Ok(fb) => {
+                Ok(image) => {
                     self.backend_error = None;
-                    return fb;
+                    *fb = image;
+                    return;
                 }
                 Err(e) => self.backend_error = Some(e),
             }
         }
-        self.renderer.render(&self.scene, &self.options)
+        self.renderer.render_into(&self.scene, &self.options, fb)
     }
 
     /// Explains pixel (x, y) of the current image (top-left origin) and

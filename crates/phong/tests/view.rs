@@ -59,6 +59,28 @@ fn the_first_image_and_a_reset_are_what_render_gives() {
     assert_eq!(view.render(), want);
 }
 
+/// A frame drawn into the last one's memory (as the viewer draws) is the
+/// frame drawn afresh, whatever that memory held: another view, another
+/// size, the clear colour where the fused pass or the plain path writes.
+#[test]
+fn a_frame_drawn_into_the_last_ones_memory_is_the_fresh_frame() {
+    let mut view = View::new(demo::scene(160, 90), RenderOptions::default());
+    let mut kept = view.render();
+    view.orbit(40.0, 10.0);
+    view.render_into(&mut kept);
+    assert_eq!(kept, view.render());
+    // a smaller image into the larger one's memory, then a larger again
+    view.scene.output.width = 70;
+    view.render_into(&mut kept);
+    assert_eq!((kept.width, kept.height), (70, 90));
+    assert_eq!(kept, view.render());
+    view.scene.output.width = 200;
+    // (Gouraud: the plain path, which clears before it draws)
+    view.options.shading = Some(phong::Shading::Gouraud);
+    view.render_into(&mut kept);
+    assert_eq!(kept, view.render());
+}
+
 #[test]
 fn a_click_explains_that_pixel_of_the_image_shown() {
     let mut view = View::new(demo::scene(160, 90), RenderOptions::default());
