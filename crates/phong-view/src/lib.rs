@@ -171,7 +171,7 @@ impl App {
         let image = if self.five && !coarse {
             self.five_panels()
         } else {
-            let mut image = self.image.take().unwrap_or_else(|| Framebuffer::new(0, 0, [0; 3]));
+            let mut image = self.image.take().unwrap_or_default();
             self.view.render_into(&mut image);
             image
         };
@@ -545,7 +545,7 @@ impl App {
     /// frames timed from the start mixed the two.
     pub fn bench(&mut self, frames: usize) -> f64 {
         // the frames as the viewer draws them, into the last one's memory
-        let mut image = self.image.take().unwrap_or_else(|| Framebuffer::new(0, 0, [0; 3]));
+        let mut image = self.image.take().unwrap_or_default();
         let start = Instant::now();
         self.view.render_into(&mut image);
         while start.elapsed() < BENCH_WARM_UP {

@@ -237,7 +237,7 @@ impl View {
     /// option it does not have), the frame is the CPU's and
     /// [`View::backend_error`] says why.
     pub fn render(&mut self) -> Framebuffer {
-        let mut fb = Framebuffer::new(0, 0, [0; 3]);
+        let mut fb = Framebuffer::default();
         self.render_into(&mut fb);
         fb
     }

@@ -228,7 +228,7 @@ const VERTEX_PREFETCH_AHEAD: usize = 8;
 impl Renderer {
     /// Renders one frame of `scene` into a new framebuffer.
     pub fn render(&mut self, scene: &Scene, options: &RenderOptions) -> Framebuffer {
-        let mut fb = Framebuffer::new(0, 0, [0; 3]);
+        let mut fb = Framebuffer::default();
         self.render_into(scene, options, &mut fb);
         fb
     }

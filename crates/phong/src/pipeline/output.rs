@@ -58,8 +58,9 @@ pub fn with_alpha(fb: &Framebuffer, alpha: &[u8], background: [u8; 3]) -> Vec<u8
     rgba
 }
 
-/// The finished image: 8-bit RGB, row 0 at the top.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// The finished image: 8-bit RGB, row 0 at the top. (`Default`: 0 × 0,
+/// memory for a renderer to draw into.)
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Framebuffer {
     /// Pixels across.
     pub width: u32,
