@@ -61,7 +61,9 @@ fn soup(count: usize, seed: u32) -> Mesh {
 
 #[test]
 fn the_demo_renders_the_same_through_both_paths() {
-    for (w, h) in [(320, 240), (203, 117)] {
+    // (the last tile column 11, 5 and 6 pixels wide: rows copied to the
+    // image as whole 16 bytes and a last 16, or fewer than 16 bytes)
+    for (w, h) in [(320, 240), (203, 117), (197, 61), (198, 33)] {
         assert_same(&demo::scene(w, h), &RenderOptions::default(), &format!("demo {w}x{h}"));
     }
 }

@@ -230,7 +230,7 @@ fn shade_rows<const VARYINGS: usize>(
             }
             write(rgb, out);
         }
-        rows.row(y).copy_from_slice(&line[..3 * target.tile_w]);
+        copy_row(rows.row(y), &line);
     }
     f.depth_is_clear = true;
 }
@@ -242,7 +242,27 @@ pub fn clear_tile(target: TileTarget, clear: [u8; 3], rows: &mut TileRows) {
         *byte = clear[i % 3];
     }
     for y in 0..target.tile_h {
-        rows.row(y).copy_from_slice(&pattern[..3 * target.tile_w]);
+        copy_row(rows.row(y), &pattern);
+    }
+}
+
+/// `row` = `bytes[..row.len()]`, by 16-byte loads and stores. (The slice
+/// copy is `memory.copy`, which V8 runs as a call out of the module, to
+/// the C library's `memmove`: for each row of each tile.)
+#[inline(always)]
+fn copy_row(row: &mut [u8], bytes: &[u8]) {
+    let n = row.len();
+    assert!(n <= bytes.len());
+    if n < 16 {
+        row.copy_from_slice(&bytes[..n]);
+        return;
+    }
+    let (to, from) = (row.as_mut_ptr(), bytes.as_ptr());
+    // each whole 16 from the start, then the last 16 (over some of those
+    // written, with the same bytes)
+    for o in (0..n - 16).step_by(16).chain([n - 16]) {
+        // SAFETY: o + 16 ≤ n ≤ both lengths; SIMD128 loads and stores need no alignment.
+        unsafe { v128_store(to.add(o) as *mut v128, v128_load(from.add(o) as *const v128)) };
     }
 }
 
