@@ -4,7 +4,9 @@
 # (playwright-core driving Debian's chromium): the demo's image hashes to
 # `phong demo`'s PNG, drag, toggle, click, download, picked, dropped and bad
 # files. With --bench, also ms per frame in the browser for the demo and the
-# bunny at 1280×720 against native phong with one thread.
+# bunny at 1280×720 against native phong with one thread, in alternated
+# rounds (PHONG_BENCH_ROUNDS, 5), with the median of the per-round ratios
+# (web/test/bench.mjs).
 # Needs: Debian's chromium, Node.js and npm, python3 (the file server).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -24,18 +26,11 @@ printf 'v 0 0 0\nf 1 2 3\n' > "$tmp/broken.obj"
 truncate -s 2G "$tmp/huge.obj"
 for _ in $(seq 50); do python3 -c "import urllib.request; urllib.request.urlopen(\"http://127.0.0.1:$port/\")" 2> /dev/null && break; sleep 0.1; done
 PHONG_URL="http://127.0.0.1:$port" PHONG_SHA256="$(sha256sum "$tmp/demo.png" | cut -d' ' -f1)" PHONG_FILES="$tmp" \
-    PHONG_BIN="$here/target/release/phong" \
-    PHONG_BENCH="${bench:+1}" node web/test/page.test.mjs
+    PHONG_BIN="$here/target/release/phong" node web/test/page.test.mjs
 if [ -n "$bench" ]; then
-    # (the page's frames are the View's, its geometry kept while nothing
-    # moves: natively, --interaction material; whole frames beside them)
-    echo "native phong, one thread, on this machine (the View's frames, then whole frames):"
-    bunny="${SHARED:-$here/../shared}/assets/StanfordBunny/StanfordBunny.toml"
-    for scene in demo "$bunny"; do
-        [ "$scene" = demo ] || [ -f "$scene" ] || continue
-        for how in "--interaction material" ""; do
-            # shellcheck disable=SC2086
-            echo "  $(basename "$scene" .toml) 1280x720 ${how:-whole}: $(target/release/phong bench "$scene" --size 1280x720 --threads 1 --frames 20 $how)"
-        done
-    done
+    # the page's frames (the View's, its geometry kept while nothing moves)
+    # against native --interaction material, one thread, in alternated
+    # rounds: the ratio per round, as this machine's speed drifts
+    PHONG_BUNNY="${SHARED:-$here/../shared}/assets/StanfordBunny/StanfordBunny.toml" \
+        node web/test/bench.mjs "${PHONG_BENCH_ROUNDS:-5}" --native "$here/target/release/phong" "http://127.0.0.1:$port"
 fi

@@ -7,9 +7,7 @@
 //   PHONG_SHA256   SHA-256 of `phong demo --width 640 --height 360`'s PNG
 //   PHONG_FILES    a folder with cube.obj, broken.obj and huge.obj (sparse, 2 GiB)
 //   PHONG_BIN      the phong program, to render a downloaded scene file
-//   PHONG_BENCH    if set: print ms per frame for the demo and the bunny at 1280×720
 import { chromium } from "playwright-core";
-import { launchQuiet } from "./quiet.mjs";
 import { createHash } from "node:crypto";
 import { readFileSync, writeFileSync } from "node:fs";
 import { execFileSync } from "node:child_process";
@@ -143,22 +141,6 @@ await test("a model dropped on the page opens", async (page) => {
   await page.dispatchEvent("#phong", "drop", { dataTransfer: transfer });
   assert.equal(await changed(page, "data-phong-message", null), "opened dropped-cube.obj");
 });
-
-if (process.env.PHONG_BENCH) {
-  // a browser of its own without a GPU process: the tests' SwiftShader
-  // draws the page's canvas on the same two cores as the bench and took
-  // the bunny's frames from 6 to 8 ms (as web/test/bench.mjs runs it)
-  const quiet = await launchQuiet();
-  const page = await quiet.newPage({ viewport: { width: 1400, height: 850 } });
-  await page.goto(`${url}/?scene=demo&width=1280&height=720&bench=20`);
-  await ready(page);
-  console.log(`bench demo 1280x720: ${await attr(page, "data-phong-ms")} ms per frame (median of 20, one thread)`);
-  const bunny = "url=samples/StanfordBunny/StanfordBunny.toml&with=stanford-bunny.obj";
-  await page.goto(`${url}/?${bunny}&bench=20`);
-  await page.waitForSelector('body[data-phong-size="1280x720"][data-phong-message^="opened"]', { timeout: 60000 });
-  console.log(`bench bunny 1280x720: ${await attr(page, "data-phong-ms")} ms per frame (median of 20, one thread)`);
-  await quiet.close();
-}
 
 await browser.close();
 if (failed) {
