@@ -4,6 +4,13 @@
 //! the tile-sized varying arrays in between. This is what llvmpipe does when
 //! it compiles the shader into its rasterizer's loop.
 //!
+//! A group is four pixels of a row and the four below them (lanes 0–3 and
+//! 4–7), as a GPU shades quads, not eight of one row: on small triangles it
+//! meets fewer of them (the bunny's groups hold 4.45 triangles in rows of
+//! eight, a quarter fewer in fours of two rows), and each triangle a group
+//! meets costs it every varying's plane in all eight lanes. The tile's
+//! arrays stay row by row; a group reads each as two 16-byte halves.
+//!
 //! ```text
 //! a = a₀ + λ₁·d₁ + λ₂·d₂          (1/w and the varyings over w, per pixel)
 //! n = normalize(a_n / a_w)   v = normalize(a_v / a_w)   m_d = texture(s_tex0, a_uv / a_w)
@@ -74,7 +81,7 @@ pub fn kernels<'a>(isa: Isa, uniforms: &'a [FragmentUniforms<'a>]) -> Option<Vec
 }
 
 /// Interpolates, shades and writes every fragment of the tile in `f`
-/// (rasterized, not interpolated), eight pixels at a time, `clear` where
+/// (rasterized, not interpolated), a 4×2 group at a time, `clear` where
 /// there is none, and leaves its depth cleared for the next tile.
 /// `in_reach`: whether a fragment of the tile may fall inside a shadow map
 /// ([`crate::pipeline::shadow::Reach`]); where not, every share lit is 1
@@ -225,14 +232,16 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
     clear: [u8; 3],
     rows: &mut TileRows,
 ) {
-    // SAFETY: AVX2 is this function's precondition; each pointer below points into `line` (3·x + 32 ≤ its length, x ≤ TILE − 8) or into the tile's 32-byte aligned arrays at a group index k = y·TILE + x, x a multiple of 8, k + 8 ≤ TILE² (k + 16 for the pair, checked by x0 < tile_w ≤ TILE).
+    // SAFETY: AVX2 is this function's precondition; each pointer below points into `line` or `line_b` (3·x + 16 ≤ their length, x ≤ TILE − 4) or into the tile's 16-byte aligned rows at a group index k = y·TILE + x, y even, x a multiple of 4: four floats there and four at k + TILE (y + 1 < TILE, as TILE is even), k + 8 for the pair (checked by x0 < end ≤ TILE).
     unsafe {
         let one = _mm256_set1_ps(1.0);
         let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
-        // each row is shaded into `line`, then streamed to the framebuffer; a
-        // group's 24 bytes are written as one 32-byte store (the next group's
-        // store, or the end of the buffer, takes the other 8)
+        // each pair of rows is shaded into `line` and `line_b`, then streamed
+        // to the framebuffer; a group's 12 bytes in each are written as one
+        // 16-byte store (the next group's store, or the end of the buffer,
+        // takes the other 4)
         let mut line = [0u8; TILE * 3 + 16];
+        let mut line_b = [0u8; TILE * 3 + 16];
         let avx2 = kernels[0].avx2;
         let ones = lanes(avx2, [one; 3]);
         let unlit = Facing { n_dot_l: avx2.f8(one), diffuse_light: ones, r: ones };
@@ -251,29 +260,34 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
         // the varyings read: the texture coordinates (the last two) only where
         // a draw call has a texture
         let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
-        for y in 0..target.tile_h {
-            // the group at column x; x0 the next one (a pair of groups takes two)
+        // (a last row alone: the row below it, in the tile's arrays but
+        // outside the image, holds no fragment and is not streamed)
+        for y in (0..target.tile_h).step_by(2) {
+            // the group at column x; x0 the next one (a pair of groups takes
+            // two). The rasterizer's groups of eight may leave fragments right
+            // of the image's edge, up to their end: those are visited too, for
+            // their depths to be left clear.
+            let end = target.tile_w.next_multiple_of(8);
             let mut x0 = 0;
-            while x0 < target.tile_w {
+            while x0 < end {
                 let x = x0;
-                x0 += 8;
+                x0 += 4;
                 let k = y * TILE + x;
                 // the group's first pixel in the image (the shadow test's rays)
                 let pixel = ((target.ox + x) as f32, (target.oy + y) as f32);
-                // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
-                let out = line.as_mut_ptr().add(3 * x);
+                // SAFETY: x ≤ TILE − 4, so 3·x + 16 ≤ line.len()
+                let out = (line.as_mut_ptr().add(3 * x), line_b.as_mut_ptr().add(3 * x));
                 let depth = f.depth.as_mut_ptr().add(k);
-                // (pixels right of the tile are never covered)
-                let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(_mm256_load_ps(depth), one)) as u32;
+                let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load2(depth), one)) as u32;
                 if covered == 0 {
                     write(background, out);
                     continue;
                 }
                 // the depth buffer left clear for the next tile
-                _mm256_store_ps(depth, one);
-                let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
-                let l1 = _mm256_load_ps(f.lambda1.as_ptr().add(k));
-                let l2 = _mm256_load_ps(f.lambda2.as_ptr().add(k));
+                store2(depth, one);
+                let ids = _mm256_castps_si256(load2(f.triangle.as_ptr().add(k) as *const f32));
+                let l1 = load2(f.lambda1.as_ptr().add(k));
+                let l2 = load2(f.lambda2.as_ptr().add(k));
                 let id = f.triangle[k];
                 let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
                 if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
@@ -290,23 +304,23 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                         // next group too, where the same triangle covers it
                         // wholly: two groups' chains of dependent operations
                         // side by side
-                        if x0 < target.tile_w && wholly(f, k + 8, id) {
+                        if x0 < end && wholly(f, k + 4, id) {
                             // (its depth, too, left clear for the next tile)
-                            _mm256_store_ps(depth.add(8), one);
+                            store2(depth.add(4), one);
                             let (v0, w0) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
                             let (v1, w1) = flat_values(
                                 avx2,
                                 &cached.attrs,
-                                _mm256_load_ps(f.lambda1.as_ptr().add(k + 8)),
-                                _mm256_load_ps(f.lambda2.as_ptr().add(k + 8)),
+                                load2(f.lambda1.as_ptr().add(k + 4)),
+                                load2(f.lambda2.as_ptr().add(k + 4)),
                                 varyings,
                             );
                             let n = cached.normal;
-                            let at = [At { w: w0, pixel }, At { w: w1, pixel: (pixel.0 + 8.0, pixel.1) }];
+                            let at = [At { w: w0, pixel }, At { w: w1, pixel: (pixel.0 + 4.0, pixel.1) }];
                             let [c0, c1] = shade_pair::<SHADOWED>(kernel, n, &cached, [&v0, &v1], at);
                             write_rgb8(c0, out);
-                            write_rgb8(c1, out.add(24));
-                            x0 += 8;
+                            write_rgb8(c1, (out.0.add(12), out.1.add(12)));
+                            x0 += 4;
                             continue;
                         }
                         let (v, w) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
@@ -399,6 +413,10 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
                 write(with_background(rgb, background, covered), out);
             }
             stream_row(rows.row(y), &line);
+            if y + 1 < target.tile_h {
+                // (the row below, where it is in the image)
+                stream_row(rows.row(y + 1), &line_b);
+            }
         }
         _mm_sfence();
         f.depth_is_clear = true;
@@ -406,17 +424,17 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
 }
 
 /// Whether triangle `id` holds all eight pixels of the group at tile index
-/// `k`.
+/// `k` (four of its row and four below).
 ///
 /// # Safety
-/// The CPU must support AVX2; `k` a multiple of 8 with `k + 8 ≤ TILE²`.
+/// The CPU must support AVX2; `k` a multiple of 4 with `k + TILE + 4 ≤ TILE²`.
 #[inline(always)]
 unsafe fn wholly(f: &TileFragments, k: usize, id: u32) -> bool {
-    // SAFETY: AVX2 is this function's precondition; k is a multiple of 8 and k + 8 ≤ TILE², so both aligned 32-byte loads lie in the (32-byte aligned) tile arrays.
+    // SAFETY: AVX2 is this function's precondition; k is a multiple of 4 and k + TILE + 4 ≤ TILE², so the aligned 16-byte loads lie in the (32-byte aligned) tile arrays.
     unsafe {
-        let depth = _mm256_load_ps(f.depth.as_ptr().add(k));
+        let depth = load2(f.depth.as_ptr().add(k));
         let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
-        let ids = _mm256_load_si256(f.triangle.as_ptr().add(k) as *const __m256i);
+        let ids = _mm256_castps_si256(load2(f.triangle.as_ptr().add(k) as *const f32));
         let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
         covered == 0xff && same == 0xff
     }
@@ -436,8 +454,14 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
     }
 }
 
-/// Where eight fragments of a row are: their clip-space w and the first
-/// one's pixel, which give their world positions (for the shadow test).
+/// Each lane's column and row in its group, from the group's first pixel.
+const GROUP_X: [f32; 8] = [0.0, 1.0, 2.0, 3.0, 0.0, 1.0, 2.0, 3.0];
+/// See [`GROUP_X`].
+const GROUP_Y: [f32; 8] = [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
+
+/// Where a group's eight fragments are: their clip-space w and the first
+/// one's pixel (the others to its right and below: [`GROUP_X`],
+/// [`GROUP_Y`]), which give their world positions (for the shadow test).
 #[derive(Clone, Copy)]
 struct At {
     w: __m256,
@@ -483,10 +507,15 @@ fn lit(
     let t = kernel.avx2;
     // SAFETY: the kernel's token proves AVX2; these intrinsics touch no memory.
     let (x, y, on) = unsafe {
-        let step = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let step = _mm256_loadu_ps(GROUP_X.as_ptr());
+        let down = _mm256_loadu_ps(GROUP_Y.as_ptr());
         let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
         let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mine as i32), bit), bit);
-        (t.f8(_mm256_add_ps(_mm256_set1_ps(at.pixel.0), step)), t.splat(at.pixel.1), _mm256_castsi256_ps(on))
+        (
+            t.f8(_mm256_add_ps(_mm256_set1_ps(at.pixel.0), step)),
+            t.f8(_mm256_add_ps(_mm256_set1_ps(at.pixel.1), down)),
+            _mm256_castsi256_ps(on),
+        )
     };
     let p = rays.position_at(t, x, y, t.f8(at.w));
     let n = lanes(t, n);
@@ -526,7 +555,7 @@ unsafe fn flat_values(
     }
 }
 
-/// [`shade`]`::<true>` on two groups of eight of one flat triangle (all
+/// [`shade`]`::<true>` on two groups (side by side) of one flat triangle (all
 /// their fragments real; `n` its normal), each step for both before the
 /// next, so that the processor overlaps their two chains of dependent
 /// operations: the same bits as two calls.
@@ -694,49 +723,75 @@ unsafe fn unorm8_bytes(c: [__m256; 3]) -> __m256i {
 /// [`write`] of [`pack_rgb8`]`(c)`, with one byte shuffle instead of two.
 ///
 /// # Safety
-/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
+/// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
+/// of writes.
 #[inline(always)]
-unsafe fn write_rgb8(c: [__m256; 3], out: *mut u8) {
-    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+unsafe fn write_rgb8(c: [__m256; 3], out: (*mut u8, *mut u8)) {
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
         let squeeze = _mm256_setr_epi8(
             0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
         );
-        store24(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
+        store12x2(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
     }
 }
 
-/// The output merge of eight packed pixels: their 24 bytes to `out`, in
-/// one 32-byte store (the 8 bytes after them are overwritten later or lie
-/// past the row).
+/// The output merge of a group's eight packed pixels: the four of its row
+/// to `out.0`, the four below to `out.1`, 12 bytes each.
 ///
 /// # Safety
-/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
+/// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
+/// of writes.
 #[inline(always)]
-unsafe fn write(rgb: __m256i, out: *mut u8) {
-    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+unsafe fn write(rgb: __m256i, out: (*mut u8, *mut u8)) {
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
-        // each half's four pixels to its first twelve bytes, then the halves
-        // side by side: 24 bytes
+        // each half's four pixels to its first twelve bytes
         let squeeze = _mm256_setr_epi8(
             0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1,
             -1,
         );
-        store24(_mm256_shuffle_epi8(rgb, squeeze), out);
+        store12x2(_mm256_shuffle_epi8(rgb, squeeze), out);
     }
 }
 
-/// Each half's first twelve bytes side by side, to `out`: one 32-byte store
-/// of 24 bytes (the 8 after them are overwritten later or lie past the row).
+/// Each half's first twelve bytes, the low half's to `out.0` and the high
+/// half's to `out.1`: one 16-byte store each (the 4 bytes after them are
+/// overwritten later or lie past the row).
 ///
 /// # Safety
-/// The CPU must support AVX2; `out` valid for 32 bytes of writes.
+/// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
+/// of writes.
 #[inline(always)]
-unsafe fn store24(halves: __m256i, out: *mut u8) {
-    // SAFETY: AVX2 is this function's precondition; `out` is valid for 32 bytes of writes (precondition).
+unsafe fn store12x2(halves: __m256i, out: (*mut u8, *mut u8)) {
+    // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
-        let packed = _mm256_permutevar8x32_epi32(halves, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
-        _mm256_storeu_si256(out as *mut __m256i, packed);
+        _mm_storeu_si128(out.0 as *mut __m128i, _mm256_castsi256_si128(halves));
+        _mm_storeu_si128(out.1 as *mut __m128i, _mm256_extracti128_si256::<1>(halves));
+    }
+}
+
+/// Four floats of row `k` and the four below, as lanes 0–3 and 4–7.
+///
+/// # Safety
+/// The CPU must support AVX2; `p` 16-byte aligned, valid for four floats
+/// and four more `TILE` on.
+#[inline(always)]
+unsafe fn load2(p: *const f32) -> __m256 {
+    // SAFETY: AVX2 and the addresses are this function's preconditions.
+    unsafe { _mm256_set_m128(_mm_load_ps(p.add(TILE)), _mm_load_ps(p)) }
+}
+
+/// [`load2`]'s store.
+///
+/// # Safety
+/// As [`load2`], for writes.
+#[inline(always)]
+unsafe fn store2(p: *mut f32, v: __m256) {
+    // SAFETY: AVX2 and the addresses are this function's preconditions.
+    unsafe {
+        _mm_store_ps(p, _mm256_castps256_ps128(v));
+        _mm_store_ps(p.add(TILE), _mm256_extractf128_ps::<1>(v));
     }
 }
 
