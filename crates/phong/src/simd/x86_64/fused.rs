@@ -4,12 +4,15 @@
 //! the tile-sized varying arrays in between. This is what llvmpipe does when
 //! it compiles the shader into its rasterizer's loop.
 //!
-//! A group is four pixels of a row and the four below them (lanes 0–3 and
-//! 4–7), as a GPU shades quads, not eight of one row: on small triangles it
-//! meets fewer of them (the bunny's groups hold 4.45 triangles in rows of
-//! eight, a quarter fewer in fours of two rows), and each triangle a group
-//! meets costs it every varying's plane in all eight lanes. The tile's
-//! arrays stay row by row; a group reads each as two 16-byte halves.
+//! The tile is walked eight columns of two rows at a time. Where each of
+//! the two rows holds one triangle or none (inside large triangles), they
+//! are two groups of eight of a row, read as they lie in the tile's arrays;
+//! elsewhere two groups of four columns by two rows (lanes 0–3 of a row, 4–7
+//! of the row below, each array read as two 16-byte halves), as a GPU
+//! shades quads: on small triangles such a group meets fewer of them (the
+//! bunny's rows of eight hold 4.45 triangles each, fours of two rows a
+//! quarter fewer), and each triangle a group meets costs it every varying's
+//! plane in all eight lanes.
 //!
 //! ```text
 //! a = a₀ + λ₁·d₁ + λ₂·d₂          (1/w and the varyings over w, per pixel)
@@ -232,20 +235,20 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
     clear: [u8; 3],
     rows: &mut TileRows,
 ) {
-    // SAFETY: AVX2 is this function's precondition; each pointer below points into `line` or `line_b` (3·x + 16 ≤ their length, x ≤ TILE − 4) or into the tile's 16-byte aligned rows at a group index k = y·TILE + x, y even, x a multiple of 4: four floats there and four at k + TILE (y + 1 < TILE, as TILE is even), k + 8 for the pair (checked by x0 < end ≤ TILE).
+    // SAFETY: AVX2 is this function's precondition; each pointer below points into `line` or `line_b` (3·x + 32 ≤ their length, x ≤ TILE − 8), and each group is within the tile's arrays: k = y·TILE + x with y even and x a multiple of 8, so eight lanes at k and at k + TILE (y + 1 < TILE, as TILE is even), and the fours at k + 4 and k + TILE + 4.
     unsafe {
         let one = _mm256_set1_ps(1.0);
         let background = _mm256_set1_epi32(u32::from_le_bytes([clear[0], clear[1], clear[2], 0]) as i32);
         // each pair of rows is shaded into `line` and `line_b`, then streamed
-        // to the framebuffer; a group's 12 bytes in each are written as one
-        // 16-byte store (the next group's store, or the end of the buffer,
-        // takes the other 4)
+        // to the framebuffer; a group's bytes as one 32-byte store of 24 (a
+        // row of eight) or a 16-byte store of 12 in each (four by two), the
+        // next group's store, or the end of the buffer, taking the rest
         let mut line = [0u8; TILE * 3 + 16];
         let mut line_b = [0u8; TILE * 3 + 16];
         let avx2 = kernels[0].avx2;
         let ones = lanes(avx2, [one; 3]);
         let unlit = Facing { n_dot_l: avx2.f8(one), diffuse_light: ones, r: ones };
-        let mut cached = Broadcast {
+        let cached = Broadcast {
             id: u32::MAX,
             attrs: [[one; 9]; 3],
             draw: 0,
@@ -260,157 +263,40 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
         // the varyings read: the texture coordinates (the last two) only where
         // a draw call has a texture
         let varyings = if kernels.iter().any(|k| k.texture.is_some()) { 9 } else { 7 };
+        let mut g = Group::<FLAT, SHADOWED> { kernels, triangles, f, cached, background, one_kernel, varyings, avx2 };
         // (a last row alone: the row below it, in the tile's arrays but
         // outside the image, holds no fragment and is not streamed)
         for y in (0..target.tile_h).step_by(2) {
-            // the group at column x; x0 the next one (a pair of groups takes
-            // two). The rasterizer's groups of eight may leave fragments right
-            // of the image's edge, up to their end: those are visited too, for
-            // their depths to be left clear.
-            let end = target.tile_w.next_multiple_of(8);
-            let mut x0 = 0;
-            while x0 < end {
-                let x = x0;
-                x0 += 4;
+            // the rasterizer's groups of eight may leave fragments right of
+            // the image's edge, up to their end: those are visited too, for
+            // their depths to be left clear
+            for x in (0..target.tile_w.next_multiple_of(8)).step_by(8) {
+                // eight columns of two rows: as two rows of eight where each
+                // row has one triangle or none (inside large triangles), else
+                // as two groups of four columns by two rows
                 let k = y * TILE + x;
-                // the group's first pixel in the image (the shadow test's rays)
+                // the first pixel in the image (the shadow test's rays)
                 let pixel = ((target.ox + x) as f32, (target.oy + y) as f32);
-                // SAFETY: x ≤ TILE − 4, so 3·x + 16 ≤ line.len()
+                // SAFETY: x ≤ TILE − 8, so 3·x + 32 ≤ line.len()
                 let out = (line.as_mut_ptr().add(3 * x), line_b.as_mut_ptr().add(3 * x));
-                let depth = f.depth.as_mut_ptr().add(k);
-                let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load2(depth), one)) as u32;
-                if covered == 0 {
-                    write(background, out);
-                    continue;
-                }
-                // the depth buffer left clear for the next tile
-                store2(depth, one);
-                let ids = _mm256_castps_si256(load2(f.triangle.as_ptr().add(k) as *const f32));
-                let l1 = load2(f.lambda1.as_ptr().add(k));
-                let l2 = load2(f.lambda2.as_ptr().add(k));
-                let id = f.triangle[k];
-                let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-                if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
-                    // the most common group inside a large triangle: all eight
-                    // pixels, one triangle, no bookkeeping
-                    if cached.id != id {
-                        cached.load::<FLAT>(kernels, triangles, id);
+                match (g.row_of_one(k), g.row_of_one(k + TILE)) {
+                    (Some(None), Some(None)) => {
+                        // (no fragment: the depths are clear already)
+                        write::<false>(background, (out.0, out.0));
+                        write::<false>(background, (out.1, out.1));
                     }
-                    let [base, d1, d2] = &cached.attrs;
-                    let kernel = &kernels[cached.draw];
-                    if FLAT && cached.faced {
-                        // a flat normal, normalised once with what the lights
-                        // need of it: the other values (flat_values); and the
-                        // next group too, where the same triangle covers it
-                        // wholly: two groups' chains of dependent operations
-                        // side by side
-                        if x0 < end && wholly(f, k + 4, id) {
-                            // (its depth, too, left clear for the next tile)
-                            store2(depth.add(4), one);
-                            let (v0, w0) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
-                            let (v1, w1) = flat_values(
-                                avx2,
-                                &cached.attrs,
-                                load2(f.lambda1.as_ptr().add(k + 4)),
-                                load2(f.lambda2.as_ptr().add(k + 4)),
-                                varyings,
-                            );
-                            let n = cached.normal;
-                            let at = [At { w: w0, pixel }, At { w: w1, pixel: (pixel.0 + 4.0, pixel.1) }];
-                            let [c0, c1] = shade_pair::<SHADOWED>(kernel, n, &cached, [&v0, &v1], at);
-                            write_rgb8(c0, out);
-                            write_rgb8(c1, (out.0.add(12), out.1.add(12)));
-                            x0 += 4;
+                    (Some(a), Some(b)) => {
+                        if FLAT && a.is_some() && a == b && g.flat_pair(k, pixel, out) {
                             continue;
                         }
-                        let (v, w) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
-                        let at = At { w, pixel };
-                        write_rgb8(shade::<true, SHADOWED>(kernel, cached.normal, &cached, &v, 0xff, at), out);
-                        continue;
+                        g.group::<false>(k, pixel, (out.0, out.0));
+                        g.group::<false>(k + TILE, (pixel.0, pixel.1 + 1.0), (out.1, out.1));
                     }
-                    let mut a = [one; 9];
-                    for j in 0..varyings {
-                        a[j] = plane(avx2, base[j], d1[j], d2[j], l1, l2);
-                    }
-                    let w = _mm256_div_ps(one, a[0]);
-                    // (a flat normal as it is)
-                    let normal_w = if FLAT && cached.flat { one } else { w };
-                    let mut v = [one; 8];
-                    for j in 0..8 {
-                        v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
-                    }
-                    let n = normalize(avx2, [v[0], v[1], v[2]]);
-                    let at = At { w, pixel };
-                    let c = shade::<false, SHADOWED>(kernel, n, &cached, &[v[3], v[4], v[5], v[6], v[7]], 0xff, at);
-                    write_rgb8(c, out);
-                    continue;
-                }
-                let mut id_at = [0u32; 8];
-                _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
-                // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
-                let mut a = [one; 9];
-                let mut draws = _mm256_setzero_si256();
-                // the lanes of flat normals (kept as they are, not times w)
-                let mut flat = _mm256_setzero_ps();
-                let mut left = covered;
-                let mut first = true;
-                while left != 0 {
-                    let id = id_at[left.trailing_zeros() as usize];
-                    let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
-                    let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
-                    left &= !mine_bits;
-                    let tri = triangles.interpolants(id);
-                    let [base, d1, d2] = &tri.attrs;
-                    let whole = first && mine_bits == covered;
-                    let mine_ps = _mm256_castsi256_ps(mine);
-                    for j in 0..varyings {
-                        let (a0, d1, d2) = (_mm256_set1_ps(base[j]), _mm256_set1_ps(d1[j]), _mm256_set1_ps(d2[j]));
-                        let v = plane(avx2, a0, d1, d2, l1, l2);
-                        a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
-                    }
-                    first = false;
-                    if FLAT && tri.flat_normal() {
-                        flat = _mm256_or_ps(flat, mine_ps);
-                    }
-                    if !one_kernel {
-                        let draw = _mm256_set1_epi32(tri.draw_call() as i32);
-                        draws = _mm256_blendv_epi8(draws, draw, mine);
+                    _ => {
+                        g.group::<true>(k, pixel, out);
+                        g.group::<true>(k + 4, (pixel.0 + 4.0, pixel.1), (out.0.add(12), out.1.add(12)));
                     }
                 }
-                let w = _mm256_div_ps(one, a[0]);
-                let normal_w = if FLAT { _mm256_blendv_ps(w, one, flat) } else { w };
-                let mut u = [one; 8];
-                for j in 0..8 {
-                    u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
-                }
-                let n = normalize(avx2, [u[0], u[1], u[2]]);
-                let v = [u[3], u[4], u[5], u[6], u[7]];
-                let at = At { w, pixel };
-                if one_kernel {
-                    let rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[0], n, &cached, &v, covered, at));
-                    write(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
-                    continue;
-                }
-                // usually one draw call covers all eight; otherwise each in turn
-                let mut draw_at = [0u32; 8];
-                _mm256_storeu_si256(draw_at.as_mut_ptr() as *mut __m256i, draws);
-                let draw = draw_at[covered.trailing_zeros() as usize];
-                let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
-                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
-                let mut rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached, &v, mine, at));
-                let mut left = covered & !mine;
-                while left != 0 {
-                    let draw = draw_at[left.trailing_zeros() as usize];
-                    let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
-                    let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
-                    left &= !mine;
-                    rgb = _mm256_blendv_epi8(
-                        rgb,
-                        pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, &cached, &v, mine, at)),
-                        same,
-                    );
-                }
-                write(with_background(rgb, background, covered), out);
             }
             stream_row(rows.row(y), &line);
             if y + 1 < target.tile_h {
@@ -423,20 +309,212 @@ unsafe fn shade_tile_avx2<const FLAT: bool, const SHADOWED: bool>(
     }
 }
 
-/// Whether triangle `id` holds all eight pixels of the group at tile index
-/// `k` (four of its row and four below).
-///
-/// # Safety
-/// The CPU must support AVX2; `k` a multiple of 4 with `k + TILE + 4 ≤ TILE²`.
-#[inline(always)]
-unsafe fn wholly(f: &TileFragments, k: usize, id: u32) -> bool {
-    // SAFETY: AVX2 is this function's precondition; k is a multiple of 4 and k + TILE + 4 ≤ TILE², so the aligned 16-byte loads lie in the (32-byte aligned) tile arrays.
-    unsafe {
-        let depth = load2(f.depth.as_ptr().add(k));
-        let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
-        let ids = _mm256_castps_si256(load2(f.triangle.as_ptr().add(k) as *const f32));
-        let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
-        covered == 0xff && same == 0xff
+/// What a tile's groups share as [`shade_tile_avx2`] walks them: the draw
+/// calls' kernels, the triangles, the tile's fragments, and the last
+/// triangle's broadcast values.
+struct Group<'g, 'k, const FLAT: bool, const SHADOWED: bool> {
+    kernels: &'g [Kernel<'k>],
+    triangles: &'g Triangles,
+    f: &'g mut TileFragments,
+    cached: Broadcast,
+    background: __m256i,
+    one_kernel: bool,
+    /// The varyings read: the texture coordinates (the last two) only
+    /// where a draw call has a texture.
+    varyings: usize,
+    avx2: Avx2,
+}
+
+impl<const FLAT: bool, const SHADOWED: bool> Group<'_, '_, FLAT, SHADOWED> {
+    /// The eight pixels of a row from `k` (a multiple of 8): `Some(None)`
+    /// where none holds a fragment, `Some(Some(id))` where triangle `id`
+    /// holds all eight, `None` otherwise.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `k + 8 ≤ TILE²`.
+    #[inline(always)]
+    unsafe fn row_of_one(&self, k: usize) -> Option<Option<u32>> {
+        // SAFETY: AVX2 is this function's precondition; k is a multiple of 8 with k + 8 ≤ TILE²: eight lanes of the 32-byte aligned arrays.
+        unsafe {
+            let depth = _mm256_load_ps(self.f.depth.as_ptr().add(k));
+            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(depth, _mm256_set1_ps(1.0)));
+            if covered == 0 {
+                return Some(None);
+            }
+            let id = self.f.triangle[k];
+            let ids = _mm256_load_si256(self.f.triangle.as_ptr().add(k) as *const __m256i);
+            let same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32))));
+            (covered == 0xff && same == 0xff).then_some(Some(id))
+        }
+    }
+
+    /// Two rows of eight from `k` (the row at `k` and the one below) that
+    /// one triangle holds wholly, where it is flat and its lights' values
+    /// were found once: shaded side by side ([`shade_pair`], two chains of
+    /// dependent operations the processor overlaps). False, with nothing
+    /// done, where the triangle's normal is not flat or it has too many
+    /// lights.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `k` a multiple of 8 with `k + TILE + 8 ≤
+    /// TILE²`, `out` as [`write`]`::<false>`'s at both.
+    #[inline(always)]
+    unsafe fn flat_pair(&mut self, k: usize, pixel: (f32, f32), out: (*mut u8, *mut u8)) -> bool {
+        // SAFETY: AVX2 is this function's precondition; the accesses are eight lanes at k and at k + TILE, within the tile's 32-byte aligned arrays.
+        unsafe {
+            let id = self.f.triangle[k];
+            if self.cached.id != id {
+                self.cached.load::<FLAT>(self.kernels, self.triangles, id);
+            }
+            if !self.cached.faced {
+                return false;
+            }
+            let (one, avx2, varyings) = (_mm256_set1_ps(1.0), self.avx2, self.varyings);
+            // the depth buffer left clear for the next tile
+            _mm256_store_ps(self.f.depth.as_mut_ptr().add(k), one);
+            _mm256_store_ps(self.f.depth.as_mut_ptr().add(k + TILE), one);
+            let (l1, l2) = (self.f.lambda1.as_ptr(), self.f.lambda2.as_ptr());
+            let (l1a, l2a) = (_mm256_load_ps(l1.add(k)), _mm256_load_ps(l2.add(k)));
+            let (l1b, l2b) = (_mm256_load_ps(l1.add(k + TILE)), _mm256_load_ps(l2.add(k + TILE)));
+            let (v0, w0) = flat_values(avx2, &self.cached.attrs, l1a, l2a, varyings);
+            let (v1, w1) = flat_values(avx2, &self.cached.attrs, l1b, l2b, varyings);
+            let kernel = &self.kernels[self.cached.draw];
+            let below = (pixel.0, pixel.1 + 1.0);
+            let at = [At { w: w0, pixel, quad: false }, At { w: w1, pixel: below, quad: false }];
+            let [c0, c1] = shade_pair::<SHADOWED>(kernel, self.cached.normal, &self.cached, [&v0, &v1], at);
+            write_rgb8::<false>(c0, (out.0, out.0));
+            write_rgb8::<false>(c1, (out.1, out.1));
+            true
+        }
+    }
+
+    /// Interpolates, shades and writes the group at `k` (its first pixel
+    /// `pixel` in the image): with `QUAD`, four pixels of the row at `k`
+    /// and the four below (`k` a multiple of 4), written to `out.0` and
+    /// `out.1`; else eight of the row (`k` a multiple of 8), to `out.0`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `k` within the tile with its group
+    /// (`k + TILE + 4 ≤ TILE²`, or `k + 8 ≤ TILE²`), `out` as [`write`]'s.
+    #[inline(always)]
+    unsafe fn group<const QUAD: bool>(&mut self, k: usize, pixel: (f32, f32), out: (*mut u8, *mut u8)) {
+        let Group { kernels, triangles, ref mut f, ref mut cached, background, one_kernel, varyings, avx2 } = *self;
+        // SAFETY: AVX2 is this function's precondition; the loads and stores are of the group's lanes at k (load8, store8), within the tile's arrays (precondition), and of local arrays.
+        unsafe {
+            let one = _mm256_set1_ps(1.0);
+            let depth = f.depth.as_mut_ptr().add(k);
+            let covered = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load8::<QUAD>(depth), one)) as u32;
+            if covered == 0 {
+                write::<QUAD>(background, out);
+                return;
+            }
+            // the depth buffer left clear for the next tile
+            store8::<QUAD>(depth, one);
+            let ids = _mm256_castps_si256(load8::<QUAD>(f.triangle.as_ptr().add(k) as *const f32));
+            let l1 = load8::<QUAD>(f.lambda1.as_ptr().add(k));
+            let l2 = load8::<QUAD>(f.lambda2.as_ptr().add(k));
+            let id = f.triangle[k];
+            let same_triangle = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+            if covered == 0xff && _mm256_movemask_ps(_mm256_castsi256_ps(same_triangle)) == 0xff {
+                // the most common group inside a large triangle: all eight
+                // pixels, one triangle, no bookkeeping
+                if cached.id != id {
+                    cached.load::<FLAT>(kernels, triangles, id);
+                }
+                let [base, d1, d2] = &cached.attrs;
+                let kernel = &kernels[cached.draw];
+                if FLAT && cached.faced {
+                    // a flat normal, normalised once with what the lights
+                    // need of it: the other values (flat_values)
+                    let (v, w) = flat_values(avx2, &cached.attrs, l1, l2, varyings);
+                    let at = At { w, pixel, quad: QUAD };
+                    write_rgb8::<QUAD>(shade::<true, SHADOWED>(kernel, cached.normal, cached, &v, 0xff, at), out);
+                    return;
+                }
+                let mut a = [one; 9];
+                for j in 0..varyings {
+                    a[j] = plane(avx2, base[j], d1[j], d2[j], l1, l2);
+                }
+                let w = _mm256_div_ps(one, a[0]);
+                // (a flat normal as it is)
+                let normal_w = if FLAT && cached.flat { one } else { w };
+                let mut v = [one; 8];
+                for j in 0..8 {
+                    v[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
+                }
+                let n = normalize(avx2, [v[0], v[1], v[2]]);
+                let at = At { w, pixel, quad: QUAD };
+                let c = shade::<false, SHADOWED>(kernel, n, cached, &[v[3], v[4], v[5], v[6], v[7]], 0xff, at);
+                write_rgb8::<QUAD>(c, out);
+                return;
+            }
+            let mut id_at = [0u32; 8];
+            _mm256_storeu_si256(id_at.as_mut_ptr() as *mut __m256i, ids);
+            // a = base + λ1·d1 + λ2·d2 for each triangle among the eight
+            let mut a = [one; 9];
+            let mut draws = _mm256_setzero_si256();
+            // the lanes of flat normals (kept as they are, not times w)
+            let mut flat = _mm256_setzero_ps();
+            let mut left = covered;
+            let mut first = true;
+            while left != 0 {
+                let id = id_at[left.trailing_zeros() as usize];
+                let mine = _mm256_cmpeq_epi32(ids, _mm256_set1_epi32(id as i32));
+                let mine_bits = _mm256_movemask_ps(_mm256_castsi256_ps(mine)) as u32 & covered;
+                left &= !mine_bits;
+                let tri = triangles.interpolants(id);
+                let [base, d1, d2] = &tri.attrs;
+                let whole = first && mine_bits == covered;
+                let mine_ps = _mm256_castsi256_ps(mine);
+                for j in 0..varyings {
+                    let (a0, d1, d2) = (_mm256_set1_ps(base[j]), _mm256_set1_ps(d1[j]), _mm256_set1_ps(d2[j]));
+                    let v = plane(avx2, a0, d1, d2, l1, l2);
+                    a[j] = if whole { v } else { _mm256_blendv_ps(a[j], v, mine_ps) };
+                }
+                first = false;
+                if FLAT && tri.flat_normal() {
+                    flat = _mm256_or_ps(flat, mine_ps);
+                }
+                if !one_kernel {
+                    let draw = _mm256_set1_epi32(tri.draw_call() as i32);
+                    draws = _mm256_blendv_epi8(draws, draw, mine);
+                }
+            }
+            let w = _mm256_div_ps(one, a[0]);
+            let normal_w = if FLAT { _mm256_blendv_ps(w, one, flat) } else { w };
+            let mut u = [one; 8];
+            for j in 0..8 {
+                u[j] = _mm256_mul_ps(a[j + 1], if j < 3 { normal_w } else { w });
+            }
+            let n = normalize(avx2, [u[0], u[1], u[2]]);
+            let v = [u[3], u[4], u[5], u[6], u[7]];
+            let at = At { w, pixel, quad: QUAD };
+            if one_kernel {
+                let rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[0], n, cached, &v, covered, at));
+                write::<QUAD>(if covered == 0xff { rgb } else { with_background(rgb, background, covered) }, out);
+                return;
+            }
+            // usually one draw call covers all eight; otherwise each in turn
+            let mut draw_at = [0u32; 8];
+            _mm256_storeu_si256(draw_at.as_mut_ptr() as *mut __m256i, draws);
+            let draw = draw_at[covered.trailing_zeros() as usize];
+            let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
+            let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & covered;
+            let mut rgb = pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, cached, &v, mine, at));
+            let mut left = covered & !mine;
+            while left != 0 {
+                let draw = draw_at[left.trailing_zeros() as usize];
+                let same = _mm256_cmpeq_epi32(draws, _mm256_set1_epi32(draw as i32));
+                let mine = _mm256_movemask_ps(_mm256_castsi256_ps(same)) as u32 & left;
+                left &= !mine;
+                rgb = _mm256_blendv_epi8(
+                    rgb,
+                    pack_rgb8(shade::<false, SHADOWED>(&kernels[draw as usize], n, cached, &v, mine, at)),
+                    same,
+                );
+            }
+            write::<QUAD>(with_background(rgb, background, covered), out);
+        }
     }
 }
 
@@ -454,7 +532,8 @@ unsafe fn with_background(rgb: __m256i, background: __m256i, covered: u32) -> __
     }
 }
 
-/// Each lane's column and row in its group, from the group's first pixel.
+/// Each lane's column and row in a group of four by two, from its first
+/// pixel.
 const GROUP_X: [f32; 8] = [0.0, 1.0, 2.0, 3.0, 0.0, 1.0, 2.0, 3.0];
 /// See [`GROUP_X`].
 const GROUP_Y: [f32; 8] = [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
@@ -466,6 +545,8 @@ const GROUP_Y: [f32; 8] = [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
 struct At {
     w: __m256,
     pixel: (f32, f32),
+    /// The group's shape: four of a row and four below, or eight of a row.
+    quad: bool,
 }
 
 /// The fragment shader on eight fragments: `n` is the normal, normalised;
@@ -507,8 +588,11 @@ fn lit(
     let t = kernel.avx2;
     // SAFETY: the kernel's token proves AVX2; these intrinsics touch no memory.
     let (x, y, on) = unsafe {
-        let step = _mm256_loadu_ps(GROUP_X.as_ptr());
-        let down = _mm256_loadu_ps(GROUP_Y.as_ptr());
+        let (step, down) = if at.quad {
+            (_mm256_loadu_ps(GROUP_X.as_ptr()), _mm256_loadu_ps(GROUP_Y.as_ptr()))
+        } else {
+            (_mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0), _mm256_setzero_ps())
+        };
         let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
         let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mine as i32), bit), bit);
         (
@@ -726,13 +810,13 @@ unsafe fn unorm8_bytes(c: [__m256; 3]) -> __m256i {
 /// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
 /// of writes.
 #[inline(always)]
-unsafe fn write_rgb8(c: [__m256; 3], out: (*mut u8, *mut u8)) {
+unsafe fn write_rgb8<const QUAD: bool>(c: [__m256; 3], out: (*mut u8, *mut u8)) {
     // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
         let squeeze = _mm256_setr_epi8(
             0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1, 0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11, -1, -1, -1, -1,
         );
-        store12x2(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
+        store::<QUAD>(_mm256_shuffle_epi8(unorm8_bytes(c), squeeze), out);
     }
 }
 
@@ -743,7 +827,7 @@ unsafe fn write_rgb8(c: [__m256; 3], out: (*mut u8, *mut u8)) {
 /// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
 /// of writes.
 #[inline(always)]
-unsafe fn write(rgb: __m256i, out: (*mut u8, *mut u8)) {
+unsafe fn write<const QUAD: bool>(rgb: __m256i, out: (*mut u8, *mut u8)) {
     // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
         // each half's four pixels to its first twelve bytes
@@ -751,23 +835,63 @@ unsafe fn write(rgb: __m256i, out: (*mut u8, *mut u8)) {
             0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1,
             -1,
         );
-        store12x2(_mm256_shuffle_epi8(rgb, squeeze), out);
+        store::<QUAD>(_mm256_shuffle_epi8(rgb, squeeze), out);
     }
 }
 
-/// Each half's first twelve bytes, the low half's to `out.0` and the high
-/// half's to `out.1`: one 16-byte store each (the 4 bytes after them are
-/// overwritten later or lie past the row).
+/// Each half's first twelve bytes: with `QUAD`, the low half's to `out.0`
+/// and the high half's to `out.1`, one 16-byte store each (the 4 bytes
+/// after them are overwritten later or lie past the row); else both side
+/// by side to `out.0`, 24 bytes in one 32-byte store (the 8 after them
+/// likewise).
 ///
 /// # Safety
-/// The CPU must support AVX2; `out` two pointers each valid for 16 bytes
-/// of writes.
+/// The CPU must support AVX2; `out.0` valid for 32 bytes of writes, or
+/// with `QUAD` `out.0` and `out.1` for 16.
 #[inline(always)]
-unsafe fn store12x2(halves: __m256i, out: (*mut u8, *mut u8)) {
+unsafe fn store<const QUAD: bool>(halves: __m256i, out: (*mut u8, *mut u8)) {
     // SAFETY: AVX2 is this function's precondition; `out` is valid for the writes (precondition).
     unsafe {
-        _mm_storeu_si128(out.0 as *mut __m128i, _mm256_castsi256_si128(halves));
-        _mm_storeu_si128(out.1 as *mut __m128i, _mm256_extracti128_si256::<1>(halves));
+        if QUAD {
+            _mm_storeu_si128(out.0 as *mut __m128i, _mm256_castsi256_si128(halves));
+            _mm_storeu_si128(out.1 as *mut __m128i, _mm256_extracti128_si256::<1>(halves));
+        } else {
+            let packed = _mm256_permutevar8x32_epi32(halves, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
+            _mm256_storeu_si256(out.0 as *mut __m256i, packed);
+        }
+    }
+}
+
+/// A group's eight floats from `p`: with `QUAD`, four of the row and the
+/// four below ([`load2`]); else eight of the row.
+///
+/// # Safety
+/// The CPU must support AVX2; `p` aligned and valid as the shape needs.
+#[inline(always)]
+unsafe fn load8<const QUAD: bool>(p: *const f32) -> __m256 {
+    // SAFETY: AVX2 and the addresses are this function's preconditions.
+    unsafe {
+        if QUAD {
+            load2(p)
+        } else {
+            _mm256_load_ps(p)
+        }
+    }
+}
+
+/// [`load8`]'s store.
+///
+/// # Safety
+/// As [`load8`], for writes.
+#[inline(always)]
+unsafe fn store8<const QUAD: bool>(p: *mut f32, v: __m256) {
+    // SAFETY: AVX2 and the addresses are this function's preconditions.
+    unsafe {
+        if QUAD {
+            store2(p, v)
+        } else {
+            _mm256_store_ps(p, v)
+        }
     }
 }
 
