@@ -66,6 +66,12 @@ fn the_demo_renders_the_same_through_both_paths() {
     for (w, h) in [(320, 240), (203, 117), (197, 61), (198, 33)] {
         assert_same(&demo::scene(w, h), &RenderOptions::default(), &format!("demo {w}x{h}"));
     }
+    // images of one row, an odd number of rows, fewer than eight columns
+    // (the fused pass walks two rows and eight columns at a time)
+    for (w, h) in [(1, 1), (5, 3), (9, 1), (7, 65), (66, 2), (130, 67)] {
+        let (fused, general) = both(&demo::scene(w, h), &RenderOptions::default());
+        assert!(fused == general, "demo {w}x{h}");
+    }
 }
 
 #[test]
