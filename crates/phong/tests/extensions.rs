@@ -232,7 +232,7 @@ fn culling_removes_exactly_the_back_faces_of_a_closed_mesh() {
         setup_projected(
             tri.map(|i| &projected[i as usize]),
             None,
-            Draw { call: 0, cull, multisample: false, colours: false },
+            Draw { call: 0, cull, multisample: false, colours: false, coverage_only: false },
             w,
             h,
             &mut out,

@@ -29,7 +29,7 @@ fn coverage(tris: &[[Vec2; 3]], w: u32, h: u32) -> Vec<u32> {
         setup_polygon(
             &poly,
             None,
-            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false, coverage_only: false },
             w,
             h,
             &mut set_up,
@@ -346,7 +346,7 @@ fn the_simd_rasterizer_matches_the_portable_one_bit_for_bit() {
         setup_polygon(
             &poly,
             flat,
-            Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false },
+            Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false, coverage_only: false },
             w,
             h,
             &mut chunk,
@@ -375,7 +375,7 @@ fn a_flat_normal_reaches_every_pixel_unchanged() {
         },
     };
     let mut chunk = Chunk::default();
-    let draw = Draw { call: 0, cull: Cull::None, multisample: false, colours: false };
+    let draw = Draw { call: 0, cull: Cull::None, multisample: false, colours: false, coverage_only: false };
     // a flat triangle over the left of the image, strong perspective
     let flat = [vertex(-5.0, -5.0, 1.0, face), vertex(70.0, -5.0, 4.0, face), vertex(-5.0, 105.0, 2.5, face)];
     setup_polygon(&flat, Some(face), draw, w, h, &mut chunk);
@@ -430,7 +430,8 @@ fn triangles_left_out_behind_nearer_ones_change_nothing() {
     let (w, h) = (200u32, 130u32);
     let mut rng = Lcg(7);
     let mut chunk = Chunk::default();
-    let draw = |i: u32| Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false };
+    let draw =
+        |i: u32| Draw { call: i % 3, cull: Cull::None, multisample: false, colours: false, coverage_only: false };
     let vertex = |x: f32, y: f32, z: f32, wc: f32| ClipVertex {
         position: Vec4::new((2.0 * x / w as f32 - 1.0) * wc, (1.0 - 2.0 * y / h as f32) * wc, z * wc, wc),
         varyings: phong::pipeline::vertex::Varyings {
@@ -504,7 +505,7 @@ fn of_equally_near_fragments_the_first_drawn_wins_whichever_way_it_faces() {
         setup_polygon(
             &poly,
             None,
-            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false, coverage_only: false },
             w,
             h,
             &mut chunk,
@@ -635,7 +636,7 @@ fn bins_keep_each_tiles_front_and_back_faces_apart_in_draw_order() {
         setup_polygon(
             &poly,
             None,
-            Draw { call: 0, cull: Cull::None, multisample: false, colours: false },
+            Draw { call: 0, cull: Cull::None, multisample: false, colours: false, coverage_only: false },
             w,
             h,
             &mut chunks[i % 3],

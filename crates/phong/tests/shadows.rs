@@ -381,11 +381,32 @@ fn maps_redrawn_into_former_buffers_are_fresh_maps() {
                 );
                 assert!(a.blocks.texels == b.blocks.texels, "{name}, move {step}, face {k}: texels");
                 assert_eq!(a.drawn, b.drawn, "{name}, move {step}, face {k}: tiles drawn");
+                // (and both are the blocks of their depths: made band by
+                // band, the rows at the bands' seams after)
+                assert_blocks_of_depths(a, 300, &format!("{name}, move {step}, face {k}"));
             }
             // (some tiles drawn, some not: the case this holds)
             if step == 1 {
                 assert!(a.faces.iter().any(|f| f.drawn.contains(&false) && f.drawn.contains(&true)), "{name}");
             }
+        }
+    }
+}
+
+/// The blocks' least and greatest are those of their texels and the texels
+/// around them, bit for bit, found here in plain loops over the map's depths.
+fn assert_blocks_of_depths(face: &phong::pipeline::shadow::Face, size: usize, what: &str) {
+    let (b, stride) = (&face.blocks, size + 2);
+    for by in 0..b.across {
+        for bx in 0..b.across {
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for row in by * Blocks::SIDE..(by * Blocks::SIDE + Blocks::SIDE + 2).min(stride) {
+                for col in bx * Blocks::SIDE..(bx * Blocks::SIDE + Blocks::SIDE + 2).min(stride) {
+                    (lo, hi) = (lo.min(face.linear[row * stride + col]), hi.max(face.linear[row * stride + col]));
+                }
+            }
+            let k = by * b.across + bx;
+            assert!(b.least[k] == lo && b.greatest[k] == hi, "{what}: block ({bx}, {by})");
         }
     }
 }

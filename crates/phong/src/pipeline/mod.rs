@@ -311,6 +311,9 @@ impl Renderer {
         self.clip_vertices.resize_with(scene.objects.len(), Vec::new);
         self.projected.resize_with(scene.objects.len(), Vec::new);
         let shading = |o: &crate::scene::Object| options.shading.unwrap_or(o.options.shading);
+        // a shadow map's pass reads no varying unless an alpha test reads
+        // the texture coordinates (`alpha_masks`: where any object has a mask)
+        let coverage_only = from.depth_only && scene.objects.iter().all(|o| o.maps.alpha.is_none());
         let mut normal_matrices = Vec::with_capacity(scene.objects.len());
         let shadows = self.shadows.as_ref();
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {
@@ -323,7 +326,11 @@ impl Renderer {
             }
             let gouraud = shading(object) == Shading::Gouraud && !from.depth_only;
             let model = gouraud.then(|| Model::new(&object.material, &scene.lights, options.terms));
-            vertex::run_gouraud(&uniforms, model.as_ref(), shadows, &object.mesh, out);
+            if coverage_only {
+                vertex::run_positions(&uniforms, &object.mesh, out);
+            } else {
+                vertex::run_gouraud(&uniforms, model.as_ref(), shadows, &object.mesh, out);
+            }
             setup::project_vertices(out, &planes, width, height, projected);
             normal_matrices.push((uniforms.normal_matrix, uniforms.world.determinant() < 0.0));
         }
@@ -350,7 +357,7 @@ impl Renderer {
             let mesh = &object.mesh;
             let cull = if from.depth_only { crate::options::Cull::None } else { object.options.cull };
             let colours = object.draws_colours() && !from.depth_only;
-            let draw = Draw { call: o as u32, cull, multisample: from.samples > 1, colours };
+            let draw = Draw { call: o as u32, cull, multisample: from.samples > 1, colours, coverage_only };
             let flat = shading(object) == Shading::Flat && !from.depth_only;
             // A face's own normal needs corners of its own, so a mesh with
             // fewer vertices than triangles shares its corners between

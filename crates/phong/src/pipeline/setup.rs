@@ -275,6 +275,10 @@ pub struct Draw {
     pub multisample: bool,
     /// Keep each triangle's vertex colour planes ([`Chunk::colours`]).
     pub colours: bool,
+    /// Keep only each triangle's coverage, no interpolants: a shadow
+    /// map's depth pass, which reads no varying (unless an alpha test
+    /// reads the texture coordinates).
+    pub coverage_only: bool,
 }
 
 /// Set in a fragment's object id when its triangle faces away from the
@@ -329,6 +333,10 @@ pub fn setup_projected(
 #[inline(always)]
 fn set_up(v: [&WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32, height: u32, out: &mut Chunk) {
     if let Some(mut t) = setup_triangle(v, draw, width, height) {
+        if draw.coverage_only {
+            out.push_coverage(&t.coverage);
+            return;
+        }
         if let Some(n) = flat {
             make_flat(&mut t, n);
         }
@@ -534,6 +542,16 @@ impl Chunk {
         }
     }
 
+    /// Appends a set-up triangle's coverage alone (a chunk of
+    /// [`Draw::coverage_only`] triangles: its interpolants stay empty).
+    #[inline]
+    pub fn push_coverage(&mut self, c: &Coverage) {
+        #[cfg(target_arch = "x86_64")]
+        stream_push(&mut self.coverage, c);
+        #[cfg(not(target_arch = "x86_64"))]
+        self.coverage.push(*c);
+    }
+
     /// Orders the streaming stores of [`Chunk::push`] before whatever the
     /// thread does next (handing the chunk to the rasterizer's threads).
     pub fn finish(&mut self) {
@@ -622,11 +640,16 @@ impl Triangles {
     /// bytes: always two 64-byte lines) and interpolants (112 bytes: two
     /// or three), for a rasterizer to ask for them a few triangles ahead:
     /// each record's first and last byte, and the interpolants' 65th.
+    /// (A chunk of coverage alone: the coverage's lines again.)
     #[inline(always)]
     pub fn lines(&self, id: u32) -> [*const u8; 5] {
-        let c = self.coverage(id) as *const Coverage as *const u8;
-        let i = self.interpolants(id) as *const Interpolants as *const u8;
-        let (cn, i_n) = (size_of::<Coverage>(), size_of::<Interpolants>());
+        let (chunk, k) = (&self.chunks[(id >> 16) as usize], (id & 0xffff) as usize);
+        let c = &chunk.coverage[k] as *const Coverage as *const u8;
+        let cn = size_of::<Coverage>();
+        let Some(i) = chunk.interpolants.get(k) else {
+            return [c, c.wrapping_add(cn - 1), c, c, c];
+        };
+        let (i, i_n) = (i as *const Interpolants as *const u8, size_of::<Interpolants>());
         [c, c.wrapping_add(cn - 1), i, i.wrapping_add(64), i.wrapping_add(i_n - 1)]
     }
 

@@ -38,6 +38,7 @@ use crate::scene::Scene;
 use crate::simd::{Isa, Real, Scalar, Simd, V3};
 
 pub(crate) mod blocks;
+use blocks::BlockRows;
 pub use blocks::Blocks;
 
 /// The least |n·l| the slope bias takes (tan θ at most about 10).
@@ -433,7 +434,7 @@ impl Face {
             .take(size)
             .zip(depth.par_chunks(size))
             .for_each(|(out, row)| self.linear_row(row, &mut out[1..]));
-        let blocks = Blocks::of(&out, size, (self.near, self.far), reuse.1, None);
+        let blocks = Blocks::of(&out, size, (self.near, self.far), reuse.1);
         (out, blocks)
     }
 
@@ -732,11 +733,7 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
                 Some(f) => ((f.linear, f.drawn), f.blocks),
                 None => Default::default(),
             };
-            let touched: Vec<bool>;
-            ((face.linear, face.drawn), touched) = depth_buffer(face, pass, isa, size, alpha_test, buffers);
-            // (the block rows near a tile drawn now or before: the others
-            // stay as they were, the range of an empty window)
-            face.blocks = Blocks::of(&face.linear, size as usize, (face.near, face.far), blocks, Some(&touched));
+            (face.linear, face.drawn, face.blocks) = depth_buffer(face, pass, isa, size, alpha_test, buffers, blocks);
         }
     }
     ShadowMaps { maps, key: Key::of(scene) }
@@ -744,11 +741,13 @@ pub(crate) fn render_maps(scene: &Scene, pass: &mut super::Renderer, former: Opt
 
 /// The depth pass of the pass's set-up triangles: the rasterizer's depth
 /// test, tile by tile, a row of tiles per task (into the memory of a
-/// former map's buffers and [`Face::drawn`]), as [`Face::linear`], each
-/// tile's made while its window depths are in cache, and which tiles it
-/// drew; and, for each row of tiles, whether it holds one drawn now or by
-/// the former map.
-#[allow(clippy::type_complexity)]
+/// former map's buffers, [`Face::drawn`] and [`Blocks`]), as
+/// [`Face::linear`], each tile's made while its window depths are in
+/// cache; which tiles it drew; and the map's blocks, each band's made
+/// while its rows are in cache, those that need the rows of the bands
+/// each side after every band is drawn. Only the blocks that see a tile
+/// drawn now or by the former map are made: the others hold what a clear
+/// leaves.
 fn depth_buffer(
     face: &Face,
     pass: &super::Renderer,
@@ -756,12 +755,16 @@ fn depth_buffer(
     size: u32,
     alpha_test: Option<super::fragment::AlphaTest>,
     (mut linear, mut drawn): (Vec<f32>, Vec<bool>),
-) -> ((Vec<f32>, Vec<bool>), Vec<bool>) {
+    blocks: Blocks,
+) -> (Vec<f32>, Vec<bool>, Blocks) {
     let (size, stride) = (size as usize, size as usize + 2);
     let tiles = size.div_ceil(TILE);
     // A tile left empty is cleared only where the former map drew into it
     // (the rest already hold the clear values): clearing the whole of a
     // 2048² map's buffer would be 16 MiB written, most often to no end.
+    // (blocks made anew where the depths' range changed, those of an empty
+    // map: the rows drawn now or before are filled below, as ever)
+    let mut blocks = Blocks::buffers(size, (face.near, face.far), blocks);
     let known = linear.len() == stride * stride && drawn.len() == tiles * tiles;
     if !known {
         linear.clear();
@@ -773,26 +776,30 @@ fn depth_buffer(
     linear[(size + 1) * stride..].fill(f32::INFINITY);
     let (triangles, bins) = (&pass.triangles, &pass.bins);
     // (the linear depths' rows from the second: the first is the border)
+    let step = blocks.step;
+    // which tiles were drawn into, now or by the former map: the blocks
+    // that see none of them keep what they held (an empty window's range)
+    let mut touched = vec![false; tiles * tiles];
     let bands = linear[stride..].par_chunks_mut(stride * TILE).take(tiles).zip(drawn.par_chunks_mut(tiles));
-    let touched = bands.enumerate().map_init(
+    let bands = bands.zip(touched.par_chunks_mut(tiles)).zip(blocks.bands());
+    bands.enumerate().for_each_init(
         || {
             let mut fragments = TileFragments::new();
             fragments.depth_only = true;
-            (fragments, super::bins::TileScratch::default())
+            (fragments, super::bins::TileScratch::default(), BlockRows::scratch(size))
         },
-        |(fragments, scratch), (ty, (linear, drawn))| {
+        |(fragments, scratch, block_scratch), (ty, (((linear, drawn), touched), mut band))| {
             let rows = TILE.min(size - ty * TILE);
-            let mut touched = false;
             for y in 0..rows {
                 linear[y * stride] = f32::INFINITY;
                 linear[y * stride + size + 1] = f32::INFINITY;
             }
-            for (tx, drawn) in drawn.iter_mut().enumerate() {
+            for (tx, (drawn, touched)) in drawn.iter_mut().zip(touched.iter_mut()).enumerate() {
                 let (ox, oy) = (tx * TILE, ty * TILE);
                 let w = TILE.min(size - ox);
                 let ids = bins.tile(tx, ty, scratch);
                 let was_drawn = std::mem::replace(drawn, !ids.is_empty());
-                touched |= was_drawn || *drawn;
+                *touched = was_drawn || *drawn;
                 if ids.is_empty() {
                     if was_drawn {
                         for y in 0..rows {
@@ -808,9 +815,31 @@ fn depth_buffer(
                     face.linear_row(z, &mut linear[y * stride + 1 + ox..][..w]);
                 }
             }
-            touched
+            // the block rows within the band (its padded rows from 1 + ty·TILE)
+            let touched = &*touched;
+            if touched.iter().any(|&t| t) {
+                let own = BlockRows::rows(linear, 1 + ty * TILE, size, step);
+                let seen = |bx| touched[blocks::tiles_seen(bx, size)].iter().any(|&t| t);
+                band.fill(&own, block_scratch, |_| true, |_, bx| seen(bx));
+            }
         },
     );
-    let touched: Vec<bool> = touched.collect();
-    ((linear, drawn), touched)
+    // then those that see the bands each side
+    let all = BlockRows::new(&linear, size, step);
+    blocks.bands().enumerate().for_each_init(
+        || BlockRows::scratch(size),
+        |rows, (ty, mut band)| {
+            let start = 1 + ty * TILE;
+            let own = start..(start + TILE).min(stride);
+            let beyond = |by| {
+                let needs = blocks::padded_rows_of(by, size);
+                !(own.start <= needs.start && needs.end <= own.end)
+            };
+            band.fill(&all, rows, beyond, |by, bx| {
+                let columns = blocks::tiles_seen(bx, size);
+                blocks::tiles_seen(by, size).any(|ty| touched[ty * tiles..][columns.clone()].iter().any(|&t| t))
+            });
+        },
+    );
+    (linear, drawn, blocks)
 }

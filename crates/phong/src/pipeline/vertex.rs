@@ -206,6 +206,16 @@ pub fn run(u: &Uniforms, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
     });
 }
 
+/// The vertex stage's `gl_Position` alone for every vertex of `mesh`, in
+/// parallel, into `out` (the varyings left zero): what a shadow map's
+/// depth pass needs of it.
+pub fn run_positions(u: &Uniforms, mesh: &Mesh, out: &mut Vec<ClipVertex>) {
+    fill_parallel(out, mesh.positions.len(), |k| ClipVertex {
+        position: u.world_view_proj * mesh.positions[k].extend(1.0),
+        varyings: Varyings::default(),
+    });
+}
+
 /// `out` = `f(0), f(1), …, f(n − 1)`, computed in parallel chunks, each
 /// element written once (not first cleared to a default and then
 /// overwritten: at a few nanoseconds per vertex, that doubled the

@@ -8,6 +8,8 @@ use rayon::prelude::*;
 use super::TILE;
 use crate::simd::Isa;
 
+const _: () = assert!(TILE.is_multiple_of(Blocks::SIDE));
+
 /// The least and greatest of a face's depths along the axis over each
 /// block of [`Blocks::SIDE`]² texels, with the texels around it (PCF's
 /// neighbours). Where d − bias ≤ the least, every sample a point in the
@@ -48,30 +50,37 @@ impl Blocks {
         ((v / Self::SIDE) * across + u / Self::SIDE) * Self::TEXELS + (v % Self::SIDE) * Self::SIDE + u % Self::SIDE
     }
 
+    /// Block rows in a band of [`TILE`] rows of texels (a row of tiles).
+    pub const ROWS_PER_BAND: usize = TILE / Self::SIDE;
+
     /// The blocks of `linear`, the border-padded depths of a map `size`
-    /// texels on a side (`reuse`: a former map's, filled anew). With
-    /// `tile_rows` (whether each row of [`TILE`]s was drawn now or in the
-    /// map `reuse` was made of), the block rows that see none of those
-    /// rows are kept as they are.
+    /// texels on a side, made anew (`reuse`: a former map's buffers).
     /// (`near`, `far`: the face's depths, which give [`Blocks::step`].)
-    pub(super) fn of(
-        linear: &[f32],
-        size: usize,
-        (near, far): (f32, f32),
-        reuse: Blocks,
-        tile_rows: Option<&[bool]>,
-    ) -> Blocks {
+    pub(super) fn of(linear: &[f32], size: usize, (near, far): (f32, f32), reuse: Blocks) -> Blocks {
+        let mut blocks = Blocks::buffers(size, (near, far), reuse);
+        let made = BlockRows::new(linear, size, blocks.step);
+        blocks.bands().for_each_init(
+            || BlockRows::scratch(size),
+            |scratch, mut band| band.fill(&made, scratch, |_| true, |_, _| true),
+        );
+        blocks
+    }
+
+    /// The buffers for the blocks of a map `size` texels on a side whose
+    /// depths run from `near` to `far`: `reuse`'s as they are, where it
+    /// was a map of the same size and step (the rows a depth pass leaves
+    /// out keep its blocks); else cleared, the blocks of an empty map
+    /// (every depth infinite).
+    pub(super) fn buffers(size: usize, (near, far): (f32, f32), reuse: Blocks) -> Blocks {
         let step = Self::step_of(near, far);
-        let stride = size + 2;
         let across = size.div_ceil(Self::SIDE);
-        let (mut least, mut greatest, mut texels) = (reuse.least, reuse.greatest, reuse.texels);
-        let tile_rows = tile_rows.filter(|_| {
-            reuse.across == across
-                && least.len() == across * across
-                && texels.len() == across * across * Self::TEXELS + 3
-                && reuse.step == step
-        });
-        if tile_rows.is_none() {
+        let Blocks { across: was, mut least, mut greatest, mut texels, step: was_step } = reuse;
+        let kept = was == across
+            && least.len() == across * across
+            && greatest.len() == least.len()
+            && texels.len() == across * across * Self::TEXELS + 3
+            && was_step == step;
+        if !kept {
             least.clear();
             least.resize(across * across, f32::INFINITY);
             greatest.clear();
@@ -79,33 +88,23 @@ impl Blocks {
             texels.clear();
             texels.resize(across * across * Self::TEXELS + 3, 0);
         }
-        debug_assert_eq!(greatest.len(), least.len());
-        let made = BlockRows::new(linear, size, step);
-        let isa = Isa::detect();
-        // a block row's texels: its blocks' 64 bytes each
-        let texel_rows = texels[..across * across * Self::TEXELS].par_chunks_mut(across * Self::TEXELS);
-        let rows = least.par_chunks_mut(across).zip(greatest.par_chunks_mut(across)).zip(texel_rows);
-        rows.enumerate().for_each_init(
-            || [vec![0.0f32; stride], vec![0.0f32; stride], vec![0.0f32; stride]],
-            |scratch, (by, ((lo, hi), texels))| {
-                // (the map's rows first − 1 ..= first + SIDE, which rows of tiles hold)
-                if let Some(rows) = tile_rows {
-                    let first = by * Self::SIDE;
-                    let (top, bottom) = (first.saturating_sub(1) / TILE, (first + Self::SIDE).min(size - 1) / TILE);
-                    if !rows[top..=bottom.min(rows.len() - 1)].iter().any(|&r| r) {
-                        return;
-                    }
-                }
-                #[cfg(target_arch = "x86_64")]
-                if let Some(avx2) = isa.avx2() {
-                    crate::simd::x86_64::shadow::fill_block_row(avx2, &made, by, lo, hi, texels, scratch);
-                    return;
-                }
-                let _ = isa;
-                made.fill(by, (lo, hi), texels, scratch, BlockRows::texel_row);
-            },
-        );
         Blocks { across, least, greatest, texels, step }
+    }
+
+    /// The block rows of each band of [`TILE`] rows of texels, band by
+    /// band, to be filled in parallel.
+    pub(super) fn bands(&mut self) -> impl IndexedParallelIterator<Item = BandBlocks<'_>> {
+        let (across, step, n) = (self.across, self.step, Self::ROWS_PER_BAND * self.across);
+        let texels = self.texels[..across * across * Self::TEXELS].par_chunks_mut(n * Self::TEXELS);
+        let rows = self.least.par_chunks_mut(n).zip(self.greatest.par_chunks_mut(n)).zip(texels);
+        rows.enumerate().map(move |(band, ((least, greatest), texels))| BandBlocks {
+            first: band * Self::ROWS_PER_BAND,
+            across,
+            step,
+            least,
+            greatest,
+            texels,
+        })
     }
 
     /// A q ≤ 254 with [`Blocks::bound`]`(least, q, step)` ≤ `m`, the
@@ -155,10 +154,83 @@ impl Blocks {
     }
 }
 
+/// The block rows of one band of [`TILE`] rows of texels
+/// ([`Blocks::ROWS_PER_BAND`] of them, fewer in the map's last band).
+pub(super) struct BandBlocks<'a> {
+    /// The first one's index.
+    first: usize,
+    across: usize,
+    step: f32,
+    least: &'a mut [f32],
+    greatest: &'a mut [f32],
+    texels: &'a mut [u8],
+}
+
+impl BandBlocks<'_> {
+    /// Fills each block (`bx`, `by`) of the band for which `want(by, bx)`,
+    /// in the block rows `by` for which `rows(by)` and whose rows of
+    /// texels (and the rows each side) `made` holds, a run of neighbouring
+    /// blocks at a time (`scratch`: [`BlockRows::scratch`]).
+    pub(super) fn fill(
+        &mut self,
+        made: &BlockRows,
+        scratch: &mut [Vec<f32>; 3],
+        rows: impl Fn(usize) -> bool,
+        want: impl Fn(usize, usize) -> bool,
+    ) {
+        debug_assert_eq!(made.step, self.step);
+        let isa = Isa::detect();
+        let across = self.across;
+        let texels = self.texels.chunks_mut(across * Blocks::TEXELS);
+        let block_rows = self.least.chunks_mut(across).zip(self.greatest.chunks_mut(across)).zip(texels);
+        for (by, ((lo, hi), texels)) in (self.first..).zip(block_rows) {
+            if !made.holds(by) || !rows(by) {
+                continue;
+            }
+            let mut bx = 0;
+            while bx < across {
+                if !want(by, bx) {
+                    bx += 1;
+                    continue;
+                }
+                let start = bx;
+                while bx < across && want(by, bx) {
+                    bx += 1;
+                }
+                #[cfg(target_arch = "x86_64")]
+                if let Some(avx2) = isa.avx2() {
+                    crate::simd::x86_64::shadow::fill_block_row(avx2, made, by, start..bx, lo, hi, texels, scratch);
+                    continue;
+                }
+                let _ = isa;
+                made.fill(by, start..bx, (lo, hi), texels, scratch, BlockRows::texel_row);
+            }
+        }
+    }
+}
+
+/// The border-padded rows (of a map `size` texels on a side) that block
+/// row `by` is made from: its texels' and one each side.
+pub(super) fn padded_rows_of(by: usize, size: usize) -> std::ops::Range<usize> {
+    let first = by * Blocks::SIDE;
+    first..(first + Blocks::SIDE + 2).min(size + 2)
+}
+
+/// The rows (or columns) of [`TILE`]s whose texels block row (or column)
+/// `b` is made from, in a map `size` texels on a side: where a depth pass
+/// drew into none of them, now or in the map the buffers held before, the
+/// block keeps what it held, the range of an empty window.
+pub(super) fn tiles_seen(b: usize, size: usize) -> std::ops::RangeInclusive<usize> {
+    let first = b * Blocks::SIDE;
+    first.saturating_sub(1) / TILE..=(first + Blocks::SIDE).min(size - 1) / TILE
+}
+
 /// What a map's [`Blocks`] are made from, a row of blocks at a time.
 pub(crate) struct BlockRows<'a> {
-    /// The border-padded depths.
+    /// Border-padded depths: rows `first_row..` of the map's.
     linear: &'a [f32],
+    /// The index of `linear`'s first row among the padded map's.
+    first_row: usize,
     /// Texels on a side.
     size: usize,
     /// [`Blocks::step`], and about its inverse.
@@ -170,25 +242,50 @@ impl<'a> BlockRows<'a> {
     /// The rows of `linear`, the border-padded depths of a map `size`
     /// texels on a side, with [`Blocks::step`] `step`.
     pub(crate) fn new(linear: &'a [f32], size: usize, step: f32) -> BlockRows<'a> {
-        // (an estimate of 1 / step: quantize checks what it finds)
-        BlockRows { linear, size, step, inv_step: 1.0 / step }
+        Self::rows(linear, 0, size, step)
     }
 
-    /// Block row `by`: each block's least and greatest (`lo`, `hi`) and
-    /// its texels' bounds (`texels`: 64 bytes a block), in plain loops
+    /// [`BlockRows::new`] of rows `first_row..` of the padded map alone
+    /// (`linear`: those rows), which make the block rows they hold.
+    pub(crate) fn rows(linear: &'a [f32], first_row: usize, size: usize, step: f32) -> BlockRows<'a> {
+        // (an estimate of 1 / step: quantize checks what it finds)
+        BlockRows { linear, first_row, size, step, inv_step: 1.0 / step }
+    }
+
+    /// Whether these rows hold all that block row `by` is made from.
+    pub(crate) fn holds(&self, by: usize) -> bool {
+        let rows = padded_rows_of(by, self.size);
+        let have = self.linear.len() / (self.size + 2);
+        rows.start >= self.first_row && rows.end <= self.first_row + have && rows.start < rows.end
+    }
+
+    /// The scratch rows [`BlockRows::fill`] takes, for a map `size` texels on a side.
+    pub(crate) fn scratch(size: usize) -> [Vec<f32>; 3] {
+        [vec![0.0; size + 2], vec![0.0; size + 2], vec![0.0; size + 2]]
+    }
+
+    /// Block row `by`'s `blocks` (a range of its columns): each one's least
+    /// and greatest (in `lo`, `hi`, the row's) and its texels' bounds (in
+    /// `texels`, the row's, 64 bytes a block), in plain loops
     /// that vectorise (`scratch`: three rows of `size` + 2).
     /// (`texel_row`: [`BlockRows::texel_row`], or the same in another ISA.)
     #[inline(always)]
     pub(crate) fn fill(
         &self,
         by: usize,
+        blocks: std::ops::Range<usize>,
         (lo, hi): (&mut [f32], &mut [f32]),
         texels: &mut [u8],
         scratch: &mut [Vec<f32>; 3],
         texel_row: impl Fn(&Self, &[f32], &[f32], &mut [u8], usize),
     ) {
         let (linear, size, stride) = (self.linear, self.size, self.size + 2);
+        // the padded columns c0..c1 those blocks are made from, theirs and
+        // one each side, and the texels c0..c0 + n that are theirs
+        let (c0, c1) = (blocks.start * Blocks::SIDE, (blocks.end * Blocks::SIDE + 2).min(stride));
+        let n = (blocks.end * Blocks::SIDE).min(size) - c0;
         let [low, high, least3] = scratch;
+        let (low, high) = (&mut low[..c1 - c0], &mut high[..c1 - c0]);
         // (no NaN among the depths: plain compares, which vectorise)
         let min = |a: f32, b: f32| if b < a { b } else { a };
         let max = |a: f32, b: f32| if b > a { b } else { a };
@@ -197,7 +294,7 @@ impl<'a> BlockRows<'a> {
         // (the first two rows in one pass, no copy first: the same
         // operations in the same order)
         let (first, end) = (by * Blocks::SIDE, (by * Blocks::SIDE + Blocks::SIDE + 2).min(stride));
-        let row = |r: usize| &linear[r * stride..][..stride];
+        let row = |r: usize| &linear[(r - self.first_row) * stride..][c0..c1];
         for (((l, h), &a), &b) in low.iter_mut().zip(high.iter_mut()).zip(row(first)).zip(row(first + 1)) {
             (*l, *h) = (min(a, b), max(a, b));
         }
@@ -207,14 +304,16 @@ impl<'a> BlockRows<'a> {
             }
         }
         // then across each block's columns (and one each side)
+        let (lo, hi) = (&mut lo[blocks.clone()], &mut hi[blocks.clone()]);
         for (bx, (lo, hi)) in lo.iter_mut().zip(hi.iter_mut()).enumerate() {
-            let cols = bx * Blocks::SIDE..(bx * Blocks::SIDE + Blocks::SIDE + 2).min(stride);
+            let cols = bx * Blocks::SIDE..(bx * Blocks::SIDE + Blocks::SIDE + 2).min(c1 - c0);
             *lo = low[cols.clone()].iter().fold(f32::INFINITY, |a, &b| min(a, b));
             *hi = high[cols].iter().fold(f32::NEG_INFINITY, |a, &b| max(a, b));
         }
         // each texel's bound: the least over its 3×3, padded rows and
         // columns t ..= t + 2 for texel t (rows of the last block row
         // beyond the map stay 0, a bound of the block's least)
+        let texels = &mut texels[blocks.start * Blocks::TEXELS..blocks.end * Blocks::TEXELS];
         for j in 0..Blocks::SIDE.min(size - first) {
             let y = first + j;
             for (((l, &a), &b), &c) in low.iter_mut().zip(row(y)).zip(row(y + 1)).zip(row(y + 2)) {
@@ -223,7 +322,7 @@ impl<'a> BlockRows<'a> {
             for (m, w) in least3.iter_mut().zip(low.windows(3)) {
                 *m = min(min(w[0], w[1]), w[2]);
             }
-            texel_row(self, &least3[..size], lo, texels, j);
+            texel_row(self, &least3[..n], lo, texels, j);
         }
     }
 

@@ -193,30 +193,34 @@ pub fn flat_bias(t: Avx2, map: &LightMap, light: &Light, n: V3<F8>) -> Option<F8
 
 /// [`BlockRows::fill`] in AVX2: its plain loops, eight texels wide, and
 /// the texels' bounds a block's row at a time ([`texel_row`]).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn fill_block_row(
     avx2: Avx2,
     rows: &BlockRows,
     by: usize,
+    blocks: std::ops::Range<usize>,
     lo: &mut [f32],
     hi: &mut [f32],
     texels: &mut [u8],
     scratch: &mut [Vec<f32>; 3],
 ) {
     // SAFETY: the token proves the CPU has AVX2.
-    unsafe { fill_block_row_avx2(avx2, rows, by, lo, hi, texels, scratch) }
+    unsafe { fill_block_row_avx2(avx2, rows, by, blocks, lo, hi, texels, scratch) }
 }
 
 #[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
 fn fill_block_row_avx2(
     avx2: Avx2,
     rows: &BlockRows,
     by: usize,
+    blocks: std::ops::Range<usize>,
     lo: &mut [f32],
     hi: &mut [f32],
     texels: &mut [u8],
     scratch: &mut [Vec<f32>; 3],
 ) {
-    rows.fill(by, (lo, hi), texels, scratch, |rows, least3, lo, texels, j| {
+    rows.fill(by, blocks, (lo, hi), texels, scratch, |rows, least3, lo, texels, j| {
         texel_row(avx2, rows, least3, lo, texels, j)
     });
 }
@@ -304,8 +308,20 @@ mod tests {
                     let mut plain = (vec![0.0; across], vec![0.0; across], vec![0u8; across * Blocks::TEXELS]);
                     let mut fast = plain.clone();
                     let mut scratch = [vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]];
-                    rows.fill(by, (&mut plain.0, &mut plain.1), &mut plain.2, &mut scratch, BlockRows::texel_row);
-                    fill_block_row(avx2, &rows, by, &mut fast.0, &mut fast.1, &mut fast.2, &mut scratch);
+                    let all = 0..across;
+                    rows.fill(
+                        by,
+                        all.clone(),
+                        (&mut plain.0, &mut plain.1),
+                        &mut plain.2,
+                        &mut scratch,
+                        BlockRows::texel_row,
+                    );
+                    // (in two runs, as a depth pass may fill them: the same)
+                    let half = across / 2;
+                    for run in [0..half, half..across] {
+                        fill_block_row(avx2, &rows, by, run, &mut fast.0, &mut fast.1, &mut fast.2, &mut scratch);
+                    }
                     assert_eq!(plain, fast, "size {size}, step {step}, block row {by}");
                     assert!(plain.2.iter().any(|&q| q > 0) || step == 0.0 || size < 8, "size {size}, step {step}");
                 }
