@@ -319,6 +319,48 @@ fn the_maps_are_kept_while_only_the_camera_moves() {
     assert!(again.linear == fresh, "made anew for the new light");
 }
 
+/// A caster with an alpha mask draws its map through the depth pass's
+/// varyings (the mask reads the texture coordinates), one without through
+/// its coverage alone: a mask that keeps every fragment gives the same map
+/// and frame, byte for byte, as no mask; one that keeps none, no shadow.
+#[test]
+fn the_depth_pass_with_and_without_an_alpha_test_draws_the_same_map() {
+    let options = phong::RenderOptions::default();
+    // (and a tile beside the cube that faces away from the lights: drawn
+    // into the maps as a back face)
+    let mut slab = floor();
+    slab.positions.iter_mut().for_each(|p| *p = Vec3::new(1.8 + p.x * 0.1, 1.5, p.z * 0.1));
+    slab.normals.fill(-Vec3::Y);
+    slab.triangles = vec![[0, 2, 1], [0, 3, 2]];
+    for (name, light) in lights(ShadowMode::Pcf) {
+        let mut plain = scene(light);
+        plain.objects.push(common::object(slab.clone(), Material::default()));
+        let masked = |factor: f32| {
+            let mut s = plain.clone();
+            s.objects[0].maps.alpha =
+                Some(std::sync::Arc::new(phong::texture::AlphaMask { cutoff: 0.5, factor, alpha: None }));
+            s
+        };
+        let render = |s: &phong::Scene| {
+            let mut r = Renderer::default();
+            let frame = r.render(s, &options);
+            let map = r.shadow_maps().unwrap().map(0).unwrap();
+            let faces: Vec<Vec<f32>> = map.faces.iter().map(|f| f.linear.clone()).collect();
+            (frame.rgb, faces)
+        };
+        let (frame, maps) = render(&plain);
+        assert!(maps.iter().flatten().any(|d| d.is_finite()), "{name}: the cube casts a shadow");
+        let (kept_frame, kept_maps) = render(&masked(1.0));
+        assert!(kept_maps == maps, "{name}: a mask that keeps all, the map");
+        assert!(kept_frame == frame, "{name}: a mask that keeps all, the frame");
+        // one that keeps none: the cube's depths gone, the floor's left
+        let (_, none) = render(&masked(0.25));
+        let pairs = || maps.iter().flatten().zip(none.iter().flatten());
+        assert!(pairs().all(|(d, e)| e >= d), "{name}: a mask that keeps none draws nothing nearer");
+        assert!(pairs().any(|(d, e)| e > d), "{name}: a mask that keeps none leaves the cube out");
+    }
+}
+
 /// `explain` reports each light's shadow test, and its sum is the pixel
 /// rendered, shadowed or not, on every path (hard and PCF, each light kind).
 #[test]
