@@ -312,8 +312,8 @@ impl Renderer {
         self.projected.resize_with(scene.objects.len(), Vec::new);
         let shading = |o: &crate::scene::Object| options.shading.unwrap_or(o.options.shading);
         // a shadow map's pass reads no varying unless an alpha test reads
-        // the texture coordinates (`alpha_masks`: where any object has a mask)
-        let coverage_only = from.depth_only && scene.objects.iter().all(|o| o.maps.alpha.is_none());
+        // the texture coordinates (as in `shadow::render_maps`)
+        let coverage_only = from.depth_only && alpha_masks(scene, options).is_none();
         let mut normal_matrices = Vec::with_capacity(scene.objects.len());
         let shadows = self.shadows.as_ref();
         for ((object, out), projected) in scene.objects.iter().zip(&mut self.clip_vertices).zip(&mut self.projected) {

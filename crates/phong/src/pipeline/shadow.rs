@@ -829,16 +829,18 @@ fn depth_buffer(
     blocks.bands().enumerate().for_each_init(
         || BlockRows::scratch(size),
         |rows, (ty, mut band)| {
+            // (the band's own rows, as its task held them: what they hold was made there)
             let start = 1 + ty * TILE;
-            let own = start..(start + TILE).min(stride);
-            let beyond = |by| {
-                let needs = blocks::padded_rows_of(by, size);
-                !(own.start <= needs.start && needs.end <= own.end)
-            };
-            band.fill(&all, rows, beyond, |by, bx| {
-                let columns = blocks::tiles_seen(bx, size);
-                blocks::tiles_seen(by, size).any(|ty| touched[ty * tiles..][columns.clone()].iter().any(|&t| t))
-            });
+            let own = BlockRows::rows(&linear[start * stride..(start + TILE).min(stride) * stride], start, size, step);
+            band.fill(
+                &all,
+                rows,
+                |by| !own.holds(by),
+                |by, bx| {
+                    let columns = blocks::tiles_seen(bx, size);
+                    blocks::tiles_seen(by, size).any(|ty| touched[ty * tiles..][columns.clone()].iter().any(|&t| t))
+                },
+            );
         },
     );
     (linear, drawn, blocks)

@@ -211,7 +211,7 @@ impl BandBlocks<'_> {
 
 /// The border-padded rows (of a map `size` texels on a side) that block
 /// row `by` is made from: its texels' and one each side.
-pub(super) fn padded_rows_of(by: usize, size: usize) -> std::ops::Range<usize> {
+fn padded_rows_of(by: usize, size: usize) -> std::ops::Range<usize> {
     let first = by * Blocks::SIDE;
     first..(first + Blocks::SIDE + 2).min(size + 2)
 }
