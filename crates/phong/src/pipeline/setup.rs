@@ -205,18 +205,6 @@ pub fn plane_at<T: Real>(a0: T, d1: T, d2: T, l1: T, l2: T) -> T {
 const _: () = assert!(std::mem::size_of::<Coverage>() == 80 && std::mem::size_of::<Interpolants>() == 112);
 const _: () = assert!(std::mem::size_of::<ProjectedVertex>() == 64);
 
-/// One triangle's setup: its coverage and its interpolants.
-#[derive(Clone, Copy, Debug)]
-pub struct Triangle {
-    /// What the rasterizer reads.
-    pub coverage: Coverage,
-    /// What interpolation reads.
-    pub interpolants: Interpolants,
-    /// The vertex colour over w: at vertex 0, and its differences to
-    /// vertices 1 and 2 (as `attrs`).
-    pub colours: [[f32; 3]; 3],
-}
-
 /// A vertex in window coordinates, after the perspective divide.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WindowVertex {
@@ -326,26 +314,31 @@ pub fn setup_projected(
     set_up([&v[0].window, &v[1].window, &v[2].window], flat, draw, width, height, out);
 }
 
-/// [`setup_triangle`], made flat ([`make_flat`]) with a `flat` normal,
-/// appended to `out`. (The vertices by reference and the triangle built
-/// where it is pushed: copied by value, their 216 and 228 bytes were a
-/// fifth of setup's time on a large mesh.)
+/// [`setup_triangle`]'s coverage, then (unless the draw keeps coverage
+/// alone) the interpolants, made flat ([`make_flat`]) with a `flat`
+/// normal, and the colour planes where the draw keeps them, appended to
+/// `out`. (The vertices by reference, and each part built only where it
+/// is kept and right where it is pushed: copied by value, the vertices'
+/// 216 bytes and the triangle's 228 were a fifth of setup's time on a
+/// large mesh.)
 #[inline(always)]
 fn set_up(v: [&WindowVertex; 3], flat: Option<glam::Vec3>, draw: Draw, width: u32, height: u32, out: &mut Chunk) {
-    if let Some(mut t) = setup_triangle(v, draw, width, height) {
-        if draw.coverage_only {
-            out.push_coverage(&t.coverage);
-            return;
-        }
-        if let Some(n) = flat {
-            make_flat(&mut t, n);
-        }
-        out.flat |= flat.is_some();
-        if draw.colours {
-            out.colours.push(t.colours);
-        }
-        out.push(t);
+    let Some((coverage, v, call)) = setup_triangle(v, draw, width, height) else {
+        return;
+    };
+    if draw.coverage_only {
+        out.push_coverage(&coverage);
+        return;
     }
+    let mut interpolants = interpolants_of(v, call);
+    if let Some(n) = flat {
+        make_flat(&mut interpolants, n);
+    }
+    out.flat |= flat.is_some();
+    if draw.colours {
+        out.colours.push(colour_planes(v));
+    }
+    out.push(&coverage, &interpolants);
 }
 
 /// The viewport transform of one clip-space vertex.
@@ -396,12 +389,11 @@ pub fn setup_polygon(
     }
 }
 
-/// A set-up triangle whose normal is `n` at all three vertices: `n` is
-/// kept as it is (not over w), with no differences, and the triangle
-/// marked [`FLAT_NORMAL`].
+/// A set-up triangle's interpolants where its normal is `n` at all three
+/// vertices: `n` is kept as it is (not over w), with no differences, and
+/// the triangle marked [`FLAT_NORMAL`].
 #[inline(always)]
-fn make_flat(t: &mut Triangle, n: glam::Vec3) {
-    let i = &mut t.interpolants;
+fn make_flat(i: &mut Interpolants, n: glam::Vec3) {
     i.draw |= FLAT_NORMAL;
     i.attrs[0][1..4].copy_from_slice(&n.to_array());
     // exactly 0, even for infinities
@@ -409,8 +401,17 @@ fn make_flat(t: &mut Triangle, n: glam::Vec3) {
     i.attrs[2][1..4].fill(0.0);
 }
 
+/// A triangle's coverage, its vertices in the order the coverage takes
+/// them (two swapped where it was wound the other way) and its `draw`
+/// word; `None` where it has no area, no pixel centre in its box, or is
+/// culled.
 #[inline(always)]
-fn setup_triangle(mut v: [&WindowVertex; 3], draw: Draw, width: u32, height: u32) -> Option<Triangle> {
+fn setup_triangle(
+    mut v: [&WindowVertex; 3],
+    draw: Draw,
+    width: u32,
+    height: u32,
+) -> Option<(Coverage, [&WindowVertex; 3], u32)> {
     // Pixel x is a candidate when lo ≤ 256·x + 128 ≤ hi.
     let first_px = |lo: i64| (lo - HALF + ONE - 1).div_euclid(ONE);
     let last_px = |hi: i64| (hi - HALF).div_euclid(ONE);
@@ -461,24 +462,52 @@ fn setup_triangle(mut v: [&WindowVertex; 3], draw: Draw, width: u32, height: u32
             c[i] -= 1;
         }
     }
-    let diff = |k: usize| -> [f32; ATTRS] { std::array::from_fn(|j| v[k].attrs[j] - v[0].attrs[j]) };
-    Some(Triangle {
-        coverage: Coverage {
-            bbox: [x0 as u16, y0 as u16, x1 as u16, y1 as u16],
-            a: a.map(|a| a as i32),
-            b: b.map(|b| b as i32),
-            c,
-            inv_area: (1.0 / area2.unsigned_abs() as f64) as f32,
-            z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
-            small,
-            back,
-        },
-        interpolants: Interpolants { attrs: [v[0].attrs, diff(1), diff(2)], draw },
-        colours: {
-            let d = |k: usize| std::array::from_fn(|j| v[k].colour[j] - v[0].colour[j]);
-            [v[0].colour, d(1), d(2)]
-        },
-    })
+    let coverage = Coverage {
+        bbox: [x0 as u16, y0 as u16, x1 as u16, y1 as u16],
+        a: a.map(|a| a as i32),
+        b: b.map(|b| b as i32),
+        c,
+        // (|area2| < 2⁵⁰: as a signed integer, converted exactly, as the
+        // unsigned conversion would, in one instruction rather than four)
+        inv_area: (1.0 / area2.abs() as f64) as f32,
+        z: [v[0].z, v[1].z - v[0].z, v[2].z - v[0].z],
+        small,
+        back,
+    };
+    Some((coverage, v, draw))
+}
+
+/// The planes of 1/w and the varyings over w of a triangle with vertices
+/// `v` (in its coverage's order) and `draw` word `draw`: vertex 0's values
+/// and the differences to vertices 1 and 2.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn interpolants_of(v: [&WindowVertex; 3], draw: u32) -> Interpolants {
+    // (plain loops: `array::from_fn`'s closure here was compiled out of
+    // line, a call per value)
+    let mut attrs = [v[0].attrs; 3];
+    for k in 1..3 {
+        for j in 0..ATTRS {
+            attrs[k][j] = v[k].attrs[j] - v[0].attrs[j];
+        }
+    }
+    Interpolants { attrs, draw }
+}
+
+/// The vertex colour over w of a triangle with vertices `v`, as
+/// [`interpolants_of`] keeps the varyings: at vertex 0, and its
+/// differences to vertices 1 and 2.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn colour_planes(v: [&WindowVertex; 3]) -> [[f32; 3]; 3] {
+    // (plain loops, as in interpolants_of)
+    let mut planes = [v[0].colour; 3];
+    for k in 1..3 {
+        for j in 0..3 {
+            planes[k][j] = v[k].colour[j] - v[0].colour[j];
+        }
+    }
+    planes
 }
 
 /// The fill rule: whether a sample exactly on the edge with inward normal
@@ -516,7 +545,7 @@ pub struct Chunk {
     /// Each triangle's index in its mesh, kept only where asked for
     /// (`Renderer::geometry` with `sources`: for `phong explain`).
     pub sources: Vec<u32>,
-    /// Each triangle's vertex colour planes ([`Triangle::colours`]), kept
+    /// Each triangle's vertex colour planes ([`colour_planes`]), kept
     /// where its draw call has vertex colours (empty otherwise).
     pub colours: Vec<[[f32; 3]; 3]>,
 }
@@ -529,16 +558,16 @@ impl Chunk {
     /// no longer share the memory bandwidth of one. [`Chunk::finish`] must
     /// follow before other threads read the chunk.
     #[inline]
-    pub fn push(&mut self, t: Triangle) {
+    pub fn push(&mut self, coverage: &Coverage, interpolants: &Interpolants) {
         #[cfg(target_arch = "x86_64")]
         {
-            stream_push(&mut self.coverage, &t.coverage);
-            stream_push(&mut self.interpolants, &t.interpolants);
+            stream_push(&mut self.coverage, coverage);
+            stream_push(&mut self.interpolants, interpolants);
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            self.coverage.push(t.coverage);
-            self.interpolants.push(t.interpolants);
+            self.coverage.push(*coverage);
+            self.interpolants.push(*interpolants);
         }
     }
 
