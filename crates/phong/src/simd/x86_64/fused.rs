@@ -531,7 +531,8 @@ unsafe fn shade<const FACED: bool, const SHADOWED: bool>(
 /// at `at`), for the lanes in `mine`: the world position p = eye + w ·
 /// (origin + x·dx + y·dy) ([`PixelRays::position_at`]), then the test
 /// ([`super::shadow::lit`]; with `biases`, a flat triangle's found once).
-/// `None` where the draw call's lights cast none.
+/// `None` where the draw call's lights cast none, or where every share is
+/// 1.
 #[inline(always)]
 fn lit(
     kernel: &Kernel,
@@ -560,16 +561,23 @@ fn lit(
     let p = rays.position_at(t, x, y, t.f8(at.w));
     let n = lanes(t, n);
     let mut lit = [t.splat(1.0); MAX_SHADOWED_LIGHTS];
+    let mut wholly_lit = true;
     for terms in &kernel.model.lights {
         if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
             let bias = match biases {
                 Some(b) => b[slot],
                 None => None,
             };
-            lit[slot] = t.f8(super::shadow::lit(t, map, &terms.light, p, n, on, bias));
+            let share = super::shadow::lit(t, map, &terms.light, p, n, on, bias);
+            // SAFETY: the kernel's token proves AVX2; these intrinsics touch no memory.
+            wholly_lit &=
+                unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(share, _mm256_set1_ps(1.0))) } == 0xff;
+            lit[slot] = t.f8(share);
         }
     }
-    Some(lit)
+    // (every share 1, as over most of a lit surface: the model without
+    // shares, the same bits, as c · 1 = c, and its terms not scaled)
+    (!wholly_lit).then_some(lit)
 }
 
 /// 1/w and the varyings over w at (λ1, λ2) but the normal, then v and
