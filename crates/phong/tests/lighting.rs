@@ -181,3 +181,66 @@ fn lights_of_the_test() -> [Light; 2] {
         Light::directional(Vec3::new(-1.0, 0.2, 0.1), Vec3::splat(0.5), Vec3::splat(0.7), Vec3::ZERO).unwrap(),
     ]
 }
+
+/// The fast paths leave a shadowing light's shares out where all are 1
+/// (`simd::x86_64::fused`'s `lit`, `pipeline::fragment`'s `lit_lanes`):
+/// that holds only if a share of exactly 1 gives the bits of no shares,
+/// under the chapter's sum and the general model (a point light's
+/// attenuation among its factors).
+#[test]
+fn a_share_of_one_gives_the_bits_of_no_shadow() {
+    use phong::lighting::{Shadow, ShadowMode};
+    use phong::simd::portable::{Portable, V8};
+    let shadowed = |mut l: Light| {
+        l.shadow = Shadow::new(ShadowMode::Pcf);
+        l
+    };
+    let [a, b] = lights_of_the_test();
+    let point =
+        Light::point(Vec3::new(1.0, 2.0, 3.0), Vec3::new(1.0, 0.1, 0.02), Vec3::ONE, Vec3::splat(0.6), Vec3::ZERO);
+    let chapter = [shadowed(a), b];
+    let general = [shadowed(a), shadowed(point)];
+    let mut seed = 777u32;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+        (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+    };
+    let s = Portable::<8>;
+    for _ in 0..500 {
+        let mut lanes = || {
+            let mut v = V8::default();
+            for i in 0..8 {
+                (v.x.0[i], v.y.0[i], v.z.0[i]) = (rnd(), rnd(), rnd() + 0.5);
+            }
+            v
+        };
+        let (n, v, p, mut m_d) = (lanes(), lanes(), lanes(), lanes());
+        // (m_d a colour: in 0..=1)
+        for c in [&mut m_d.x, &mut m_d.y, &mut m_d.z] {
+            c.0 = c.0.map(f32::abs);
+        }
+        let at = |lit| lighting::Surface {
+            n: phong::math::normalize(s, n),
+            v: phong::math::normalize(s, v),
+            p: Some(p),
+            m_d,
+            maps: None,
+            lit,
+        };
+        let ones = Some([phong::simd::portable::F([1.0; 8]); lighting::MAX_SHADOWED_LIGHTS]);
+        let bits = |c: V8| [c.x.0, c.y.0, c.z.0].map(|l| l.map(f32::to_bits));
+        let model = lighting::Model::new(&material(), &chapter, Terms::ALL);
+        assert!(model.shadowed());
+        let (lit, none) = (
+            lighting::phong::<_, true>(s, &model, &at(ones), None),
+            lighting::phong::<_, true>(s, &model, &at(None), None),
+        );
+        assert_eq!(bits(lit), bits(none), "the chapter's sum");
+        let model = lighting::Model::new(&material(), &general, Terms::ALL);
+        let (lit, none) = (
+            lighting::phong::<_, false>(s, &model, &at(ones), None),
+            lighting::phong::<_, false>(s, &model, &at(None), None),
+        );
+        assert_eq!(bits(lit), bits(none), "the general model");
+    }
+}

@@ -667,7 +667,7 @@ fn shade_lanes<const N: usize>(
 }
 
 /// Each shadowing light's share lit at N fragments (positions `p`, unit
-/// normals `n`), for the lanes in `lanes`.
+/// normals `n`), for the lanes in `lanes`; `None` where every share is 1.
 #[inline(never)]
 fn lit_lanes<const N: usize>(
     u: &FragmentUniforms,
@@ -677,12 +677,17 @@ fn lit_lanes<const N: usize>(
 ) -> Option<[F<N>; MAX_SHADOWED_LIGHTS]> {
     let maps = u.shadows?;
     let mut lit = [F::<N>([1.0; N]); MAX_SHADOWED_LIGHTS];
+    let mut wholly_lit = true;
     for terms in &u.model.lights {
         if let Some((slot, map)) = terms.shadow_slot.and_then(|s| Some((s, maps.map(s)?))) {
-            lit[slot] = F(map.lit_lanes(&terms.light, [&p.x.0, &p.y.0, &p.z.0], [&n.x.0, &n.y.0, &n.z.0], lanes));
+            let share = map.lit_lanes(&terms.light, [&p.x.0, &p.y.0, &p.z.0], [&n.x.0, &n.y.0, &n.z.0], lanes);
+            wholly_lit &= share.iter().all(|&s| s == 1.0);
+            lit[slot] = F(share);
         }
     }
-    Some(lit)
+    // (every share 1, as over most of a lit surface: the model without
+    // shares, the same bits, as c · 1 = c)
+    (!wholly_lit).then_some(lit)
 }
 
 /// m_d of N fragments from a bilinear or nearest texture in linear colour
