@@ -19,6 +19,10 @@ rounds="${3:-3}"
 w="${size%x*}"; h="${size#*x}"
 phong="${PHONG:-$here/target/release/phong}"
 median() { sed -n 's/.*median=\([0-9.]*\).*/\1/p'; }
+# one timing of $scene with $t threads by each renderer
+oracle() { LP_NUM_THREADS=$t "$shared/oracle/render" "$scene" /tmp/phong-bench-oracle.png --highp \
+    --bench "$frames" --width "$w" --height "$h" 2>/dev/null | median; }
+ours() { "$phong" bench "$scene" --frames "$frames" --threads "$t" --width "$w" --height "$h" | median; }
 echo "| scene | threads | phong ms | llvmpipe ms | llvmpipe / phong | range |"
 echo "|---|---:|---:|---:|---:|---|"
 for scene in "$shared"/assets/*/*.toml; do
@@ -26,9 +30,6 @@ for scene in "$shared"/assets/*/*.toml; do
     for t in 1 2; do
         o=(); p=()
         for r in $(seq "$rounds"); do
-            oracle() { LP_NUM_THREADS=$t "$shared/oracle/render" "$scene" /tmp/phong-bench-oracle.png --highp \
-                --bench "$frames" --width "$w" --height "$h" 2>/dev/null | median; }
-            ours() { "$phong" bench "$scene" --frames "$frames" --threads "$t" --width "$w" --height "$h" | median; }
             if [ $((r % 2)) -eq 1 ]; then o+=("$(oracle)"); p+=("$(ours)"); else p+=("$(ours)"); o+=("$(oracle)"); fi
         done
         python3 - "$name" "$t" "${p[*]}" "${o[*]}" <<'PY'

@@ -478,33 +478,30 @@ fn setup_triangle(
 }
 
 /// The planes of 1/w and the varyings over w of a triangle with vertices
-/// `v` (in its coverage's order) and `draw` word `draw`: vertex 0's values
-/// and the differences to vertices 1 and 2.
+/// `v` (in its coverage's order) and `draw` word `draw`.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)]
 fn interpolants_of(v: [&WindowVertex; 3], draw: u32) -> Interpolants {
-    // (plain loops: `array::from_fn`'s closure here was compiled out of
-    // line, a call per value)
-    let mut attrs = [v[0].attrs; 3];
-    for k in 1..3 {
-        for j in 0..ATTRS {
-            attrs[k][j] = v[k].attrs[j] - v[0].attrs[j];
-        }
-    }
-    Interpolants { attrs, draw }
+    Interpolants { attrs: planes([&v[0].attrs, &v[1].attrs, &v[2].attrs]), draw }
 }
 
 /// The vertex colour over w of a triangle with vertices `v`, as
-/// [`interpolants_of`] keeps the varyings: at vertex 0, and its
+/// [`interpolants_of`] keeps the varyings.
+#[inline(always)]
+fn colour_planes(v: [&WindowVertex; 3]) -> [[f32; 3]; 3] {
+    planes([&v[0].colour, &v[1].colour, &v[2].colour])
+}
+
+/// Values at a triangle's three vertices as planes: vertex 0's, and the
 /// differences to vertices 1 and 2.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn colour_planes(v: [&WindowVertex; 3]) -> [[f32; 3]; 3] {
-    // (plain loops, as in interpolants_of)
-    let mut planes = [v[0].colour; 3];
+fn planes<const K: usize>(v: [&[f32; K]; 3]) -> [[f32; K]; 3] {
+    // (plain loops: `array::from_fn`'s closure here was compiled out of
+    // line, a call per value)
+    let mut planes = [*v[0]; 3];
     for k in 1..3 {
-        for j in 0..3 {
-            planes[k][j] = v[k].colour[j] - v[0].colour[j];
+        for j in 0..K {
+            planes[k][j] = v[k][j] - v[0][j];
         }
     }
     planes
